@@ -1,0 +1,64 @@
+// Action selection of thesis 4.3-4.4 / 5.4.4: from the last two frames the
+// forward model predicts the outcome of each of the five actions, then of
+// each action from each outcome, and so on to `depth`; a path scores
+// 1 x r(t+1) + 2 x r(t+2) + ... and the first action of the best path is
+// taken. At depth 2 that is 25 leaves and 30 forward passes.
+#pragma once
+
+#include "corvid/actions.hpp"
+#include "corvid/forward_model.hpp"
+#include "corvid/reward.hpp"
+#include "corvid/rng.hpp"
+#include "corvid/safety.hpp"
+#include "corvid/types.hpp"
+
+#include <array>
+
+namespace corvid {
+
+// The search recurses on the stack, so any depth up to this bound runs
+// without touching the heap (5^4 = 625 leaves).
+inline constexpr int kMaxPlanDepth = 4;
+
+struct PlannerParams {
+  int depth = 2;
+  // Time step used to stamp predicted frames (they are never logged).
+  int step_ms = 300;
+  ActionParams actions;
+  SafetyParams safety;
+  RewardParams rewards;
+};
+
+struct Plan {
+  Action action = Action::hold;
+  MotorState motors;              // governed motor state to command
+  float predicted_reward = 0.0F;  // r(t+1) of the chosen action's outcome
+  float predicted_total = 0.0F;   // best path score behind the chosen action
+  Distances predicted_next_m = Distances::Zero();
+  bool explored = false;      // chosen at random (exploration), not by score
+  bool model_failed = false;  // the model produced no finite score: stopped
+  int leaves = 0;
+  std::array<float, kActionCount> action_totals{};
+};
+
+class Planner {
+ public:
+  explicit Planner(const PlannerParams& params = {});
+
+  const PlannerParams& params() const { return params_; }
+
+  // With probability `epsilon` the executed action is drawn at random from
+  // the five (still safety-governed); scores are computed either way, so a
+  // step costs the same whether it explores or not.
+  Plan plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,
+            Rng& rng) const;
+
+ private:
+  float search(const ForwardModel& model, const Frame& previous, const Frame& last, int level, Goal goal,
+               int& leaves) const;
+  Frame predict(const ForwardModel& model, const Frame& previous, const Frame& last, MotorState candidate) const;
+
+  PlannerParams params_;
+};
+
+}  // namespace corvid

@@ -1,0 +1,58 @@
+// Vocabulary of the thesis: a frame is one 0.3 s time step's sensorimotor
+// state, S(t) (eight sonar distances) together with M(t) (two motor values).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+
+namespace corvid {
+
+inline constexpr int kSensorCount = 8;
+// Two frames of history [forward, turn, d0/3 .. d7/3] plus the candidate
+// [forward, turn] (thesis 5.4.1).
+inline constexpr int kFrameInputs = 2 + kSensorCount;
+inline constexpr int kInputSize = 2 * kFrameInputs + 2;
+inline constexpr int kOutputSize = kSensorCount;
+
+using Distances = Eigen::Matrix<float, kSensorCount, 1>;
+using ModelInput = Eigen::Matrix<float, kInputSize, 1>;
+using ModelOutput = Eigen::Matrix<float, kOutputSize, 1>;
+
+// Sensor indices, clockwise seen from above (original implementation).
+inline constexpr int kFrontRight = 0;
+inline constexpr int kFrontLeft = 7;
+inline constexpr std::array<int, 4> kFrontBackSensors{0, 7, 3, 4};
+inline constexpr std::array<int, 4> kSideSensors{1, 2, 5, 6};
+
+// Health of one sonar reading. Only `ok` carries a distance that may be
+// trusted; the safety governor treats everything else as an obstacle.
+enum class SensorStatus : std::uint8_t {
+  ok = 0,
+  no_echo = 1,        // nothing within range: reported as the maximum range
+  below_minimum = 2,  // echo inside the transducer's ringing time
+  bus_error = 3,
+  stale = 4,   // no new reading this step
+  failed = 5,  // too many consecutive failures, being re-probed
+};
+
+const char* to_string(SensorStatus status);
+
+// The robot's own motor state: unitless, full speed = 1 (thesis 5.4).
+// Positive turn turns right.
+struct MotorState {
+  float forward = 0.0F;
+  float turn = 0.0F;
+};
+
+struct Frame {
+  std::int64_t timestamp_ms = 0;
+  MotorState motors;
+  Distances distances_m = Distances::Constant(6.0F);
+  std::array<SensorStatus, kSensorCount> status{};
+
+  bool valid(int sensor) const { return status[static_cast<std::size_t>(sensor)] == SensorStatus::ok; }
+};
+
+}  // namespace corvid

@@ -1,0 +1,15 @@
+# corvid_core: the computation inside the 0.3 s loop and the learning code.
+# No threads, no clocks, no devices; its only I/O is its own file formats.
+add_library(corvid_core STATIC
+  encoding.cpp
+  forward_model.cpp
+  actions.cpp
+  safety.cpp
+  reward.cpp
+  planner.cpp
+  model_file.cpp
+  file_io.cpp
+  rng.cpp
+)
+target_include_directories(corvid_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(corvid_core PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB corvid_warnings)

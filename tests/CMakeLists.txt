@@ -1,0 +1,23 @@
+find_package(Catch2 2.13 REQUIRED)
+
+# One binary keeps link time low on 2 cores; each source file is its own
+# ctest entry (Catch2's --filenames-as-tags), so a failure names its area.
+set(corvid_test_sources
+  test_encoding.cpp
+  test_forward_model.cpp
+  test_actions.cpp
+  test_safety.cpp
+  test_reward.cpp
+  test_planner.cpp
+  test_model_file.cpp
+)
+add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
+target_link_libraries(corvid_tests PRIVATE corvid_core Catch2::Catch2 corvid_warnings)
+target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+foreach(source IN LISTS corvid_test_sources)
+  get_filename_component(stem ${source} NAME_WE)
+  string(REGEX REPLACE "^test_" "" area ${stem})
+  add_test(NAME ${area} COMMAND corvid_tests "[#${stem}]")
+  set_tests_properties(${area} PROPERTIES ENVIRONMENT "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+endforeach()
