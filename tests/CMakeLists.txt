@@ -10,9 +10,14 @@ set(corvid_test_sources
   test_reward.cpp
   test_planner.cpp
   test_model_file.cpp
+  test_experience_log.cpp
+  test_dataset.cpp
+  test_metrics.cpp
+  test_trainer.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
-target_link_libraries(corvid_tests PRIVATE corvid_core Catch2::Catch2 corvid_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(corvid_tests PRIVATE corvid_core Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 foreach(source IN LISTS corvid_test_sources)

@@ -25,6 +25,10 @@ std::string errno_text(const std::string& what);
 void put_u32(std::vector<std::uint8_t>& out, std::uint32_t value);
 void put_u64(std::vector<std::uint8_t>& out, std::uint64_t value);
 void put_f32(std::vector<std::uint8_t>& out, float value);
+// In-place stores, for fixed-size records built without allocating.
+void store_u32(std::uint8_t* p, std::uint32_t value);
+void store_u64(std::uint8_t* p, std::uint64_t value);
+void store_f32(std::uint8_t* p, float value);
 std::uint32_t get_u32(const std::uint8_t* p);
 std::uint64_t get_u64(const std::uint8_t* p);
 float get_f32(const std::uint8_t* p);

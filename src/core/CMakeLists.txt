@@ -9,6 +9,10 @@ add_library(corvid_core STATIC
   planner.cpp
   model_file.cpp
   file_io.cpp
+  experience_log.cpp
+  dataset.cpp
+  metrics.cpp
+  trainer.cpp
   rng.cpp
 )
 target_include_directories(corvid_core PUBLIC ${PROJECT_SOURCE_DIR}/include)

@@ -119,6 +119,17 @@ void put_f32(std::vector<std::uint8_t>& out, float value) {
   std::memcpy(&bits, &value, sizeof bits);
   put_u32(out, bits);
 }
+void store_u32(std::uint8_t* p, std::uint32_t value) {
+  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(value >> (8 * i));
+}
+void store_u64(std::uint8_t* p, std::uint64_t value) {
+  for (int i = 0; i < 8; ++i) p[i] = static_cast<std::uint8_t>(value >> (8 * i));
+}
+void store_f32(std::uint8_t* p, float value) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  store_u32(p, bits);
+}
 std::uint32_t get_u32(const std::uint8_t* p) {
   return static_cast<std::uint32_t>(p[0]) | (static_cast<std::uint32_t>(p[1]) << 8U) |
          (static_cast<std::uint32_t>(p[2]) << 16U) | (static_cast<std::uint32_t>(p[3]) << 24U);

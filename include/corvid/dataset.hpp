@@ -1,0 +1,83 @@
+// The thesis's data filter (5.5, SensorModel): frames are split into runs
+// wherever the time step is off, duplicate readings are dropped, short runs
+// are dropped, and each run of n frames yields n - 2 training pairs (two
+// frames of history and the next frame).
+#pragma once
+
+#include "corvid/experience_log.hpp"
+#include "corvid/types.hpp"
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <vector>
+
+namespace corvid {
+
+struct FilterParams {
+  // The thesis's text says 250-350 ms; the original code used 300 +/- 150.
+  std::int64_t min_step_ms = 250;
+  std::int64_t max_step_ms = 350;
+  std::size_t min_run_frames = 10;
+  bool drop_duplicates = true;
+  // Frames with a sonar that is not ok (bus error, stale, failed) carry no
+  // distance worth learning; no echo and below-minimum are real readings.
+  bool drop_invalid = true;
+  // Evaluation frames are measurements of the learner, not experience.
+  bool drop_evaluation = true;
+};
+
+struct FilterReport {
+  std::uint64_t frames = 0;
+  std::uint64_t duplicates = 0;
+  std::uint64_t invalid = 0;
+  std::uint64_t evaluation = 0;
+  std::uint64_t short_run_frames = 0;  // frames in runs shorter than the minimum
+  std::uint64_t runs = 0;              // runs kept
+  std::uint64_t short_runs = 0;
+  std::uint64_t pairs = 0;
+  std::uint64_t kept_frames() const { return frames - duplicates - invalid - evaluation - short_run_frames; }
+};
+
+// Training pairs as matrix columns, ready for full-batch training.
+struct Dataset {
+  Eigen::MatrixXf inputs;     // 22 x N
+  Eigen::MatrixXf targets;    // 8 x N, encoded changes in [-1, 1]
+  Eigen::MatrixXf changes_m;  // 8 x N, the measured change in metres (unclamped)
+  Eigen::Index size() const { return inputs.cols(); }
+  // The columns listed, in that order.
+  Dataset subset(const std::vector<Eigen::Index>& columns) const;
+  Dataset head(Eigen::Index n) const;
+};
+
+// Streaming: feed frames in time order, then finish().
+class DatasetBuilder {
+ public:
+  explicit DatasetBuilder(const FilterParams& params = {});
+  void add(const ExperienceRecord& record);
+  void add(const Frame& frame);
+  // Closes the last run and returns the pairs; the builder is then empty.
+  Dataset finish();
+  const FilterReport& report() const { return report_; }
+
+ private:
+  void close_run();
+  void accept(const Frame& frame);
+
+  FilterParams params_;
+  FilterReport report_;
+  std::vector<Frame> run_;
+  bool have_previous_ = false;
+  Distances previous_distances_;
+  std::vector<float> inputs_, targets_, changes_;
+};
+
+// All pairs of a log directory (helper for tools and tests).
+struct LoadedDataset {
+  Dataset data;
+  FilterReport filter;
+  LogReadReport log;
+};
+Result<LoadedDataset> load_dataset(const std::string& log_directory, const FilterParams& params);
+
+}  // namespace corvid

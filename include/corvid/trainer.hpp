@@ -1,0 +1,115 @@
+// Training of the forward model: full-batch iRPROP+ with early stopping on a
+// validation set, and the thesis's model selection over hidden sizes.
+//
+// Variant: iRPROP+ (Igel & Huesken 2000: "improved RPROP with weight
+// backtracking"). Encog's ResilientPropagation, which the original used,
+// defaults to this variant, and Igel & Huesken found it the best of the
+// four on their benchmarks. Constants are Riedmiller's: eta+ = 1.2,
+// eta- = 0.5, initial step 0.1, steps bounded to [1e-6, 50]. RPROP uses only
+// the sign of the gradient, so the error's scale does not matter.
+#pragma once
+
+#include "corvid/dataset.hpp"
+#include "corvid/forward_model.hpp"
+#include "corvid/metrics.hpp"
+#include "corvid/result.hpp"
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace corvid {
+
+enum class Criterion : std::uint8_t { direction_error, mse };
+const char* to_string(Criterion criterion);
+
+struct RpropConstants {
+  float eta_plus = 1.2F;
+  float eta_minus = 0.5F;
+  float initial_step = 0.1F;
+  float min_step = 1e-6F;
+  float max_step = 50.0F;
+};
+
+struct TrainParams {
+  int hidden = 8;
+  std::uint64_t seed = 1;
+  int validate_every = 50;  // iterations between validations
+  int patience = 20;        // validations without improvement before stopping
+  int max_iterations = 5000;
+  Criterion criterion = Criterion::direction_error;
+  RpropConstants rprop;
+};
+
+struct TrainProgress {
+  int run = 0;  // 0-based index in a model selection, 0 for a single run
+  int runs = 1;
+  int hidden = 0;
+  int iteration = 0;
+  double train_mse = 0.0;
+  double best_validation_error = 0.0;
+};
+
+// Cancellation is polled every iteration (about a millisecond on the host
+// for a few thousand pairs), so a cancel takes effect within milliseconds.
+struct TrainControl {
+  const std::atomic<bool>* cancel = nullptr;
+  std::function<void(const TrainProgress&)> progress;  // called at every validation
+  bool cancelled() const { return cancel != nullptr && cancel->load(std::memory_order_relaxed); }
+};
+
+struct TrainOutcome {
+  ForwardModel model;  // the best network seen on the validation set
+  int iterations = 0;
+  int best_iteration = 0;
+  double validation_error = 0.0;  // by the chosen criterion
+  double validation_direction_accuracy = 0.0;
+  double validation_mse = 0.0;
+  double train_mse = 0.0;
+  bool cancelled = false;
+};
+
+// Both sets need at least one pair.
+TrainOutcome train_network(const Dataset& train, const Dataset& validation, const TrainParams& params,
+                           const TrainControl& control = {}, const TrainProgress& where = {});
+
+struct SelectionParams {
+  std::vector<int> hidden_sizes{2, 4, 6, 8, 10, 12, 14, 16};
+  int restarts = 3;
+  std::uint64_t seed = 1;
+  double validation_fraction = 0.5;
+  std::size_t min_pairs = 20;  // fewer usable pairs than this is an error
+  TrainParams train;           // hidden and seed are set per run
+};
+
+struct SelectionEntry {
+  int hidden = 0;
+  int restart = 0;
+  std::uint64_t seed = 0;
+  int iterations = 0;
+  int best_iteration = 0;
+  double validation_error = 0.0;
+  double validation_direction_accuracy = 0.0;
+  double validation_mse = 0.0;
+};
+
+struct SelectionResult {
+  ForwardModel model;
+  std::size_t best_index = 0;
+  std::vector<SelectionEntry> table;
+  Eigen::Index train_pairs = 0;
+  Eigen::Index validation_pairs = 0;
+  PredictionMetrics validation;  // the chosen model on the validation set
+  bool cancelled = false;
+};
+
+// Shuffle (seeded), split, train every hidden size `restarts` times, keep the
+// best by the validation criterion.
+Result<SelectionResult> select_model(const Dataset& data, const SelectionParams& params,
+                                     const TrainControl& control = {});
+
+// Seeded shuffle of 0..n-1 (Fisher-Yates over corvid::Rng).
+std::vector<Eigen::Index> shuffled_indices(Eigen::Index n, std::uint64_t seed);
+
+}  // namespace corvid

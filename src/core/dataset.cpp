@@ -1,0 +1,130 @@
+#include "corvid/dataset.hpp"
+
+#include "corvid/encoding.hpp"
+
+namespace corvid {
+namespace {
+
+Eigen::MatrixXf columns_of(const std::vector<float>& values, int rows) {
+  const auto cols = static_cast<Eigen::Index>(values.size() / static_cast<std::size_t>(rows));
+  return Eigen::Map<const Eigen::MatrixXf>(values.data(), rows, cols);
+}
+
+}  // namespace
+
+Dataset Dataset::subset(const std::vector<Eigen::Index>& columns) const {
+  Dataset out;
+  const auto n = static_cast<Eigen::Index>(columns.size());
+  out.inputs.resize(kInputSize, n);
+  out.targets.resize(kOutputSize, n);
+  out.changes_m.resize(kOutputSize, n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Index c = columns[static_cast<std::size_t>(i)];
+    out.inputs.col(i) = inputs.col(c);
+    out.targets.col(i) = targets.col(c);
+    out.changes_m.col(i) = changes_m.col(c);
+  }
+  return out;
+}
+
+Dataset Dataset::head(Eigen::Index n) const {
+  Dataset out;
+  n = std::min(n, size());
+  out.inputs = inputs.leftCols(n);
+  out.targets = targets.leftCols(n);
+  out.changes_m = changes_m.leftCols(n);
+  return out;
+}
+
+DatasetBuilder::DatasetBuilder(const FilterParams& params) : params_(params) {}
+
+void DatasetBuilder::add(const ExperienceRecord& record) {
+  if (params_.drop_evaluation && record.mode == ControlMode::evaluate) {
+    ++report_.frames;
+    ++report_.evaluation;
+    have_previous_ = false;
+    close_run();
+    return;
+  }
+  add(record.frame);
+}
+
+void DatasetBuilder::add(const Frame& frame) {
+  ++report_.frames;
+  const bool duplicate = have_previous_ && frame.distances_m == previous_distances_;
+  have_previous_ = true;
+  previous_distances_ = frame.distances_m;
+  if (params_.drop_duplicates && duplicate) {
+    // The sonars did not update: the same reading twice is no experience.
+    ++report_.duplicates;
+    return;
+  }
+  if (params_.drop_invalid) {
+    for (SensorStatus s : frame.status) {
+      if (s == SensorStatus::bus_error || s == SensorStatus::stale || s == SensorStatus::failed) {
+        ++report_.invalid;
+        close_run();
+        return;
+      }
+    }
+  }
+  accept(frame);
+}
+
+void DatasetBuilder::accept(const Frame& frame) {
+  if (!run_.empty()) {
+    const std::int64_t step = frame.timestamp_ms - run_.back().timestamp_ms;
+    if (step < params_.min_step_ms || step > params_.max_step_ms) close_run();
+  }
+  run_.push_back(frame);
+}
+
+void DatasetBuilder::close_run() {
+  if (run_.empty()) return;
+  if (run_.size() < params_.min_run_frames || run_.size() < 3) {
+    report_.short_run_frames += run_.size();
+    ++report_.short_runs;
+    run_.clear();
+    return;
+  }
+  ++report_.runs;
+  ModelInput input;
+  for (std::size_t i = 2; i < run_.size(); ++i) {
+    const Frame& previous = run_[i - 2];
+    const Frame& last = run_[i - 1];
+    const Frame& next = run_[i];
+    encode_input_into(previous, last, next.motors, input);
+    inputs_.insert(inputs_.end(), input.data(), input.data() + kInputSize);
+    const ModelOutput target = encode_target(last.distances_m, next.distances_m);
+    targets_.insert(targets_.end(), target.data(), target.data() + kOutputSize);
+    const Distances change = next.distances_m - last.distances_m;
+    changes_.insert(changes_.end(), change.data(), change.data() + kOutputSize);
+    ++report_.pairs;
+  }
+  run_.clear();
+}
+
+Dataset DatasetBuilder::finish() {
+  close_run();
+  Dataset out;
+  out.inputs = columns_of(inputs_, kInputSize);
+  out.targets = columns_of(targets_, kOutputSize);
+  out.changes_m = columns_of(changes_, kOutputSize);
+  inputs_.clear();
+  targets_.clear();
+  changes_.clear();
+  have_previous_ = false;
+  return out;
+}
+
+Result<LoadedDataset> load_dataset(const std::string& log_directory, const FilterParams& params) {
+  auto reader = ExperienceLogReader::open(log_directory);
+  if (!reader) return Error{reader.error()};
+  DatasetBuilder builder(params);
+  ExperienceRecord record;
+  while (reader->next(record)) builder.add(record);
+  LoadedDataset loaded{builder.finish(), builder.report(), reader->report()};
+  return loaded;
+}
+
+}  // namespace corvid

@@ -1,0 +1,134 @@
+#include "corvid/trainer.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+using namespace corvid;
+
+namespace {
+// A known smooth mapping: a 22-3-8 teacher network with fixed weights.
+Dataset teacher_data(int n, std::uint64_t seed) {
+  Rng teacher_rng(1234);
+  const ForwardModel teacher = ForwardModel::random(3, teacher_rng, 0.8F);
+  Rng rng(seed);
+  Dataset d;
+  d.inputs.resize(kInputSize, n);
+  for (int c = 0; c < n; ++c)
+    for (int r = 0; r < kInputSize; ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
+  d.targets = teacher.predict_batch(d.inputs);
+  d.changes_m = d.targets * 0.1F;
+  return d;
+}
+}  // namespace
+
+TEST_CASE("RPROP drives the error of a known mapping below a literal threshold") {
+  const Dataset train = teacher_data(400, 1);
+  const Dataset validation = teacher_data(200, 2);
+  TrainParams p;
+  p.hidden = 6;
+  p.criterion = Criterion::mse;
+  p.max_iterations = 1500;
+  const TrainOutcome out = train_network(train, validation, p);
+  CHECK(out.train_mse < 0.002);
+  CHECK(out.validation_mse < 0.004);
+  CHECK(out.validation_direction_accuracy > 0.9);
+  CHECK(out.model.hidden() == 6);
+  CHECK(out.model.finite());
+}
+
+TEST_CASE("early stopping returns the best network seen, not the last") {
+  // Few noisy pairs and a large network overfit: validation error rises
+  // while training error keeps falling.
+  Dataset train = teacher_data(30, 3);
+  Rng noise(5);
+  for (Eigen::Index i = 0; i < train.targets.size(); ++i) train.targets(i) = noise.uniform(-1.0F, 1.0F);
+  const Dataset validation = teacher_data(200, 4);
+  TrainParams p;
+  p.hidden = 16;
+  p.criterion = Criterion::mse;
+  p.validate_every = 10;
+  p.patience = 5;
+  p.max_iterations = 3000;
+  const TrainOutcome out = train_network(train, validation, p);
+  CHECK(out.iterations == out.best_iteration + p.validate_every * p.patience);
+  CHECK(out.iterations < p.max_iterations);
+  // The returned model scores the best validation error recorded.
+  const PredictionMetrics m = evaluate_model(out.model, validation);
+  CHECK(m.mse == Approx(out.validation_mse).epsilon(1e-4));
+}
+
+TEST_CASE("the same seed and data give the same model bit for bit") {
+  const Dataset data = teacher_data(300, 6);
+  SelectionParams s;
+  s.hidden_sizes = {2, 4};
+  s.restarts = 2;
+  s.seed = 77;
+  s.train.max_iterations = 300;
+  const auto a = select_model(data, s);
+  const auto b = select_model(data, s);
+  REQUIRE(a.ok());
+  REQUIRE(b.ok());
+  CHECK(a->model == b->model);
+  s.seed = 78;
+  const auto c = select_model(data, s);
+  REQUIRE(c.ok());
+  CHECK(c->model != a->model);
+}
+
+TEST_CASE("model selection records the whole table and keeps the best") {
+  const Dataset data = teacher_data(300, 7);
+  SelectionParams s;
+  s.hidden_sizes = {2, 4, 6};
+  s.restarts = 2;
+  s.train.max_iterations = 400;
+  const auto r = select_model(data, s);
+  REQUIRE(r.ok());
+  REQUIRE(r->table.size() == 6);
+  CHECK(r->train_pairs == 150);
+  CHECK(r->validation_pairs == 150);
+  double best = 2.0;
+  for (const auto& e : r->table) best = std::min(best, e.validation_error);
+  CHECK(r->table[r->best_index].validation_error == best);
+  CHECK(r->model.hidden() == r->table[r->best_index].hidden);
+  CHECK(r->validation.pairs == 150);
+}
+
+TEST_CASE("too few pairs and bad parameters are errors") {
+  SelectionParams s;
+  CHECK_THAT(select_model(teacher_data(10, 1), s).error(), Catch::Contains("too few usable training pairs: 10"));
+  s.hidden_sizes = {20};
+  CHECK_THAT(select_model(teacher_data(100, 1), s).error(), Catch::Contains("hidden size 20"));
+}
+
+TEST_CASE("cancellation stops training within milliseconds") {
+  const Dataset data = teacher_data(3000, 8);
+  SelectionParams s;
+  s.train.max_iterations = 1000000;
+  s.train.patience = 1000000;
+  std::atomic<bool> cancel{false};
+  std::atomic<int> calls{0};
+  TrainControl control;
+  control.cancel = &cancel;
+  control.progress = [&](const TrainProgress&) { ++calls; };
+  std::chrono::steady_clock::time_point cancelled_at;
+  std::thread stopper([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    cancelled_at = std::chrono::steady_clock::now();
+    cancel = true;
+  });
+  const auto r = select_model(data, s, control);
+  const auto stopped_at = std::chrono::steady_clock::now();
+  stopper.join();
+  const auto latency = std::chrono::duration_cast<std::chrono::milliseconds>(stopped_at - cancelled_at).count();
+  // Generous for qemu; on the host it is about one iteration (~1 ms).
+  CHECK(latency < 250);
+  CHECK(calls > 0);
+  if (r.ok()) {
+    CHECK(r->cancelled);
+  } else {
+    CHECK_THAT(r.error(), Catch::Contains("cancelled"));
+  }
+}
