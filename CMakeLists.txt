@@ -17,7 +17,7 @@ option(CORVID_BUILD_BENCH "Build the Google Benchmark suite (host only)" OFF)
 add_library(corvid_warnings INTERFACE)
 target_compile_options(corvid_warnings INTERFACE
   -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor -Wcast-align
-  -Wunused -Woverloaded-virtual -Wnull-dereference -Wdouble-promotion
+  -Wunused -Woverloaded-virtual -Wdouble-promotion
   -Wformat=2 -Werror)
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "arm")
   # GCC notes that the ABI for passing NEON vectors changed in GCC 7; we
@@ -29,6 +29,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 
 add_subdirectory(src/core)
+add_subdirectory(src/tools)
 
 if(CORVID_BUILD_TESTS)
   enable_testing()

@@ -14,15 +14,17 @@ set(corvid_test_sources
   test_dataset.cpp
   test_metrics.cpp
   test_trainer.cpp
+  test_corvid_train.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)
-target_link_libraries(corvid_tests PRIVATE corvid_core Catch2::Catch2 Threads::Threads corvid_warnings)
+target_link_libraries(corvid_tests PRIVATE corvid_core corvid_train_cli Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 foreach(source IN LISTS corvid_test_sources)
   get_filename_component(stem ${source} NAME_WE)
   string(REGEX REPLACE "^test_" "" area ${stem})
-  add_test(NAME ${area} COMMAND corvid_tests "[#${stem}]")
+  # --warn NoTests: a tag that matches nothing fails instead of passing.
+  add_test(NAME ${area} COMMAND corvid_tests --warn NoTests "[#${stem}]")
   set_tests_properties(${area} PROPERTIES ENVIRONMENT "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
 endforeach()

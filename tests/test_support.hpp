@@ -6,6 +6,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <stdexcept>
 #include <string>
 
 namespace corvid::test {
@@ -32,6 +33,42 @@ inline ExperienceRecord record_at(std::int64_t timestamp_ms, int index) {
   r.explored = index % 2 == 0;
   r.mode = ControlMode::curriculum;
   return r;
+}
+
+}  // namespace corvid::test
+
+#include "corvid/actions.hpp"
+#include "corvid/rng.hpp"
+
+namespace corvid::test {
+
+// A robot in a 1-D corridor driving back and forth with random actions:
+// front distances shrink and back distances grow as it drives forward. A
+// learnable log for the training tools, written as the daemon would.
+inline void write_corridor_log(const std::filesystem::path& dir, int frames, std::uint64_t seed) {
+  auto writer = ExperienceLogWriter::open(dir.string(), {});
+  if (!writer) throw std::runtime_error(writer.error());
+  Rng rng(seed);
+  float position = 1.0F;
+  MotorState motors;
+  for (int i = 0; i < frames; ++i) {
+    ExperienceRecord r;
+    r.frame.timestamp_ms = 1000000 + 300LL * i;
+    r.frame.motors = motors;
+    position += 0.12F * motors.forward;
+    for (int s : {0, 7}) r.frame.distances_m(s) = 3.0F - position + 0.005F * rng.normal();
+    for (int s : {3, 4}) r.frame.distances_m(s) = 0.5F + position + 0.005F * rng.normal();
+    for (int s : {1, 2, 5, 6}) r.frame.distances_m(s) = 0.8F + 0.005F * rng.normal();
+    Action a = kAllActions[rng.below(kActionCount)];
+    // Stay inside the corridor so the mapping stays the same.
+    if (position > 2.2F) a = Action::decelerate;
+    if (position < 0.3F) a = Action::accelerate;
+    r.action = a;
+    r.explored = true;
+    r.mode = ControlMode::explore;
+    if (!(*writer)->append(r)) throw std::runtime_error("append failed");
+    motors = apply_action(motors, a, ActionParams{});
+  }
 }
 
 }  // namespace corvid::test

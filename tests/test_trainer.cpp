@@ -123,12 +123,30 @@ TEST_CASE("cancellation stops training within milliseconds") {
   const auto stopped_at = std::chrono::steady_clock::now();
   stopper.join();
   const auto latency = std::chrono::duration_cast<std::chrono::milliseconds>(stopped_at - cancelled_at).count();
-  // Generous for qemu; on the host it is about one iteration (~1 ms).
-  CHECK(latency < 250);
+  // On the host this is about one iteration (~1 ms); the bound is loose
+  // for qemu on a loaded machine. The exact bound is asserted below.
+  CHECK(latency < 1000);
   CHECK(calls > 0);
   if (r.ok()) {
     CHECK(r->cancelled);
   } else {
     CHECK_THAT(r.error(), Catch::Contains("cancelled"));
   }
+}
+
+TEST_CASE("cancellation is polled every iteration") {
+  const Dataset train = teacher_data(200, 9);
+  const Dataset validation = teacher_data(100, 10);
+  std::atomic<bool> cancel{false};
+  TrainControl control;
+  control.cancel = &cancel;
+  // Raised at the first validation (iteration 50): the run must stop before
+  // iteration 51 starts.
+  control.progress = [&](const TrainProgress&) { cancel = true; };
+  TrainParams p;
+  p.max_iterations = 10000;
+  const TrainOutcome out = train_network(train, validation, p, control);
+  CHECK(out.cancelled);
+  CHECK(out.iterations == 50);
+  CHECK(out.best_iteration == 50);
 }

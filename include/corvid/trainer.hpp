@@ -17,6 +17,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <vector>
 
 namespace corvid {
@@ -68,6 +69,30 @@ struct TrainOutcome {
   double validation_mse = 0.0;
   double train_mse = 0.0;
   bool cancelled = false;
+};
+
+// One full-batch iRPROP+ training of a 22-H-8 network on a fixed set; each
+// epoch() is one gradient pass and one weight update. train_network() drives
+// it with validation and early stopping; benchmarks drive it directly.
+class RpropRun {
+ public:
+  RpropRun(const Dataset& train, int hidden, std::uint64_t seed, const RpropConstants& constants = {});
+  ~RpropRun();
+  RpropRun(const RpropRun&) = delete;
+  RpropRun& operator=(const RpropRun&) = delete;
+
+  // One epoch; returns the training MSE at the weights it started from.
+  double epoch();
+  // The current weights as a model.
+  ForwardModel model() const;
+  // All weights as one vector (to remember the best seen) and back.
+  const Eigen::VectorXf& parameters() const;
+  void set_parameters(const Eigen::VectorXf& parameters);
+  int hidden() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
 };
 
 // Both sets need at least one pair.

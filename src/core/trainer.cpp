@@ -108,22 +108,75 @@ const char* to_string(Criterion criterion) {
   return criterion == Criterion::mse ? "mse" : "direction_error";
 }
 
+struct RpropRun::State {
+  State(const Dataset& data, int h, std::uint64_t seed, const RpropConstants& constants)
+      : train(data),
+        layout{h},
+        k(constants),
+        theta(initial_weights(layout, seed)),
+        gradient(Eigen::VectorXf::Zero(layout.size())),
+        previous_gradient(Eigen::VectorXf::Zero(layout.size())),
+        step(Eigen::VectorXf::Constant(layout.size(), constants.initial_step)),
+        last_change(Eigen::VectorXf::Zero(layout.size())),
+        net(layout, data.size()) {}
+
+  const Dataset& train;
+  Layout layout;
+  RpropConstants k;
+  Eigen::VectorXf theta, gradient, previous_gradient, step, last_change;
+  Network net;
+  double previous_error = std::numeric_limits<double>::infinity();
+};
+
+RpropRun::RpropRun(const Dataset& train, int hidden, std::uint64_t seed, const RpropConstants& constants)
+    : state_(std::make_unique<State>(train, hidden, seed, constants)) {}
+RpropRun::~RpropRun() = default;
+
+double RpropRun::epoch() {
+  State& s = *state_;
+  const RpropConstants& k = s.k;
+  const double error = s.net.pass(s.theta, s.train.inputs, s.train.targets, &s.gradient);
+  // iRPROP+, elementwise: same sign -> grow the step and move against the
+  // gradient; sign change -> shrink the step, undo the last move only if
+  // the error went up, and skip the next adaptation (gradient := 0).
+  const bool worse = error > s.previous_error;
+  for (Eigen::Index i = 0; i < s.theta.size(); ++i) {
+    const float g = s.gradient(i);
+    const float product = g * s.previous_gradient(i);
+    if (product > 0.0F) {
+      s.step(i) = std::min(s.step(i) * k.eta_plus, k.max_step);
+      s.last_change(i) = g > 0.0F ? -s.step(i) : s.step(i);
+      s.theta(i) += s.last_change(i);
+      s.previous_gradient(i) = g;
+    } else if (product < 0.0F) {
+      s.step(i) = std::max(s.step(i) * k.eta_minus, k.min_step);
+      if (worse) s.theta(i) -= s.last_change(i);
+      s.last_change(i) = 0.0F;
+      s.previous_gradient(i) = 0.0F;
+    } else {
+      s.last_change(i) = g > 0.0F ? -s.step(i) : (g < 0.0F ? s.step(i) : 0.0F);
+      s.theta(i) += s.last_change(i);
+      s.previous_gradient(i) = g;
+    }
+  }
+  s.previous_error = error;
+  return error;
+}
+
+ForwardModel RpropRun::model() const { return to_model(state_->layout, state_->theta); }
+const Eigen::VectorXf& RpropRun::parameters() const { return state_->theta; }
+void RpropRun::set_parameters(const Eigen::VectorXf& parameters) { state_->theta = parameters; }
+int RpropRun::hidden() const { return state_->layout.h; }
+
 TrainOutcome train_network(const Dataset& train, const Dataset& validation, const TrainParams& params,
                            const TrainControl& control, const TrainProgress& where) {
+  RpropRun run(train, params.hidden, params.seed, params.rprop);
   const Layout layout{params.hidden};
-  const RpropConstants& k = params.rprop;
-  Eigen::VectorXf theta = initial_weights(layout, params.seed);
-  Eigen::VectorXf gradient = Eigen::VectorXf::Zero(layout.size());
-  Eigen::VectorXf previous_gradient = Eigen::VectorXf::Zero(layout.size());
-  Eigen::VectorXf step = Eigen::VectorXf::Constant(layout.size(), k.initial_step);
-  Eigen::VectorXf last_change = Eigen::VectorXf::Zero(layout.size());
-  Network net(layout, train.size());
   Network check(layout, validation.size());
 
   TrainOutcome out;
-  Eigen::VectorXf best = theta;
+  Eigen::VectorXf best = run.parameters();
   double best_error = std::numeric_limits<double>::infinity();
-  double previous_error = std::numeric_limits<double>::infinity();
   int stale_validations = 0;
   TrainProgress progress = where;
   progress.hidden = params.hidden;
@@ -133,35 +186,10 @@ TrainOutcome train_network(const Dataset& train, const Dataset& validation, cons
       out.cancelled = true;
       break;
     }
-    const double error = net.pass(theta, train.inputs, train.targets, &gradient);
-    out.train_mse = error;
+    out.train_mse = run.epoch();
     out.iterations = iteration;
-
-    // iRPROP+, elementwise: same sign -> grow the step and move against the
-    // gradient; sign change -> shrink the step, undo the last move only if
-    // the error went up, and skip the next adaptation (gradient := 0).
-    const Eigen::ArrayXf product = gradient.array() * previous_gradient.array();
-    const bool worse = error > previous_error;
-    for (Eigen::Index i = 0; i < theta.size(); ++i) {
-      if (product(i) > 0.0F) {
-        step(i) = std::min(step(i) * k.eta_plus, k.max_step);
-        last_change(i) = gradient(i) > 0.0F ? -step(i) : step(i);
-        theta(i) += last_change(i);
-        previous_gradient(i) = gradient(i);
-      } else if (product(i) < 0.0F) {
-        step(i) = std::max(step(i) * k.eta_minus, k.min_step);
-        if (worse) theta(i) -= last_change(i);
-        last_change(i) = 0.0F;
-        previous_gradient(i) = 0.0F;
-      } else {
-        last_change(i) = gradient(i) > 0.0F ? -step(i) : (gradient(i) < 0.0F ? step(i) : 0.0F);
-        theta(i) += last_change(i);
-        previous_gradient(i) = gradient(i);
-      }
-    }
-    previous_error = error;
-
     if (iteration % params.validate_every == 0 || iteration == params.max_iterations) {
+      const Eigen::VectorXf& theta = run.parameters();
       const double v_mse = check.pass(theta, validation.inputs, validation.targets, nullptr);
       const double v_error = criterion_error(params.criterion, v_mse, check.output(), validation.targets);
       if (std::isfinite(v_error) && v_error < best_error && theta.allFinite()) {
@@ -173,7 +201,7 @@ TrainOutcome train_network(const Dataset& train, const Dataset& validation, cons
         ++stale_validations;
       }
       progress.iteration = iteration;
-      progress.train_mse = error;
+      progress.train_mse = out.train_mse;
       progress.best_validation_error = best_error;
       if (control.progress) control.progress(progress);
       if (stale_validations >= params.patience) break;

@@ -1,0 +1,305 @@
+#include "train_cli.hpp"
+
+#include "corvid/dataset.hpp"
+#include "corvid/experience_log.hpp"
+#include "corvid/model_file.hpp"
+#include "corvid/trainer.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <unistd.h>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+namespace corvid {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct FilterOptions {
+  std::int64_t min_step_ms = 250;
+  std::int64_t max_step_ms = 350;
+  std::size_t min_run = 10;
+
+  void add_to(CLI::App& app) {
+    app.add_option("--min-step-ms", min_step_ms, "shortest time step kept inside a run")->capture_default_str();
+    app.add_option("--max-step-ms", max_step_ms, "longest time step kept inside a run")->capture_default_str();
+    app.add_option("--min-run", min_run, "shortest run (frames) kept")->capture_default_str();
+  }
+  FilterParams params() const {
+    FilterParams p;
+    p.min_step_ms = min_step_ms;
+    p.max_step_ms = max_step_ms;
+    p.min_run_frames = min_run;
+    return p;
+  }
+};
+
+void print_filter(std::ostream& out, const std::string& dir, const LoadedDataset& d) {
+  const FilterReport& f = d.filter;
+  out << "experience log " << dir << ": " << d.log.records << " records in " << d.log.segments << " segments";
+  if (d.log.corrupt_records > 0) out << ", " << d.log.corrupt_records << " corrupt records skipped";
+  if (d.log.dropped_tail_bytes > 0) out << ", " << d.log.dropped_tail_bytes << " bytes of torn tail ignored";
+  out << "\n";
+  for (const auto& bad : d.log.bad_segments) out << "  skipped segment " << bad << "\n";
+  out << "filter: " << f.frames << " frames -> " << f.kept_frames() << " kept in " << f.runs << " runs -> " << f.pairs
+      << " pairs\n"
+      << "  dropped: " << f.duplicates << " duplicate readings, " << f.invalid << " with a failed sonar, "
+      << f.evaluation << " evaluation frames, " << f.short_run_frames << " in " << f.short_runs << " short runs\n";
+}
+
+std::string percent(double v) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(1) << 100.0 * v << " %";
+  return s.str();
+}
+
+void print_metrics(std::ostream& out, const PredictionMetrics& m) {
+  out << std::fixed << std::setprecision(2) << "  pairs                  " << m.pairs << "\n"
+      << "  direction accuracy     " << percent(m.direction_accuracy) << " (front/back "
+      << percent(m.direction_accuracy_front_back) << ", side " << percent(m.direction_accuracy_side) << ")\n"
+      << "  RMSE of change         " << m.rmse_cm << " cm (naive no-change predictor " << m.naive_rmse_cm << " cm)\n";
+  out.unsetf(std::ios::floatfield);
+}
+
+Result<LoadedDataset> load(const std::string& dir, const FilterParams& params) {
+  auto loaded = load_dataset(dir, params);
+  if (!loaded) return loaded;
+  if (loaded->log.records == 0) return Error{"experience log " + dir + " holds no frames"};
+  return loaded;
+}
+
+// Fail before minutes of training, not after.
+Status check_writable(const std::string& path) {
+  const fs::path parent = fs::absolute(path).parent_path();
+  if (!fs::is_directory(parent)) return Error{"cannot write " + path + ": " + parent.string() + " is not a directory"};
+  if (::access(parent.c_str(), W_OK) != 0) {
+    return Error{"cannot write " + path + ": " + std::strerror(errno)};
+  }
+  if (fs::is_directory(path)) return Error{"cannot write " + path + ": it is a directory"};
+  return success();
+}
+
+int fit(const std::string& log_dir, const std::string& out_path, const std::string& hidden, int restarts,
+        std::uint64_t seed, int max_iterations, const std::string& criterion, double validation_fraction,
+        const FilterOptions& filter, std::ostream& out, std::ostream& err) {
+  SelectionParams s;
+  s.restarts = restarts;
+  s.seed = seed;
+  s.validation_fraction = validation_fraction;
+  s.train.max_iterations = max_iterations;
+  s.train.criterion = criterion == "mse" ? Criterion::mse : Criterion::direction_error;
+  if (hidden != "auto") {
+    int h = 0;
+    try {
+      std::size_t used = 0;
+      h = std::stoi(hidden, &used);
+      if (used != hidden.size()) throw std::invalid_argument(hidden);
+    } catch (const std::exception&) {
+      err << "corvid-train: --hidden must be 'auto' or a number, not '" << hidden << "'\n";
+      return 2;
+    }
+    s.hidden_sizes = {h};
+  }
+  if (auto writable = check_writable(out_path); !writable) {
+    err << "corvid-train: " << writable.error() << "\n";
+    return 1;
+  }
+  auto data = load(log_dir, filter.params());
+  if (!data) {
+    err << "corvid-train: " << data.error() << "\n";
+    return 1;
+  }
+  print_filter(out, log_dir, *data);
+
+  const bool tty = ::isatty(STDOUT_FILENO) == 1 && &out == &std::cout;
+  TrainControl control;
+  int last_run = -1;
+  control.progress = [&](const TrainProgress& p) {
+    if (tty) {
+      out << "\r  run " << (p.run + 1) << "/" << p.runs << "  hidden " << std::setw(2) << p.hidden << "  iteration "
+          << std::setw(5) << p.iteration << "  train mse " << std::setprecision(4) << p.train_mse
+          << "  best validation " << p.best_validation_error << "   " << std::flush;
+    } else if (p.run != last_run) {
+      out << "  training run " << (p.run + 1) << "/" << p.runs << " (hidden " << p.hidden << ")\n";
+    }
+    last_run = p.run;
+  };
+  auto result = select_model(data->data, s, control);
+  if (tty) out << "\n";
+  if (!result) {
+    err << "corvid-train: " << result.error() << " (log " << log_dir << ")\n";
+    return 1;
+  }
+
+  out << "model selection (" << result->train_pairs << " training pairs, " << result->validation_pairs
+      << " validation pairs, criterion " << to_string(s.train.criterion) << "):\n"
+      << "  hidden restart iterations best_at  val_direction  val_mse\n";
+  for (std::size_t i = 0; i < result->table.size(); ++i) {
+    const SelectionEntry& e = result->table[i];
+    out << "  " << std::setw(6) << e.hidden << std::setw(8) << e.restart << std::setw(11) << e.iterations
+        << std::setw(8) << e.best_iteration << std::setw(14) << percent(e.validation_direction_accuracy)
+        << std::setw(10) << std::fixed << std::setprecision(5) << e.validation_mse
+        << (i == result->best_index ? "  <- chosen" : "") << "\n";
+    out.unsetf(std::ios::floatfield);
+  }
+  out << "chosen model on the validation set (hidden " << result->model.hidden() << "):\n";
+  print_metrics(out, result->validation);
+
+  ModelMetadata meta;
+  meta.sample_count = static_cast<std::uint64_t>(result->train_pairs);
+  meta.validation_direction_accuracy = static_cast<float>(result->validation.direction_accuracy);
+  meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
+  if (auto saved = save_model(out_path, result->model, meta); !saved) {
+    err << "corvid-train: " << saved.error() << "\n";
+    return 1;
+  }
+  out << "wrote " << out_path << "\n";
+  return 0;
+}
+
+int eval(const std::string& model_path, const std::string& log_dir, const FilterOptions& filter, std::ostream& out,
+         std::ostream& err) {
+  auto model = load_model(model_path);
+  if (!model) {
+    err << "corvid-train: " << model.error() << "\n";
+    return 1;
+  }
+  auto data = load(log_dir, filter.params());
+  if (!data) {
+    err << "corvid-train: " << data.error() << "\n";
+    return 1;
+  }
+  print_filter(out, log_dir, *data);
+  if (data->data.size() == 0) {
+    err << "corvid-train: no usable pairs in " << log_dir << " to evaluate on\n";
+    return 1;
+  }
+  out << "model " << model_path << " (hidden " << model->model.hidden() << ", trained on "
+      << model->metadata.sample_count << " pairs):\n";
+  print_metrics(out, evaluate_model(model->model, data->data));
+  return 0;
+}
+
+int export_csv(const std::string& log_dir, const std::string& csv_path, std::ostream& out, std::ostream& err) {
+  if (auto writable = check_writable(csv_path); !writable) {
+    err << "corvid-train: " << writable.error() << "\n";
+    return 1;
+  }
+  auto reader = ExperienceLogReader::open(log_dir);
+  if (!reader) {
+    err << "corvid-train: " << reader.error() << "\n";
+    return 1;
+  }
+  // Into a temporary file, renamed into place only when complete.
+  const std::string temp = csv_path + ".tmp." + std::to_string(::getpid());
+  std::uint64_t rows = 0;
+  {
+    std::ofstream csv(temp);
+    if (!csv) {
+      err << "corvid-train: cannot write " << temp << ": " << std::strerror(errno) << "\n";
+      return 1;
+    }
+    csv << "timestamp_ms,forward,turn";
+    for (int i = 0; i < kSensorCount; ++i) csv << ",d" << i << "_m";
+    for (int i = 0; i < kSensorCount; ++i) csv << ",status" << i;
+    csv << ",goal,action,explored,mode\n";
+    csv << std::setprecision(6);
+    ExperienceRecord r;
+    while (reader->next(r)) {
+      csv << r.frame.timestamp_ms << ',' << r.frame.motors.forward << ',' << r.frame.motors.turn;
+      for (int i = 0; i < kSensorCount; ++i) csv << ',' << r.frame.distances_m(i);
+      for (SensorStatus st : r.frame.status) csv << ',' << to_string(st);
+      csv << ',' << to_string(r.goal) << ',' << to_string(r.action) << ',' << (r.explored ? 1 : 0) << ','
+          << to_string(r.mode) << '\n';
+      ++rows;
+    }
+    csv.flush();
+    if (!csv) {
+      err << "corvid-train: writing " << temp << " failed: " << std::strerror(errno) << "\n";
+      std::remove(temp.c_str());
+      return 1;
+    }
+  }
+  if (rows == 0) {
+    std::remove(temp.c_str());
+    err << "corvid-train: experience log " << log_dir << " holds no frames\n";
+    return 1;
+  }
+  if (std::rename(temp.c_str(), csv_path.c_str()) != 0) {
+    err << "corvid-train: cannot rename " << temp << " to " << csv_path << ": " << std::strerror(errno) << "\n";
+    std::remove(temp.c_str());
+    return 1;
+  }
+  out << "wrote " << rows << " frames to " << csv_path << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
+  CLI::App app{"corvid-train: train and evaluate corvid forward models from experience logs"};
+  app.name("corvid-train");
+  app.require_subcommand(1);
+
+  std::string log_dir, out_path, hidden = "auto", criterion = "direction", model_path, csv_path;
+  int restarts = 3;
+  int max_iterations = 5000;
+  std::uint64_t seed = 1;
+  double validation_fraction = 0.5;
+  FilterOptions filter;
+
+  CLI::App* fit_cmd = app.add_subcommand("fit", "filter a log, train with model selection, write the best model");
+  fit_cmd->add_option("--log", log_dir, "experience log directory")->required();
+  fit_cmd->add_option("--out", out_path, "model file to write (atomically)")->required();
+  fit_cmd->add_option("--hidden", hidden, "hidden units: auto (2, 4, ..., 16) or a number 1..16")
+      ->capture_default_str();
+  fit_cmd->add_option("--restarts", restarts, "trainings per hidden size")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
+  fit_cmd->add_option("--seed", seed, "seed for shuffling and initial weights")->capture_default_str();
+  fit_cmd->add_option("--max-iterations", max_iterations, "RPROP iterations per training at most")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 10000000));
+  fit_cmd->add_option("--criterion", criterion, "validation criterion")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"direction", "mse"}));
+  fit_cmd->add_option("--validation-fraction", validation_fraction, "share of pairs held out for validation")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 0.99));
+  filter.add_to(*fit_cmd);
+
+  CLI::App* eval_cmd = app.add_subcommand("eval", "metrics of a model on a log");
+  eval_cmd->add_option("--model", model_path, "model file")->required();
+  eval_cmd->add_option("--log", log_dir, "experience log directory")->required();
+  filter.add_to(*eval_cmd);
+
+  CLI::App* export_cmd = app.add_subcommand("export", "frames of a log as CSV, one frame a line");
+  export_cmd->add_option("--log", log_dir, "experience log directory")->required();
+  export_cmd->add_option("--csv", csv_path, "CSV file to write")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e, out, err);
+  }
+  try {
+    if (fit_cmd->parsed()) {
+      return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction, filter, out,
+                 err);
+    }
+    if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
+    return export_csv(log_dir, csv_path, out, err);
+  } catch (const std::exception& e) {
+    err << "corvid-train: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace corvid

@@ -1,0 +1,102 @@
+#include "train_cli.hpp"
+
+#include "corvid/model_file.hpp"
+#include "test_support.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <fstream>
+#include <sstream>
+#include <vector>
+
+using namespace corvid;
+using corvid::test::scratch_dir;
+namespace fs = std::filesystem;
+
+namespace {
+struct Run {
+  int code;
+  std::string out, err;
+};
+Run run(std::vector<std::string> args) {
+  args.insert(args.begin(), "corvid-train");
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  const int code = corvid_train_main(static_cast<int>(argv.size()), argv.data(), out, err);
+  return {code, out.str(), err.str()};
+}
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+}  // namespace
+
+TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export read the log") {
+  const auto dir = scratch_dir("train_fit");
+  corvid::test::write_corridor_log(dir / "log", 400, 3);
+  const std::string model = (dir / "model.bin").string();
+  const Run fit = run({"fit", "--log", (dir / "log").string(), "--out", model, "--restarts", "1", "--max-iterations",
+                       "300", "--seed", "5"});
+  INFO(fit.out << fit.err);
+  REQUIRE(fit.code == 0);
+  CHECK_THAT(fit.out, Catch::Contains("filter: 400 frames -> 400 kept in 1 runs -> 398 pairs"));
+  CHECK_THAT(fit.out, Catch::Contains("<- chosen"));
+  CHECK_THAT(fit.out, Catch::Contains("direction accuracy"));
+  const auto saved = load_model(model);
+  REQUIRE(saved.ok());
+  CHECK(saved->metadata.sample_count == 199);
+  // The corridor is learnable: better than chance and than standing still.
+  CHECK(saved->metadata.validation_direction_accuracy > 0.6F);
+
+  const Run eval = run({"eval", "--model", model, "--log", (dir / "log").string()});
+  REQUIRE(eval.code == 0);
+  CHECK_THAT(eval.out, Catch::Contains("RMSE of change"));
+
+  const Run exported = run({"export", "--log", (dir / "log").string(), "--csv", (dir / "frames.csv").string()});
+  REQUIRE(exported.code == 0);
+  const std::string csv = slurp(dir / "frames.csv");
+  CHECK(csv.rfind("timestamp_ms,forward,turn,d0_m,", 0) == 0);
+  CHECK(std::count(csv.begin(), csv.end(), '\n') == 401);
+}
+
+TEST_CASE("corvid-train error paths give one clear message and overwrite nothing") {
+  const auto dir = scratch_dir("train_errors");
+  const std::string out = (dir / "keep.bin").string();
+  { std::ofstream(out) << "precious"; }
+
+  Run r = run({"fit", "--log", (dir / "missing").string(), "--out", out});
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("no such directory"));
+
+  fs::create_directories(dir / "empty");
+  r = run({"fit", "--log", (dir / "empty").string(), "--out", out});
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("holds no frames"));
+
+  corvid::test::write_corridor_log(dir / "tiny", 15, 1);
+  r = run({"fit", "--log", (dir / "tiny").string(), "--out", out});
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("too few usable training pairs: 13, need at least 20"));
+
+  corvid::test::write_corridor_log(dir / "ok", 100, 1);
+  r = run({"fit", "--log", (dir / "ok").string(), "--out", "/nonexistent/dir/model.bin"});
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("cannot write /nonexistent/dir/model.bin"));
+
+  r = run({"fit", "--log", (dir / "ok").string(), "--out", out, "--hidden", "many"});
+  CHECK(r.code == 2);
+  CHECK_THAT(r.err, Catch::Contains("--hidden must be 'auto' or a number"));
+
+  r = run({"eval", "--model", out, "--log", (dir / "ok").string()});
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("model file " + out));
+
+  r = run({"export", "--log", (dir / "empty").string(), "--csv", out});
+  CHECK(r.code == 1);
+
+  r = run({"frobnicate"});
+  CHECK(r.code != 0);
+
+  CHECK(slurp(out) == "precious");
+}
