@@ -53,12 +53,23 @@ class Planner {
   Plan plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,
             Rng& rng) const;
 
+  // The same search over any inference engine: `predict` maps a ModelInput
+  // to a ModelOutput. plan() uses the forward model; the benchmarks plug in
+  // other engines to compare the very same step.
+  template <typename Predict>
+  Plan plan_with(const Predict& predict, const Frame& previous, const Frame& last, Goal goal, float epsilon,
+                 Rng& rng) const;
+
  private:
-  float search(const ForwardModel& model, const Frame& previous, const Frame& last, int level, Goal goal,
+  template <typename Predict>
+  float search(const Predict& predict, const Frame& previous, const Frame& last, int level, Goal goal,
                int& leaves) const;
-  Frame predict(const ForwardModel& model, const Frame& previous, const Frame& last, MotorState candidate) const;
+  template <typename Predict>
+  Frame outcome(const Predict& predict, const Frame& previous, const Frame& last, MotorState candidate) const;
 
   PlannerParams params_;
 };
 
 }  // namespace corvid
+
+#include "corvid/planner_impl.hpp"

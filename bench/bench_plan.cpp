@@ -1,0 +1,95 @@
+// One plan step (encode + 30 forward passes + rewards + safety, depth 2)
+// through the same Planner search, with three inference engines: corvid's
+// fixed-size Eigen model, FANN's fann_run, and a dynamic-size Eigen
+// (MatrixXf) network with the same weights.
+#include "corvid/planner.hpp"
+
+#include <benchmark/benchmark.h>
+#include <floatfann.h>
+
+namespace {
+
+using namespace corvid;
+
+constexpr int kHidden = 8;
+
+struct Scene {
+  ForwardModel model;
+  Frame previous, last;
+  Scene() : model(kHidden) {
+    Rng rng(17);
+    model = ForwardModel::random(kHidden, rng);
+    previous.distances_m << 1.2F, 0.9F, 1.4F, 2.0F, 2.1F, 0.7F, 0.8F, 1.1F;
+    last = previous;
+    last.distances_m.array() -= 0.02F;
+    last.motors = {0.3F, 0.0F};
+  }
+};
+
+void BM_PlanStep_FixedEigen(benchmark::State& state) {
+  const Scene scene;
+  const Planner planner;
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(planner.plan(scene.model, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+  }
+}
+BENCHMARK(BM_PlanStep_FixedEigen);
+
+void BM_PlanStep_DynamicEigen(benchmark::State& state) {
+  const Scene scene;
+  const int h = scene.model.hidden();
+  const Eigen::MatrixXf w1 = scene.model.input_weights().topRows(h);
+  const Eigen::VectorXf b1 = scene.model.hidden_bias().head(h);
+  const Eigen::MatrixXf w2 = scene.model.output_weights().leftCols(h);
+  const Eigen::VectorXf b2 = scene.model.output_bias();
+  const auto predict = [&](const ModelInput& input) -> ModelOutput {
+    const Eigen::VectorXf x = input;
+    const Eigen::VectorXf hidden = (w1 * x + b1).array().tanh();
+    const Eigen::VectorXf out = (w2 * hidden + b2).array().tanh();
+    return out;
+  };
+  const Planner planner;
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        planner.plan_with(predict, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+  }
+}
+BENCHMARK(BM_PlanStep_DynamicEigen);
+
+void BM_PlanStep_Fann(benchmark::State& state) {
+  const Scene scene;
+  fann* ann = fann_create_standard(3, kInputSize, kHidden, kOutputSize);
+  fann_set_activation_function_hidden(ann, FANN_SIGMOID_SYMMETRIC);
+  fann_set_activation_function_output(ann, FANN_SIGMOID_SYMMETRIC);
+  fann_set_activation_steepness_hidden(ann, 1.0F);
+  fann_set_activation_steepness_output(ann, 1.0F);
+  const auto predict = [&](const ModelInput& input) -> ModelOutput {
+    fann_type in[kInputSize];
+    for (int i = 0; i < kInputSize; ++i) in[i] = input(i);
+    const fann_type* out = fann_run(ann, in);
+    return Eigen::Map<const ModelOutput>(out);
+  };
+  const Planner planner;
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        planner.plan_with(predict, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+  }
+  fann_destroy(ann);
+}
+BENCHMARK(BM_PlanStep_Fann);
+
+// A single forward pass, for scale.
+void BM_ForwardPass_FixedEigen(benchmark::State& state) {
+  const Scene scene;
+  ModelInput x = ModelInput::Constant(0.3F);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(scene.model.predict(x));
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_ForwardPass_FixedEigen);
+
+}  // namespace
