@@ -29,6 +29,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 
 add_subdirectory(src/core)
+add_subdirectory(drivers)
+add_subdirectory(src/sim)
 add_subdirectory(src/tools)
 
 if(CORVID_BUILD_TESTS)

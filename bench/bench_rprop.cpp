@@ -8,17 +8,20 @@
 #include <benchmark/benchmark.h>
 #include <floatfann.h>
 
+#include <cstdlib>
+
 namespace {
 
 using corvid::Dataset;
 
 constexpr int kHidden = 8;
 constexpr int kEpochsForError = 500;
+constexpr int kSeedsForError = 5;  // the error is averaged over initial weights
 
 struct FannNet {
   fann* ann;
   fann_train_data* data;
-  FannNet() {
+  explicit FannNet(unsigned seed = 1) {
     ann = fann_create_standard(3, corvid::kInputSize, kHidden, corvid::kOutputSize);
     // FANN's symmetric sigmoid is tanh(s x) with s = 0.5 by default; s = 1
     // makes it exactly corvid's tanh.
@@ -27,7 +30,8 @@ struct FannNet {
     fann_set_activation_steepness_hidden(ann, 1.0F);
     fann_set_activation_steepness_output(ann, 1.0F);
     fann_set_training_algorithm(ann, FANN_TRAIN_RPROP);
-    fann_seed_rand();
+    // FANN draws its weights from rand(): seed it for a repeatable run.
+    std::srand(seed);
     fann_randomize_weights(ann, -0.2F, 0.2F);
     data = fann_read_train_from_file(corvid::bench::pairs_file().c_str());
   }
@@ -68,18 +72,26 @@ BENCHMARK(BM_RpropEpoch_Fann)->Unit(benchmark::kMicrosecond);
 void BM_RpropError_Corvid(benchmark::State& state) {
   const Dataset data = corvid::bench::load_pairs();
   for (auto _ : state) {
-    corvid::RpropRun run(data, kHidden, 1);
-    for (int e = 0; e < kEpochsForError; ++e) run.epoch();
-    state.counters["mse"] = run.epoch();
+    double sum = 0.0;
+    for (int seed = 1; seed <= kSeedsForError; ++seed) {
+      corvid::RpropRun run(data, kHidden, static_cast<std::uint64_t>(seed));
+      for (int e = 0; e < kEpochsForError; ++e) run.epoch();
+      sum += run.epoch();
+    }
+    state.counters["mean_mse"] = sum / kSeedsForError;
   }
 }
 BENCHMARK(BM_RpropError_Corvid)->Iterations(1)->Unit(benchmark::kMillisecond);
 
 void BM_RpropError_Fann(benchmark::State& state) {
   for (auto _ : state) {
-    FannNet net;
-    for (int e = 0; e < kEpochsForError; ++e) fann_train_epoch(net.ann, net.data);
-    state.counters["mse"] = net.mse();
+    double sum = 0.0;
+    for (unsigned seed = 1; seed <= kSeedsForError; ++seed) {
+      FannNet net(seed);
+      for (int e = 0; e < kEpochsForError; ++e) fann_train_epoch(net.ann, net.data);
+      sum += net.mse();
+    }
+    state.counters["mean_mse"] = sum / kSeedsForError;
   }
 }
 BENCHMARK(BM_RpropError_Fann)->Iterations(1)->Unit(benchmark::kMillisecond);

@@ -1,0 +1,111 @@
+// LinuxI2cBus: i2c-dev with libi2c (i2c-tools) for the SMBus byte write the
+// SRF02 command is, and I2C_RDWR for the register read, which needs a
+// repeated start between the register pointer write and the read.
+#include "corvid/drivers/i2c_bus.hpp"
+
+extern "C" {
+#include <i2c/smbus.h>
+}
+#include <linux/i2c-dev.h>
+#include <linux/i2c.h>
+
+#include <fcntl.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+
+namespace corvid {
+
+std::string describe_i2c_error(const std::string& bus, std::uint8_t address, int error) {
+  char addr[8];
+  std::snprintf(addr, sizeof addr, "0x%02x", address);
+  return bus + ": address " + addr + ": " + std::strerror(error) + " (errno " + std::to_string(error) + ")";
+}
+
+LinuxI2cBus::LinuxI2cBus(std::string path) : path_(std::move(path)) {}
+
+LinuxI2cBus::~LinuxI2cBus() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::string LinuxI2cBus::open() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+    fd_ = -1;
+  }
+  selected_ = -1;
+  const int fd = ::open(path_.c_str(), O_RDWR | O_CLOEXEC);
+  if (fd < 0) {
+    const int err = errno;
+    std::string hint;
+    if (err == ENOENT) hint = " (no such bus: is the i2c-dev module loaded and the bus enabled in the device tree?)";
+    if (err == EACCES) hint = " (no permission: add the user to the group that owns the device, usually i2c)";
+    return path_ + ": " + std::strerror(err) + " (errno " + std::to_string(err) + ")" + hint;
+  }
+  unsigned long funcs = 0;
+  if (::ioctl(fd, I2C_FUNCS, &funcs) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return path_ + ": not an I2C adapter (I2C_FUNCS: " + std::strerror(err) + ")";
+  }
+  if ((funcs & I2C_FUNC_I2C) == 0) {
+    ::close(fd);
+    return path_ + ": the adapter cannot do plain I2C transfers (I2C_FUNC_I2C), which the SRF02 read needs";
+  }
+  fd_ = fd;
+  return {};
+}
+
+I2cResult LinuxI2cBus::reopen() {
+  const std::string problem = open();
+  return problem.empty() ? I2cResult{} : I2cResult{EIO};
+}
+
+I2cResult LinuxI2cBus::select(std::uint8_t address) {
+  if (fd_ < 0) return {EBADF};
+  if (selected_ == address) return {};
+  if (::ioctl(fd_, I2C_SLAVE, static_cast<unsigned long>(address)) != 0) return {errno};
+  selected_ = address;
+  return {};
+}
+
+I2cResult LinuxI2cBus::write(std::uint8_t address, const std::uint8_t* data, std::size_t size) {
+  if (auto r = select(address); !r.ok()) return r;
+  if (size == 2) {
+    // libi2c returns -errno on failure.
+    const int rc = i2c_smbus_write_byte_data(fd_, data[0], data[1]);
+    return rc < 0 ? I2cResult{-rc} : I2cResult{};
+  }
+  const ssize_t n = ::write(fd_, data, size);
+  if (n < 0) return {errno};
+  return static_cast<std::size_t>(n) == size ? I2cResult{} : I2cResult{EIO};
+}
+
+I2cResult LinuxI2cBus::read(std::uint8_t address, std::uint8_t* data, std::size_t size) {
+  if (auto r = select(address); !r.ok()) return r;
+  const ssize_t n = ::read(fd_, data, size);
+  if (n < 0) return {errno};
+  return static_cast<std::size_t>(n) == size ? I2cResult{} : I2cResult{EIO};
+}
+
+I2cResult LinuxI2cBus::write_read(std::uint8_t address, const std::uint8_t* tx, std::size_t tx_size, std::uint8_t* rx,
+                                  std::size_t rx_size) {
+  if (fd_ < 0) return {EBADF};
+  i2c_msg messages[2] = {};
+  messages[0].addr = address;
+  messages[0].flags = 0;
+  messages[0].len = static_cast<__u16>(tx_size);
+  messages[0].buf = const_cast<std::uint8_t*>(tx);  // the kernel does not write a write message
+  messages[1].addr = address;
+  messages[1].flags = I2C_M_RD;
+  messages[1].len = static_cast<__u16>(rx_size);
+  messages[1].buf = rx;
+  i2c_rdwr_ioctl_data transfer{messages, 2};
+  if (::ioctl(fd_, I2C_RDWR, &transfer) < 0) return {errno};
+  return {};
+}
+
+}  // namespace corvid

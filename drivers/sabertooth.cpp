@@ -1,0 +1,157 @@
+#include "corvid/drivers/sabertooth.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+namespace corvid {
+
+std::string validate(const SabertoothConfig& c) {
+  if (c.address < sabertooth::kFirstAddress || c.address > sabertooth::kLastAddress) {
+    return "Sabertooth address " + std::to_string(c.address) + " is outside 128..135 (DIP switches 4-6)";
+  }
+  if (!(c.serial_timeout_s > 0.3) || c.serial_timeout_s > 12.7) {
+    return "serial timeout " + std::to_string(c.serial_timeout_s) +
+           " s must exceed the 0.3 s control step and be at most 12.7 s";
+  }
+  if (!(c.deadband >= 0.0F && c.deadband < 1.0F)) return "deadband must be in [0, 1)";
+  if (!(c.max_power > 0.0F && c.max_power <= 1.0F)) return "max power must be in (0, 1]";
+  if (c.left_motor != 1 && c.left_motor != 2) return "left motor must be 1 or 2";
+  if (c.mixed && c.protocol == SabertoothProtocol::simplified) return "mixed mode needs packetized serial";
+  return {};
+}
+
+TrackPower track_power(MotorState m) {
+  return {std::clamp(m.forward + m.turn, -1.0F, 1.0F), std::clamp(m.forward - m.turn, -1.0F, 1.0F)};
+}
+
+Sabertooth::Sabertooth(SerialPort& port, const SabertoothConfig& config, ReportSink sink)
+    : port_(port), config_(config), sink_(std::move(sink)) {}
+
+Sabertooth::~Sabertooth() {
+  if (port_.is_open()) stop();
+}
+
+SerialResult Sabertooth::send(const std::uint8_t* bytes, std::size_t size) {
+  SerialResult r = port_.write(bytes, size, config_.write_timeout_ms);
+  if (!r.ok()) {
+    ++write_errors_;
+    link_down_.raise(sink_, Severity::error, [&] {
+      return "motor driver on " + port_.name() + ": " + r.message +
+             "; the Sabertooth's serial timeout stops the tracks";
+    });
+  } else {
+    link_down_.clear(sink_, [&] { return "motor driver on " + port_.name() + " reachable again"; });
+  }
+  return r;
+}
+
+SerialResult Sabertooth::start() {
+  if (config_.autobaud && config_.protocol == SabertoothProtocol::packetized) {
+    // v1 units take the first byte after power-up as the baud reference;
+    // Dimension's library then waits 0.5 s before the first command. Only
+    // done here, at start-up, never from the loop.
+    const std::uint8_t baud = sabertooth::kAutobaud;
+    if (auto r = send(&baud, 1); !r.ok()) return r;
+    port_.drain(config_.write_timeout_ms);
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  }
+  started_ = true;
+  started_connection_ = port_.connection();
+  if (config_.protocol == SabertoothProtocol::simplified) return {};
+  // Timeouts round up to whole 100 ms units, as Dimension's library does.
+  const auto units = static_cast<std::uint8_t>(
+      std::clamp(static_cast<int>(std::ceil(config_.serial_timeout_s * 10.0 - 1e-9)), 1, 127));
+  return packet(sabertooth::kSerialTimeout, units);
+}
+
+SerialResult Sabertooth::ensure_started() {
+  if (!started_) return start();
+  // A reconnected port (USB-serial replugged) still talks to a Sabertooth
+  // that kept power and baud rate; only the timeout is sent again.
+  if (port_.connection() != started_connection_ && config_.protocol == SabertoothProtocol::packetized) {
+    started_connection_ = port_.connection();
+    const auto units = static_cast<std::uint8_t>(
+        std::clamp(static_cast<int>(std::ceil(config_.serial_timeout_s * 10.0 - 1e-9)), 1, 127));
+    return packet(sabertooth::kSerialTimeout, units);
+  }
+  return {};
+}
+
+SerialResult Sabertooth::packet(std::uint8_t command, std::uint8_t data) {
+  const std::uint8_t bytes[4] = {config_.address, command, data, sabertooth::checksum(config_.address, command, data)};
+  return send(bytes, sizeof bytes);
+}
+
+std::uint8_t Sabertooth::scale(float power) const {
+  const float magnitude = std::fabs(power);
+  if (!(magnitude >= config_.deadband) || magnitude == 0.0F) return 0;  // also NaN -> 0
+  const long value = std::lround(std::min(magnitude, 1.0F) * config_.max_power * sabertooth::kMaxData);
+  return static_cast<std::uint8_t>(std::clamp<long>(value, 0, sabertooth::kMaxData));
+}
+
+SerialResult Sabertooth::drive(MotorState motors) {
+  if (!std::isfinite(motors.forward) || !std::isfinite(motors.turn)) motors = MotorState{};
+  if (auto r = ensure_started(); !r.ok()) return r;
+  TrackPower power = track_power(motors);
+  if (config_.invert_left) power.left = -power.left;
+  if (config_.invert_right) power.right = -power.right;
+  last_ = power;
+
+  std::uint8_t bytes[8];
+  std::size_t n = 0;
+  auto add = [&](std::uint8_t command, std::uint8_t data) {
+    bytes[n++] = config_.address;
+    bytes[n++] = command;
+    bytes[n++] = data;
+    bytes[n++] = sabertooth::checksum(config_.address, command, data);
+  };
+  if (config_.protocol == SabertoothProtocol::simplified) {
+    auto level = [&](float p, std::uint8_t stop) {
+      const float s = p < 0.0F ? -static_cast<float>(scale(p)) : static_cast<float>(scale(p));
+      return static_cast<std::uint8_t>(stop + std::lround(s * 63.0F / sabertooth::kMaxData));
+    };
+    const float m1 = config_.left_motor == 1 ? power.left : power.right;
+    const float m2 = config_.left_motor == 1 ? power.right : power.left;
+    bytes[0] = level(m1, sabertooth::kSimplifiedMotor1Stop);
+    bytes[1] = level(m2, sabertooth::kSimplifiedMotor2Stop);
+    return send(bytes, 2);
+  }
+  if (config_.mixed) {
+    add(motors.forward < 0.0F ? sabertooth::kMixedBackward : sabertooth::kMixedForward, scale(motors.forward));
+    add(motors.turn < 0.0F ? sabertooth::kMixedTurnLeft : sabertooth::kMixedTurnRight, scale(motors.turn));
+    return send(bytes, n);
+  }
+  const float m1 = config_.left_motor == 1 ? power.left : power.right;
+  const float m2 = config_.left_motor == 1 ? power.right : power.left;
+  add(m1 < 0.0F ? sabertooth::kMotor1Backward : sabertooth::kMotor1Forward, scale(m1));
+  add(m2 < 0.0F ? sabertooth::kMotor2Backward : sabertooth::kMotor2Forward, scale(m2));
+  return send(bytes, n);
+}
+
+SerialResult Sabertooth::stop() {
+  last_ = TrackPower{};
+  SerialResult r;
+  if (config_.protocol == SabertoothProtocol::simplified) {
+    const std::uint8_t all_stop = sabertooth::kSimplifiedAllStop;
+    r = send(&all_stop, 1);
+  } else if (config_.mixed) {
+    const std::uint8_t a = config_.address;
+    const std::uint8_t bytes[8] = {
+        a, sabertooth::kMixedForward,   0, sabertooth::checksum(a, sabertooth::kMixedForward, 0),
+        a, sabertooth::kMixedTurnRight, 0, sabertooth::checksum(a, sabertooth::kMixedTurnRight, 0)};
+    r = send(bytes, sizeof bytes);
+  } else {
+    // Dimension's stop(): both motors forward at 0.
+    const std::uint8_t a = config_.address;
+    const std::uint8_t bytes[8] = {
+        a, sabertooth::kMotor1Forward, 0, sabertooth::checksum(a, sabertooth::kMotor1Forward, 0),
+        a, sabertooth::kMotor2Forward, 0, sabertooth::checksum(a, sabertooth::kMotor2Forward, 0)};
+    r = send(bytes, sizeof bytes);
+  }
+  if (r.ok()) r = port_.drain(config_.write_timeout_ms);
+  return r;
+}
+
+}  // namespace corvid

@@ -1,0 +1,237 @@
+#include "corvid/drivers/srf02.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+namespace corvid {
+namespace {
+
+std::string hex(std::uint8_t value) {
+  char text[8];
+  std::snprintf(text, sizeof text, "0x%02x", value);
+  return text;
+}
+
+std::array<Srf02, kSensorCount> make_sonars(I2cBus& bus, const std::array<std::uint8_t, kSensorCount>& addresses) {
+  return {Srf02(bus, addresses[0]), Srf02(bus, addresses[1]), Srf02(bus, addresses[2]), Srf02(bus, addresses[3]),
+          Srf02(bus, addresses[4]), Srf02(bus, addresses[5]), Srf02(bus, addresses[6]), Srf02(bus, addresses[7])};
+}
+
+}  // namespace
+
+std::optional<std::uint8_t> parse_srf02_address(const std::string& text, bool* eight_bit) {
+  unsigned long value = 0;
+  try {
+    std::size_t used = 0;
+    value = std::stoul(text, &used, 0);
+    if (used != text.size()) return std::nullopt;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (value >= srf02::kFirstAddress && value <= srf02::kLastAddress) {
+    if (eight_bit != nullptr) *eight_bit = false;
+    return static_cast<std::uint8_t>(value);
+  }
+  if (value >= 0xE0 && value <= 0xFE && value % 2 == 0) {
+    if (eight_bit != nullptr) *eight_bit = true;
+    return static_cast<std::uint8_t>(value >> 1U);
+  }
+  return std::nullopt;
+}
+
+I2cResult Srf02::start_ranging(std::uint8_t command) {
+  const std::uint8_t bytes[2] = {srf02::kCommandRegister, command};
+  return bus_->write(address_, bytes, sizeof bytes);
+}
+
+std::optional<std::uint16_t> Srf02::read_range(I2cResult* error) {
+  const std::uint8_t reg = srf02::kRangeHighRegister;
+  std::uint8_t bytes[2] = {};
+  const I2cResult r = bus_->write_read(address_, &reg, 1, bytes, sizeof bytes);
+  if (error != nullptr) *error = r;
+  if (!r.ok()) return std::nullopt;
+  // Still ranging: the chip answers 0xFF for every register.
+  if (bytes[0] == srf02::kBusy && bytes[1] == srf02::kBusy) return std::nullopt;
+  return static_cast<std::uint16_t>((bytes[0] << 8U) | bytes[1]);
+}
+
+std::optional<std::uint8_t> Srf02::revision(I2cResult* error) {
+  const std::uint8_t reg = srf02::kCommandRegister;
+  std::uint8_t value = 0;
+  const I2cResult r = bus_->write_read(address_, &reg, 1, &value, 1);
+  if (error != nullptr) *error = r;
+  if (!r.ok() || value == srf02::kBusy) return std::nullopt;
+  return value;
+}
+
+I2cResult Srf02::change_address(std::uint8_t new_address) {
+  for (std::uint8_t step : srf02::kAddressSequence) {
+    const std::uint8_t bytes[2] = {srf02::kCommandRegister, step};
+    if (auto r = bus_->write(address_, bytes, sizeof bytes); !r.ok()) return r;
+  }
+  const std::uint8_t bytes[2] = {srf02::kCommandRegister, static_cast<std::uint8_t>(new_address << 1U)};
+  return bus_->write(address_, bytes, sizeof bytes);
+}
+
+std::string validate(const Srf02ArrayConfig& c) {
+  for (std::size_t i = 0; i < c.addresses.size(); ++i) {
+    if (c.addresses[i] < srf02::kFirstAddress || c.addresses[i] > srf02::kLastAddress) {
+      return "sonar " + std::to_string(i) + ": address " + hex(c.addresses[i]) + " is outside 0x70..0x7f";
+    }
+    for (std::size_t j = 0; j < i; ++j) {
+      if (c.addresses[i] == c.addresses[j]) {
+        return "sonars " + std::to_string(j) + " and " + std::to_string(i) + " share address " + hex(c.addresses[i]);
+      }
+    }
+  }
+  std::array<int, kSensorCount> seen{};
+  for (const auto& group : c.groups) {
+    if (group.empty()) return "a firing group is empty";
+    for (int p : group) {
+      if (p < 0 || p >= kSensorCount) return "firing group names sensor " + std::to_string(p) + ", not 0..7";
+      if (seen[static_cast<std::size_t>(p)]++ > 0) return "sensor " + std::to_string(p) + " is in two firing groups";
+    }
+  }
+  for (int p = 0; p < kSensorCount; ++p) {
+    if (seen[static_cast<std::size_t>(p)] == 0) return "sensor " + std::to_string(p) + " is in no firing group";
+  }
+  if (c.ranging_ms < 66)
+    return "ranging wait " + std::to_string(c.ranging_ms) + " ms is below the 65 ms a ranging takes";
+  if (c.failures_before_failed < 1 || c.reprobe_every_cycles < 1 || c.bus_down_cycles < 1) {
+    return "failure thresholds must be at least 1";
+  }
+  return {};
+}
+
+Srf02Array::Srf02Array(I2cBus& bus, const Srf02ArrayConfig& config, ReportSink sink)
+    : bus_(bus), config_(config), sink_(std::move(sink)), sonars_(make_sonars(bus, config.addresses)) {}
+
+std::vector<ProbeResult> Srf02Array::probe() {
+  std::vector<ProbeResult> results;
+  for (int p = 0; p < kSensorCount; ++p) {
+    ProbeResult r;
+    r.position = p;
+    r.address = config_.addresses[static_cast<std::size_t>(p)];
+    if (auto revision = sonars_[static_cast<std::size_t>(p)].revision()) {
+      r.answered = true;
+      r.revision = *revision;
+    }
+    results.push_back(r);
+  }
+  return results;
+}
+
+bool Srf02Array::skip(int position) const {
+  const auto p = static_cast<std::size_t>(position);
+  return readings_[p].status == SensorStatus::failed && reprobe_countdown_[p] > 0;
+}
+
+void Srf02Array::fire_group(std::size_t group) {
+  for (int p : config_.groups[group]) {
+    const auto i = static_cast<std::size_t>(p);
+    fired_[i] = false;
+    if (skip(p)) continue;
+    const I2cResult r = sonars_[i].start_ranging();
+    if (r.ok()) {
+      fired_[i] = true;
+    } else {
+      fail(p, r.nack() ? SensorStatus::stale : SensorStatus::bus_error, r);
+    }
+  }
+}
+
+void Srf02Array::collect_group(std::size_t group) {
+  for (int p : config_.groups[group]) {
+    const auto i = static_cast<std::size_t>(p);
+    if (!fired_[i]) continue;
+    fired_[i] = false;
+    I2cResult r;
+    const auto range = sonars_[i].read_range(&r);
+    if (range) {
+      succeed(p, *range);
+    } else {
+      // Busy after the full ranging time, or not answering: no new reading.
+      fail(p, r.ok() || r.nack() ? SensorStatus::stale : SensorStatus::bus_error, r);
+    }
+  }
+}
+
+void Srf02Array::succeed(int position, std::uint16_t range_cm) {
+  const auto i = static_cast<std::size_t>(position);
+  SonarReading& s = readings_[i];
+  if (range_cm == 0 || range_cm > config_.maximum_range_cm) {
+    // The SRF02 reports 0 when no echo came back within its window.
+    s.status = SensorStatus::no_echo;
+    s.distance_m = static_cast<float>(config_.maximum_range_cm) / 100.0F;
+  } else if (range_cm < config_.minimum_range_cm) {
+    s.status = SensorStatus::below_minimum;
+    s.distance_m = static_cast<float>(config_.minimum_range_cm) / 100.0F;
+  } else {
+    s.status = SensorStatus::ok;
+    s.distance_m = static_cast<float>(range_cm) / 100.0F;
+  }
+  s.consecutive_failures = 0;
+  ++s.readings;
+  any_ok_this_cycle_ = true;
+  failed_[i].clear(sink_, [&] {
+    return "sonar " + std::to_string(position) + " (" + hex(sonars_[i].address()) + " on " + bus_.name() +
+           ") answers again";
+  });
+}
+
+void Srf02Array::fail(int position, SensorStatus status, const I2cResult& result) {
+  const auto i = static_cast<std::size_t>(position);
+  SonarReading& s = readings_[i];
+  ++s.consecutive_failures;
+  ++s.errors;
+  if (s.consecutive_failures >= config_.failures_before_failed) {
+    s.status = SensorStatus::failed;
+    reprobe_countdown_[i] = config_.reprobe_every_cycles;
+    failed_[i].raise(sink_, Severity::warning, [&] {
+      const std::string why = result.ok() ? "no reading after the ranging time"
+                                          : describe_i2c_error(bus_.name(), sonars_[i].address(), result.error);
+      return "sonar " + std::to_string(position) + " failed after " + std::to_string(s.consecutive_failures) +
+             " attempts: " + why + "; re-probing every " + std::to_string(config_.reprobe_every_cycles) + " cycles";
+    });
+  } else {
+    s.status = status;
+  }
+}
+
+void Srf02Array::end_cycle() {
+  for (std::size_t i = 0; i < readings_.size(); ++i) {
+    if (readings_[i].status == SensorStatus::failed && reprobe_countdown_[i] > 0) --reprobe_countdown_[i];
+  }
+  if (any_ok_this_cycle_) {
+    all_failing_cycles_ = 0;
+    reopen_backoff_ = 1;
+    reopen_countdown_ = 0;
+    bus_down_.clear(sink_, [&] { return bus_.name() + ": sonars answering again"; });
+  } else if (++all_failing_cycles_ >= config_.bus_down_cycles) {
+    bus_down_.raise(sink_, Severity::error, [&] {
+      return bus_.name() + ": no sonar has answered for " + std::to_string(all_failing_cycles_) +
+             " cycles; reopening the bus with backoff";
+    });
+    if (reopen_countdown_ > 0) {
+      --reopen_countdown_;
+    } else {
+      bus_.reopen();
+      ++reopens_;
+      reopen_countdown_ = reopen_backoff_;
+      reopen_backoff_ = std::min(reopen_backoff_ * 2, config_.max_reopen_backoff_cycles);
+      // Try every sonar right after a reopen.
+      reprobe_countdown_.fill(0);
+    }
+  }
+  any_ok_this_cycle_ = false;
+}
+
+void Srf02Array::fill_frame(Frame& frame) const {
+  for (int p = 0; p < kSensorCount; ++p) {
+    const auto i = static_cast<std::size_t>(p);
+    frame.distances_m(p) = readings_[i].distance_m;
+    frame.status[i] = readings_[i].status;
+  }
+}
+
+}  // namespace corvid

@@ -1,0 +1,68 @@
+// The one bus primitive the sonar driver needs (PX4's transfer(), Linux's
+// i2c_msg): write, read, or write-then-read with a repeated start, to a
+// 7-bit address. A fake implements it register by register; LinuxI2cBus
+// implements it on /dev/i2c-N.
+#pragma once
+
+#include <cerrno>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+namespace corvid {
+
+// 0 on success, else an errno value. NACKs surface as ENXIO or EREMOTEIO
+// depending on the adapter (omap-i2c: EREMOTEIO).
+struct I2cResult {
+  int error = 0;
+  bool ok() const { return error == 0; }
+  // The device did not acknowledge: absent, or busy ranging.
+  bool nack() const { return error == ENXIO || error == EREMOTEIO; }
+};
+
+class I2cBus {
+ public:
+  virtual ~I2cBus() = default;
+  virtual I2cResult write(std::uint8_t address, const std::uint8_t* data, std::size_t size) = 0;
+  virtual I2cResult read(std::uint8_t address, std::uint8_t* data, std::size_t size) = 0;
+  virtual I2cResult write_read(std::uint8_t address, const std::uint8_t* tx, std::size_t tx_size, std::uint8_t* rx,
+                               std::size_t rx_size) = 0;
+  // Closes and opens the device again (whole-bus recovery); a fake may
+  // treat it as a no-op.
+  virtual I2cResult reopen() = 0;
+  // "/dev/i2c-3", or what a fake calls itself: used in messages.
+  virtual const std::string& name() const = 0;
+};
+
+// Linux i2c-dev. Opening fails with a message naming the path and errno.
+class LinuxI2cBus final : public I2cBus {
+ public:
+  explicit LinuxI2cBus(std::string path);
+  ~LinuxI2cBus() override;
+  LinuxI2cBus(const LinuxI2cBus&) = delete;
+  LinuxI2cBus& operator=(const LinuxI2cBus&) = delete;
+
+  // Opens the device and checks it is an I2C adapter (I2C_FUNCS). Returns
+  // an empty string on success, else the reason.
+  std::string open();
+  bool is_open() const { return fd_ >= 0; }
+
+  I2cResult write(std::uint8_t address, const std::uint8_t* data, std::size_t size) override;
+  I2cResult read(std::uint8_t address, std::uint8_t* data, std::size_t size) override;
+  I2cResult write_read(std::uint8_t address, const std::uint8_t* tx, std::size_t tx_size, std::uint8_t* rx,
+                       std::size_t rx_size) override;
+  I2cResult reopen() override;
+  const std::string& name() const override { return path_; }
+
+ private:
+  I2cResult select(std::uint8_t address);
+
+  std::string path_;
+  int fd_ = -1;
+  int selected_ = -1;
+};
+
+// "/dev/i2c-3: address 0x70: Remote I/O error (errno 121)"
+std::string describe_i2c_error(const std::string& bus, std::uint8_t address, int error);
+
+}  // namespace corvid

@@ -1,0 +1,109 @@
+// Dimension Engineering Sabertooth dual motor driver, packetized serial
+// (and simplified serial as an option). Facts: shared/reference/hardware.md.
+//
+// Packet: [address][command][data][checksum], address 128..135, data 0..127,
+// checksum = (address + command + data) & 0x7F; a bad checksum is ignored by
+// the driver. The serial timeout (command 14) is set at start so the tracks
+// stop by themselves if corvid dies or the cable drops; every control step
+// sends a command, which is the keep-alive.
+#pragma once
+
+#include "corvid/drivers/report.hpp"
+#include "corvid/drivers/serial_port.hpp"
+#include "corvid/types.hpp"
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace corvid {
+
+namespace sabertooth {
+inline constexpr std::uint8_t kMotor1Forward = 0;
+inline constexpr std::uint8_t kMotor1Backward = 1;
+inline constexpr std::uint8_t kMinimumVoltage = 2;
+inline constexpr std::uint8_t kMotor2Forward = 4;
+inline constexpr std::uint8_t kMotor2Backward = 5;
+inline constexpr std::uint8_t kMixedForward = 8;
+inline constexpr std::uint8_t kMixedBackward = 9;
+inline constexpr std::uint8_t kMixedTurnRight = 10;
+inline constexpr std::uint8_t kMixedTurnLeft = 11;
+inline constexpr std::uint8_t kSerialTimeout = 14;  // units of 100 ms, 0 = off
+inline constexpr std::uint8_t kAutobaud = 0xAA;     // v1 units lock their baud rate on it
+inline constexpr std::uint8_t kMaxData = 127;
+inline constexpr std::uint8_t kFirstAddress = 128;
+inline constexpr std::uint8_t kLastAddress = 135;
+// Simplified serial: one byte per command.
+inline constexpr std::uint8_t kSimplifiedMotor1Stop = 64;   // 1..127
+inline constexpr std::uint8_t kSimplifiedMotor2Stop = 192;  // 128..255
+inline constexpr std::uint8_t kSimplifiedAllStop = 0;
+
+inline std::uint8_t checksum(std::uint8_t address, std::uint8_t command, std::uint8_t data) {
+  return static_cast<std::uint8_t>((address + command + data) & 0x7FU);
+}
+}  // namespace sabertooth
+
+enum class SabertoothProtocol : std::uint8_t { packetized, simplified };
+
+struct SabertoothConfig {
+  std::uint8_t address = 128;
+  SabertoothProtocol protocol = SabertoothProtocol::packetized;
+  // Mixed mode: the driver does the differential mixing (commands 8-11).
+  bool mixed = false;
+  // v1 units (2x5, 2x10, 2x25 v1) learn the baud rate from 0xAA.
+  bool autobaud = false;
+  double serial_timeout_s = 1.0;  // must exceed the 0.3 s step
+  float deadband = 0.02F;         // |power| below this is sent as 0
+  float max_power = 1.0F;         // fraction of full power at |command| = 1
+  int left_motor = 1;             // which Sabertooth output drives the left track
+  bool invert_left = false;
+  bool invert_right = false;
+  int write_timeout_ms = 50;
+};
+
+std::string validate(const SabertoothConfig& config);
+
+// Differential drive from the thesis's motor state: left = forward + turn,
+// right = forward - turn (positive turn turns right), each clamped.
+struct TrackPower {
+  float left = 0.0F;
+  float right = 0.0F;
+};
+TrackPower track_power(MotorState motors);
+
+class Sabertooth {
+ public:
+  Sabertooth(SerialPort& port, const SabertoothConfig& config, ReportSink sink = {});
+  // Stops the tracks when the port is usable.
+  ~Sabertooth();
+  Sabertooth(const Sabertooth&) = delete;
+  Sabertooth& operator=(const Sabertooth&) = delete;
+
+  // Autobaud (when configured) and the serial timeout. Also redone by
+  // drive() after the port reconnects.
+  SerialResult start();
+  SerialResult drive(MotorState motors);
+  // Zero to both motors, then waits for the bytes to leave.
+  SerialResult stop();
+
+  const TrackPower& last_power() const { return last_; }
+  std::uint64_t write_errors() const { return write_errors_; }
+
+ private:
+  SerialResult send(const std::uint8_t* bytes, std::size_t size);
+  SerialResult packet(std::uint8_t command, std::uint8_t data);
+  SerialResult motor(int output, float power);
+  std::uint8_t scale(float power) const;
+  SerialResult ensure_started();
+
+  SerialPort& port_;
+  SabertoothConfig config_;
+  ReportSink sink_;
+  std::uint64_t started_connection_ = 0;
+  bool started_ = false;
+  TrackPower last_;
+  std::uint64_t write_errors_ = 0;
+  Condition link_down_;
+};
+
+}  // namespace corvid

@@ -1,0 +1,101 @@
+// The serial transport the motor driver writes to. One way (host TX to the
+// Sabertooth's S1): the driver never reads.
+#pragma once
+
+#include "corvid/result.hpp"
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+struct sp_port;  // libserialport
+
+namespace corvid {
+
+struct SerialResult {
+  int error = 0;        // errno-style, 0 on success
+  std::string message;  // filled on failure only
+  bool ok() const { return error == 0; }
+};
+
+class SerialPort {
+ public:
+  virtual ~SerialPort() = default;
+  virtual SerialResult open() = 0;
+  virtual void close() = 0;
+  virtual bool is_open() const = 0;
+  // All of `data` within `timeout_ms`, or an error.
+  virtual SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) = 0;
+  // Waits until the bytes are on the wire.
+  virtual SerialResult drain(int timeout_ms) = 0;
+  // Changes whenever the port was (re)opened, so a device driver knows to
+  // redo its start-up (autobaud, serial timeout) after a reconnect.
+  virtual std::uint64_t connection() const = 0;
+  virtual const std::string& name() const = 0;
+};
+
+struct SerialConfig {
+  std::string path = "/dev/ttyO0";
+  int baud = 9600;
+};
+
+// libserialport 0.1.1: 8N1, no flow control, blocking writes bounded by a
+// timeout. Thin: no protocol logic lives here.
+class LibSerialPort final : public SerialPort {
+ public:
+  explicit LibSerialPort(SerialConfig config);
+  ~LibSerialPort() override;
+  LibSerialPort(const LibSerialPort&) = delete;
+  LibSerialPort& operator=(const LibSerialPort&) = delete;
+
+  SerialResult open() override;
+  void close() override;
+  bool is_open() const override { return port_ != nullptr; }
+  SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) override;
+  SerialResult drain(int timeout_ms) override;
+  std::uint64_t connection() const override { return connection_; }
+  const std::string& name() const override { return config_.path; }
+
+ private:
+  SerialConfig config_;
+  ::sp_port* port_ = nullptr;
+  std::uint64_t connection_ = 0;
+};
+
+// Wraps a port so that a vanished port (USB-serial unplugged) or a failed
+// write closes it and later attempts reopen it with exponential backoff,
+// without ever blocking the caller beyond one write timeout.
+class ReconnectingSerialPort final : public SerialPort {
+ public:
+  struct Backoff {
+    std::int64_t initial_ms = 100;
+    std::int64_t max_ms = 5000;
+  };
+  // `now_ms` is the caller's clock (monotonic in the daemon, virtual in tests).
+  ReconnectingSerialPort(SerialPort& inner, std::function<std::int64_t()> now_ms, Backoff backoff);
+
+  SerialResult open() override;
+  void close() override { inner_.close(); }
+  bool is_open() const override { return inner_.is_open(); }
+  SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) override;
+  SerialResult drain(int timeout_ms) override;
+  std::uint64_t connection() const override { return inner_.connection(); }
+  const std::string& name() const override { return inner_.name(); }
+
+  std::uint64_t reconnect_attempts() const { return attempts_; }
+  std::int64_t next_attempt_ms() const { return next_attempt_ms_; }
+
+ private:
+  SerialResult try_open();
+
+  SerialPort& inner_;
+  std::function<std::int64_t()> now_ms_;
+  Backoff backoff_;
+  std::int64_t delay_ms_;
+  std::int64_t next_attempt_ms_ = 0;
+  std::uint64_t attempts_ = 0;
+};
+
+}  // namespace corvid
