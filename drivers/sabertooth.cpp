@@ -67,6 +67,11 @@ SerialResult Sabertooth::start() {
 }
 
 SerialResult Sabertooth::ensure_started() {
+  if (!port_.is_open()) {
+    // A reconnecting port decides itself whether it is time to try again.
+    SerialResult r = port_.open();
+    if (!r.ok()) return link_failed(r);
+  }
   if (!started_) return start();
   // A reconnected port (USB-serial replugged) still talks to a Sabertooth
   // that kept power and baud rate; only the timeout is sent again.

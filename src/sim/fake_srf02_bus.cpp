@@ -83,28 +83,26 @@ I2cResult FakeSrf02Bus::do_write(Srf02Chip& c, const std::uint8_t* data, std::si
   if (reg != srf02::kCommandRegister) {
     return violation("write to read-only register " + std::to_string(reg) + " of " + hex(c.address));
   }
-  command(c, data[1]);
   c.pointer = reg;
-  return {};
+  return command(c, data[1]);
 }
 
-void FakeSrf02Bus::command(Srf02Chip& c, std::uint8_t value) {
+I2cResult FakeSrf02Bus::command(Srf02Chip& c, std::uint8_t value) {
   // The address change sequence: any other write in between breaks it.
   if (c.address_step == 3) {
     c.address_step = 0;
     if (value >= 0xE0 && value <= 0xFE && value % 2 == 0) {
       c.address = static_cast<std::uint8_t>(value >> 1U);
-    } else {
-      violation("address change to invalid 8-bit address " + hex(value));
+      return {};
     }
-    return;
+    return violation("address change to invalid 8-bit address " + hex(value));
   }
   if (value == srf02::kAddressSequence[c.address_step]) {
     ++c.address_step;
-    return;
+    return {};
   }
   c.address_step = value == srf02::kAddressSequence[0] ? 1 : 0;
-  if (c.address_step == 1) return;
+  if (c.address_step == 1) return {};
 
   switch (value) {
     case srf02::kRangeInches:
@@ -129,11 +127,11 @@ void FakeSrf02Bus::command(Srf02Chip& c, std::uint8_t value) {
       c.pending_range = result;
       c.busy_until_ns = clock_.now_ns() + kRangingNs;
       ++c.rangings;
-      return;
+      return {};
     }
-    case srf02::kBurstOnly: c.busy_until_ns = clock_.now_ns() + kRangingNs; return;
-    case srf02::kAutotuneRestart: return;
-    default: violation("unknown command " + hex(value) + " to " + hex(c.address));
+    case srf02::kBurstOnly: c.busy_until_ns = clock_.now_ns() + kRangingNs; return {};
+    case srf02::kAutotuneRestart: return {};
+    default: return violation("unknown command " + hex(value) + " to " + hex(c.address));
   }
 }
 

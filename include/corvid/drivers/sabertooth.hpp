@@ -91,6 +91,7 @@ class Sabertooth {
 
  private:
   SerialResult send(const std::uint8_t* bytes, std::size_t size);
+  SerialResult link_failed(const SerialResult& result);
   SerialResult packet(std::uint8_t command, std::uint8_t data);
   SerialResult motor(int output, float power);
   std::uint8_t scale(float power) const;

@@ -94,7 +94,7 @@ class FakeSrf02Bus final : public I2cBus {
   Srf02Chip* acknowledge(std::uint8_t address, I2cResult& result);
   I2cResult do_write(Srf02Chip& chip, const std::uint8_t* data, std::size_t size);
   I2cResult do_read(Srf02Chip& chip, std::uint8_t* data, std::size_t size);
-  void command(Srf02Chip& chip, std::uint8_t value);
+  I2cResult command(Srf02Chip& chip, std::uint8_t value);
   void settle(Srf02Chip& chip);
   bool busy(const Srf02Chip& chip) const { return clock_.now_ns() < chip.busy_until_ns; }
   I2cResult violation(std::string what);
