@@ -35,15 +35,16 @@ Sabertooth::~Sabertooth() {
 
 SerialResult Sabertooth::send(const std::uint8_t* bytes, std::size_t size) {
   SerialResult r = port_.write(bytes, size, config_.write_timeout_ms);
-  if (!r.ok()) {
-    ++write_errors_;
-    link_down_.raise(sink_, Severity::error, [&] {
-      return "motor driver on " + port_.name() + ": " + r.message +
-             "; the Sabertooth's serial timeout stops the tracks";
-    });
-  } else {
-    link_down_.clear(sink_, [&] { return "motor driver on " + port_.name() + " reachable again"; });
-  }
+  if (!r.ok()) return link_failed(r);
+  link_down_.clear(sink_, [&] { return "motor driver on " + port_.name() + " reachable again"; });
+  return r;
+}
+
+SerialResult Sabertooth::link_failed(const SerialResult& r) {
+  ++write_errors_;
+  link_down_.raise(sink_, Severity::error, [&] {
+    return "motor driver on " + port_.name() + ": " + r.message + "; the Sabertooth's serial timeout stops the tracks";
+  });
   return r;
 }
 
