@@ -7,3 +7,13 @@ target_link_libraries(corvid_train_cli PUBLIC corvid_core PRIVATE CLI11::CLI11 c
 add_executable(corvid-train corvid_train.cpp)
 target_link_libraries(corvid-train PRIVATE corvid_train_cli corvid_warnings)
 install(TARGETS corvid-train RUNTIME DESTINATION bin)
+
+find_package(nlohmann_json REQUIRED)
+add_library(corvid_srf02_tool STATIC srf02_tool.cpp)
+target_include_directories(corvid_srf02_tool PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(corvid_srf02_tool PUBLIC corvid_drivers PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json
+                      corvid_warnings)
+
+add_executable(srf02-tool srf02_tool_main.cpp)
+target_link_libraries(srf02-tool PRIVATE corvid_srf02_tool corvid_warnings)
+install(TARGETS srf02-tool RUNTIME DESTINATION bin)
