@@ -115,7 +115,8 @@ TEST_CASE("cancellation stops training within milliseconds") {
   control.progress = [&](const TrainProgress&) { ++calls; };
   std::chrono::steady_clock::time_point cancelled_at;
   std::thread stopper([&] {
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    // Cancel once training is under way (slow under qemu), at most after 20 s.
+    for (int i = 0; i < 2000 && calls == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
     cancelled_at = std::chrono::steady_clock::now();
     cancel = true;
   });
