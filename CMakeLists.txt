@@ -30,6 +30,7 @@ find_package(ZLIB REQUIRED)
 
 add_subdirectory(src/core)
 add_subdirectory(drivers)
+add_subdirectory(src/control)
 add_subdirectory(src/sim)
 add_subdirectory(src/tools)
 

@@ -39,9 +39,12 @@ PredictionMetrics evaluate_model(const ForwardModel& model, const Dataset& data)
       direction_accuracy(predicted, data.targets, {kFrontBackSensors.begin(), kFrontBackSensors.end()});
   m.direction_accuracy_side = direction_accuracy(predicted, data.targets, {kSideSensors.begin(), kSideSensors.end()});
   const double count = static_cast<double>(predicted.size());
-  // Outputs are in units of 10 cm.
+  // Outputs and targets are in units of 10 cm. Changes beyond +-10 cm
+  // (mostly an echo appearing or vanishing, a jump of metres) count as
+  // +-10 cm: no predictor of this output range can do better, and a few such
+  // jumps would otherwise swamp every other error.
   const Eigen::ArrayXXd predicted_cm = predicted.cast<double>().array() * 10.0;
-  const Eigen::ArrayXXd measured_cm = data.changes_m.cast<double>().array() * 100.0;
+  const Eigen::ArrayXXd measured_cm = data.targets.cast<double>().array() * 10.0;
   m.rmse_cm = std::sqrt((predicted_cm - measured_cm).square().sum() / count);
   m.naive_rmse_cm = std::sqrt(measured_cm.square().sum() / count);
   m.mse = (predicted - data.targets).cast<double>().array().square().sum() / count;

@@ -3,6 +3,22 @@
 add_library(corvid_sim STATIC
   fake_srf02_bus.cpp
   sim_sabertooth.cpp
+  world.cpp
+  robot.cpp
 )
+find_package(tomlplusplus REQUIRED)
 target_include_directories(corvid_sim PUBLIC ${PROJECT_SOURCE_DIR}/include)
-target_link_libraries(corvid_sim PUBLIC corvid_drivers PRIVATE corvid_warnings)
+target_link_libraries(corvid_sim PUBLIC corvid_drivers PRIVATE tomlplusplus::tomlplusplus corvid_warnings)
+
+# The experiment runner drives the shared control step on the simulator.
+add_library(corvid_experiment STATIC experiment.cpp)
+target_include_directories(corvid_experiment PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(corvid_experiment PUBLIC corvid_sim corvid_control corvid_core PRIVATE corvid_warnings)
+
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(Threads REQUIRED)
+add_executable(corvid-sim corvid_sim_main.cpp)
+target_link_libraries(corvid-sim PRIVATE corvid_experiment CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads
+                      corvid_warnings)
+install(TARGETS corvid-sim RUNTIME DESTINATION bin)

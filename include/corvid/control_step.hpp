@@ -1,0 +1,77 @@
+// One control step, written once: the daemon runs it on the monotonic clock,
+// the experiment runner on the simulator's virtual clock.
+//
+//   for each firing group: trigger, wait the ranging time, collect
+//   -> frame (distances, sensor status, the motors in force meanwhile)
+//   -> plan over the forward model (safety-governed candidates)
+//   -> command the tracks (the keep-alive for the Sabertooth's timeout)
+//   -> hand the frame and the plan to a recorder
+//
+// After construction it neither allocates nor throws.
+#pragma once
+
+#include "corvid/clock.hpp"
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/srf02.hpp"
+#include "corvid/experience_log.hpp"
+#include "corvid/planner.hpp"
+
+#include <cstdint>
+
+namespace corvid {
+
+struct StepCommand {
+  ControlMode mode = ControlMode::explore;
+  Goal goal = Goal::hold_distance;
+  float epsilon = 0.0F;  // exploration probability in goal-directed modes
+};
+
+struct StepResult {
+  ExperienceRecord record;  // the frame and what was decided on it
+  Plan plan;
+  float reward = 0.0F;  // of the measured distances under the goal
+  bool halted = false;  // no usable sonar: tracks stopped whatever the mode
+  bool drive_ok = true;
+  std::int64_t started_ns = 0;
+  std::int64_t finished_ns = 0;
+};
+
+// Receives every step's result; must not block (the daemon queues it).
+class StepRecorder {
+ public:
+  virtual ~StepRecorder() = default;
+  virtual void record(const StepResult& result) = 0;
+};
+
+class ControlStep {
+ public:
+  ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner,
+              std::uint64_t seed);
+
+  // Runs one step with `model`; returns when the tracks have been commanded.
+  const StepResult& run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder);
+
+  // Forget the history (after the robot was moved, or a long pause), and
+  // treat the tracks as stopped.
+  void reset();
+  // Stop the tracks now (shutdown, pause, error paths).
+  SerialResult stop();
+
+  const Planner& planner() const { return planner_; }
+  const StepResult& last() const { return result_; }
+  std::uint64_t steps() const { return steps_; }
+
+ private:
+  Srf02Array& sonars_;
+  Sabertooth& tracks_;
+  Clock& clock_;
+  Planner planner_;
+  Rng rng_;
+  Frame previous_;
+  bool have_previous_ = false;
+  MotorState commanded_;
+  StepResult result_;
+  std::uint64_t steps_ = 0;
+};
+
+}  // namespace corvid

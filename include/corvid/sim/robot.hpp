@@ -1,0 +1,135 @@
+// The simulated Corvid: tracked kinematics with the real robot's limits,
+// a square footprint that collides with walls, and SRF02 sonar physics
+// (a cone of rays, specular reflection off flat surfaces, range limits,
+// noise and dropouts). Its devices are the register-level fakes, so the
+// real drivers run against it unchanged.
+#pragma once
+
+#include "corvid/clock.hpp"
+#include "corvid/rng.hpp"
+#include "corvid/sim/fake_srf02_bus.hpp"
+#include "corvid/sim/sim_sabertooth.hpp"
+#include "corvid/sim/world.hpp"
+#include "corvid/types.hpp"
+
+#include <array>
+#include <cstdint>
+#include <optional>
+
+namespace corvid::sim {
+
+struct RobotParams {
+  double length_m = 0.30;
+  double width_m = 0.30;
+  double max_speed_mps = 0.4;  // full forward speed (original implementation)
+  double max_turn_rps = 1.0;   // full turn speed
+  // Acceleration limits, fractions of full speed per second.
+  double forward_acceleration = 1.0;
+  double turn_acceleration = 2.0;
+};
+
+struct SonarParams {
+  double cone_deg = 40.0;  // SRF02 beam: roughly 40-55 degrees
+  int rays = 9;
+  // A flat surface hit at more than this from its normal reflects the
+  // sound away: that ray returns no echo (thesis 6.2, Figure 11).
+  double specular_deg = 50.0;
+  double max_range_m = 6.0;
+  double noise_sd_m = 0.01;
+  double dropout_probability = 0.005;
+};
+
+struct SonarMount {
+  Vec2 offset;   // in the robot frame: x forward, y left (metres)
+  double angle;  // radians from the forward axis, counter-clockwise
+};
+
+// Eight sonars at the body edge, clockwise from front-right.
+std::array<SonarMount, kSensorCount> default_mounts(const RobotParams& robot);
+
+class SimRobot {
+ public:
+  SimRobot(const World& world, const RobotParams& robot, const SonarParams& sonar, std::uint64_t seed);
+
+  const Pose& pose() const { return pose_; }
+  // False (and nothing changes) if the footprint would not be free there.
+  bool set_pose(const Pose& pose);
+  Pose random_free_pose(Rng& rng) const;
+
+  // Commanded track powers in [-1, 1] (what the motor driver outputs).
+  void set_track_power(double left, double right);
+  void advance(double dt_s);
+
+  // Actual speeds as fractions of full speed (after acceleration limits).
+  double forward() const { return forward_; }
+  double turn() const { return turn_; }
+  std::uint64_t collisions() const { return collisions_; }
+  bool in_contact() const { return in_contact_; }
+
+  // What sonar `sensor` hears now (noise and dropouts included), metres.
+  std::optional<double> sonar_range_m(int sensor);
+  // The same without noise or dropouts.
+  std::optional<double> true_range_m(int sensor) const;
+
+  const World& world() const { return world_; }
+
+ private:
+  bool footprint_free(const Pose& pose) const;
+
+  const World& world_;
+  RobotParams robot_;
+  SonarParams sonar_;
+  std::array<SonarMount, kSensorCount> mounts_;
+  Rng rng_;
+  Pose pose_;
+  double left_ = 0.0, right_ = 0.0;
+  double forward_ = 0.0, turn_ = 0.0;
+  std::uint64_t collisions_ = 0;
+  bool in_contact_ = false;
+};
+
+// The virtual clock of a simulation: sleeping advances the world.
+class SimClock final : public Clock {
+ public:
+  using Advance = std::function<void(double dt_s)>;
+  explicit SimClock(Advance advance, std::int64_t step_ns = 10'000'000) : advance_(std::move(advance)), step_ns_(step_ns) {}
+  std::int64_t now_ns() const override { return now_; }
+  void sleep_until_ns(std::int64_t deadline_ns) override;
+
+ private:
+  Advance advance_;
+  std::int64_t step_ns_;
+  std::int64_t now_ = 0;
+};
+
+struct SimConfig {
+  RobotParams robot;
+  SonarParams sonar;
+  std::array<std::uint8_t, kSensorCount> addresses{0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77};
+  std::uint8_t sabertooth_address = 128;
+  int left_motor = 1;
+};
+
+// The whole simulated robot with its devices on their buses.
+class SimulatedCorvid {
+ public:
+  SimulatedCorvid(const World& world, const SimConfig& config, std::uint64_t seed);
+  SimulatedCorvid(const SimulatedCorvid&) = delete;
+  SimulatedCorvid& operator=(const SimulatedCorvid&) = delete;
+
+  Clock& clock() { return clock_; }
+  FakeSrf02Bus& i2c() { return bus_; }
+  SimSabertooth& serial() { return sabertooth_; }
+  SimRobot& robot() { return robot_; }
+
+ private:
+  void advance(double dt_s);
+
+  SimConfig config_;
+  SimRobot robot_;
+  SimClock clock_;
+  FakeSrf02Bus bus_;
+  SimSabertooth sabertooth_;
+};
+
+}  // namespace corvid::sim

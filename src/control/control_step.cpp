@@ -1,0 +1,68 @@
+#include "corvid/control_step.hpp"
+
+namespace corvid {
+
+ControlStep::ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner,
+                         std::uint64_t seed)
+    : sonars_(sonars), tracks_(tracks), clock_(clock), planner_(planner), rng_(seed) {}
+
+void ControlStep::reset() {
+  have_previous_ = false;
+  commanded_ = MotorState{};
+}
+
+SerialResult ControlStep::stop() {
+  commanded_ = MotorState{};
+  return tracks_.stop();
+}
+
+const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder) {
+  StepResult& r = result_;
+  r.started_ns = clock_.now_ns();
+  // Sonars that fire together must not hear each other: one group at a
+  // time, each given the full ranging time before it is read.
+  for (std::size_t g = 0; g < sonars_.group_count(); ++g) {
+    sonars_.fire_group(g);
+    clock_.sleep_until_ns(clock_.now_ns() + static_cast<std::int64_t>(sonars_.ranging_ms()) * 1'000'000);
+    sonars_.collect_group(g);
+  }
+  sonars_.end_cycle();
+
+  Frame& frame = r.record.frame;
+  frame.timestamp_ms = r.started_ns / 1'000'000;
+  frame.motors = commanded_;
+  sonars_.fill_frame(frame);
+  if (!have_previous_) {
+    previous_ = frame;
+    have_previous_ = true;
+  }
+
+  bool any_sonar = false;
+  for (SensorStatus s : frame.status) any_sonar = any_sonar || s == SensorStatus::ok || s == SensorStatus::no_echo;
+  r.halted = sonars_.bus_down() || !any_sonar;
+
+  if (r.halted || command.mode == ControlMode::paused) {
+    // Blind or told to stay: stop, whatever the planner would say.
+    r.plan = Plan{};
+    r.plan.predicted_next_m = frame.distances_m;
+  } else {
+    const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
+    r.plan = planner_.plan(model, previous_, frame, command.goal, epsilon, rng_);
+  }
+  r.drive_ok = tracks_.drive(r.plan.motors).ok();
+
+  r.record.goal = command.goal;
+  r.record.action = r.plan.action;
+  r.record.explored = r.plan.explored;
+  r.record.mode = command.mode;
+  r.reward = reward(command.goal, frame.distances_m, planner_.params().rewards);
+  r.finished_ns = clock_.now_ns();
+  ++steps_;
+  if (recorder != nullptr) recorder->record(r);
+
+  previous_ = frame;
+  commanded_ = r.plan.motors;
+  return r;
+}
+
+}  // namespace corvid

@@ -1,0 +1,164 @@
+#include "corvid/sim/robot.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace corvid::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double approach(double current, double target, double max_delta) {
+  return current + std::clamp(target - current, -max_delta, max_delta);
+}
+
+Vec2 to_world(const Pose& pose, const Vec2& local) {
+  const double c = std::cos(pose.heading), s = std::sin(pose.heading);
+  return {pose.x + c * local.x - s * local.y, pose.y + s * local.x + c * local.y};
+}
+
+}  // namespace
+
+std::array<SonarMount, kSensorCount> default_mounts(const RobotParams& r) {
+  const double fx = r.length_m / 2.0, sy = r.width_m / 2.0;
+  const double deg = kPi / 180.0;
+  // Front pair toed out 15 degrees so the two see past each other.
+  return {{{{fx, -sy / 2.0}, -15.0 * deg},
+           {{fx / 2.0, -sy}, -90.0 * deg},
+           {{-fx / 2.0, -sy}, -90.0 * deg},
+           {{-fx, -sy / 2.0}, -165.0 * deg},
+           {{-fx, sy / 2.0}, 165.0 * deg},
+           {{-fx / 2.0, sy}, 90.0 * deg},
+           {{fx / 2.0, sy}, 90.0 * deg},
+           {{fx, sy / 2.0}, 15.0 * deg}}};
+}
+
+SimRobot::SimRobot(const World& world, const RobotParams& robot, const SonarParams& sonar, std::uint64_t seed)
+    : world_(world), robot_(robot), sonar_(sonar), mounts_(default_mounts(robot)), rng_(seed) {}
+
+bool SimRobot::footprint_free(const Pose& pose) const {
+  const double fx = robot_.length_m / 2.0, sy = robot_.width_m / 2.0;
+  const Vec2 corners[4] = {to_world(pose, {fx, sy}), to_world(pose, {fx, -sy}), to_world(pose, {-fx, -sy}),
+                           to_world(pose, {-fx, sy})};
+  for (int i = 0; i < 4; ++i) {
+    const Segment edge{corners[i], corners[(i + 1) % 4]};
+    for (const Segment& s : world_.segments) {
+      if (segments_intersect(edge, s)) return false;
+    }
+  }
+  return world_.free({pose.x, pose.y});
+}
+
+bool SimRobot::set_pose(const Pose& pose) {
+  if (!footprint_free(pose)) return false;
+  pose_ = pose;
+  forward_ = turn_ = 0.0;
+  in_contact_ = false;
+  return true;
+}
+
+Pose SimRobot::random_free_pose(Rng& rng) const {
+  for (int attempt = 0; attempt < 10000; ++attempt) {
+    const Pose p{world_.min.x + (world_.max.x - world_.min.x) * static_cast<double>(rng.uniform()),
+                 world_.min.y + (world_.max.y - world_.min.y) * static_cast<double>(rng.uniform()),
+                 2.0 * kPi * static_cast<double>(rng.uniform())};
+    // Half a body of clearance all round, so the robot does not start touching.
+    const double margin = robot_.length_m / 2.0;
+    const Pose grown{p.x, p.y, p.heading};
+    if (!footprint_free(grown)) continue;
+    bool clear = true;
+    for (double a = 0.0; a < 2.0 * kPi && clear; a += kPi / 4.0) {
+      const RayHit hit = cast_ray(world_.segments, {p.x, p.y}, {std::cos(a), std::sin(a)}, 10.0);
+      clear = !hit.hit || hit.distance > robot_.length_m * 0.71 + margin;
+    }
+    if (clear) return p;
+  }
+  return pose_;
+}
+
+void SimRobot::set_track_power(double left, double right) {
+  left_ = std::clamp(left, -1.0, 1.0);
+  right_ = std::clamp(right, -1.0, 1.0);
+}
+
+void SimRobot::advance(double dt) {
+  // Track powers back to the thesis's forward/turn (left = f + t).
+  const double want_forward = (left_ + right_) / 2.0;
+  const double want_turn = (left_ - right_) / 2.0;
+  forward_ = approach(forward_, want_forward, robot_.forward_acceleration * dt);
+  turn_ = approach(turn_, want_turn, robot_.turn_acceleration * dt);
+  const double v = forward_ * robot_.max_speed_mps;
+  const double omega = -turn_ * robot_.max_turn_rps;  // positive turn = right = clockwise
+  const double mid = pose_.heading + omega * dt / 2.0;
+  const Pose next{pose_.x + v * std::cos(mid) * dt, pose_.y + v * std::sin(mid) * dt, pose_.heading + omega * dt};
+  if (v == 0.0 && omega == 0.0) return;
+  if (footprint_free(next)) {
+    pose_ = next;
+    in_contact_ = false;
+    return;
+  }
+  // Blocked: the tracks stall against the obstacle. One contact counts once.
+  if (!in_contact_) ++collisions_;
+  in_contact_ = true;
+  forward_ = 0.0;
+  turn_ = 0.0;
+}
+
+std::optional<double> SimRobot::true_range_m(int sensor) const {
+  const SonarMount& m = mounts_[static_cast<std::size_t>(sensor)];
+  const Vec2 origin = to_world(pose_, m.offset);
+  const double axis = pose_.heading + m.angle;
+  const double cone = sonar_.cone_deg * kPi / 180.0;
+  const double cos_specular = std::cos(sonar_.specular_deg * kPi / 180.0);
+  std::optional<double> nearest;
+  for (int k = 0; k < sonar_.rays; ++k) {
+    const double a = sonar_.rays == 1 ? axis : axis + cone * (static_cast<double>(k) / (sonar_.rays - 1) - 0.5);
+    const RayHit hit = cast_ray(world_.segments, origin, {std::cos(a), std::sin(a)}, sonar_.max_range_m);
+    if (hit.hit && hit.cos_incidence >= cos_specular && (!nearest || hit.distance < *nearest)) nearest = hit.distance;
+  }
+  return nearest;
+}
+
+std::optional<double> SimRobot::sonar_range_m(int sensor) {
+  std::optional<double> range = true_range_m(sensor);
+  if (static_cast<double>(rng_.uniform()) < sonar_.dropout_probability) return std::nullopt;
+  if (range && sonar_.noise_sd_m > 0.0) range = std::max(0.0, *range + sonar_.noise_sd_m * static_cast<double>(rng_.normal()));
+  return range;
+}
+
+void SimClock::sleep_until_ns(std::int64_t deadline_ns) {
+  while (now_ < deadline_ns) {
+    const std::int64_t dt = std::min(step_ns_, deadline_ns - now_);
+    advance_(static_cast<double>(dt) * 1e-9);
+    now_ += dt;
+  }
+}
+
+SimulatedCorvid::SimulatedCorvid(const World& world, const SimConfig& config, std::uint64_t seed)
+    : config_(config),
+      robot_(world, config.robot, config.sonar, seed),
+      clock_([this](double dt) { advance(dt); }),
+      bus_(clock_, "sim-i2c", seed ^ 0x5A5AU),
+      sabertooth_(clock_, config.sabertooth_address) {
+  for (std::uint8_t address : config_.addresses) bus_.add(address);
+  bus_.keep_transfers(false);
+  sabertooth_.keep_bytes(false);
+  bus_.set_range_source([this](const Srf02Chip& chip) -> std::optional<double> {
+    for (int p = 0; p < kSensorCount; ++p) {
+      if (config_.addresses[static_cast<std::size_t>(p)] == chip.address) {
+        const auto m = robot_.sonar_range_m(p);
+        if (!m) return std::nullopt;
+        return *m * 100.0;
+      }
+    }
+    return std::nullopt;
+  });
+}
+
+void SimulatedCorvid::advance(double dt_s) {
+  const double m1 = sabertooth_.motor1(), m2 = sabertooth_.motor2();
+  robot_.set_track_power(config_.left_motor == 1 ? m1 : m2, config_.left_motor == 1 ? m2 : m1);
+  robot_.advance(dt_s);
+}
+
+}  // namespace corvid::sim

@@ -1,0 +1,182 @@
+#include "corvid/sim/world.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace corvid::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+double cross(const Vec2& a, const Vec2& b) { return a.x * b.y - a.y * b.x; }
+Vec2 sub(const Vec2& a, const Vec2& b) { return {a.x - b.x, a.y - b.y}; }
+
+bool inside(const Polygon& poly, const Vec2& p) {
+  bool in = false;
+  const auto& v = poly.points;
+  for (std::size_t i = 0, j = v.size() - 1; i < v.size(); j = i++) {
+    if ((v[i].y > p.y) != (v[j].y > p.y) &&
+        p.x < (v[j].x - v[i].x) * (p.y - v[i].y) / (v[j].y - v[i].y) + v[i].x) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+std::string where(const std::string& source, const toml::source_region& region) {
+  return source + ":" + std::to_string(region.begin.line);
+}
+
+Result<Polygon> read_polygon(const toml::table& entry, const std::string& source, const std::string& what) {
+  Polygon poly;
+  if (auto name = entry["name"].value<std::string>()) poly.name = *name;
+  const toml::array* points = entry["points"].as_array();
+  if (points == nullptr) {
+    return Error{where(source, entry.source()) + ": " + what + " needs points = [[x, y], ...] (metres)"};
+  }
+  for (const auto& node : *points) {
+    const toml::array* pair = node.as_array();
+    const auto x = pair != nullptr && pair->size() == 2 ? (*pair)[0].value<double>() : std::nullopt;
+    const auto y = pair != nullptr && pair->size() == 2 ? (*pair)[1].value<double>() : std::nullopt;
+    if (!x || !y) return Error{where(source, node.source()) + ": " + what + ": a point must be [x, y] in metres"};
+    poly.points.push_back({*x, *y});
+  }
+  if (poly.points.size() < 3) {
+    return Error{where(source, points->source()) + ": " + what + " needs at least 3 points, has " +
+                 std::to_string(poly.points.size())};
+  }
+  return poly;
+}
+
+Status read_polygons(const toml::table& root, const char* key, const std::string& source,
+                     std::vector<Polygon>& out) {
+  const toml::node_view<const toml::node> node = root[key];
+  if (!node) return success();
+  const toml::array* list = node.as_array();
+  if (list == nullptr) return Error{where(source, node.node()->source()) + ": " + key + " must be [[" + key + "]] tables"};
+  for (const auto& item : *list) {
+    const toml::table* entry = item.as_table();
+    if (entry == nullptr) return Error{where(source, item.source()) + ": each entry of " + key + " must be a table"};
+    auto poly = read_polygon(*entry, source, std::string(key) + " entry");
+    if (!poly) return Error{poly.error()};
+    out.push_back(std::move(*poly));
+  }
+  return success();
+}
+
+}  // namespace
+
+void World::build_segments() {
+  segments.clear();
+  min = {1e9, 1e9};
+  max = {-1e9, -1e9};
+  auto add = [&](const Polygon& poly) {
+    for (std::size_t i = 0; i < poly.points.size(); ++i) {
+      segments.push_back({poly.points[i], poly.points[(i + 1) % poly.points.size()]});
+    }
+  };
+  for (const auto& w : walls) {
+    add(w);
+    for (const auto& p : w.points) {
+      min = {std::min(min.x, p.x), std::min(min.y, p.y)};
+      max = {std::max(max.x, p.x), std::max(max.y, p.y)};
+    }
+  }
+  for (const auto& o : obstacles) add(o);
+}
+
+bool World::free(const Vec2& p) const {
+  bool in_room = walls.empty();
+  for (const auto& w : walls) in_room = in_room || inside(w, p);
+  if (!in_room) return false;
+  return std::none_of(obstacles.begin(), obstacles.end(), [&](const Polygon& o) { return inside(o, p); });
+}
+
+Result<World> parse_world(const std::string& text, const std::string& source) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    return Error{where(source, e.source()) + ": " + std::string(e.description())};
+  }
+  World world;
+  for (const auto& [key, value] : root) {
+    const std::string k(key.str());
+    if (k != "name" && k != "description" && k != "walls" && k != "obstacles" && k != "starts") {
+      return Error{where(source, value.source()) + ": unknown key '" + k +
+                   "' (expected name, description, walls, obstacles, starts)"};
+    }
+  }
+  const auto name = root["name"].value<std::string>();
+  if (!name) return Error{source + ":1: missing name = \"...\""};
+  world.name = *name;
+  world.description = root["description"].value_or(std::string());
+  if (auto s = read_polygons(root, "walls", source, world.walls); !s) return Error{s.error()};
+  if (auto s = read_polygons(root, "obstacles", source, world.obstacles); !s) return Error{s.error()};
+  if (world.walls.empty()) return Error{source + ":1: a world needs at least one [[walls]] outline"};
+  world.build_segments();
+  if (const toml::table* starts = root["starts"].as_table()) {
+    for (const auto& [key, value] : *starts) {
+      const toml::table* t = value.as_table();
+      const auto x = t != nullptr ? (*t)["x"].value<double>() : std::nullopt;
+      const auto y = t != nullptr ? (*t)["y"].value<double>() : std::nullopt;
+      if (!x || !y) {
+        return Error{where(source, value.source()) + ": start '" + std::string(key.str()) +
+                     "' needs { x = ..., y = ..., heading_deg = ... }"};
+      }
+      const Pose pose{*x, *y, (*t)["heading_deg"].value_or(0.0) * kPi / 180.0};
+      if (!world.free({pose.x, pose.y})) {
+        return Error{where(source, value.source()) + ": start '" + std::string(key.str()) +
+                     "' is not inside the walls and outside the obstacles"};
+      }
+      world.starts[std::string(key.str())] = pose;
+    }
+  } else if (root["starts"]) {
+    return Error{where(source, root["starts"].node()->source()) + ": starts must be a table of poses"};
+  }
+  return world;
+}
+
+Result<World> load_world(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return Error{path + ": cannot open world file"};
+  std::stringstream text;
+  text << in.rdbuf();
+  return parse_world(text.str(), path);
+}
+
+RayHit cast_ray(const std::vector<Segment>& segments, const Vec2& origin, const Vec2& direction, double max_range) {
+  RayHit best;
+  best.distance = max_range;
+  for (const Segment& s : segments) {
+    const Vec2 e = sub(s.b, s.a);
+    const double denom = cross(direction, e);
+    if (std::fabs(denom) < 1e-12) continue;  // parallel
+    const Vec2 w = sub(s.a, origin);
+    const double t = cross(w, e) / denom;     // along the ray
+    const double u = cross(w, direction) / denom;  // along the segment
+    if (t > 1e-9 && u >= 0.0 && u <= 1.0 && t < best.distance) {
+      const double length = std::hypot(e.x, e.y);
+      best.hit = true;
+      best.distance = t;
+      // |cos| of the angle between the ray and the surface normal.
+      best.cos_incidence = std::fabs(cross(direction, e)) / length;
+    }
+  }
+  return best;
+}
+
+bool segments_intersect(const Segment& s, const Segment& t) {
+  const Vec2 r = sub(s.b, s.a), q = sub(t.b, t.a);
+  const double denom = cross(r, q);
+  const Vec2 w = sub(t.a, s.a);
+  if (std::fabs(denom) < 1e-12) return false;
+  const double a = cross(w, q) / denom, b = cross(w, r) / denom;
+  return a >= 0.0 && a <= 1.0 && b >= 0.0 && b <= 1.0;
+}
+
+}  // namespace corvid::sim
