@@ -18,11 +18,13 @@ set(corvid_test_sources
   test_srf02.cpp
   test_sabertooth.cpp
   test_srf02_tool.cpp
+  test_sim.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)
-target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_train_cli corvid_srf02_tool Catch2::Catch2 Threads::Threads corvid_warnings)
-target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_train_cli corvid_srf02_tool Catch2::Catch2 Threads::Threads corvid_warnings)
+target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                               CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 foreach(source IN LISTS corvid_test_sources)
   get_filename_component(stem ${source} NAME_WE)

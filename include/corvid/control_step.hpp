@@ -45,8 +45,7 @@ class StepRecorder {
 
 class ControlStep {
  public:
-  ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner,
-              std::uint64_t seed);
+  ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed);
 
   // Runs one step with `model`; returns when the tracks have been commanded.
   const StepResult& run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder);

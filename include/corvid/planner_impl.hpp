@@ -10,8 +10,7 @@
 namespace corvid {
 
 template <typename Predict>
-Frame Planner::outcome(const Predict& predict, const Frame& previous, const Frame& last,
-                       MotorState candidate) const {
+Frame Planner::outcome(const Predict& predict, const Frame& previous, const Frame& last, MotorState candidate) const {
   ModelInput input;
   encode_input_into(previous, last, candidate, input);
   Frame next;
@@ -26,7 +25,7 @@ Frame Planner::outcome(const Predict& predict, const Frame& previous, const Fram
 
 template <typename Predict>
 inline float Planner::search(const Predict& predict, const Frame& previous, const Frame& last, int level, Goal goal,
-                      int& leaves) const {
+                             int& leaves) const {
   const Clearance room = clearance(last.distances_m, last.status, params_.safety);
   float best = -std::numeric_limits<float>::infinity();
   for (Action action : kAllActions) {
@@ -45,7 +44,7 @@ inline float Planner::search(const Predict& predict, const Frame& previous, cons
 
 template <typename Predict>
 Plan Planner::plan_with(const Predict& predict, const Frame& previous, const Frame& last, Goal goal, float epsilon,
-                   Rng& rng) const {
+                        Rng& rng) const {
   Plan result;
   const Clearance room = clearance(last.distances_m, last.status, params_.safety);
   std::array<MotorState, kActionCount> candidates{};

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -15,7 +16,6 @@
 #include <iostream>
 #include <mutex>
 #include <thread>
-#include <unistd.h>
 
 namespace {
 
@@ -61,8 +61,8 @@ json results_json(const std::string& world, const std::vector<SeedResult>& resul
     phase["hidden"] = across(results, [&](const SeedResult& r) { return r.phases[p].hidden; });
     json goals;
     for (int g = 0; g < kGoalCount; ++g) {
-      goals[to_string(kAllGoals[static_cast<std::size_t>(g)])] =
-          across(results, [&](const SeedResult& r) { return r.phases[p].goals[static_cast<std::size_t>(g)].reward.mean; });
+      goals[to_string(kAllGoals[static_cast<std::size_t>(g)])] = across(
+          results, [&](const SeedResult& r) { return r.phases[p].goals[static_cast<std::size_t>(g)].reward.mean; });
     }
     phase["goals"] = goals;
     phase["collisions_per_1000_steps"] =
@@ -102,8 +102,8 @@ std::string csv_summary(const json& results) {
   csv << "phase,training_steps,metric,mean,ci95\n";
   for (const auto& phase : results["phases"]) {
     auto row = [&](const std::string& metric, const json& m) {
-      csv << phase["phase"] << ',' << phase["training_steps"] << ',' << metric << ',' << m["mean"].get<double>()
-          << ',' << m["ci95"].get<double>() << '\n';
+      csv << phase["phase"] << ',' << phase["training_steps"] << ',' << metric << ',' << m["mean"].get<double>() << ','
+          << m["ci95"].get<double>() << '\n';
     };
     for (const auto& [goal, m] : phase["goals"].items()) row("reward_" + goal, m);
     row("collisions_per_1000_steps", phase["collisions_per_1000_steps"]);
@@ -121,8 +121,8 @@ void print_table(std::ostream& out, const json& r) {
     auto m = [](const json& j) { return j["mean"].get<double>(); };
     out << std::setw(5) << p["phase"].get<int>() << std::setw(6) << p["training_steps"].get<int>() << std::setw(15)
         << m(p["goals"]["hold_distance"]) << std::setw(20) << m(p["goals"]["maximize_distances"]) << std::setw(14)
-        << m(p["goals"]["keep_forward_distance"]) << std::setw(10) << 100.0 * m(p["direction_accuracy"]["all"])
-        << "%" << std::setw(11) << m(p["rmse_cm"]["model"]) << " / " << std::setw(6) << m(p["rmse_cm"]["naive"])
+        << m(p["goals"]["keep_forward_distance"]) << std::setw(10) << 100.0 * m(p["direction_accuracy"]["all"]) << "%"
+        << std::setw(11) << m(p["rmse_cm"]["model"]) << " / " << std::setw(6) << m(p["rmse_cm"]["naive"])
         << std::setw(11) << m(p["collisions_per_1000_steps"]) << "\n";
   }
   out << "thesis (real robot, phase 4): hold -0.25, maximize 8.1 -> 8.65, keep forward -0.5, direction ~64 %\n";
@@ -173,8 +173,8 @@ int experiment(const std::string& world_path, int seeds, int first_seed, int job
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
     const int percent = static_cast<int>(100 * progress.steps / std::max<std::uint64_t>(total, 1));
     if (tty) {
-      std::cerr << "\r  " << progress.steps << " / " << total << " steps (" << percent << " %), "
-                << progress.seeds_done << " / " << seeds << " seeds done" << std::flush;
+      std::cerr << "\r  " << progress.steps << " / " << total << " steps (" << percent << " %), " << progress.seeds_done
+                << " / " << seeds << " seeds done" << std::flush;
     } else if (percent / 10 != last_percent / 10) {
       std::cerr << "  " << percent << " % (" << progress.seeds_done << " / " << seeds << " seeds done)\n";
     }
@@ -193,8 +193,8 @@ int experiment(const std::string& world_path, int seeds, int first_seed, int job
     return 1;
   }
   print_table(std::cout, out);
-  std::cout << "wall time per seed: " << out["wall_seconds_per_seed"]["mean"].get<double>() << " s; wrote "
-            << out_dir << "/results.json, summary.csv and seed-*/log\n";
+  std::cout << "wall time per seed: " << out["wall_seconds_per_seed"]["mean"].get<double>() << " s; wrote " << out_dir
+            << "/results.json, summary.csv and seed-*/log\n";
   return 0;
 }
 

@@ -202,8 +202,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   }
   if (log) log->sync();
   result.total_steps = rig.step.steps();
-  result.wall_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (progress != nullptr) ++progress->seeds_done;
   return result;
 }

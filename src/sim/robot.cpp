@@ -36,8 +36,8 @@ std::array<SonarMount, kSensorCount> default_mounts(const RobotParams& r) {
 SimRobot::SimRobot(const World& world, const RobotParams& robot, const SonarParams& sonar, std::uint64_t seed)
     : world_(world), robot_(robot), sonar_(sonar), mounts_(default_mounts(robot)), rng_(seed) {}
 
-bool SimRobot::footprint_free(const Pose& pose) const {
-  const double fx = robot_.length_m / 2.0, sy = robot_.width_m / 2.0;
+bool SimRobot::footprint_free(const Pose& pose, double margin_m) const {
+  const double fx = robot_.length_m / 2.0 + margin_m, sy = robot_.width_m / 2.0 + margin_m;
   const Vec2 corners[4] = {to_world(pose, {fx, sy}), to_world(pose, {fx, -sy}), to_world(pose, {-fx, -sy}),
                            to_world(pose, {-fx, sy})};
   for (int i = 0; i < 4; ++i) {
@@ -94,7 +94,9 @@ void SimRobot::advance(double dt) {
   if (v == 0.0 && omega == 0.0) return;
   if (footprint_free(next)) {
     pose_ = next;
-    in_contact_ = false;
+    // Contact ends once the robot is clear by a centimetre, so creeping
+    // along a wall it touches is one collision, not one per tick.
+    if (in_contact_ && footprint_free(pose_, 0.01)) in_contact_ = false;
     return;
   }
   // Blocked: the tracks stall against the obstacle. One contact counts once.
@@ -122,7 +124,8 @@ std::optional<double> SimRobot::true_range_m(int sensor) const {
 std::optional<double> SimRobot::sonar_range_m(int sensor) {
   std::optional<double> range = true_range_m(sensor);
   if (static_cast<double>(rng_.uniform()) < sonar_.dropout_probability) return std::nullopt;
-  if (range && sonar_.noise_sd_m > 0.0) range = std::max(0.0, *range + sonar_.noise_sd_m * static_cast<double>(rng_.normal()));
+  if (range && sonar_.noise_sd_m > 0.0)
+    range = std::max(0.0, *range + sonar_.noise_sd_m * static_cast<double>(rng_.normal()));
   return range;
 }
 

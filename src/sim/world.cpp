@@ -12,15 +12,18 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-double cross(const Vec2& a, const Vec2& b) { return a.x * b.y - a.y * b.x; }
-Vec2 sub(const Vec2& a, const Vec2& b) { return {a.x - b.x, a.y - b.y}; }
+double cross(const Vec2& a, const Vec2& b) {
+  return a.x * b.y - a.y * b.x;
+}
+Vec2 sub(const Vec2& a, const Vec2& b) {
+  return {a.x - b.x, a.y - b.y};
+}
 
 bool inside(const Polygon& poly, const Vec2& p) {
   bool in = false;
   const auto& v = poly.points;
   for (std::size_t i = 0, j = v.size() - 1; i < v.size(); j = i++) {
-    if ((v[i].y > p.y) != (v[j].y > p.y) &&
-        p.x < (v[j].x - v[i].x) * (p.y - v[i].y) / (v[j].y - v[i].y) + v[i].x) {
+    if ((v[i].y > p.y) != (v[j].y > p.y) && p.x < (v[j].x - v[i].x) * (p.y - v[i].y) / (v[j].y - v[i].y) + v[i].x) {
       in = !in;
     }
   }
@@ -52,12 +55,12 @@ Result<Polygon> read_polygon(const toml::table& entry, const std::string& source
   return poly;
 }
 
-Status read_polygons(const toml::table& root, const char* key, const std::string& source,
-                     std::vector<Polygon>& out) {
+Status read_polygons(const toml::table& root, const char* key, const std::string& source, std::vector<Polygon>& out) {
   const toml::node_view<const toml::node> node = root[key];
   if (!node) return success();
   const toml::array* list = node.as_array();
-  if (list == nullptr) return Error{where(source, node.node()->source()) + ": " + key + " must be [[" + key + "]] tables"};
+  if (list == nullptr)
+    return Error{where(source, node.node()->source()) + ": " + key + " must be [[" + key + "]] tables"};
   for (const auto& item : *list) {
     const toml::table* entry = item.as_table();
     if (entry == nullptr) return Error{where(source, item.source()) + ": each entry of " + key + " must be a table"};
@@ -157,7 +160,7 @@ RayHit cast_ray(const std::vector<Segment>& segments, const Vec2& origin, const 
     const double denom = cross(direction, e);
     if (std::fabs(denom) < 1e-12) continue;  // parallel
     const Vec2 w = sub(s.a, origin);
-    const double t = cross(w, e) / denom;     // along the ray
+    const double t = cross(w, e) / denom;          // along the ray
     const double u = cross(w, direction) / denom;  // along the segment
     if (t > 1e-9 && u >= 0.0 && u <= 1.0 && t < best.distance) {
       const double length = std::hypot(e.x, e.y);

@@ -18,8 +18,8 @@ namespace corvid::sim {
 
 struct ExperimentConfig {
   std::vector<int> phase_steps{0, 100, 1000, 5000};  // total training steps before each evaluation
-  int evaluation_steps = 1000;                        // per goal
-  int goal_every_steps = 100;                         // curriculum: a new goal every 30 s
+  int evaluation_steps = 1000;                       // per goal
+  int goal_every_steps = 100;                        // curriculum: a new goal every 30 s
   float curriculum_epsilon = 0.5F;
   std::vector<int> generalization_pairs{50, 100, 200, 500, 1000, 2000, 5000};
   SelectionParams selection;                 // model selection after each phase

@@ -74,7 +74,7 @@ class SimRobot {
   const World& world() const { return world_; }
 
  private:
-  bool footprint_free(const Pose& pose) const;
+  bool footprint_free(const Pose& pose, double margin_m = 0.0) const;
 
   const World& world_;
   RobotParams robot_;
@@ -92,7 +92,8 @@ class SimRobot {
 class SimClock final : public Clock {
  public:
   using Advance = std::function<void(double dt_s)>;
-  explicit SimClock(Advance advance, std::int64_t step_ns = 10'000'000) : advance_(std::move(advance)), step_ns_(step_ns) {}
+  explicit SimClock(Advance advance, std::int64_t step_ns = 10'000'000)
+      : advance_(std::move(advance)), step_ns_(step_ns) {}
   std::int64_t now_ns() const override { return now_; }
   void sleep_until_ns(std::int64_t deadline_ns) override;
 

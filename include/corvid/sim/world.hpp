@@ -37,8 +37,8 @@ struct World {
   std::vector<Polygon> walls;      // the room's outline(s): the robot is inside
   std::vector<Polygon> obstacles;  // boxes, pillars: the robot is outside
   std::map<std::string, Pose> starts;
-  std::vector<Segment> segments;   // every edge, for ray casting and collisions
-  Vec2 min, max;                   // bounding box of the walls
+  std::vector<Segment> segments;  // every edge, for ray casting and collisions
+  Vec2 min, max;                  // bounding box of the walls
 
   void build_segments();
   // Inside the walls and outside every obstacle.
