@@ -33,6 +33,7 @@ add_subdirectory(drivers)
 add_subdirectory(src/control)
 add_subdirectory(src/sim)
 add_subdirectory(src/tools)
+add_subdirectory(src/daemon)
 
 if(CORVID_BUILD_TESTS)
   enable_testing()

@@ -247,11 +247,12 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   c.learning.min_pairs = static_cast<int>(r.get<std::int64_t>(learn, "min_pairs", "an integer"));
   r.check(c.learning.restarts >= 1 && c.learning.max_iterations >= 1 && c.learning.train_every_frames >= 1 &&
               c.learning.verify_pairs >= 10 && c.learning.min_pairs >= 20,
-          learn, "restarts", "expected restarts, max_iterations, train_every_frames >= 1, verify_pairs >= 10, min_pairs >= 20");
+          learn, "restarts",
+          "expected restarts, max_iterations, train_every_frames >= 1, verify_pairs >= 10, min_pairs >= 20");
 
   c.log_level = r.get<std::string>("logging", "level", "trace, debug, info, warn or error");
-  r.check(std::set<std::string>{"trace", "debug", "info", "warn", "error"}.count(c.log_level) == 1, "logging",
-          "level", "expected trace, debug, info, warn or error");
+  r.check(std::set<std::string>{"trace", "debug", "info", "warn", "error"}.count(c.log_level) == 1, "logging", "level",
+          "expected trace, debug, info, warn or error");
   c.state_directory = r.get<std::string>("logging", "state_directory", "a directory path");
   c.log_cap_mib = static_cast<int>(r.get<std::int64_t>("logging", "log_cap_mib", "an integer (MiB)"));
   r.check(c.log_cap_mib >= 2, "logging", "log_cap_mib", "expected at least 2 MiB");
@@ -292,11 +293,12 @@ std::string describe(const DaemonConfig& c) {
   o << "]\nranging_ms = " << c.sonars.ranging_ms << "\n\n[devices.serial]\nport = \"" << c.serial.path
     << "\"\nbaud = " << c.serial.baud << "\nsabertooth_address = " << static_cast<int>(c.sabertooth.address)
     << "\nprotocol = \"" << (c.sabertooth.protocol == SabertoothProtocol::simplified ? "simplified" : "packetized")
-    << "\"\nmixed = " << (c.sabertooth.mixed ? "true" : "false") << "\nautobaud = "
-    << (c.sabertooth.autobaud ? "true" : "false") << "\ntimeout_s = " << c.sabertooth.serial_timeout_s
-    << "\n\n[controller]\nmode = \"" << to_string(c.mode) << "\"\ngoal = \"" << to_string(c.goal)
-    << "\"\nepsilon = " << c.epsilon << "\nhorizon = " << c.planner.depth << "\nperiod_ms = " << c.period_ms
-    << "\nstop_margin_m = " << c.planner.safety.stop_margin_m << "\n\n[learning]\nhidden_sizes = ";
+    << "\"\nmixed = " << (c.sabertooth.mixed ? "true" : "false")
+    << "\nautobaud = " << (c.sabertooth.autobaud ? "true" : "false")
+    << "\ntimeout_s = " << c.sabertooth.serial_timeout_s << "\n\n[controller]\nmode = \"" << to_string(c.mode)
+    << "\"\ngoal = \"" << to_string(c.goal) << "\"\nepsilon = " << c.epsilon << "\nhorizon = " << c.planner.depth
+    << "\nperiod_ms = " << c.period_ms << "\nstop_margin_m = " << c.planner.safety.stop_margin_m
+    << "\n\n[learning]\nhidden_sizes = ";
   list(c.learning.hidden_sizes);
   o << "\nrestarts = " << c.learning.restarts << "\ntrain_every_frames = " << c.learning.train_every_frames
     << "\n\n[logging]\nlevel = \"" << c.log_level << "\"\nstate_directory = \"" << c.state_directory
@@ -314,7 +316,8 @@ std::vector<std::string> restart_required(const DaemonConfig& a, const DaemonCon
   differs(a.sonars.groups != b.sonars.groups || a.sonars.ranging_ms != b.sonars.ranging_ms, "devices.i2c (timing)");
   differs(a.serial.path != b.serial.path || a.serial.baud != b.serial.baud, "devices.serial.port/baud");
   differs(a.sabertooth.address != b.sabertooth.address || a.sabertooth.protocol != b.sabertooth.protocol ||
-              a.sabertooth.mixed != b.sabertooth.mixed || a.sabertooth.serial_timeout_s != b.sabertooth.serial_timeout_s,
+              a.sabertooth.mixed != b.sabertooth.mixed ||
+              a.sabertooth.serial_timeout_s != b.sabertooth.serial_timeout_s,
           "devices.serial (Sabertooth)");
   differs(a.period_ms != b.period_ms || a.planner.depth != b.planner.depth, "controller.period_ms/horizon");
   differs(a.planner.safety.stop_margin_m != b.planner.safety.stop_margin_m ||
@@ -325,7 +328,8 @@ std::vector<std::string> restart_required(const DaemonConfig& a, const DaemonCon
   differs(a.planner.rewards.hold_distance_m != b.planner.rewards.hold_distance_m ||
               a.planner.rewards.forward_distance_m != b.planner.rewards.forward_distance_m,
           "controller (reward targets)");
-  differs(a.state_directory != b.state_directory || a.log_cap_mib != b.log_cap_mib, "logging.state_directory/log_cap_mib");
+  differs(a.state_directory != b.state_directory || a.log_cap_mib != b.log_cap_mib,
+          "logging.state_directory/log_cap_mib");
   differs(a.socket != b.socket || a.socket_group != b.socket_group, "control");
   differs(a.priority != b.priority || a.lock_memory != b.lock_memory, "realtime");
   return keys;

@@ -56,7 +56,7 @@ void SimSabertooth::feed(std::uint8_t byte) {
     return;
   }
   // The autobaud byte is only meaningful before any packet.
-  if (have_ == 0 && byte == sabertooth::kAutobaud && packets_.empty()) {
+  if (have_ == 0 && byte == sabertooth::kAutobaud && packet_count_ == 0) {
     autobauded_ = true;
     return;
   }
@@ -73,7 +73,9 @@ void SimSabertooth::feed(std::uint8_t byte) {
     ++bad_checksums_;
     return;
   }
-  packets_.push_back(p);
+  last_packet_ = p;
+  ++packet_count_;
+  if (keep_bytes_) packets_.push_back(p);
   apply(p);
 }
 

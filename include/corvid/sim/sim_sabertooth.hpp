@@ -40,10 +40,14 @@ class SimSabertooth final : public SerialPort {
   void set_unplugged(bool unplugged);
 
   const std::vector<std::uint8_t>& bytes() const { return bytes_; }
+  // Every valid packet (only while keep_bytes is on), the last one, and how many.
   const std::vector<SabertoothPacket>& packets() const { return packets_; }
+  const SabertoothPacket& last_packet() const { return last_packet_; }
+  std::uint64_t packet_count() const { return packet_count_; }
   std::uint64_t bad_checksums() const { return bad_checksums_; }
   bool autobauded() const { return autobauded_; }
   int serial_timeout_units() const { return timeout_units_; }
+  // Off in long simulations: memory stays constant.
   void keep_bytes(bool keep) { keep_bytes_ = keep; }
 
  private:
@@ -59,6 +63,8 @@ class SimSabertooth final : public SerialPort {
   std::uint64_t connection_ = 0;
   std::vector<std::uint8_t> bytes_;
   std::vector<SabertoothPacket> packets_;
+  SabertoothPacket last_packet_{};
+  std::uint64_t packet_count_ = 0;
   std::uint8_t partial_[4]{};
   int have_ = 0;
   bool autobauded_ = false;

@@ -1,0 +1,107 @@
+// corvidd: the controller daemon. See README.md ("Running the service").
+#include "config.hpp"
+#include "daemon.hpp"
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/sinks/systemd_sink.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <cstdlib>
+#include <iostream>
+
+namespace {
+
+void on_signal(int signal) {
+  if (signal == SIGHUP) {
+    corvid::g_reload_signal = true;
+  } else {
+    corvid::g_stop_signal = signal;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"corvidd: the corvid robot controller daemon"};
+  app.name("corvidd");
+  std::string config_path = "/etc/corvid/corvid.toml";
+  std::string check_path;
+  bool check = false;
+  std::string sim_world, time_scale = "1", state_dir, socket;
+  std::uint64_t seed = 1, max_steps = 0;
+  app.add_option("--config,-c", config_path, "configuration file")->capture_default_str();
+  app.add_option("--check-config", check_path, "validate FILE (default: --config), print the effective configuration")
+      ->expected(0, 1)
+      ->each([&](const std::string&) { check = true; });
+  app.add_flag_callback(
+      "--check", [&] { check = true; }, "same as --check-config with --config's file");
+  app.add_option("--sim", sim_world, "run on the simulated robot in this world file");
+  app.add_option("--time-scale", time_scale, "simulated robot: times real time, or 'max'")->capture_default_str();
+  app.add_option("--state-dir", state_dir, "override logging.state_directory");
+  app.add_option("--socket", socket, "override control.socket");
+  app.add_option("--seed", seed, "seed for the simulated robot and exploration")->capture_default_str();
+  app.add_option("--max-steps", max_steps, "stop after this many steps (0: run until a signal)");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  if (app.count("--check-config") > 0) check = true;
+
+  const std::string path = check && !check_path.empty() ? check_path : config_path;
+  auto config = corvid::load_config(path);
+  if (!config) {
+    std::cerr << "corvidd: " << config.error() << "\n";
+    return 2;
+  }
+  if (!state_dir.empty()) config->state_directory = state_dir;
+  if (!socket.empty()) config->socket = socket;
+  if (check) {
+    std::cout << corvid::describe(*config) << "corvidd: " << path << " is valid\n";
+    return 0;
+  }
+
+  corvid::DaemonOptions options;
+  options.config_path = path;
+  options.sim_world = sim_world;
+  options.seed = seed;
+  options.max_steps = max_steps;
+  if (time_scale == "max") {
+    options.time_scale = 0.0;
+  } else {
+    try {
+      options.time_scale = std::stod(time_scale);
+    } catch (const std::exception&) {
+      options.time_scale = -1.0;
+    }
+    if (!(options.time_scale > 0.0)) {
+      std::cerr << "corvidd: --time-scale must be a positive number or 'max', not '" << time_scale << "'\n";
+      return 2;
+    }
+  }
+
+  // journald when systemd started us (it sets JOURNAL_STREAM), the terminal otherwise.
+  std::shared_ptr<spdlog::logger> log;
+  if (std::getenv("JOURNAL_STREAM") != nullptr) {
+    log = std::make_shared<spdlog::logger>("corvidd", std::make_shared<spdlog::sinks::systemd_sink_mt>());
+  } else {
+    log = spdlog::stderr_color_mt("corvidd");
+  }
+  log->set_level(spdlog::level::from_str(config->log_level));
+
+  struct sigaction action {};
+  action.sa_handler = on_signal;
+  sigemptyset(&action.sa_mask);
+  for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaction(s, &action, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  try {
+    corvid::Daemon daemon(std::move(*config), options, log);
+    return daemon.run();
+  } catch (const std::exception& e) {
+    log->critical("{}", e.what());
+    return 1;
+  }
+}

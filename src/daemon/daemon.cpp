@@ -1,0 +1,724 @@
+#include "daemon.hpp"
+
+#include "corvid/dataset.hpp"
+#include "corvid/file_io.hpp"
+#include "corvid/metrics.hpp"
+#include "corvid/sim/robot.hpp"
+#include "corvid/sim/world.hpp"
+#include "corvid/trainer.hpp"
+
+#include <systemd/sd-daemon.h>
+#include <nlohmann/json.hpp>
+
+#include <grp.h>
+#include <poll.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <sys/resource.h>
+#include <sys/socket.h>
+#include <sys/stat.h>
+#include <sys/un.h>
+#include <unistd.h>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+namespace corvid {
+
+std::atomic<int> g_stop_signal{0};
+std::atomic<bool> g_reload_signal{false};
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The simulated robot's clock, paced against the wall clock: sleeping
+// advances the simulation, then waits until the scaled real time catches
+// up (scale 0: no waiting at all).
+class PacedClock final : public Clock {
+ public:
+  PacedClock(Clock& sim, double scale) : sim_(sim), scale_(scale), wall_origin_(wall_.now_ns()) {}
+  std::int64_t now_ns() const override { return sim_.now_ns(); }
+  void sleep_until_ns(std::int64_t deadline_ns) override {
+    sim_.sleep_until_ns(deadline_ns);
+    if (scale_ > 0.0) {
+      wall_.sleep_until_ns(wall_origin_ + static_cast<std::int64_t>(static_cast<double>(deadline_ns) / scale_));
+    }
+  }
+
+ private:
+  Clock& sim_;
+  double scale_;
+  MonotonicClock wall_;
+  std::int64_t wall_origin_;
+};
+
+std::string model_path(const DaemonConfig& c) {
+  return c.state_directory + "/model.bin";
+}
+std::string previous_model_path(const DaemonConfig& c) {
+  return c.state_directory + "/model.prev.bin";
+}
+std::string log_directory(const DaemonConfig& c) {
+  return c.state_directory + "/experience";
+}
+
+json distances_json(const Distances& d) {
+  json a = json::array();
+  for (int i = 0; i < kSensorCount; ++i) a.push_back(std::round(static_cast<double>(d(i)) * 1000.0) / 1000.0);
+  return a;
+}
+
+json step_json(const StepResult& r, std::uint64_t step) {
+  json status = json::array();
+  for (SensorStatus s : r.record.frame.status) status.push_back(to_string(s));
+  return json{{"event", "step"},
+              {"step", step},
+              {"timestamp_ms", r.record.frame.timestamp_ms},
+              {"mode", to_string(r.record.mode)},
+              {"goal", to_string(r.record.goal)},
+              {"action", to_string(r.record.action)},
+              {"explored", r.record.explored},
+              {"halted", r.halted},
+              {"motors", {r.plan.motors.forward, r.plan.motors.turn}},
+              {"distances_m", distances_json(r.record.frame.distances_m)},
+              {"status", status},
+              {"predicted_next_m", distances_json(r.plan.predicted_next_m)},
+              {"predicted_reward", r.plan.predicted_reward},
+              {"reward", r.reward}};
+}
+
+}  // namespace
+
+Daemon::Daemon(DaemonConfig config, DaemonOptions options, std::shared_ptr<spdlog::logger> log)
+    : config_(std::move(config)), options_(std::move(options)), log_(std::move(log)) {
+  mode_ = static_cast<int>(config_.mode);
+  goal_ = static_cast<int>(config_.goal);
+  epsilon_ = config_.epsilon;
+  curriculum_goal_ = static_cast<int>(config_.goal);
+}
+
+Daemon::~Daemon() {
+  if (listen_fd_ >= 0) {
+    ::close(listen_fd_);
+    ::unlink(config_.socket.c_str());
+  }
+}
+
+void Daemon::notify(const std::string& message) {
+  sd_notify(0, message.c_str());
+}
+
+bool Daemon::start_devices() {
+  auto report = [this](Severity s, const std::string& m) {
+    if (s == Severity::error) {
+      log_->error("{}", m);
+    } else if (s == Severity::warning) {
+      log_->warn("{}", m);
+    } else {
+      log_->info("{}", m);
+    }
+  };
+  I2cBus* bus = nullptr;
+  SerialPort* serial = nullptr;
+  if (!options_.sim_world.empty()) {
+    auto world = sim::load_world(options_.sim_world);
+    if (!world) {
+      log_->critical("{}", world.error());
+      return false;
+    }
+    world_ = std::make_unique<sim::World>(std::move(*world));
+    sim::SimConfig sc;
+    sc.addresses = config_.sonars.addresses;
+    sc.sabertooth_address = config_.sabertooth.address;
+    sc.left_motor = config_.sabertooth.left_motor;
+    sim_ = std::make_unique<sim::SimulatedCorvid>(*world_, sc, options_.seed);
+    Rng rng(options_.seed);
+    sim_->robot().set_pose(world_->starts.empty() ? sim_->robot().random_free_pose(rng)
+                                                  : world_->starts.begin()->second);
+    clock_ = std::make_unique<PacedClock>(sim_->clock(), options_.time_scale);
+    bus = &sim_->i2c();
+    serial = &sim_->serial();
+    log_->info("simulated robot in world '{}' ({}), time scale {}", world_->name, options_.sim_world,
+               options_.time_scale > 0.0 ? std::to_string(options_.time_scale) : std::string("max"));
+  } else {
+    clock_ = std::make_unique<MonotonicClock>();
+    auto linux_bus = std::make_unique<LinuxI2cBus>(config_.i2c_bus);
+    if (const std::string problem = linux_bus->open(); !problem.empty()) {
+      // Keep running: the tracks stay stopped and the bus is reopened with
+      // backoff until it appears.
+      log_->error("{}", problem);
+    }
+    bus_ = std::move(linux_bus);
+    bus = bus_.get();
+    raw_serial_ = std::make_unique<LibSerialPort>(config_.serial);
+    Clock* clock = clock_.get();
+    serial_ = std::make_unique<ReconnectingSerialPort>(
+        *raw_serial_, [clock] { return clock->now_ms(); }, ReconnectingSerialPort::Backoff{});
+    serial = serial_.get();
+  }
+  if (auto r = serial->open(); !r.ok()) log_->error("{}", r.message);
+  sonars_ = std::make_unique<Srf02Array>(*bus, config_.sonars, report);
+  int answering = 0;
+  for (const auto& p : sonars_->probe()) {
+    if (p.answered) {
+      ++answering;
+      log_->info("sonar {} at 0x{:02x}: revision {}", p.position, p.address, p.revision);
+    } else {
+      log_->warn("sonar {} at 0x{:02x}: no answer on {}", p.position, p.address, bus->name());
+    }
+  }
+  log_->info("{} of 8 sonars answer on {}", answering, bus->name());
+  tracks_ = std::make_unique<Sabertooth>(*serial, config_.sabertooth, report);
+  if (auto r = tracks_->start(); !r.ok()) log_->error("motor driver: {}", r.message);
+  tracks_->stop();
+  step_ = std::make_unique<ControlStep>(*sonars_, *tracks_, *clock_, config_.planner, options_.seed * 2654435761ULL);
+  return true;
+}
+
+void Daemon::load_initial_model() {
+  for (const std::string& path : {model_path(config_), previous_model_path(config_)}) {
+    if (!fs::exists(path)) continue;
+    auto loaded = load_model(path);
+    if (loaded) {
+      log_->info("resuming with model {} (hidden {}, {} training pairs, validation direction accuracy {:.1f} %)", path,
+                 loaded->model.hidden(), loaded->metadata.sample_count,
+                 100.0F * loaded->metadata.validation_direction_accuracy);
+      publish_model({std::make_shared<ForwardModel>(loaded->model), loaded->metadata, path});
+      return;
+    }
+    log_->error("{}; not used", loaded.error());
+  }
+  Rng rng(options_.seed);
+  log_->info("no saved model: starting with a random forward model (learning phase 1)");
+  publish_model({std::make_shared<ForwardModel>(ForwardModel::random(8, rng)), ModelMetadata{}, "random"});
+}
+
+void Daemon::publish_model(ModelSlot slot) {
+  std::lock_guard<std::mutex> lock(models_mutex_);
+  models_.push_back(std::move(slot));
+  active_model_.store(models_.back().model.get(), std::memory_order_release);
+  // The loop may still be in a step with the previous model; models are
+  // replaced minutes apart, so keeping the last three is ample.
+  while (models_.size() > 3) models_.pop_front();
+}
+
+StepCommand Daemon::command_for_step() {
+  StepCommand c;
+  c.mode = static_cast<ControlMode>(mode_.load(std::memory_order_relaxed));
+  c.goal = static_cast<Goal>(goal_.load(std::memory_order_relaxed));
+  c.epsilon = epsilon_.load(std::memory_order_relaxed);
+  if (c.mode == ControlMode::curriculum) {
+    // The thesis's schedule: babble first, then half random actions and a
+    // goal redrawn every goal_every_steps.
+    const std::uint64_t n = steps_.load(std::memory_order_relaxed);
+    if (n < static_cast<std::uint64_t>(config_.curriculum.explore_steps)) {
+      c.mode = ControlMode::explore;
+    } else {
+      c.epsilon = config_.curriculum.epsilon;
+      const std::uint64_t since = n - static_cast<std::uint64_t>(config_.curriculum.explore_steps);
+      if (since % static_cast<std::uint64_t>(config_.curriculum.goal_every_steps) == 0) {
+        // A fixed pseudo-random sequence: no RNG shared with other threads.
+        curriculum_goal_ = static_cast<int>(
+            (since / static_cast<std::uint64_t>(config_.curriculum.goal_every_steps) * 2654435761ULL >> 7U) %
+            kGoalCount);
+      }
+      c.goal = static_cast<Goal>(curriculum_goal_.load(std::memory_order_relaxed));
+    }
+  }
+  return c;
+}
+
+void Daemon::loop() {
+  const std::int64_t period = static_cast<std::int64_t>(config_.period_ms) * 1'000'000;
+  std::int64_t deadline = clock_->now_ns() + period;
+  std::int64_t last_watchdog = 0;
+  class QueueRecorder final : public StepRecorder {
+   public:
+    explicit QueueRecorder(SpscQueue<StepResult, 256>& q) : q_(q) {}
+    void record(const StepResult& r) override { q_.push(r); }
+
+   private:
+    SpscQueue<StepResult, 256>& q_;
+  } recorder(queue_);
+
+  while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
+    const std::int64_t start = clock_->now_ns();
+    jitter_.record(start - (deadline - period));
+    const ForwardModel* model = active_model_.load(std::memory_order_acquire);
+    const StepResult& r = step_->run(*model, command_for_step(), &recorder);
+    if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
+    const std::int64_t end = clock_->now_ns();
+    duration_.record(end - start);
+    const std::uint64_t n = steps_.fetch_add(1, std::memory_order_relaxed) + 1;
+    if (watchdog_ && end - last_watchdog > 500'000'000) {
+      sd_notify(0, "WATCHDOG=1");
+      last_watchdog = end;
+    }
+    if (options_.max_steps > 0 && n >= options_.max_steps) break;
+    if (end > deadline) {
+      // Late: count it and start the next period from now, never a burst
+      // of catch-up steps.
+      overruns_.fetch_add(1, std::memory_order_relaxed);
+      deadline = end + period;
+    } else {
+      clock_->sleep_until_ns(deadline);
+      deadline += period;
+    }
+  }
+}
+
+void Daemon::writer_thread() {
+  StepResult r;
+  std::uint64_t next_sync = 0;
+  while (true) {
+    bool any = false;
+    while (queue_.pop(r)) {
+      any = true;
+      if (log_writer_) {
+        if (auto s = log_writer_->append(r.record); !s) {
+          if (log_errors_.fetch_add(1) == 0 || log_errors_ % 1000 == 0) {
+            log_->error("experience log degraded ({} frames lost so far): {}", log_errors_.load(), s.error());
+          }
+        } else {
+          logged_.fetch_add(1, std::memory_order_relaxed);
+          if (frames_since_training_.fetch_add(1) + 1 >=
+              static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
+            train_cv_.notify_one();
+          }
+        }
+      }
+      {
+        std::lock_guard<std::mutex> lock(latest_mutex_);
+        latest_ = r;
+      }
+      latest_seq_.fetch_add(1, std::memory_order_release);
+    }
+    if (log_writer_ && logged_ >= next_sync) {
+      log_writer_->sync();
+      next_sync = logged_ + 50;  // about every 15 s of frames
+    }
+    if (!any) {
+      if (stopping_.load()) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  if (log_writer_) log_writer_->sync();
+}
+
+void Daemon::trainer_thread() {
+  // The robot's learning happens when nothing else wants the CPU.
+  sched_param idle{};
+  if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &idle) != 0) ::setpriority(PRIO_PROCESS, 0, 19);
+  while (true) {
+    {
+      std::unique_lock<std::mutex> lock(train_mutex_);
+      train_cv_.wait_for(lock, std::chrono::seconds(1), [&] {
+        return stopping_.load() || train_requested_ ||
+               frames_since_training_.load() >= static_cast<std::uint64_t>(config_.learning.train_every_frames);
+      });
+      if (stopping_.load()) return;
+      if (!train_requested_ &&
+          frames_since_training_.load() < static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
+        continue;
+      }
+      train_requested_ = false;
+    }
+    frames_since_training_ = 0;
+    training_ = true;
+    auto set_status = [&](const std::string& s) {
+      std::lock_guard<std::mutex> lock(train_status_mutex_);
+      train_status_ = s;
+    };
+    set_status("loading the experience log");
+    auto loaded = load_dataset(log_directory(config_), FilterParams{});
+    if (!loaded) {
+      log_->error("training: {}", loaded.error());
+      set_status("failed: " + loaded.error());
+      training_ = false;
+      continue;
+    }
+    const Eigen::Index n = loaded->data.size();
+    const Eigen::Index verify = config_.learning.verify_pairs;
+    if (n < config_.learning.min_pairs + verify) {
+      const std::string why = "not enough usable pairs yet (" + std::to_string(n) + ", need " +
+                              std::to_string(config_.learning.min_pairs + verify) + ")";
+      log_->info("training postponed: {}", why);
+      set_status("waiting: " + why);
+      training_ = false;
+      continue;
+    }
+    // The newest pairs verify; the candidate never sees them.
+    const Dataset train = loaded->data.head(n - verify);
+    std::vector<Eigen::Index> newest(static_cast<std::size_t>(verify));
+    for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
+    const Dataset check = loaded->data.subset(newest);
+    SelectionParams s;
+    s.hidden_sizes = config_.learning.hidden_sizes;
+    s.restarts = config_.learning.restarts;
+    s.train.max_iterations = config_.learning.max_iterations;
+    s.seed = options_.seed + models_accepted_ + models_rejected_;
+    TrainControl control;
+    control.cancel = &cancel_training_;
+    control.progress = [&](const TrainProgress& p) {
+      set_status("training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
+                 std::to_string(p.hidden) + ", iteration " + std::to_string(p.iteration) + ")");
+    };
+    log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
+    auto selected = select_model(train, s, control);
+    if (!selected || selected->cancelled) {
+      set_status(selected ? "cancelled" : "failed: " + selected.error());
+      training_ = false;
+      continue;
+    }
+    const ForwardModel* current = active_model_.load();
+    const double candidate_accuracy = evaluate_model(selected->model, check).direction_accuracy;
+    const double current_accuracy = current != nullptr ? evaluate_model(*current, check).direction_accuracy : 0.0;
+    if (!selected->model.finite() || !(candidate_accuracy > current_accuracy)) {
+      ++models_rejected_;
+      const std::string why = !selected->model.finite()
+                                  ? "non-finite weights"
+                                  : "direction accuracy " + std::to_string(candidate_accuracy) +
+                                        " on the newest pairs does not beat the current model's " +
+                                        std::to_string(current_accuracy);
+      log_->warn("candidate model rejected: {}", why);
+      set_status("rejected a candidate: " + why);
+      training_ = false;
+      continue;
+    }
+    ModelMetadata meta;
+    meta.sample_count = static_cast<std::uint64_t>(train.size());
+    meta.validation_direction_accuracy = static_cast<float>(candidate_accuracy);
+    meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
+    std::error_code ec;
+    if (fs::exists(model_path(config_))) fs::rename(model_path(config_), previous_model_path(config_), ec);
+    if (auto saved = save_model(model_path(config_), selected->model, meta); !saved) {
+      log_->error("{}", saved.error());
+    }
+    publish_model({std::make_shared<ForwardModel>(selected->model), meta, model_path(config_)});
+    ++models_accepted_;
+    log_->info("new model in use: hidden {}, direction accuracy {:.1f} % vs {:.1f} % for the previous one",
+               selected->model.hidden(), 100.0 * candidate_accuracy, 100.0 * current_accuracy);
+    set_status("idle; last candidate accepted");
+    training_ = false;
+  }
+}
+
+std::string Daemon::model_json() {
+  std::lock_guard<std::mutex> lock(models_mutex_);
+  const ModelSlot& m = models_.back();
+  return json{{"ok", true},
+              {"hidden", m.model->hidden()},
+              {"origin", m.origin},
+              {"sample_count", m.metadata.sample_count},
+              {"validation_direction_accuracy", m.metadata.validation_direction_accuracy},
+              {"created_unix_s", m.metadata.created_unix_s},
+              {"accepted", models_accepted_.load()},
+              {"rejected", models_rejected_.load()}}
+      .dump();
+}
+
+std::string Daemon::status_json() {
+  json j;
+  j["ok"] = true;
+  j["mode"] = to_string(static_cast<ControlMode>(mode_.load()));
+  j["goal"] = to_string(static_cast<Goal>(goal_.load()));
+  j["epsilon"] = epsilon_.load();
+  j["steps"] = steps_.load();
+  j["halted_steps"] = halted_steps_.load();
+  j["simulated"] = !options_.sim_world.empty();
+  j["loop"] = {
+      {"period_ms", config_.period_ms},
+      {"overruns", overruns_.load()},
+      {"jitter_us", {{"p50", jitter_.quantile_us(0.5)}, {"p99", jitter_.quantile_us(0.99)}, {"max", jitter_.max_us()}}},
+      {"duration_us",
+       {{"p50", duration_.quantile_us(0.5)}, {"p99", duration_.quantile_us(0.99)}, {"max", duration_.max_us()}}},
+      {"realtime", realtime_note_}};
+  j["experience_log"] = {
+      {"frames", logged_.load()}, {"errors", log_errors_.load()}, {"queue_dropped", queue_.dropped()}};
+  {
+    std::lock_guard<std::mutex> lock(train_status_mutex_);
+    j["training"] = {{"active", training_.load()},
+                     {"state", train_status_},
+                     {"accepted", models_accepted_.load()},
+                     {"rejected", models_rejected_.load()}};
+  }
+  {
+    std::lock_guard<std::mutex> lock(models_mutex_);
+    j["model"] = {{"hidden", models_.back().model->hidden()}, {"origin", models_.back().origin}};
+  }
+  if (latest_seq_.load() > 0) {
+    std::lock_guard<std::mutex> lock(latest_mutex_);
+    j["last_step"] = step_json(latest_, steps_.load());
+  }
+  return j.dump();
+}
+
+std::string Daemon::handle(const Request& r, bool& subscribe) {
+  const json ok{{"ok", true}};
+  switch (r.kind) {
+    case RequestKind::status: return status_json();
+    case RequestKind::set_goal:
+      goal_ = static_cast<int>(r.goal);
+      log_->info("goal set to {}", to_string(r.goal));
+      return ok.dump();
+    case RequestKind::set_mode:
+      mode_ = static_cast<int>(r.mode);
+      log_->info("mode set to {}", to_string(r.mode));
+      return ok.dump();
+    case RequestKind::set_epsilon: epsilon_ = r.epsilon; return ok.dump();
+    case RequestKind::pause: mode_ = static_cast<int>(ControlMode::paused); return ok.dump();
+    case RequestKind::resume:
+      if (mode_ == static_cast<int>(ControlMode::paused))
+        mode_ = static_cast<int>(config_.mode == ControlMode::paused ? ControlMode::goal : config_.mode);
+      return ok.dump();
+    case RequestKind::train_now: {
+      std::lock_guard<std::mutex> lock(train_mutex_);
+      train_requested_ = true;
+      train_cv_.notify_one();
+      return ok.dump();
+    }
+    case RequestKind::model_info: return model_json();
+    case RequestKind::model_rollback: {
+      auto previous = load_model(previous_model_path(config_));
+      if (!previous) return error_reply("no previous model to roll back to: " + previous.error());
+      std::error_code ec;
+      const std::string current = model_path(config_), prev = previous_model_path(config_);
+      const std::string swap = current + ".swap";
+      fs::rename(current, swap, ec);
+      fs::rename(prev, current, ec);
+      fs::rename(swap, prev, ec);
+      publish_model({std::make_shared<ForwardModel>(previous->model), previous->metadata, current});
+      log_->info("rolled back to the previous model");
+      return ok.dump();
+    }
+    case RequestKind::subscribe: subscribe = true; return ok.dump();
+  }
+  return error_reply("unhandled request");
+}
+
+void Daemon::reload() {
+  auto next = load_config(config_.source);
+  if (!next) {
+    log_->error("reload refused, running configuration kept: {}", next.error());
+    return;
+  }
+  const auto keys = restart_required(config_, *next);
+  if (!keys.empty()) {
+    std::string list;
+    for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
+    log_->error("reload refused, running configuration kept: changing {} needs a restart", list);
+    return;
+  }
+  mode_ = static_cast<int>(next->mode);
+  goal_ = static_cast<int>(next->goal);
+  epsilon_ = next->epsilon;
+  log_->set_level(spdlog::level::from_str(next->log_level));
+  config_.learning.train_every_frames = next->learning.train_every_frames;
+  config_.mode = next->mode;
+  config_.goal = next->goal;
+  config_.epsilon = next->epsilon;
+  config_.log_level = next->log_level;
+  log_->info("configuration reloaded from {}", config_.source);
+}
+
+void Daemon::socket_thread() {
+  struct Client {
+    int fd;
+    std::string in;
+    bool subscribed = false;
+    std::uint64_t dropped = 0;
+  };
+  std::vector<Client> clients;
+  constexpr std::size_t kMaxClients = 32;
+  std::uint64_t sent_seq = latest_seq_.load();
+  auto send_line = [](Client& c, const std::string& line) {
+    const std::string data = line + "\n";
+    // Never wait for a slow client: what does not fit now is dropped.
+    const ssize_t n = ::send(c.fd, data.data(), data.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n != static_cast<ssize_t>(data.size())) ++c.dropped;
+    return n >= 0 || errno == EAGAIN || errno == EWOULDBLOCK;
+  };
+  while (!stopping_.load()) {
+    if (g_reload_signal.exchange(false)) reload();
+    std::vector<pollfd> fds;
+    fds.push_back({listen_fd_, POLLIN, 0});
+    for (const auto& c : clients) fds.push_back({c.fd, POLLIN, 0});
+    ::poll(fds.data(), fds.size(), 50);
+    if ((fds[0].revents & POLLIN) != 0) {
+      const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+      if (fd >= 0) {
+        if (clients.size() >= kMaxClients) {
+          const std::string busy = error_reply("too many clients") + "\n";
+          ::send(fd, busy.data(), busy.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+          ::close(fd);
+        } else {
+          clients.push_back({fd, {}, false, 0});
+        }
+      }
+    }
+    for (std::size_t i = 1; i < fds.size(); ++i) {
+      Client& c = clients[i - 1];
+      if ((fds[i].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
+      char buffer[1024];
+      const ssize_t n = ::recv(c.fd, buffer, sizeof buffer, MSG_DONTWAIT);
+      if (n <= 0) {
+        if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK)) {
+          ::close(c.fd);
+          c.fd = -1;
+        }
+        continue;
+      }
+      c.in.append(buffer, static_cast<std::size_t>(n));
+      std::size_t newline;
+      while (c.fd >= 0 && (newline = c.in.find('\n')) != std::string::npos) {
+        const std::string line = c.in.substr(0, newline);
+        c.in.erase(0, newline + 1);
+        auto request = parse_request(line);
+        bool subscribe = false;
+        const std::string reply = request ? handle(*request, subscribe) : error_reply(request.error());
+        if (subscribe) c.subscribed = true;
+        if (!send_line(c, reply)) {
+          ::close(c.fd);
+          c.fd = -1;
+        }
+      }
+      if (c.fd >= 0 && c.in.size() > kMaxRequestBytes) {
+        // An endless line: answer once and hang up, memory stays bounded.
+        send_line(c, error_reply("request longer than " + std::to_string(kMaxRequestBytes) + " bytes"));
+        ::close(c.fd);
+        c.fd = -1;
+      }
+    }
+    const std::uint64_t seq = latest_seq_.load(std::memory_order_acquire);
+    if (seq != sent_seq) {
+      sent_seq = seq;
+      std::string line;
+      for (auto& c : clients) {
+        if (c.fd < 0 || !c.subscribed) continue;
+        if (line.empty()) {
+          std::lock_guard<std::mutex> lock(latest_mutex_);
+          line = step_json(latest_, steps_.load()).dump();
+        }
+        if (!send_line(c, line)) {
+          ::close(c.fd);
+          c.fd = -1;
+        }
+      }
+    }
+    clients.erase(std::remove_if(clients.begin(), clients.end(), [](const Client& c) { return c.fd < 0; }),
+                  clients.end());
+  }
+  for (auto& c : clients) ::close(c.fd);
+}
+
+int Daemon::run() {
+  std::error_code ec;
+  fs::create_directories(config_.state_directory, ec);
+  if (ec) {
+    log_->critical("cannot create state directory {}: {}", config_.state_directory, ec.message());
+    return 1;
+  }
+  LogOptions log_options;
+  log_options.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
+  auto writer = ExperienceLogWriter::open(log_directory(config_), log_options);
+  if (!writer) {
+    // Control does not depend on the log: run, degraded, and say so.
+    log_->error("experience log unavailable, frames will not be recorded: {}", writer.error());
+  } else {
+    log_writer_ = std::move(*writer);
+    const LogRecovery& rec = log_writer_->recovery();
+    log_->info("experience log {}: {} segments; {} records in the newest", log_directory(config_), rec.segments,
+               rec.records);
+    if (rec.dropped_tail_bytes > 0) {
+      log_->warn("experience log: cut {} bytes of a torn record off the newest segment", rec.dropped_tail_bytes);
+    }
+    for (const auto& q : rec.quarantined) log_->warn("experience log: set aside {}", q);
+  }
+  load_initial_model();
+  if (!start_devices()) return 1;
+
+  // The control socket.
+  fs::create_directories(fs::path(config_.socket).parent_path(), ec);
+  listen_fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  if (config_.socket.size() >= sizeof addr.sun_path) {
+    log_->critical("control socket path too long: {}", config_.socket);
+    return 1;
+  }
+  std::strncpy(addr.sun_path, config_.socket.c_str(), sizeof addr.sun_path - 1);
+  ::unlink(config_.socket.c_str());
+  if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || ::listen(listen_fd_, 8) != 0) {
+    log_->critical("cannot listen on {}: {}", config_.socket, std::strerror(errno));
+    return 1;
+  }
+  ::chmod(config_.socket.c_str(), 0660);
+  if (!config_.socket_group.empty()) {
+    if (const group* g = ::getgrnam(config_.socket_group.c_str()); g != nullptr) {
+      if (::chown(config_.socket.c_str(), static_cast<uid_t>(-1), g->gr_gid) != 0) {
+        log_->warn("cannot give {} to group {}: {}", config_.socket, config_.socket_group, std::strerror(errno));
+      }
+    } else {
+      log_->warn("socket group '{}' does not exist; {} keeps its default group", config_.socket_group, config_.socket);
+    }
+  }
+
+  writer_ = std::thread([this] { writer_thread(); });
+  trainer_ = std::thread([this] { trainer_thread(); });
+  socket_ = std::thread([this] { socket_thread(); });
+
+  // Real-time: lock memory and ask for SCHED_FIFO, once, and run anyway.
+  std::string notes;
+  if (config_.lock_memory && ::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    notes += std::string("mlockall refused (") + std::strerror(errno) + "); ";
+  }
+  if (config_.priority > 0) {
+    sched_param p{};
+    p.sched_priority = config_.priority;
+    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) != 0) {
+      notes += "SCHED_FIFO " + std::to_string(config_.priority) + " not permitted; running at normal priority";
+    }
+  }
+  realtime_note_ = notes.empty() ? "SCHED_FIFO " + std::to_string(config_.priority) + ", memory locked" : notes;
+  if (!notes.empty()) log_->warn("{}", notes);
+
+  std::uint64_t usec = 0;
+  watchdog_ = sd_watchdog_enabled(0, &usec) > 0;
+  notify("READY=1\nSTATUS=running " + std::string(to_string(config_.mode)) + (sim_ ? " (simulated robot)" : ""));
+  log_->info("corvidd running: period {} ms, mode {}, goal {}", config_.period_ms, to_string(config_.mode),
+             to_string(config_.goal));
+
+  loop();
+
+  // Shutdown: the tracks first, then the threads, then the log.
+  notify("STOPPING=1");
+  const SerialResult stopped = step_->stop();
+  if (stopped.ok()) {
+    log_->info("tracks stopped");
+  } else {
+    log_->error("could not write the stop command ({}); the Sabertooth's serial timeout stops the tracks",
+                stopped.message);
+  }
+  stopping_ = true;
+  cancel_training_ = true;
+  train_cv_.notify_all();
+  socket_.join();
+  writer_.join();
+  trainer_.join();
+  if (sim_) {
+    if (sim_->serial().packet_count() > 0) {
+      const auto& p = sim_->serial().last_packet();
+      log_->info("simulated Sabertooth: last packet address {} command {} data {}; motors {:.2f} {:.2f}", p.address,
+                 p.command, p.data, sim_->serial().motor1(), sim_->serial().motor2());
+    }
+  }
+  log_->info("corvidd stopped after {} steps ({} overruns, {} frames logged)", steps_.load(), overruns_.load(),
+             logged_.load());
+  return 0;
+}
+
+}  // namespace corvid

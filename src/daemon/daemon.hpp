@@ -1,0 +1,135 @@
+// corvidd: one process, a fixed-period control loop, a writer thread for
+// the experience log, an idle-priority training thread and the control
+// socket. The loop runs the shared ControlStep; after start-up it neither
+// allocates, throws nor touches the disk.
+#pragma once
+
+#include "config.hpp"
+#include "control_protocol.hpp"
+#include "histogram.hpp"
+#include "spsc_queue.hpp"
+
+#include "corvid/control_step.hpp"
+#include "corvid/model_file.hpp"
+
+#include <spdlog/logger.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+namespace corvid {
+
+namespace sim {
+class SimulatedCorvid;
+struct World;
+}  // namespace sim
+
+struct DaemonOptions {
+  std::string config_path;
+  std::string sim_world;    // empty: real hardware
+  double time_scale = 1.0;  // simulated robot only; 0 = as fast as possible
+  std::uint64_t seed = 1;
+  std::uint64_t max_steps = 0;  // 0 = until a signal
+};
+
+// Signals only set these; the threads read them.
+extern std::atomic<int> g_stop_signal;
+extern std::atomic<bool> g_reload_signal;
+
+class Daemon {
+ public:
+  Daemon(DaemonConfig config, DaemonOptions options, std::shared_ptr<spdlog::logger> log);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  // Runs until a stop signal (or max_steps); returns the exit code.
+  int run();
+
+ private:
+  struct ModelSlot {
+    std::shared_ptr<const ForwardModel> model;
+    ModelMetadata metadata;
+    std::string origin;
+  };
+
+  bool start_devices();
+  void load_initial_model();
+  void publish_model(ModelSlot slot);
+  void loop();
+  StepCommand command_for_step();
+  void writer_thread();
+  void trainer_thread();
+  void socket_thread();
+  std::string handle(const Request& request, bool& subscribe);
+  std::string status_json();
+  std::string model_json();
+  void reload();
+  void notify(const std::string& message);
+
+  DaemonConfig config_;
+  DaemonOptions options_;
+  std::shared_ptr<spdlog::logger> log_;
+
+  // Devices: either the hardware or the simulated robot behind the same
+  // interfaces.
+  std::unique_ptr<sim::World> world_;
+  std::unique_ptr<sim::SimulatedCorvid> sim_;
+  std::unique_ptr<Clock> clock_;
+  std::unique_ptr<I2cBus> bus_;
+  std::unique_ptr<SerialPort> raw_serial_;
+  std::unique_ptr<SerialPort> serial_;
+  std::unique_ptr<Srf02Array> sonars_;
+  std::unique_ptr<Sabertooth> tracks_;
+  std::unique_ptr<ControlStep> step_;
+  std::unique_ptr<ExperienceLogWriter> log_writer_;
+
+  // Loop <-> others. The loop reads the model through one atomic pointer at
+  // each step boundary; the slots keep every model it may still hold alive.
+  std::atomic<const ForwardModel*> active_model_{nullptr};
+  std::mutex models_mutex_;  // never taken by the loop
+  std::deque<ModelSlot> models_;
+  std::atomic<int> mode_{0};
+  std::atomic<int> goal_{0};
+  std::atomic<float> epsilon_{0.0F};
+  std::atomic<int> curriculum_goal_{0};
+  std::atomic<std::uint64_t> steps_{0};
+  std::atomic<std::uint64_t> overruns_{0};
+  std::atomic<std::uint64_t> halted_steps_{0};
+  LatencyHistogram jitter_;
+  LatencyHistogram duration_;
+  SpscQueue<StepResult, 256> queue_;
+  std::atomic<bool> stopping_{false};
+
+  // Writer -> socket/trainer.
+  std::mutex latest_mutex_;
+  StepResult latest_;
+  std::atomic<std::uint64_t> latest_seq_{0};
+  std::atomic<std::uint64_t> logged_{0};
+  std::atomic<std::uint64_t> log_errors_{0};
+  std::atomic<std::uint64_t> frames_since_training_{0};
+
+  // Trainer.
+  std::mutex train_mutex_;
+  std::condition_variable train_cv_;
+  bool train_requested_ = false;
+  std::atomic<bool> training_{false};
+  std::atomic<bool> cancel_training_{false};
+  std::mutex train_status_mutex_;
+  std::string train_status_ = "idle";
+  std::atomic<std::uint64_t> models_accepted_{0};
+  std::atomic<std::uint64_t> models_rejected_{0};
+
+  bool watchdog_ = false;
+  std::string realtime_note_;
+  std::thread writer_, trainer_, socket_;
+  int listen_fd_ = -1;
+};
+
+}  // namespace corvid
