@@ -19,17 +19,25 @@ set(corvid_test_sources
   test_sabertooth.cpp
   test_srf02_tool.cpp
   test_sim.cpp
+  test_daemon.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)
-target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_train_cli corvid_srf02_tool Catch2::Catch2 Threads::Threads corvid_warnings)
+target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                                               CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+                                               CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                               CORVIDD_PATH="$<TARGET_FILE:corvidd>")
+add_dependencies(corvid_tests corvidd)
+find_package(nlohmann_json REQUIRED)
+target_link_libraries(corvid_tests PRIVATE nlohmann_json::nlohmann_json)
+# Under a cross-build the daemon test starts corvidd through the emulator.
+string(REPLACE ";" "\\;" corvid_emulator_escaped "${CMAKE_CROSSCOMPILING_EMULATOR}")
 
 foreach(source IN LISTS corvid_test_sources)
   get_filename_component(stem ${source} NAME_WE)
   string(REGEX REPLACE "^test_" "" area ${stem})
   # --warn NoTests: a tag that matches nothing fails instead of passing.
   add_test(NAME ${area} COMMAND corvid_tests --warn NoTests "[#${stem}]")
-  set_tests_properties(${area} PROPERTIES ENVIRONMENT "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  set_tests_properties(${area} PROPERTIES ENVIRONMENT
+    "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;CORVID_EMULATOR=${corvid_emulator_escaped}")
 endforeach()

@@ -1,0 +1,328 @@
+#include "config.hpp"
+#include "control_protocol.hpp"
+
+#include "test_support.hpp"
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+extern char** environ;
+
+using namespace corvid;
+using corvid::test::scratch_dir;
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+std::string shipped_config() {
+  std::ifstream in(std::string(CORVID_SOURCE_DIR) + "/config/corvid.toml");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+int line_of(const std::string& text, const std::string& needle) {
+  const auto at = text.find(needle);
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+}
+
+// corvidd as a child process, through the cross-build's emulator when the
+// test itself runs under one.
+class Child {
+ public:
+  Child(const std::vector<std::string>& args, const std::vector<std::string>& env, const fs::path& output) {
+    std::vector<std::string> argv;
+    if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
+      std::stringstream words(emulator);
+      for (std::string w; std::getline(words, w, ';');) argv.push_back(w);
+    }
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> cargv;
+    for (auto& a : argv) cargv.push_back(a.data());
+    cargv.push_back(nullptr);
+    std::vector<std::string> envs = env;
+    for (char** e = environ; *e != nullptr; ++e) envs.emplace_back(*e);
+    std::vector<char*> cenv;
+    for (auto& e : envs) cenv.push_back(e.data());
+    cenv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    REQUIRE(posix_spawn(&pid_, cargv[0], &actions, nullptr, cargv.data(), cenv.data()) == 0);
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~Child() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  void signal(int s) const { ::kill(pid_, s); }
+  // Exit status, or -1 if it did not exit within `timeout`.
+  int wait(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// A datagram socket standing in for systemd's NOTIFY_SOCKET.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const fs::path& path) : path_(path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    ::unlink(path.c_str());
+    REQUIRE(::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+  }
+  ~NotifySocket() {
+    ::close(fd_);
+    ::unlink(path_.c_str());
+  }
+  // Waits for a message containing `what`.
+  bool wait_for(const std::string& what, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 50) > 0) {
+        char buffer[4096];
+        const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+        if (n > 0) {
+          received += std::string(buffer, static_cast<std::size_t>(n)) + "\n";
+          if (received.find(what) != std::string::npos) return true;
+        }
+      }
+    }
+    return false;
+  }
+  std::string received;
+
+ private:
+  fs::path path_;
+  int fd_;
+};
+
+class Client {
+ public:
+  explicit Client(const fs::path& path) {
+    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  }
+  ~Client() { ::close(fd_); }
+  bool connected() const { return connected_; }
+  json ask(const std::string& line) {
+    const std::string data = line + "\n";
+    ::send(fd_, data.data(), data.size(), MSG_NOSIGNAL);
+    std::string reply;
+    char c = 0;
+    pollfd p{fd_, POLLIN, 0};
+    while (::poll(&p, 1, 5000) > 0 && ::recv(fd_, &c, 1, 0) == 1 && c != '\n') reply += c;
+    return json::parse(reply, nullptr, false);
+  }
+
+ private:
+  int fd_;
+  bool connected_ = false;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+}  // namespace
+
+TEST_CASE("the shipped configuration is valid and complete") {
+  auto c = parse_config(shipped_config(), "corvid.toml");
+  REQUIRE(c.ok());
+  CHECK(c->i2c_bus == "/dev/i2c-3");
+  CHECK(c->sonars.addresses[7] == 0x77);
+  CHECK(c->period_ms == 300);
+  CHECK(c->planner.depth == 2);
+  CHECK(c->learning.hidden_sizes.size() == 8);
+  CHECK(c->mode == ControlMode::curriculum);
+}
+
+TEST_CASE("configuration errors name file, line, key and what is expected") {
+  const std::string good = shipped_config();
+  SECTION("a missing key") {
+    const std::string text = replace(good, "ranging_ms = 70\n", "");
+    auto c = parse_config(text, "corvid.toml");
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error(), Catch::StartsWith("corvid.toml:") &&
+                              Catch::Contains("devices.i2c.ranging_ms: missing key (expected an integer (ms))"));
+  }
+  SECTION("a wrong type") {
+    const std::string text = replace(good, "ranging_ms = 70", "ranging_ms = \"70\"");
+    auto c = parse_config(text, "corvid.toml");
+    REQUIRE_FALSE(c.ok());
+    CHECK(c.error() == "corvid.toml:" + std::to_string(line_of(text, "ranging_ms = \"70\"")) +
+                           ": devices.i2c.ranging_ms: expected an integer (ms)");
+  }
+  SECTION("an unknown key (a typo)") {
+    const std::string text = replace(good, "epsilon = 0.0\n", "epsilon = 0.0\nepsilom = 0.1\n");
+    auto c = parse_config(text, "corvid.toml");
+    REQUIRE_FALSE(c.ok());
+    CHECK(c.error() == "corvid.toml:" + std::to_string(line_of(text, "epsilom")) + ": controller.epsilom: unknown key");
+  }
+  SECTION("a value out of range") {
+    auto c = parse_config(replace(good, "timeout_s = 1.0", "timeout_s = 0.2"), "corvid.toml");
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error(), Catch::Contains("must exceed the 0.3 s control step"));
+    c = parse_config(replace(good, "goal = \"hold_distance\"", "goal = \"dance\""), "corvid.toml");
+    CHECK_THAT(c.error(), Catch::Contains("controller.goal: expected hold_distance"));
+  }
+  SECTION("broken TOML") {
+    auto c = parse_config("[devices.i2c\n", "corvid.toml");
+    REQUIRE_FALSE(c.ok());
+    CHECK_THAT(c.error(), Catch::StartsWith("corvid.toml:1:"));
+  }
+}
+
+TEST_CASE("a reload that changes a device key needs a restart") {
+  auto a = parse_config(shipped_config(), "a");
+  auto b = parse_config(replace(shipped_config(), "/dev/i2c-3", "/dev/i2c-2"), "b");
+  auto c = parse_config(replace(shipped_config(), "epsilon = 0.0", "epsilon = 0.2"), "c");
+  REQUIRE((a.ok() && b.ok() && c.ok()));
+  CHECK(restart_required(*a, *b) == std::vector<std::string>{"devices.i2c.bus"});
+  CHECK(restart_required(*a, *c).empty());
+}
+
+TEST_CASE("control requests: malformed and unknown ones are errors") {
+  CHECK(parse_request(R"({"request":"status"})")->kind == RequestKind::status);
+  CHECK(parse_request(R"({"request":"set_goal","goal":"maximize_distances"})")->goal == Goal::maximize_distances);
+  CHECK(parse_request(R"({"request":"set_epsilon","epsilon":0.25})")->epsilon == 0.25F);
+  CHECK_THAT(parse_request("{nope").error(), Catch::Contains("not a JSON object"));
+  CHECK_THAT(parse_request("[1,2]").error(), Catch::Contains("must be a JSON object"));
+  CHECK_THAT(parse_request(R"({"request":"fly"})").error(), Catch::Contains("unknown request \"fly\""));
+  CHECK_THAT(parse_request(R"({"request":"set_goal","goal":"fly"})").error(), Catch::Contains("set_goal needs"));
+  CHECK_THAT(parse_request(R"({"request":"set_epsilon","epsilon":2})").error(), Catch::Contains("[0, 1]"));
+  CHECK_THAT(parse_request(std::string(5000, ' ')).error(), Catch::Contains("longer than 4096"));
+}
+
+TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTERM stops the tracks") {
+  const auto dir = scratch_dir("daemon_sim");
+  const fs::path config = dir / "corvid.toml";
+  { std::ofstream(config) << shipped_config(); }
+  NotifySocket notify(dir / "notify");
+  const fs::path out = dir / "corvidd.log";
+  Child daemon(
+      {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
+       "--time-scale", "10", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
+      {"NOTIFY_SOCKET=" + (dir / "notify").string()}, out);
+  REQUIRE(notify.wait_for("READY=1", std::chrono::seconds(30)));
+  CHECK_THAT(notify.received, Catch::Contains("STATUS=running curriculum (simulated robot)"));
+
+  Client client(dir / "control.sock");
+  REQUIRE(client.connected());
+  json status = client.ask(R"({"request":"status"})");
+  REQUIRE(status.value("ok", false));
+  CHECK(status["simulated"] == true);
+
+  // Malformed requests get an error; the daemon keeps serving.
+  json bad = client.ask("this is not json");
+  CHECK(bad["ok"] == false);
+  CHECK_THAT(bad["error"].get<std::string>(), Catch::Contains("not a JSON object"));
+  CHECK(client.ask(R"({"request":"levitate"})")["ok"] == false);
+
+  REQUIRE(client.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
+  REQUIRE(client.ask(R"({"request":"set_goal","goal":"maximize_distances"})")["ok"] == true);
+  // Steps after the change pursue the new goal.
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  status = client.ask(R"({"request":"status"})");
+  CHECK(status["goal"] == "maximize_distances");
+  CHECK(status["last_step"]["goal"] == "maximize_distances");
+  CHECK(status["last_step"]["mode"] == "goal");
+  CHECK(status["steps"].get<int>() > 3);
+  CHECK(status["loop"]["overruns"].get<int>() == 0);
+
+  // A broken file on SIGHUP: refused, the running configuration kept.
+  { std::ofstream(config) << replace(shipped_config(), "epsilon = 0.0\n", "epsilon = \"lots\"\n"); }
+  daemon.signal(SIGHUP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  status = client.ask(R"({"request":"status"})");
+  REQUIRE(status.value("ok", false));
+  CHECK(status["goal"] == "maximize_distances");
+  CHECK_THAT(slurp(out), Catch::Contains("reload refused, running configuration kept"));
+
+  const auto before = std::chrono::steady_clock::now();
+  daemon.signal(SIGTERM);
+  const int code = daemon.wait(std::chrono::seconds(10));
+  const auto took = std::chrono::steady_clock::now() - before;
+  CHECK(code == 0);
+  if (std::getenv("CORVID_EMULATOR") == nullptr) CHECK(took < std::chrono::seconds(1));
+  const std::string log = slurp(out);
+  CHECK_THAT(log, Catch::Contains("tracks stopped"));
+  // The stop is the last thing the simulated Sabertooth heard: motor 2 forward 0.
+  CHECK_THAT(log, Catch::Contains("last packet address 128 command 4 data 0; motors 0.00 0.00"));
+  // The frames are in the experience log for the next start to learn from.
+  auto reader = ExperienceLogReader::open((dir / "state" / "experience").string());
+  REQUIRE(reader.ok());
+  ExperienceRecord r;
+  int frames = 0;
+  while (reader->next(r)) ++frames;
+  CHECK(frames > 3);
+}
+
+TEST_CASE("corvidd --check-config reports errors with file and line") {
+  const auto dir = scratch_dir("daemon_check");
+  const fs::path config = dir / "bad.toml";
+  { std::ofstream(config) << replace(shipped_config(), "baud = 9600", "baud = 9601"); }
+  Child check({CORVIDD_PATH, "--check-config", config.string()}, {}, dir / "out.log");
+  CHECK(check.wait(std::chrono::seconds(20)) == 2);
+  CHECK_THAT(slurp(dir / "out.log"), Catch::Contains("bad.toml:") && Catch::Contains("devices.serial.baud"));
+}
+
+TEST_CASE("systemd-analyze verify accepts the unit") {
+  if (::access("/usr/bin/systemd-analyze", X_OK) != 0) {
+    WARN("systemd-analyze not installed; unit not verified");
+    return;
+  }
+  const auto dir = scratch_dir("daemon_unit");
+  // The unit names /usr/bin/corvidd; point it at the binary just built.
+  std::string unit = slurp(std::string(CORVID_SOURCE_DIR) + "/systemd/corvid.service");
+  unit = replace(unit, "ExecStart=/usr/bin/corvidd", std::string("ExecStart=") + CORVIDD_PATH);
+  { std::ofstream(dir / "corvid.service") << unit; }
+  const std::string command =
+      "systemd-analyze verify " + (dir / "corvid.service").string() + " > " + (dir / "verify.log").string() + " 2>&1";
+  const int rc = std::system(command.c_str());
+  INFO(slurp(dir / "verify.log"));
+  CHECK(rc == 0);
+}
