@@ -55,7 +55,11 @@ class Child {
     std::vector<std::string> argv;
     if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
       std::stringstream words(emulator);
-      for (std::string w; std::getline(words, w, ';');) argv.push_back(w);
+      for (std::string w; std::getline(words, w, ';');) {
+        // ctest may hand the list separators over still escaped.
+        if (!w.empty() && w.back() == '\\') w.pop_back();
+        if (!w.empty()) argv.push_back(w);
+      }
     }
     argv.insert(argv.end(), args.begin(), args.end());
     std::vector<char*> cargv;
@@ -70,7 +74,7 @@ class Child {
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 2, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    REQUIRE(posix_spawn(&pid_, cargv[0], &actions, nullptr, cargv.data(), cenv.data()) == 0);
+    REQUIRE(posix_spawnp(&pid_, cargv[0], &actions, nullptr, cargv.data(), cenv.data()) == 0);
     posix_spawn_file_actions_destroy(&actions);
   }
   ~Child() {
