@@ -1,5 +1,8 @@
 #include "config.hpp"
 #include "control_protocol.hpp"
+#include "daemon.hpp"
+
+#include "corvid/trainer.hpp"
 
 #include "test_support.hpp"
 
@@ -291,7 +294,9 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   const int code = daemon.wait(std::chrono::seconds(10));
   const auto took = std::chrono::steady_clock::now() - before;
   CHECK(code == 0);
-  if (std::getenv("CORVID_EMULATOR") == nullptr) CHECK(took < std::chrono::seconds(1));
+  if (std::getenv("CORVID_EMULATOR") == nullptr || *std::getenv("CORVID_EMULATOR") == '\0') {
+    CHECK(took < std::chrono::seconds(1));
+  }
   const std::string log = slurp(out);
   CHECK_THAT(log, Catch::Contains("tracks stopped"));
   // The stop is the last thing the simulated Sabertooth heard: motor 2 forward 0.
@@ -329,4 +334,95 @@ TEST_CASE("systemd-analyze verify accepts the unit") {
   const int rc = std::system(command.c_str());
   INFO(slurp(dir / "verify.log"));
   CHECK(rc == 0);
+}
+
+TEST_CASE("the verification gate rejects a worse or broken candidate and accepts a better one") {
+  const auto dir = scratch_dir("daemon_gate");
+  corvid::test::write_corridor_log(dir / "log", 600, 5);
+  auto data = load_dataset((dir / "log").string(), FilterParams{});
+  REQUIRE(data.ok());
+  const Dataset train = data->data.head(400);
+  std::vector<Eigen::Index> newest;
+  for (Eigen::Index i = 400; i < data->data.size(); ++i) newest.push_back(i);
+  const Dataset check = data->data.subset(newest);
+  TrainParams p;
+  p.hidden = 4;
+  p.max_iterations = 300;
+  const ForwardModel trained = train_network(train, check, p).model;
+  Rng rng(3);
+  const ForwardModel random = ForwardModel::random(4, rng);
+
+  const GateDecision better = verify_candidate(trained, &random, check);
+  CHECK(better.accept);
+  CHECK(better.candidate_accuracy > better.current_accuracy);
+  const GateDecision worse = verify_candidate(random, &trained, check);
+  CHECK_FALSE(worse.accept);
+  CHECK_THAT(worse.reason, Catch::Contains("does not beat the current model's"));
+  ForwardModel broken = trained;
+  broken.output_bias()(0) = std::numeric_limits<float>::quiet_NaN();
+  const GateDecision nan = verify_candidate(broken, &random, check);
+  CHECK_FALSE(nan.accept);
+  CHECK(nan.reason == "non-finite weights");
+}
+
+TEST_CASE("corvidd trains on request and swaps the model in without a missed step") {
+  const auto dir = scratch_dir("daemon_train");
+  const fs::path config = dir / "corvid.toml";
+  std::string text = shipped_config();
+  text = replace(text, "hidden_sizes = [2, 4, 6, 8, 10, 12, 14, 16]", "hidden_sizes = [4]");
+  text = replace(text, "restarts = 3", "restarts = 1");
+  text = replace(text, "max_iterations = 2000", "max_iterations = 300");
+  text = replace(text, "verify_pairs = 300", "verify_pairs = 100");
+  text = replace(text, "min_pairs = 100", "min_pairs = 40");
+  { std::ofstream(config) << text; }
+  NotifySocket notify(dir / "notify");
+  Child daemon(
+      {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
+       "--time-scale", "20", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
+      {"NOTIFY_SOCKET=" + (dir / "notify").string()}, dir / "corvidd.log");
+  REQUIRE(notify.wait_for("READY=1", std::chrono::seconds(30)));
+  Client client(dir / "control.sock");
+  REQUIRE(client.connected());
+  // Collect about 600 frames (3 minutes of robot time, under 4 s here).
+  json status;
+  for (int i = 0; i < 1200; ++i) {
+    status = client.ask(R"({"request":"status"})");
+    if (status["experience_log"]["frames"].get<int>() >= 600) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  REQUIRE(status["experience_log"]["frames"].get<int>() >= 600);
+  REQUIRE(client.ask(R"({"request":"train_now"})")["ok"] == true);
+  for (int i = 0; i < 600; ++i) {
+    status = client.ask(R"({"request":"status"})");
+    if (status["training"]["accepted"].get<int>() + status["training"]["rejected"].get<int>() > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  INFO(slurp(dir / "corvidd.log"));
+  // The random starting model is beaten by one trained on the robot's data.
+  CHECK(status["training"]["accepted"].get<int>() == 1);
+  const json model = client.ask(R"({"request":"model_info"})");
+  CHECK(model["origin"].get<std::string>().find("model.bin") != std::string::npos);
+  CHECK(fs::exists(dir / "state" / "model.bin"));
+  // The loop kept its period while training ran (timing under an emulator
+  // means nothing, so only natively).
+  if (std::getenv("CORVID_EMULATOR") == nullptr || *std::getenv("CORVID_EMULATOR") == '\0') {
+    CHECK(status["loop"]["overruns"].get<int>() == 0);
+    CHECK(status["loop"]["jitter_us"]["p99"].get<int>() < 20000);
+  }
+  const auto steps_before = status["steps"].get<int>();
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  CHECK(client.ask(R"({"request":"status"})")["steps"].get<int>() > steps_before);
+  daemon.signal(SIGTERM);
+  CHECK(daemon.wait(std::chrono::seconds(10)) == 0);
+
+  // Restarted, it resumes from the saved model and the existing log.
+  NotifySocket again(dir / "notify2");
+  Child second(
+      {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
+       "--time-scale", "20", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
+      {"NOTIFY_SOCKET=" + (dir / "notify2").string()}, dir / "second.log");
+  REQUIRE(again.wait_for("READY=1", std::chrono::seconds(30)));
+  second.signal(SIGTERM);
+  CHECK(second.wait(std::chrono::seconds(10)) == 0);
+  CHECK_THAT(slurp(dir / "second.log"), Catch::Contains("resuming with model"));
 }

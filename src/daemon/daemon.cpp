@@ -44,10 +44,13 @@ class PacedClock final : public Clock {
   std::int64_t now_ns() const override { return sim_.now_ns(); }
   void sleep_until_ns(std::int64_t deadline_ns) override {
     sim_.sleep_until_ns(deadline_ns);
-    if (scale_ > 0.0) {
-      wall_.sleep_until_ns(wall_origin_ + static_cast<std::int64_t>(static_cast<double>(deadline_ns) / scale_));
-    }
+    if (scale_ > 0.0) wall_.sleep_until_ns(wall_for(deadline_ns));
   }
+  // When the wall clock should read `sim_ns` (scale > 0 only).
+  std::int64_t wall_for(std::int64_t sim_ns) const {
+    return wall_origin_ + static_cast<std::int64_t>(static_cast<double>(sim_ns) / scale_);
+  }
+  bool paced() const { return scale_ > 0.0; }
 
  private:
   Clock& sim_;
@@ -92,6 +95,23 @@ json step_json(const StepResult& r, std::uint64_t step) {
 }
 
 }  // namespace
+
+GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest) {
+  GateDecision d;
+  if (!candidate.finite()) {
+    d.reason = "non-finite weights";
+    return d;
+  }
+  d.candidate_accuracy = evaluate_model(candidate, newest).direction_accuracy;
+  d.current_accuracy = current != nullptr ? evaluate_model(*current, newest).direction_accuracy : 0.0;
+  if (!std::isfinite(d.candidate_accuracy) || !(d.candidate_accuracy > d.current_accuracy)) {
+    d.reason = "direction accuracy " + std::to_string(d.candidate_accuracy) +
+               " on the newest pairs does not beat the current model's " + std::to_string(d.current_accuracy);
+    return d;
+  }
+  d.accept = true;
+  return d;
+}
 
 Daemon::Daemon(DaemonConfig config, DaemonOptions options, std::shared_ptr<spdlog::logger> log)
     : config_(std::move(config)), options_(std::move(options)), log_(std::move(log)) {
@@ -139,13 +159,21 @@ bool Daemon::start_devices() {
     Rng rng(options_.seed);
     sim_->robot().set_pose(world_->starts.empty() ? sim_->robot().random_free_pose(rng)
                                                   : world_->starts.begin()->second);
-    clock_ = std::make_unique<PacedClock>(sim_->clock(), options_.time_scale);
+    auto paced = std::make_unique<PacedClock>(sim_->clock(), options_.time_scale);
+    if (paced->paced()) {
+      // Lateness is measured against the wall clock the simulation is paced to.
+      jitter_of_ = [clock = paced.get(), wall = MonotonicClock()](std::int64_t expected) {
+        return wall.now_ns() - clock->wall_for(expected);
+      };
+    }
+    clock_ = std::move(paced);
     bus = &sim_->i2c();
     serial = &sim_->serial();
     log_->info("simulated robot in world '{}' ({}), time scale {}", world_->name, options_.sim_world,
                options_.time_scale > 0.0 ? std::to_string(options_.time_scale) : std::string("max"));
   } else {
     clock_ = std::make_unique<MonotonicClock>();
+    jitter_of_ = [clock = clock_.get()](std::int64_t expected) { return clock->now_ns() - expected; };
     auto linux_bus = std::make_unique<LinuxI2cBus>(config_.i2c_bus);
     if (const std::string problem = linux_bus->open(); !problem.empty()) {
       // Keep running: the tracks stay stopped and the bus is reopened with
@@ -247,7 +275,7 @@ void Daemon::loop() {
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
     const std::int64_t start = clock_->now_ns();
-    jitter_.record(start - (deadline - period));
+    if (jitter_of_) jitter_.record(jitter_of_(deadline - period));
     const ForwardModel* model = active_model_.load(std::memory_order_acquire);
     const StepResult& r = step_->run(*model, command_for_step(), &recorder);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
@@ -374,18 +402,13 @@ void Daemon::trainer_thread() {
       training_ = false;
       continue;
     }
-    const ForwardModel* current = active_model_.load();
-    const double candidate_accuracy = evaluate_model(selected->model, check).direction_accuracy;
-    const double current_accuracy = current != nullptr ? evaluate_model(*current, check).direction_accuracy : 0.0;
-    if (!selected->model.finite() || !(candidate_accuracy > current_accuracy)) {
+    const GateDecision gate = verify_candidate(selected->model, active_model_.load(), check);
+    const double candidate_accuracy = gate.candidate_accuracy;
+    const double current_accuracy = gate.current_accuracy;
+    if (!gate.accept) {
       ++models_rejected_;
-      const std::string why = !selected->model.finite()
-                                  ? "non-finite weights"
-                                  : "direction accuracy " + std::to_string(candidate_accuracy) +
-                                        " on the newest pairs does not beat the current model's " +
-                                        std::to_string(current_accuracy);
-      log_->warn("candidate model rejected: {}", why);
-      set_status("rejected a candidate: " + why);
+      log_->warn("candidate model rejected: {}", gate.reason);
+      set_status("rejected a candidate: " + gate.reason);
       training_ = false;
       continue;
     }

@@ -10,6 +10,7 @@
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
+#include "corvid/dataset.hpp"
 #include "corvid/model_file.hpp"
 
 #include <spdlog/logger.h>
@@ -17,6 +18,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -37,6 +39,17 @@ struct DaemonOptions {
   std::uint64_t seed = 1;
   std::uint64_t max_steps = 0;  // 0 = until a signal
 };
+
+// The verification gate (beyond the thesis): a candidate takes over only if
+// its direction accuracy on the newest pairs, which it was not trained on,
+// beats the current model's, and its weights are finite.
+struct GateDecision {
+  bool accept = false;
+  double candidate_accuracy = 0.0;
+  double current_accuracy = 0.0;
+  std::string reason;  // why it was rejected
+};
+GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest);
 
 // Signals only set these; the threads read them.
 extern std::atomic<int> g_stop_signal;
@@ -126,6 +139,8 @@ class Daemon {
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
 
+  // Lateness of a step start against its deadline, on the wall clock.
+  std::function<std::int64_t(std::int64_t expected_ns)> jitter_of_;
   bool watchdog_ = false;
   std::string realtime_note_;
   std::thread writer_, trainer_, socket_;
