@@ -26,8 +26,9 @@ find_package(Threads REQUIRED)
 target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                               CORVIDD_PATH="$<TARGET_FILE:corvidd>")
-add_dependencies(corvid_tests corvidd)
+                                               CORVIDD_PATH="$<TARGET_FILE:corvidd>"
+                                               CORVIDCTL_PATH="$<TARGET_FILE:corvidctl>")
+add_dependencies(corvid_tests corvidd corvidctl)
 find_package(nlohmann_json REQUIRED)
 target_link_libraries(corvid_tests PRIVATE nlohmann_json::nlohmann_json)
 # Under a cross-build the daemon test starts corvidd through the emulator.

@@ -269,6 +269,14 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   CHECK_THAT(bad["error"].get<std::string>(), Catch::Contains("not a JSON object"));
   CHECK(client.ask(R"({"request":"levitate"})")["ok"] == false);
 
+  // corvidctl, as a script would use it.
+  {
+    Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "--json", "status"}, {}, dir / "ctl.err");
+    CHECK(ctl.wait(std::chrono::seconds(20)) == 0);
+    Child unreachable({CORVIDCTL_PATH, "--socket", (dir / "nowhere.sock").string(), "status"}, {}, dir / "ctl-bad.err");
+    CHECK(unreachable.wait(std::chrono::seconds(20)) == 1);
+    CHECK_THAT(slurp(dir / "ctl-bad.err"), Catch::Contains("cannot connect") && Catch::Contains("is corvidd running?"));
+  }
   REQUIRE(client.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
   REQUIRE(client.ask(R"({"request":"set_goal","goal":"maximize_distances"})")["ok"] == true);
   // Steps after the change pursue the new goal.

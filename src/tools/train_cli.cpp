@@ -68,6 +68,12 @@ void print_metrics(std::ostream& out, const PredictionMetrics& m) {
   out.unsetf(std::ios::floatfield);
 }
 
+// One clear message and a non-zero exit.
+int fail(std::ostream& err, const std::string& message) {
+  err << "corvid-train: " << message << "\n";
+  return 1;
+}
+
 Result<LoadedDataset> load(const std::string& dir, const FilterParams& params) {
   auto loaded = load_dataset(dir, params);
   if (!loaded) return loaded;
@@ -108,13 +114,11 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
     s.hidden_sizes = {h};
   }
   if (auto writable = check_writable(out_path); !writable) {
-    err << "corvid-train: " << writable.error() << "\n";
-    return 1;
+    return fail(err, writable.error());
   }
   auto data = load(log_dir, filter.params());
   if (!data) {
-    err << "corvid-train: " << data.error() << "\n";
-    return 1;
+    return fail(err, data.error());
   }
   print_filter(out, log_dir, *data);
 
@@ -157,8 +161,7 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
   meta.validation_direction_accuracy = static_cast<float>(result->validation.direction_accuracy);
   meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
   if (auto saved = save_model(out_path, result->model, meta); !saved) {
-    err << "corvid-train: " << saved.error() << "\n";
-    return 1;
+    return fail(err, saved.error());
   }
   out << "wrote " << out_path << "\n";
   return 0;
@@ -168,13 +171,11 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
          std::ostream& err) {
   auto model = load_model(model_path);
   if (!model) {
-    err << "corvid-train: " << model.error() << "\n";
-    return 1;
+    return fail(err, model.error());
   }
   auto data = load(log_dir, filter.params());
   if (!data) {
-    err << "corvid-train: " << data.error() << "\n";
-    return 1;
+    return fail(err, data.error());
   }
   print_filter(out, log_dir, *data);
   if (data->data.size() == 0) {
@@ -189,13 +190,11 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
 
 int export_csv(const std::string& log_dir, const std::string& csv_path, std::ostream& out, std::ostream& err) {
   if (auto writable = check_writable(csv_path); !writable) {
-    err << "corvid-train: " << writable.error() << "\n";
-    return 1;
+    return fail(err, writable.error());
   }
   auto reader = ExperienceLogReader::open(log_dir);
   if (!reader) {
-    err << "corvid-train: " << reader.error() << "\n";
-    return 1;
+    return fail(err, reader.error());
   }
   // Into a temporary file, renamed into place only when complete.
   const std::string temp = csv_path + ".tmp." + std::to_string(::getpid());
@@ -297,8 +296,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
     if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
     return export_csv(log_dir, csv_path, out, err);
   } catch (const std::exception& e) {
-    err << "corvid-train: " << e.what() << "\n";
-    return 1;
+    return fail(err, e.what());
   }
 }
 
