@@ -42,3 +42,10 @@ foreach(source IN LISTS corvid_test_sources)
   set_tests_properties(${area} PROPERTIES ENVIRONMENT
     "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;CORVID_EMULATOR=${corvid_emulator_escaped}")
 endforeach()
+
+# scripts/deploy end to end against a real sshd on loopback (host only: it
+# installs the amd64 package).
+if(NOT CMAKE_CROSSCOMPILING)
+  add_test(NAME deploy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(deploy PROPERTIES TIMEOUT 300)
+endif()

@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# End-to-end test of scripts/deploy against a real sshd on 127.0.0.1, with a
+# throwaway key, installing the amd64 package into a target root directory
+# (the machine's own system is not touched).
+# Usage: tests/deploy_test.sh BUILD_DIR SOURCE_DIR
+set -euo pipefail
+build=$1
+src=$2
+work=$(mktemp -d "$build/deploy-test.XXXXXX")
+sshd_pid=""
+cleanup() {
+  [ -z "$sshd_pid" ] || kill "$sshd_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "deploy test: FAILED: $*" >&2; exit 1; }
+
+[ -x /usr/sbin/sshd ] || fail "openssh-server is not installed (scripts/bootstrap installs it)"
+
+# The package, from this build.
+cpack --config "$build/CPackConfig.cmake" -B "$work/pkg" >/dev/null
+deb=$(ls "$work"/pkg/corvid_*_amd64.deb)
+
+# A throwaway sshd on a spare loopback port.
+ssh-keygen -q -t ed25519 -N '' -f "$work/host_key"
+ssh-keygen -q -t ed25519 -N '' -f "$work/user_key"
+cp "$work/user_key.pub" "$work/authorized_keys"
+chmod 600 "$work/authorized_keys"
+port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+cat >"$work/sshd_config" <<CONF
+ListenAddress 127.0.0.1
+Port $port
+HostKey $work/host_key
+AuthorizedKeysFile $work/authorized_keys
+PidFile $work/sshd.pid
+PermitRootLogin prohibit-password
+PasswordAuthentication no
+KbdInteractiveAuthentication no
+UsePAM no
+StrictModes no
+Subsystem sftp internal-sftp
+CONF
+mkdir -p /run/sshd
+/usr/sbin/sshd -D -e -f "$work/sshd_config" 2>"$work/sshd.log" &
+sshd_pid=$!
+for _ in $(seq 1 50); do
+  python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
+  sleep 0.1
+done
+
+opts=(--ssh-option "Port=$port" --ssh-option "IdentityFile=$work/user_key" --ssh-option "User=$(id -un)"
+      --ssh-option "UserKnownHostsFile=$work/known_hosts" --ssh-option "StrictHostKeyChecking=accept-new")
+deploy() { "$src/scripts/deploy" 127.0.0.1 "${opts[@]}" "$@"; }
+target=$work/target
+
+# 1. A real install into the target root, with a checked configuration.
+deploy --package "$deb" --root "$target" --config "$src/config/corvid.toml" >"$work/out" 2>&1 ||
+  { cat "$work/out"; fail "deploy did not succeed"; }
+[ -x "$target/usr/bin/corvidd" ] || fail "corvidd not installed in the target root"
+[ -f "$target/lib/systemd/system/corvid.service" ] || [ -f "$target/usr/lib/systemd/system/corvid.service" ] ||
+  fail "unit not installed"
+cmp -s "$src/config/corvid.toml" "$target/etc/corvid/corvid.toml" || fail "configuration not installed"
+grep -q "configuration checked and installed" "$work/out" || fail "no word of the configuration check"
+[ ! -e /etc/corvid/corvid.toml ] || [ "$(readlink -f /etc/corvid)" != "$target/etc/corvid" ] || fail "touched /etc"
+echo "deploy test: install into a target root: ok"
+
+# 2. An invalid configuration: refused on the robot, nothing replaced or installed.
+sed 's/^epsilon = 0.0$/epsilom = 0.0/' "$src/config/corvid.toml" >"$work/typo.toml"
+before=$(sha256sum <"$target/etc/corvid/corvid.toml")
+if deploy --package "$deb" --root "$target" --config "$work/typo.toml" >"$work/out" 2>&1; then
+  fail "an invalid configuration was accepted"
+fi
+grep -q "is not valid on 127.0.0.1, nothing changed" "$work/out" || { cat "$work/out"; fail "no clear message for a bad configuration"; }
+grep -q "controller.epsilon" "$work/out" || { cat "$work/out"; fail "the message does not say what is wrong"; }
+[ "$before" = "$(sha256sum <"$target/etc/corvid/corvid.toml")" ] || fail "the old configuration was replaced"
+echo "deploy test: invalid configuration refused: ok"
+
+# 3. The wrong architecture: refused before anything is copied.
+dpkg-deb -R "$deb" "$work/repack"
+sed -i 's/^Architecture: amd64/Architecture: armhf/' "$work/repack/DEBIAN/control"
+dpkg-deb -b "$work/repack" "$work/corvid_armhf.deb" >/dev/null
+if deploy --package "$work/corvid_armhf.deb" --root "$work/other" >"$work/out" 2>&1; then
+  fail "an armhf package was installed on an amd64 host"
+fi
+grep -q "is amd64, the package is armhf: nothing changed" "$work/out" || { cat "$work/out"; fail "unclear arch error"; }
+[ ! -e "$work/other" ] || fail "the wrong-architecture deploy changed the target"
+echo "deploy test: wrong architecture refused: ok"
+
+# 4. An unreachable host.
+closed=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+if "$src/scripts/deploy" 127.0.0.1 --ssh-option "Port=$closed" --ssh-option "IdentityFile=$work/user_key" \
+     --package "$deb" >"$work/out" 2>&1; then
+  fail "deploy to a closed port succeeded"
+fi
+grep -q "cannot reach 127.0.0.1 over SSH" "$work/out" || { cat "$work/out"; fail "unclear unreachable error"; }
+echo "deploy test: unreachable host refused: ok"
+
+# 5. --dry-run changes nothing.
+deploy --package "$deb" --root "$work/dry" --dry-run >"$work/out" 2>&1 || { cat "$work/out"; fail "dry run failed"; }
+grep -q "would run on 127.0.0.1:" "$work/out" || fail "dry run printed no plan"
+[ ! -e "$work/dry" ] || fail "dry run changed the target"
+echo "deploy test: dry run: ok"
+echo "deploy test: all passed"
