@@ -95,3 +95,16 @@ TEST_CASE("the same seed gives the same random network") {
   Rng d(42);
   CHECK(ForwardModel::random(6, c) != ForwardModel::random(6, d));
 }
+
+TEST_CASE("the split pass (history once, then each candidate) equals the full pass") {
+  for (int h : {1, 3, 8, 16}) {
+    Rng rng(static_cast<std::uint64_t>(20 + h));
+    const ForwardModel m = ForwardModel::random(h, rng);
+    ModelInput x;
+    for (int i = 0; i < kInputSize; ++i) x(i) = rng.uniform(-1.0F, 1.0F);
+    const auto history = m.history_activation(x);
+    const ModelOutput split = m.predict_from(history, {x(kInputSize - 2), x(kInputSize - 1)});
+    const ModelOutput full = m.predict(x);
+    for (int i = 0; i < kOutputSize; ++i) CHECK(split(i) == Approx(full(i)).margin(1e-5));
+  }
+}

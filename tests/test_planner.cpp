@@ -136,3 +136,23 @@ TEST_CASE("one plan step makes no heap allocation") {
   }
   CHECK(allocations == 0);
 }
+
+TEST_CASE("planning through the forward model equals planning through any engine with the same function") {
+  Rng rng(8);
+  const ForwardModel model = ForwardModel::random(8, rng);
+  const Planner planner;
+  Frame previous = at_rest(1.3F);
+  Frame last = at_rest(1.2F);
+  last.distances_m(2) = 0.6F;
+  last.motors = {0.3F, 0.0F};
+  Rng a(1), b(1);
+  const Plan fast = planner.plan(model, previous, last, Goal::hold_distance, 0.0F, a);
+  const Plan generic = planner.plan_with([&](const ModelInput& x) { return model.predict(x); }, previous, last,
+                                         Goal::hold_distance, 0.0F, b);
+  CHECK(fast.action == generic.action);
+  CHECK(fast.leaves == generic.leaves);
+  for (int i = 0; i < kActionCount; ++i) {
+    CHECK(fast.action_totals[static_cast<std::size_t>(i)] ==
+          Approx(generic.action_totals[static_cast<std::size_t>(i)]).margin(1e-4));
+  }
+}

@@ -40,6 +40,14 @@ class ForwardModel {
 
   ModelOutput predict(const ModelInput& input) const;
 
+  // The same pass split for the planner: the 20 history inputs are the
+  // same for all five candidates from one sensorimotor state, so their
+  // share of the hidden layer is computed once (history_activation) and
+  // each candidate only adds its two motor inputs (predict_from).
+  using HistoryActivation = Eigen::Matrix<float, kMaxHidden, 1>;
+  HistoryActivation history_activation(const ModelInput& input) const;
+  ModelOutput predict_from(const HistoryActivation& history, MotorState candidate) const;
+
   // Many samples at once, one per column (22 x N -> 8 x N), for training and
   // evaluation. Allocates its result.
   Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs) const;
@@ -68,6 +76,10 @@ class ForwardModel {
  private:
   template <int H>
   ModelOutput predict_fixed(const ModelInput& input) const;
+  template <int H>
+  HistoryActivation history_fixed(const ModelInput& input) const;
+  template <int H>
+  ModelOutput predict_from_fixed(const HistoryActivation& history, MotorState candidate) const;
 
   int hidden_;
   InputWeights w1_;

@@ -61,11 +61,15 @@ class Planner {
                  Rng& rng) const;
 
  private:
-  template <typename Predict>
-  float search(const Predict& predict, const Frame& previous, const Frame& last, int level, Goal goal,
-               int& leaves) const;
-  template <typename Predict>
-  Frame outcome(const Predict& predict, const Frame& previous, const Frame& last, MotorState candidate) const;
+  // An engine gives a context for one sensorimotor state (the parent of
+  // five candidates) and predicts each candidate's outcome from it.
+  template <typename Engine>
+  Plan plan_engine(const Engine& engine, const Frame& previous, const Frame& last, Goal goal, float epsilon,
+                   Rng& rng) const;
+  template <typename Engine>
+  float search(const Engine& engine, const Frame& previous, const Frame& last, int level, Goal goal, int& leaves) const;
+  template <typename Engine, typename Context>
+  Frame outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate) const;
 
   PlannerParams params_;
 };

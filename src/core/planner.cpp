@@ -19,8 +19,7 @@ Planner::Planner(const PlannerParams& params) : params_(params) {
 
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,
                    Rng& rng) const {
-  return plan_with([&model](const ModelInput& input) { return model.predict(input); }, previous, last, goal, epsilon,
-                   rng);
+  return plan_engine(detail::ModelEngine{model}, previous, last, goal, epsilon, rng);
 }
 
 }  // namespace corvid
