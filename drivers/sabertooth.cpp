@@ -48,6 +48,12 @@ SerialResult Sabertooth::link_failed(const SerialResult& r) {
   return r;
 }
 
+std::uint8_t Sabertooth::timeout_units() const {
+  // Whole 100 ms units, rounded up as Dimension's library does.
+  return static_cast<std::uint8_t>(
+      std::clamp(static_cast<int>(std::ceil(config_.serial_timeout_s * 10.0 - 1e-9)), 1, 127));
+}
+
 SerialResult Sabertooth::start() {
   if (config_.autobaud && config_.protocol == SabertoothProtocol::packetized) {
     // v1 units take the first byte after power-up as the baud reference;
@@ -61,10 +67,7 @@ SerialResult Sabertooth::start() {
   started_ = true;
   started_connection_ = port_.connection();
   if (config_.protocol == SabertoothProtocol::simplified) return {};
-  // Timeouts round up to whole 100 ms units, as Dimension's library does.
-  const auto units = static_cast<std::uint8_t>(
-      std::clamp(static_cast<int>(std::ceil(config_.serial_timeout_s * 10.0 - 1e-9)), 1, 127));
-  return packet(sabertooth::kSerialTimeout, units);
+  return packet(sabertooth::kSerialTimeout, timeout_units());
 }
 
 SerialResult Sabertooth::ensure_started() {
@@ -78,9 +81,7 @@ SerialResult Sabertooth::ensure_started() {
   // that kept power and baud rate; only the timeout is sent again.
   if (port_.connection() != started_connection_ && config_.protocol == SabertoothProtocol::packetized) {
     started_connection_ = port_.connection();
-    const auto units = static_cast<std::uint8_t>(
-        std::clamp(static_cast<int>(std::ceil(config_.serial_timeout_s * 10.0 - 1e-9)), 1, 127));
-    return packet(sabertooth::kSerialTimeout, units);
+    return packet(sabertooth::kSerialTimeout, timeout_units());
   }
   return {};
 }

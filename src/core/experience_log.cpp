@@ -67,13 +67,16 @@ std::string check_header(const std::uint8_t* h, std::size_t size) {
   return {};
 }
 
-Status write_all(int fd, const std::uint8_t* data, std::size_t size, const std::string& path) {
+// `path` names the file only if the write fails, so a good append builds
+// no string.
+template <typename Path>
+Status write_all(int fd, const std::uint8_t* data, std::size_t size, const Path& path) {
   std::size_t done = 0;
   while (done < size) {
     const ssize_t n = ::write(fd, data + done, size - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      return Error{errno_text("cannot write " + path)};
+      return Error{errno_text("cannot write " + path())};
     }
     done += static_cast<std::size_t>(n);
   }
@@ -233,7 +236,7 @@ Status ExperienceLogWriter::start_segment(std::uint64_t sequence) {
   const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
   if (fd < 0) return Error{errno_text("experience log: cannot create " + path)};
   const auto header = encode_header(sequence);
-  auto written = write_all(fd, header.data(), header.size(), path);
+  auto written = write_all(fd, header.data(), header.size(), [&] { return path; });
   if (!written || ::fdatasync(fd) != 0) {
     const std::string message = written ? errno_text("cannot sync " + path) : written.error();
     ::close(fd);
@@ -279,8 +282,8 @@ Status ExperienceLogWriter::append(const ExperienceRecord& record) {
   }
   std::uint8_t bytes[kLogRecordSize];
   encode_record(record, bytes);
-  const std::string path = (fs::path(directory_) / segment_name(sequence_)).string();
-  auto written = write_all(fd_, bytes, sizeof bytes, path);
+  auto written =
+      write_all(fd_, bytes, sizeof bytes, [&] { return (fs::path(directory_) / segment_name(sequence_)).string(); });
   if (!written) {
     // A short write (disk full) must not leave half a record for the next
     // append to land behind.

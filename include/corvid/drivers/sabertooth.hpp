@@ -95,6 +95,7 @@ class Sabertooth {
   SerialResult packet(std::uint8_t command, std::uint8_t data);
   SerialResult motor(int output, float power);
   std::uint8_t scale(float power) const;
+  std::uint8_t timeout_units() const;
   SerialResult ensure_started();
 
   SerialPort& port_;
