@@ -10,6 +10,7 @@ add_library(corvid_drivers STATIC
   srf02.cpp
   sabertooth.cpp
   serial_port.cpp
+  socket_serial_port.cpp
 )
 target_include_directories(corvid_drivers PUBLIC ${PROJECT_SOURCE_DIR}/include PRIVATE ${I2C_INCLUDE_DIR})
 target_link_libraries(corvid_drivers PUBLIC corvid_core PRIVATE PkgConfig::LIBSERIALPORT ${I2C_LIBRARY} corvid_warnings)

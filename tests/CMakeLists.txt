@@ -20,6 +20,8 @@ set(corvid_test_sources
   test_srf02_tool.cpp
   test_sim.cpp
   test_daemon.cpp
+  test_faults.cpp
+  test_control_step.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -16,6 +16,7 @@
 #include "corvid/experience_log.hpp"
 #include "corvid/planner.hpp"
 
+#include <array>
 #include <cstdint>
 
 namespace corvid {
@@ -45,6 +46,12 @@ class StepRecorder {
 
 class ControlStep {
  public:
+  // A sonar repeating its exact reading (centimetre resolution) for this
+  // many steps while the robot is driven is taken to be stuck: a chip that
+  // latched a value, or a transducer covered by debris. Echo noise changes
+  // a real reading every few steps; 10 steps is 3 s of motion.
+  static constexpr int kStuckSteps = 10;
+
   ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed);
 
   // Runs one step with `model`; returns when the tracks have been commanded.
@@ -61,6 +68,8 @@ class ControlStep {
   std::uint64_t steps() const { return steps_; }
 
  private:
+  void mark_stuck_sonars(Frame& frame);
+
   Srf02Array& sonars_;
   Sabertooth& tracks_;
   Clock& clock_;
@@ -69,6 +78,8 @@ class ControlStep {
   Frame previous_;
   bool have_previous_ = false;
   MotorState commanded_;
+  // Steps each sonar has repeated its reading while the tracks were driven.
+  std::array<int, kSensorCount> unchanged_steps_{};
   StepResult result_;
   std::uint64_t steps_ = 0;
 };

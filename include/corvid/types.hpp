@@ -35,7 +35,9 @@ enum class SensorStatus : std::uint8_t {
   bus_error = 3,
   stale = 4,   // no new reading this step
   failed = 5,  // too many consecutive failures, being re-probed
+  stuck = 6,   // the same reading for many steps while the robot moved
 };
+inline constexpr SensorStatus kLastSensorStatus = SensorStatus::stuck;
 
 const char* to_string(SensorStatus status);
 

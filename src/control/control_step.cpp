@@ -1,12 +1,32 @@
 #include "corvid/control_step.hpp"
 
+#include <cmath>
+
 namespace corvid {
 
 ControlStep::ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner,
                          std::uint64_t seed)
     : sonars_(sonars), tracks_(tracks), clock_(clock), planner_(planner), rng_(seed) {}
 
+void ControlStep::mark_stuck_sonars(Frame& frame) {
+  const bool driven = std::abs(commanded_.forward) + std::abs(commanded_.turn) > 0.05F;
+  for (int i = 0; i < kSensorCount; ++i) {
+    const auto s = static_cast<std::size_t>(i);
+    int& unchanged = unchanged_steps_[s];
+    const bool same =
+        have_previous_ && frame.status[s] == SensorStatus::ok && frame.distances_m(i) == previous_.distances_m(i);
+    if (!same) {
+      unchanged = 0;
+    } else if (driven) {
+      ++unchanged;
+    }
+    // Kept stuck while the value does not change, even standing still.
+    if (unchanged >= kStuckSteps) frame.status[s] = SensorStatus::stuck;
+  }
+}
+
 void ControlStep::reset() {
+  unchanged_steps_ = {};
   have_previous_ = false;
   commanded_ = MotorState{};
 }
@@ -32,6 +52,7 @@ const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand&
   frame.timestamp_ms = r.started_ns / 1'000'000;
   frame.motors = commanded_;
   sonars_.fill_frame(frame);
+  mark_stuck_sonars(frame);
   if (!have_previous_) {
     previous_ = frame;
     have_previous_ = true;

@@ -24,6 +24,7 @@ const char* to_string(SensorStatus status) {
     case SensorStatus::bus_error: return "bus_error";
     case SensorStatus::stale: return "stale";
     case SensorStatus::failed: return "failed";
+    case SensorStatus::stuck: return "stuck";
   }
   return "unknown";
 }

@@ -119,7 +119,7 @@ bool decode_record(const std::uint8_t* in, ExperienceRecord& r) {
     return false;
   }
   for (int i = 0; i < kSensorCount; ++i) {
-    if (in[52 + i] > static_cast<std::uint8_t>(SensorStatus::failed)) return false;
+    if (in[52 + i] > static_cast<std::uint8_t>(kLastSensorStatus)) return false;
   }
   r.frame.timestamp_ms = static_cast<std::int64_t>(get_u64(in + 4));
   r.frame.motors.forward = get_f32(in + 12);

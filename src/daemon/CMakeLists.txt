@@ -10,8 +10,8 @@ find_package(Threads REQUIRED)
 add_library(corvid_daemon STATIC config.cpp control_protocol.cpp daemon.cpp)
 target_include_directories(corvid_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(corvid_daemon
-  PUBLIC corvid_control corvid_sim spdlog::spdlog
-  PRIVATE tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json PkgConfig::LIBSYSTEMD Threads::Threads
+  PUBLIC corvid_control corvid_sim spdlog::spdlog nlohmann_json::nlohmann_json
+  PRIVATE tomlplusplus::tomlplusplus PkgConfig::LIBSYSTEMD Threads::Threads
           corvid_warnings)
 
 add_executable(corvidd corvidd.cpp)

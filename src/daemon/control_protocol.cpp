@@ -8,6 +8,92 @@
 
 namespace corvid {
 
+const char* to_string(FaultDevice device) {
+  switch (device) {
+    case FaultDevice::sonar: return "sonar";
+    case FaultDevice::bus: return "bus";
+    case FaultDevice::motor_driver: return "motor_driver";
+    case FaultDevice::loop: return "loop";
+  }
+  return "unknown";
+}
+
+const char* to_string(FaultKind kind) {
+  switch (kind) {
+    case FaultKind::none: return "none";
+    case FaultKind::nack: return "nack";
+    case FaultKind::no_echo: return "no_echo";
+    case FaultKind::stuck: return "stuck";
+    case FaultKind::unplugged: return "unplugged";
+    case FaultKind::stall: return "stall";
+  }
+  return "unknown";
+}
+
+namespace {
+
+// Which faults make sense for which device.
+bool applies(FaultDevice device, FaultKind kind) {
+  switch (device) {
+    case FaultDevice::sonar: return kind != FaultKind::stall;
+    case FaultDevice::bus: return kind == FaultKind::none || kind == FaultKind::stuck;
+    case FaultDevice::motor_driver: return kind == FaultKind::none || kind == FaultKind::unplugged;
+    case FaultDevice::loop: return kind == FaultKind::stall;
+  }
+  return false;
+}
+
+Result<FaultSpec> parse_fault(const nlohmann::json& j) {
+  FaultSpec f;
+  const auto d = j.find("device");
+  const std::string device = d != j.end() && d->is_string() ? d->get<std::string>() : "";
+  if (device == "sonar") {
+    f.device = FaultDevice::sonar;
+  } else if (device == "bus") {
+    f.device = FaultDevice::bus;
+  } else if (device == "motor_driver") {
+    f.device = FaultDevice::motor_driver;
+  } else if (device == "loop") {
+    f.device = FaultDevice::loop;
+  } else {
+    return Error{"fault needs \"device\": sonar, bus, motor_driver or loop"};
+  }
+  const auto k = j.find("fault");
+  const std::string kind = k != j.end() && k->is_string() ? k->get<std::string>() : "";
+  bool known = false;
+  for (FaultKind candidate : {FaultKind::none, FaultKind::nack, FaultKind::no_echo, FaultKind::stuck,
+                              FaultKind::unplugged, FaultKind::stall}) {
+    if (kind == to_string(candidate)) {
+      f.kind = candidate;
+      known = true;
+    }
+  }
+  if (!known || !applies(f.device, f.kind)) {
+    return Error{"\"" + kind + "\" is not a fault of the " + device +
+                 " (sonar: none, nack, no_echo, stuck, unplugged; bus: none, stuck; motor_driver: none, unplugged; "
+                 "loop: stall)"};
+  }
+  auto integer = [&](const char* key, int lo, int hi, int& out) -> std::string {
+    const auto v = j.find(key);
+    if (v == j.end() || !v->is_number_integer() || v->get<std::int64_t>() < lo || v->get<std::int64_t>() > hi) {
+      return std::string("fault needs \"") + key + "\": an integer in [" + std::to_string(lo) + ", " +
+             std::to_string(hi) + "]";
+    }
+    out = static_cast<int>(v->get<std::int64_t>());
+    return {};
+  };
+  std::string problem;
+  if (f.device == FaultDevice::sonar) problem = integer("position", 0, kSensorCount - 1, f.position);
+  if (problem.empty() && f.device == FaultDevice::sonar && f.kind == FaultKind::stuck) {
+    problem = integer("cm", 0, 65535, f.value);
+  }
+  if (problem.empty() && f.kind == FaultKind::stall) problem = integer("ms", 1, 60000, f.value);
+  if (!problem.empty()) return Error{problem};
+  return f;
+}
+
+}  // namespace
+
 std::string error_reply(const std::string& message) {
   return nlohmann::json{{"ok", false}, {"error", message}}.dump();
 }
@@ -55,6 +141,11 @@ Result<Request> parse_request(std::string_view line) {
     r.kind = RequestKind::model_rollback;
   } else if (name == "subscribe") {
     r.kind = RequestKind::subscribe;
+  } else if (name == "fault") {
+    r.kind = RequestKind::fault;
+    auto fault = parse_fault(j);
+    if (!fault) return Error{fault.error()};
+    r.fault = *fault;
   } else {
     return Error{"unknown request \"" + name + "\""};
   }

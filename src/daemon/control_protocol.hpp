@@ -4,6 +4,7 @@
 //   -> {"request": "set_mode", "mode": "explore"}
 //   -> {"request": "set_epsilon", "epsilon": 0.1}
 //   -> {"request": "pause"} / "resume" / "train_now" / "model_info" / "model_rollback" / "subscribe"
+//   -> {"request": "fault", "device": "sonar", "position": 3, "fault": "nack"}   (simulated robot only)
 // Errors: {"ok": false, "error": "..."}.
 #pragma once
 
@@ -12,6 +13,7 @@
 #include "corvid/reward.hpp"
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -29,14 +31,36 @@ enum class RequestKind {
   train_now,
   model_info,
   model_rollback,
-  subscribe
+  subscribe,
+  fault
 };
+
+// Faults the simulated robot can be given, to try the daemon's failure
+// handling without breaking hardware.
+enum class FaultDevice : std::uint8_t { sonar, bus, motor_driver, loop };
+enum class FaultKind : std::uint8_t {
+  none,       // clear the device's faults
+  nack,       // sonar: NACKs every transfer
+  no_echo,    // sonar: hears nothing
+  stuck,      // sonar: reports `value` cm whatever it sees; bus: SDA held low
+  unplugged,  // sonar or motor driver: gone from its bus or port
+  stall       // loop: one step takes `value` ms longer (a hung driver call)
+};
+struct FaultSpec {
+  FaultDevice device = FaultDevice::sonar;
+  FaultKind kind = FaultKind::none;
+  int position = 0;  // sonar position 0..7
+  int value = 0;     // cm for a stuck sonar, ms for a stall
+};
+const char* to_string(FaultDevice device);
+const char* to_string(FaultKind kind);
 
 struct Request {
   RequestKind kind = RequestKind::status;
   Goal goal = Goal::hold_distance;
   ControlMode mode = ControlMode::paused;
   float epsilon = 0.0F;
+  FaultSpec fault;
 };
 
 // Never throws; every malformed line gets a message for the error reply.

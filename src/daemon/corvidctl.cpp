@@ -126,6 +126,14 @@ int main(int argc, char** argv) {
   auto* model = app.add_subcommand("model", "the forward model in use, or roll back to the previous one");
   model->add_option("WHAT", which, "info or rollback")->check(CLI::IsMember({"info", "rollback"}));
   auto* watch = app.add_subcommand("watch", "live view of the robot (Ctrl-C to leave)");
+  std::string device, fault_kind;
+  int position = 0, amount = 0;
+  auto* fault = app.add_subcommand("fault", "simulated robot only: inject a fault (none clears it)");
+  fault->add_option("DEVICE", device, "sonar, bus, motor_driver or loop")->required();
+  fault->add_option("FAULT", fault_kind, "none, nack, no_echo, stuck, unplugged or stall")->required();
+  fault->add_option("--position", position, "sonar position 0..7");
+  fault->add_option("--cm", amount, "what a stuck sonar reports");
+  fault->add_option("--ms", amount, "how long the loop stalls");
   CLI11_PARSE(app, argc, argv);
 
   json request;
@@ -138,6 +146,10 @@ int main(int argc, char** argv) {
   if (train->parsed()) request = {{"request", "train_now"}};
   if (model->parsed()) request = {{"request", which == "rollback" ? "model_rollback" : "model_info"}};
   if (watch->parsed()) request = {{"request", "subscribe"}};
+  if (fault->parsed()) {
+    request = {{"request", "fault"}, {"device", device}, {"fault", fault_kind}, {"position", position}};
+    request[fault_kind == "stall" ? "ms" : "cm"] = amount;
+  }
 
   Connection c(socket);
   if (!c.error().empty()) {

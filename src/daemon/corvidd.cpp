@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   bool check = false;
   std::string sim_world, time_scale = "1", state_dir, socket;
   std::uint64_t seed = 1, max_steps = 0;
+  bool real_motor_driver = false;
   app.add_option("--config,-c", config_path, "configuration file")->capture_default_str();
   app.add_option("--check-config", check_path, "validate FILE (default: --config), print the effective configuration")
       ->expected(0, 1)
@@ -43,6 +44,8 @@ int main(int argc, char** argv) {
   app.add_option("--socket", socket, "override control.socket");
   app.add_option("--seed", seed, "seed for the simulated robot and exploration")->capture_default_str();
   app.add_option("--max-steps", max_steps, "stop after this many steps (0: run until a signal)");
+  app.add_flag("--real-motor-driver", real_motor_driver,
+               "with --sim: drive the motor driver of [devices.serial], simulate only the sonars");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -68,6 +71,11 @@ int main(int argc, char** argv) {
   options.sim_world = sim_world;
   options.seed = seed;
   options.max_steps = max_steps;
+  options.real_motor_driver = real_motor_driver;
+  if (real_motor_driver && sim_world.empty()) {
+    std::cerr << "corvidd: --real-motor-driver needs --sim WORLD\n";
+    return 2;
+  }
   if (time_scale == "max") {
     options.time_scale = 0.0;
   } else {
@@ -96,6 +104,8 @@ int main(int argc, char** argv) {
   sigemptyset(&action.sa_mask);
   for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaction(s, &action, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
+  // A file-size limit must fail the write (the log degrades), not kill the robot.
+  std::signal(SIGXFSZ, SIG_IGN);
 
   try {
     corvid::Daemon daemon(std::move(*config), options, log);

@@ -143,7 +143,6 @@ bool Daemon::start_devices() {
     }
   };
   I2cBus* bus = nullptr;
-  SerialPort* serial = nullptr;
   if (!options_.sim_world.empty()) {
     auto world = sim::load_world(options_.sim_world);
     if (!world) {
@@ -168,7 +167,6 @@ bool Daemon::start_devices() {
     }
     clock_ = std::move(paced);
     bus = &sim_->i2c();
-    serial = &sim_->serial();
     log_->info("simulated robot in world '{}' ({}), time scale {}", world_->name, options_.sim_world,
                options_.time_scale > 0.0 ? std::to_string(options_.time_scale) : std::string("max"));
   } else {
@@ -182,12 +180,25 @@ bool Daemon::start_devices() {
     }
     bus_ = std::move(linux_bus);
     bus = bus_.get();
-    raw_serial_ = std::make_unique<LibSerialPort>(config_.serial);
-    Clock* clock = clock_.get();
-    serial_ = std::make_unique<ReconnectingSerialPort>(
-        *raw_serial_, [clock] { return clock->now_ms(); }, ReconnectingSerialPort::Backoff{});
-    serial = serial_.get();
   }
+  // The simulated motor driver sits behind the same reconnecting port as a
+  // real one, so a vanished port is handled by the same code in both.
+  SerialPort* port = nullptr;
+  if (sim_ && !options_.real_motor_driver) {
+    port = &sim_->serial();
+  } else {
+    if (SocketSerialPort::names_socket(config_.serial.path)) {
+      raw_serial_ = std::make_unique<SocketSerialPort>(config_.serial.path);
+    } else {
+      raw_serial_ = std::make_unique<LibSerialPort>(config_.serial);
+    }
+    port = raw_serial_.get();
+    if (sim_) log_->info("motor driver: the real one on {} (simulated sonars)", config_.serial.path);
+  }
+  Clock* clock = clock_.get();
+  serial_ = std::make_unique<ReconnectingSerialPort>(
+      *port, [clock] { return clock->now_ms(); }, ReconnectingSerialPort::Backoff{});
+  SerialPort* serial = serial_.get();
   if (auto r = serial->open(); !r.ok()) log_->error("{}", r.message);
   sonars_ = std::make_unique<Srf02Array>(*bus, config_.sonars, report);
   int answering = 0;
@@ -263,7 +274,12 @@ StepCommand Daemon::command_for_step() {
 void Daemon::loop() {
   const std::int64_t period = static_cast<std::int64_t>(config_.period_ms) * 1'000'000;
   std::int64_t deadline = clock_->now_ns() + period;
-  std::int64_t last_watchdog = 0;
+  // systemd's watchdog runs on the wall clock, whatever the simulation's
+  // time scale; feeding it at half the interval (sd_watchdog_enabled(3))
+  // and only from here means a hung step starves it.
+  const MonotonicClock wall;
+  const std::int64_t watchdog_ns = static_cast<std::int64_t>(watchdog_usec_) * 1000 / 2;
+  std::int64_t last_watchdog = wall.now_ns();
   class QueueRecorder final : public StepRecorder {
    public:
     explicit QueueRecorder(SpscQueue<StepResult, 256>& q) : q_(q) {}
@@ -274,6 +290,7 @@ void Daemon::loop() {
   } recorder(queue_);
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
+    if (sim_) apply_faults();
     const std::int64_t start = clock_->now_ns();
     if (jitter_of_) jitter_.record(jitter_of_(deadline - period));
     const ForwardModel* model = active_model_.load(std::memory_order_acquire);
@@ -282,9 +299,10 @@ void Daemon::loop() {
     const std::int64_t end = clock_->now_ns();
     duration_.record(end - start);
     const std::uint64_t n = steps_.fetch_add(1, std::memory_order_relaxed) + 1;
-    if (watchdog_ && end - last_watchdog > 500'000'000) {
+    publish_devices();
+    if (watchdog_ns > 0 && wall.now_ns() - last_watchdog >= watchdog_ns) {
       sd_notify(0, "WATCHDOG=1");
-      last_watchdog = end;
+      last_watchdog = wall.now_ns();
     }
     if (options_.max_steps > 0 && n >= options_.max_steps) break;
     if (end > deadline) {
@@ -299,25 +317,64 @@ void Daemon::loop() {
   }
 }
 
+void Daemon::open_experience_log() {
+  auto writer = ExperienceLogWriter::open(log_directory(config_), log_options_);
+  if (!writer) {
+    if (!log_degraded_.exchange(true)) {
+      // Control does not depend on the log: run, degraded, and say so.
+      log_->error("experience log unavailable, frames will not be recorded until it is: {}", writer.error());
+    }
+    return;
+  }
+  log_writer_ = std::move(*writer);
+  const LogRecovery& rec = log_writer_->recovery();
+  log_->info("experience log {}: {} segments; {} records in the newest", log_directory(config_), rec.segments,
+             rec.records);
+  if (rec.dropped_tail_bytes > 0) {
+    log_->warn("experience log: cut {} bytes of a torn record off the newest segment", rec.dropped_tail_bytes);
+  }
+  for (const auto& q : rec.quarantined) log_->warn("experience log: set aside {}", q);
+}
+
 void Daemon::writer_thread() {
   StepResult r;
   std::uint64_t next_sync = 0;
+  std::uint64_t lost_at_degrade = 0;
+  auto last_open_attempt = std::chrono::steady_clock::now();
   while (true) {
+    if (!log_writer_ && std::chrono::steady_clock::now() - last_open_attempt > std::chrono::seconds(5)) {
+      // The state directory may come back (a remount, space freed).
+      last_open_attempt = std::chrono::steady_clock::now();
+      open_experience_log();
+      if (log_writer_) log_degraded_ = false;
+    }
     bool any = false;
     while (queue_.pop(r)) {
       any = true;
       if (log_writer_) {
         if (auto s = log_writer_->append(r.record); !s) {
-          if (log_errors_.fetch_add(1) == 0 || log_errors_ % 1000 == 0) {
-            log_->error("experience log degraded ({} frames lost so far): {}", log_errors_.load(), s.error());
+          const std::uint64_t lost = log_errors_.fetch_add(1) + 1;
+          if (!log_degraded_.exchange(true)) {
+            lost_at_degrade = lost - 1;
+            log_->error("experience log degraded, frames are being lost: {}", s.error());
+            notify("STATUS=running; experience log degraded: " + s.error());
+          } else if (lost % 1000 == 0) {
+            log_->error("experience log still degraded ({} frames lost so far): {}", lost, s.error());
           }
         } else {
+          if (log_degraded_.exchange(false)) {
+            log_->info("experience log recovered: appending again after {} lost frames",
+                       log_errors_.load() - lost_at_degrade);
+            notify("STATUS=running; experience log recovered");
+          }
           logged_.fetch_add(1, std::memory_order_relaxed);
           if (frames_since_training_.fetch_add(1) + 1 >=
               static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
             train_cv_.notify_one();
           }
         }
+      } else {
+        log_errors_.fetch_add(1, std::memory_order_relaxed);
       }
       {
         std::lock_guard<std::mutex> lock(latest_mutex_);
@@ -335,6 +392,68 @@ void Daemon::writer_thread() {
     }
   }
   if (log_writer_) log_writer_->sync();
+}
+
+void Daemon::apply_faults() {
+  std::unique_lock<std::mutex> lock(faults_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || pending_faults_.empty()) return;
+  int stall_ms = 0;
+  for (const FaultSpec& f : pending_faults_) {
+    switch (f.device) {
+      case FaultDevice::sonar: {
+        sim::Srf02Chip* chip = sim_->i2c().chip(config_.sonars.addresses[static_cast<std::size_t>(f.position)]);
+        if (chip == nullptr) break;
+        chip->present = f.kind != FaultKind::unplugged;
+        chip->nack = f.kind == FaultKind::nack;
+        chip->no_echo = f.kind == FaultKind::no_echo;
+        chip->stuck_cm.reset();
+        if (f.kind == FaultKind::stuck) chip->stuck_cm = static_cast<std::uint16_t>(f.value);
+        sonar_faults_[static_cast<std::size_t>(f.position)] = f.kind;
+        break;
+      }
+      case FaultDevice::bus:
+        sim_->i2c().set_stuck(f.kind == FaultKind::stuck);
+        bus_fault_ = f.kind;
+        break;
+      case FaultDevice::motor_driver:
+        sim_->serial().set_unplugged(f.kind == FaultKind::unplugged);
+        motor_driver_fault_ = f.kind;
+        break;
+      case FaultDevice::loop: stall_ms += f.value; break;
+    }
+  }
+  pending_faults_.clear();
+  lock.unlock();
+  // As a driver call that hangs would: the step starts late, on the wall clock.
+  if (stall_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(stall_ms));
+}
+
+void Daemon::publish_devices() {
+  std::unique_lock<std::mutex> lock(devices_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return;
+  DeviceSnapshot& d = devices_;
+  for (int i = 0; i < kSensorCount; ++i) {
+    auto& sonar = d.sonars[static_cast<std::size_t>(i)];
+    sonar = sonars_->reading(i);
+    // The step's verdict: it also knows a reading stuck while driving.
+    sonar.status = step_->last().record.frame.status[static_cast<std::size_t>(i)];
+  }
+  d.bus_down = sonars_->bus_down();
+  d.bus_reopens = sonars_->bus_reopens();
+  d.motor_driver_open = serial_->is_open();
+  d.motor_driver_connection = serial_->connection();
+  d.motor_driver_reconnects = serial_->reconnect_attempts();
+  d.motor_driver_write_errors = tracks_->write_errors();
+  if (sim_) {
+    const sim::Pose& p = sim_->robot().pose();
+    d.x_m = p.x;
+    d.y_m = p.y;
+    d.heading_rad = p.heading;
+    d.sim_motor1 = sim_->serial().motor1();
+    d.sim_motor2 = sim_->serial().motor2();
+    d.sim_timed_out = sim_->serial().timed_out();
+    d.sim_collisions = sim_->robot().collisions();
+  }
 }
 
 void Daemon::trainer_thread() {
@@ -444,6 +563,52 @@ std::string Daemon::model_json() {
       .dump();
 }
 
+json Daemon::devices_json() {
+  DeviceSnapshot d;
+  {
+    std::lock_guard<std::mutex> lock(devices_mutex_);
+    d = devices_;
+  }
+  std::array<FaultKind, kSensorCount> sonar_faults{};
+  FaultKind bus_fault = FaultKind::none, motor_driver_fault = FaultKind::none;
+  {
+    std::lock_guard<std::mutex> lock(faults_mutex_);
+    sonar_faults = sonar_faults_;
+    bus_fault = bus_fault_;
+    motor_driver_fault = motor_driver_fault_;
+  }
+  json sonars = json::array();
+  for (int i = 0; i < kSensorCount; ++i) {
+    const SonarReading& s = d.sonars[static_cast<std::size_t>(i)];
+    json one{{"position", i},
+             {"address", config_.sonars.addresses[static_cast<std::size_t>(i)]},
+             {"status", to_string(s.status)},
+             {"distance_m", std::round(static_cast<double>(s.distance_m) * 1000.0) / 1000.0},
+             {"consecutive_failures", s.consecutive_failures},
+             {"readings", s.readings},
+             {"errors", s.errors}};
+    if (sim_) one["fault"] = to_string(sonar_faults[static_cast<std::size_t>(i)]);
+    sonars.push_back(one);
+  }
+  json j{{"sonars", sonars},
+         {"bus", {{"name", config_.i2c_bus}, {"down", d.bus_down}, {"reopens", d.bus_reopens}}},
+         {"motor_driver",
+          {{"port", serial_ ? serial_->name() : config_.serial.path},
+           {"open", d.motor_driver_open},
+           {"connection", d.motor_driver_connection},
+           {"reconnect_attempts", d.motor_driver_reconnects},
+           {"write_errors", d.motor_driver_write_errors}}}};
+  if (sim_) {
+    j["bus"]["fault"] = to_string(bus_fault);
+    j["motor_driver"]["fault"] = to_string(motor_driver_fault);
+    j["simulated_robot"] = {{"pose", {d.x_m, d.y_m, d.heading_rad}},
+                            {"motor_outputs", {d.sim_motor1, d.sim_motor2}},
+                            {"serial_timed_out", d.sim_timed_out},
+                            {"collisions", d.sim_collisions}};
+  }
+  return j;
+}
+
 std::string Daemon::status_json() {
   json j;
   j["ok"] = true;
@@ -460,8 +625,11 @@ std::string Daemon::status_json() {
       {"duration_us",
        {{"p50", duration_.quantile_us(0.5)}, {"p99", duration_.quantile_us(0.99)}, {"max", duration_.max_us()}}},
       {"realtime", realtime_note_}};
-  j["experience_log"] = {
-      {"frames", logged_.load()}, {"errors", log_errors_.load()}, {"queue_dropped", queue_.dropped()}};
+  j["experience_log"] = {{"frames", logged_.load()},
+                         {"errors", log_errors_.load()},
+                         {"degraded", log_degraded_.load()},
+                         {"queue_dropped", queue_.dropped()}};
+  j["devices"] = devices_json();
   {
     std::lock_guard<std::mutex> lock(train_status_mutex_);
     j["training"] = {{"active", training_.load()},
@@ -519,6 +687,17 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
       return ok.dump();
     }
     case RequestKind::subscribe: subscribe = true; return ok.dump();
+    case RequestKind::fault: {
+      if (!sim_ || options_.real_motor_driver) {
+        return error_reply("faults can only be injected into a fully simulated robot (corvidd --sim)");
+      }
+      std::lock_guard<std::mutex> lock(faults_mutex_);
+      if (pending_faults_.size() >= 64) return error_reply("too many faults pending");
+      pending_faults_.push_back(r.fault);
+      log_->warn("injecting fault: {} {}{}", to_string(r.fault.device), to_string(r.fault.kind),
+                 r.fault.device == FaultDevice::sonar ? " at position " + std::to_string(r.fault.position) : "");
+      return ok.dump();
+    }
   }
   return error_reply("unhandled request");
 }
@@ -645,22 +824,8 @@ int Daemon::run() {
     log_->critical("cannot create state directory {}: {}", config_.state_directory, ec.message());
     return 1;
   }
-  LogOptions log_options;
-  log_options.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
-  auto writer = ExperienceLogWriter::open(log_directory(config_), log_options);
-  if (!writer) {
-    // Control does not depend on the log: run, degraded, and say so.
-    log_->error("experience log unavailable, frames will not be recorded: {}", writer.error());
-  } else {
-    log_writer_ = std::move(*writer);
-    const LogRecovery& rec = log_writer_->recovery();
-    log_->info("experience log {}: {} segments; {} records in the newest", log_directory(config_), rec.segments,
-               rec.records);
-    if (rec.dropped_tail_bytes > 0) {
-      log_->warn("experience log: cut {} bytes of a torn record off the newest segment", rec.dropped_tail_bytes);
-    }
-    for (const auto& q : rec.quarantined) log_->warn("experience log: set aside {}", q);
-  }
+  log_options_.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
+  open_experience_log();
   load_initial_model();
   if (!start_devices()) return 1;
 
@@ -709,8 +874,7 @@ int Daemon::run() {
   realtime_note_ = notes.empty() ? "SCHED_FIFO " + std::to_string(config_.priority) + ", memory locked" : notes;
   if (!notes.empty()) log_->warn("{}", notes);
 
-  std::uint64_t usec = 0;
-  watchdog_ = sd_watchdog_enabled(0, &usec) > 0;
+  if (std::uint64_t usec = 0; sd_watchdog_enabled(0, &usec) > 0) watchdog_usec_ = usec;
   notify("READY=1\nSTATUS=running " + std::string(to_string(config_.mode)) + (sim_ ? " (simulated robot)" : ""));
   log_->info("corvidd running: period {} ms, mode {}, goal {}", config_.period_ms, to_string(config_.mode),
              to_string(config_.goal));

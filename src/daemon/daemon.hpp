@@ -14,7 +14,9 @@
 #include "corvid/model_file.hpp"
 
 #include <spdlog/logger.h>
+#include <nlohmann/json.hpp>
 
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <deque>
@@ -24,6 +26,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace corvid {
 
@@ -38,6 +41,10 @@ struct DaemonOptions {
   double time_scale = 1.0;  // simulated robot only; 0 = as fast as possible
   std::uint64_t seed = 1;
   std::uint64_t max_steps = 0;  // 0 = until a signal
+  // With a simulated robot: drive the motor driver configured in [devices.serial]
+  // instead of the simulated one (bench-testing a real Sabertooth; the
+  // simulated robot then stands still).
+  bool real_motor_driver = false;
 };
 
 // The verification gate (beyond the thesis): a candidate takes over only if
@@ -83,8 +90,12 @@ class Daemon {
   std::string handle(const Request& request, bool& subscribe);
   std::string status_json();
   std::string model_json();
+  nlohmann::json devices_json();
   void reload();
   void notify(const std::string& message);
+  void apply_faults();
+  void publish_devices();
+  void open_experience_log();
 
   DaemonConfig config_;
   DaemonOptions options_;
@@ -97,11 +108,37 @@ class Daemon {
   std::unique_ptr<Clock> clock_;
   std::unique_ptr<I2cBus> bus_;
   std::unique_ptr<SerialPort> raw_serial_;
-  std::unique_ptr<SerialPort> serial_;
+  std::unique_ptr<ReconnectingSerialPort> serial_;
   std::unique_ptr<Srf02Array> sonars_;
   std::unique_ptr<Sabertooth> tracks_;
   std::unique_ptr<ControlStep> step_;
-  std::unique_ptr<ExperienceLogWriter> log_writer_;
+  std::unique_ptr<ExperienceLogWriter> log_writer_;  // the writer thread's once running
+
+  // The devices as the loop last saw them, for status. The loop only
+  // try-locks: a status request can make a snapshot one step stale, never
+  // make the loop wait.
+  struct DeviceSnapshot {
+    std::array<SonarReading, kSensorCount> sonars{};
+    bool bus_down = false;
+    std::uint64_t bus_reopens = 0;
+    bool motor_driver_open = false;
+    std::uint64_t motor_driver_connection = 0;
+    std::uint64_t motor_driver_reconnects = 0;
+    std::uint64_t motor_driver_write_errors = 0;
+    // The simulated robot only.
+    double x_m = 0.0, y_m = 0.0, heading_rad = 0.0;
+    float sim_motor1 = 0.0F, sim_motor2 = 0.0F;
+    bool sim_timed_out = false;
+    std::uint64_t sim_collisions = 0;
+  };
+  std::mutex devices_mutex_;
+  DeviceSnapshot devices_;
+  // Faults for the simulated robot, applied by the loop at a step boundary.
+  std::mutex faults_mutex_;
+  std::vector<FaultSpec> pending_faults_;
+  std::array<FaultKind, kSensorCount> sonar_faults_{};
+  FaultKind bus_fault_ = FaultKind::none;
+  FaultKind motor_driver_fault_ = FaultKind::none;
 
   // Loop <-> others. The loop reads the model through one atomic pointer at
   // each step boundary; the slots keep every model it may still hold alive.
@@ -126,6 +163,8 @@ class Daemon {
   std::atomic<std::uint64_t> latest_seq_{0};
   std::atomic<std::uint64_t> logged_{0};
   std::atomic<std::uint64_t> log_errors_{0};
+  std::atomic<bool> log_degraded_{false};
+  LogOptions log_options_;
   std::atomic<std::uint64_t> frames_since_training_{0};
 
   // Trainer.
@@ -141,7 +180,7 @@ class Daemon {
 
   // Lateness of a step start against its deadline, on the wall clock.
   std::function<std::int64_t(std::int64_t expected_ns)> jitter_of_;
-  bool watchdog_ = false;
+  std::uint64_t watchdog_usec_ = 0;  // 0: systemd does not watch us
   std::string realtime_note_;
   std::thread writer_, trainer_, socket_;
   int listen_fd_ = -1;

@@ -64,6 +64,34 @@ class LibSerialPort final : public SerialPort {
   std::uint64_t connection_ = 0;
 };
 
+// A serial line carried over a UNIX stream socket ("unix:/path" in the
+// configuration): a motor driver simulated in another process, which, unlike
+// one inside corvidd, outlives a killed corvidd. libserialport cannot open
+// pseudo-terminals, hence a socket.
+class SocketSerialPort final : public SerialPort {
+ public:
+  static constexpr const char* kScheme = "unix:";
+  static bool names_socket(const std::string& path) { return path.rfind(kScheme, 0) == 0; }
+
+  explicit SocketSerialPort(std::string path);
+  ~SocketSerialPort() override;
+  SocketSerialPort(const SocketSerialPort&) = delete;
+  SocketSerialPort& operator=(const SocketSerialPort&) = delete;
+
+  SerialResult open() override;
+  void close() override;
+  bool is_open() const override { return fd_ >= 0; }
+  SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) override;
+  SerialResult drain(int) override { return is_open() ? SerialResult{} : SerialResult{EBADF, path_ + ": not open"}; }
+  std::uint64_t connection() const override { return connection_; }
+  const std::string& name() const override { return path_; }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::uint64_t connection_ = 0;
+};
+
 // Wraps a port so that a vanished port (USB-serial unplugged) or a failed
 // write closes it and later attempts reopen it with exponential backoff,
 // without ever blocking the caller beyond one write timeout.

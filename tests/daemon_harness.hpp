@@ -1,0 +1,245 @@
+// corvidd as a child process and the sockets it talks to, for the daemon
+// and fault tests.
+#pragma once
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <spawn.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern char** environ;
+
+namespace corvid::test {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+inline std::string shipped_config() {
+  std::ifstream in(std::string(CORVID_SOURCE_DIR) + "/config/corvid.toml");
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+inline std::string replace(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  REQUIRE(at != std::string::npos);
+  return text.replace(at, from.size(), to);
+}
+
+inline int line_of(const std::string& text, const std::string& needle) {
+  const auto at = text.find(needle);
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(at), '\n'));
+}
+
+// corvidd as a child process, through the cross-build's emulator when the
+// test itself runs under one.
+class Child {
+ public:
+  Child(const std::vector<std::string>& args, const std::vector<std::string>& env, const fs::path& output) {
+    std::vector<std::string> argv;
+    if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
+      std::stringstream words(emulator);
+      for (std::string w; std::getline(words, w, ';');) {
+        // ctest may hand the list separators over still escaped.
+        if (!w.empty() && w.back() == '\\') w.pop_back();
+        if (!w.empty()) argv.push_back(w);
+      }
+    }
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::vector<char*> cargv;
+    for (auto& a : argv) cargv.push_back(a.data());
+    cargv.push_back(nullptr);
+    std::vector<std::string> envs = env;
+    for (char** e = environ; *e != nullptr; ++e) envs.emplace_back(*e);
+    std::vector<char*> cenv;
+    for (auto& e : envs) cenv.push_back(e.data());
+    cenv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    REQUIRE(posix_spawnp(&pid_, cargv[0], &actions, nullptr, cargv.data(), cenv.data()) == 0);
+    posix_spawn_file_actions_destroy(&actions);
+  }
+  ~Child() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+  }
+  void signal(int s) const { ::kill(pid_, s); }
+  pid_t pid() const { return pid_; }
+  // Exit status, or -1 if it did not exit within `timeout`.
+  int wait(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = -1;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// A datagram socket standing in for systemd's NOTIFY_SOCKET.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const fs::path& path) : path_(path) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    ::unlink(path.c_str());
+    REQUIRE(::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+  }
+  ~NotifySocket() {
+    ::close(fd_);
+    ::unlink(path_.c_str());
+  }
+  // Waits for a message containing `what`.
+  bool wait_for(const std::string& what, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < until) {
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 50) > 0) {
+        char buffer[4096];
+        const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+        if (n > 0) {
+          messages.push_back({std::chrono::steady_clock::now(), std::string(buffer, static_cast<std::size_t>(n))});
+          received += messages.back().text + "\n";
+          if (received.find(what) != std::string::npos) return true;
+        }
+      }
+    }
+    return false;
+  }
+  struct Message {
+    std::chrono::steady_clock::time_point at;
+    std::string text;
+  };
+  std::vector<Message> messages;
+  std::string received;
+
+ private:
+  fs::path path_;
+  int fd_;
+};
+
+class Client {
+ public:
+  explicit Client(const fs::path& path) {
+    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    sockaddr_un addr{};
+    addr.sun_family = AF_UNIX;
+    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  }
+  ~Client() { ::close(fd_); }
+  bool connected() const { return connected_; }
+  json ask(const std::string& line) {
+    const std::string data = line + "\n";
+    ::send(fd_, data.data(), data.size(), MSG_NOSIGNAL);
+    std::string reply;
+    char c = 0;
+    pollfd p{fd_, POLLIN, 0};
+    while (::poll(&p, 1, 5000) > 0 && ::recv(fd_, &c, 1, 0) == 1 && c != '\n') reply += c;
+    return json::parse(reply, nullptr, false);
+  }
+
+ private:
+  int fd_;
+  bool connected_ = false;
+};
+
+inline std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+inline bool under_emulator() {
+  const char* emulator = std::getenv("CORVID_EMULATOR");
+  return emulator != nullptr && *emulator != '\0';
+}
+
+// corvidd on the simulated robot in `dir` (configuration, state, socket and
+// its log all there), started and READY.
+class SimDaemon {
+ public:
+  SimDaemon(const fs::path& dir, const std::string& config_text, std::vector<std::string> extra_args = {},
+            std::vector<std::string> env = {}, const std::string& time_scale = "10")
+      : dir_(dir), notify(dir / "notify") {
+    { std::ofstream(dir / "corvid.toml") << config_text; }
+    std::vector<std::string> args{CORVIDD_PATH,
+                                  "--config",
+                                  (dir / "corvid.toml").string(),
+                                  "--sim",
+                                  std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
+                                  "--time-scale",
+                                  time_scale,
+                                  "--state-dir",
+                                  (dir / "state").string(),
+                                  "--socket",
+                                  (dir / "control.sock").string()};
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
+    env.push_back("NOTIFY_SOCKET=" + (dir / "notify").string());
+    child = std::make_unique<Child>(args, env, dir / "corvidd.log");
+    REQUIRE(notify.wait_for("READY=1", std::chrono::seconds(30)));
+    client = std::make_unique<Client>(dir / "control.sock");
+    REQUIRE(client->connected());
+  }
+  json ask(const std::string& line) { return client->ask(line); }
+  json status() { return client->ask(R"({"request":"status"})"); }
+  // Polls the status until `done` holds (returns that status) or `timeout`
+  // passes (returns the last one, for the failing check to show).
+  template <typename Predicate>
+  json status_when(Predicate done, std::chrono::milliseconds timeout = std::chrono::seconds(20)) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    json s = status();
+    while (!done(s) && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      s = status();
+    }
+    return s;
+  }
+  std::string log() const { return slurp(dir_ / "corvidd.log"); }
+  // SIGTERM and the exit code.
+  int stop() {
+    child->signal(SIGTERM);
+    return child->wait(std::chrono::seconds(20));
+  }
+
+ private:
+  fs::path dir_;
+
+ public:
+  NotifySocket notify;
+  std::unique_ptr<Child> child;
+  std::unique_ptr<Client> client;
+};
+
+}  // namespace corvid::test

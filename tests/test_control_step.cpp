@@ -1,0 +1,102 @@
+// The control step against the register-level fakes: what it makes of
+// failing sonars, a dead bus and a stuck reading.
+#include "corvid/control_step.hpp"
+
+#include "corvid/sim/fake_srf02_bus.hpp"
+#include "corvid/sim/sim_sabertooth.hpp"
+
+#include <catch2/catch.hpp>
+
+using namespace corvid;
+
+namespace {
+
+struct Rig {
+  ManualClock clock;
+  sim::FakeSrf02Bus bus{clock};
+  sim::SimSabertooth serial{clock};
+  Srf02Array sonars;
+  Sabertooth tracks;
+  ControlStep step;
+  Rng rng{3};
+  ForwardModel model = ForwardModel::random(8, rng);
+
+  Rig()
+      : sonars(
+            [&]() -> I2cBus& {
+              // Open space all round: every action is allowed.
+              for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 250.0 + 10.0 * i);
+              return bus;
+            }(),
+            Srf02ArrayConfig{}),
+        tracks(serial, SabertoothConfig{}),
+        step(sonars, tracks, clock, PlannerParams{}, 7) {
+    serial.keep_bytes(false);
+    REQUIRE(serial.open().ok());
+    REQUIRE(tracks.start().ok());
+  }
+  const StepResult& run(ControlMode mode = ControlMode::explore) {
+    StepCommand c;
+    c.mode = mode;
+    const StepResult& r = step.run(model, c, nullptr);
+    clock.advance_ms(160);
+    return r;
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a reading that does not change while the robot is driven is marked stuck, and clears when it moves") {
+  Rig rig;
+  // Noise-free fakes repeat their reading exactly: give sonars 1-7 a changing
+  // world so that only sonar 0 is stuck.
+  int tick = 0;
+  rig.bus.set_range_source([&](const sim::Srf02Chip& chip) -> std::optional<double> {
+    if (chip.address == 0x70) return 180.0;
+    return 200.0 + (tick % 7) * 3.0 + chip.address - 0x70;
+  });
+  int driven = 0;
+  for (int i = 0; i < 60 && rig.step.last().record.frame.status[0] != SensorStatus::stuck; ++i) {
+    ++tick;
+    const StepResult& r = rig.run();
+    if (r.record.frame.motors.forward != 0.0F || r.record.frame.motors.turn != 0.0F) ++driven;
+  }
+  const Frame& f = rig.step.last().record.frame;
+  REQUIRE(f.status[0] == SensorStatus::stuck);
+  CHECK(driven >= ControlStep::kStuckSteps);
+  for (int i = 1; i < kSensorCount; ++i) CHECK(f.status[static_cast<std::size_t>(i)] == SensorStatus::ok);
+  // Stuck ahead counts as an obstacle: no forward motion is commanded.
+  for (int i = 0; i < 20; ++i) {
+    ++tick;
+    CHECK(rig.run().plan.motors.forward <= 0.0F);
+  }
+  // The reading changes: ok again at once.
+  rig.bus.set_range_source([&](const sim::Srf02Chip& chip) -> std::optional<double> {
+    return 200.0 + (tick % 7) * 3.0 + chip.address - 0x70;
+  });
+  ++tick;
+  CHECK(rig.run().record.frame.status[0] == SensorStatus::ok);
+}
+
+TEST_CASE("a robot standing still may hear the same reading for ever: not stuck") {
+  Rig rig;
+  for (int i = 0; i < 3 * ControlStep::kStuckSteps; ++i) rig.run(ControlMode::paused);
+  for (SensorStatus s : rig.step.last().record.frame.status) CHECK(s == SensorStatus::ok);
+  CHECK_FALSE(rig.step.last().halted);
+}
+
+TEST_CASE("a dead bus halts the step that first reads it and stops the tracks") {
+  Rig rig;
+  for (int i = 0; i < 20; ++i) rig.run();
+  rig.bus.set_stuck(true);
+  const StepResult& r = rig.run();
+  CHECK(r.halted);
+  CHECK(r.plan.motors.forward == 0.0F);
+  CHECK(r.plan.motors.turn == 0.0F);
+  CHECK(rig.serial.motor1() == 0.0F);
+  CHECK(rig.serial.motor2() == 0.0F);
+  rig.bus.set_stuck(false);
+  bool resumed = false;
+  for (int i = 0; i < 200 && !resumed; ++i) resumed = !rig.run().halted;
+  CHECK(resumed);
+}
