@@ -11,6 +11,7 @@ endif()
 
 option(CORVID_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(CORVID_BUILD_BENCH "Build the Google Benchmark suite (host only)" OFF)
+option(CORVID_BUILD_FUZZ "Build the libFuzzer targets (clang only)" OFF)
 
 # One warning policy for every target of ours; third-party headers come in
 # as SYSTEM includes so their warnings are not ours to fix.
@@ -41,5 +42,8 @@ if(CORVID_BUILD_TESTS)
 endif()
 if(CORVID_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(CORVID_BUILD_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 add_subdirectory(packaging)

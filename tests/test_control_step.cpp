@@ -5,7 +5,11 @@
 #include "corvid/sim/fake_srf02_bus.hpp"
 #include "corvid/sim/sim_sabertooth.hpp"
 
+#include "alloc_counter.hpp"
+
 #include <catch2/catch.hpp>
+
+#include <vector>
 
 using namespace corvid;
 
@@ -32,6 +36,7 @@ struct Rig {
         tracks(serial, SabertoothConfig{}),
         step(sonars, tracks, clock, PlannerParams{}, 7) {
     serial.keep_bytes(false);
+    bus.keep_transfers(false);
     REQUIRE(serial.open().ok());
     REQUIRE(tracks.start().ok());
   }
@@ -99,4 +104,25 @@ TEST_CASE("a dead bus halts the step that first reads it and stops the tracks") 
   bool resumed = false;
   for (int i = 0; i < 200 && !resumed; ++i) resumed = !rig.run().halted;
   CHECK(resumed);
+}
+
+TEST_CASE("a control step makes no heap allocation") {
+  Rig rig;
+  for (int i = 0; i < 5; ++i) rig.run();
+  std::size_t allocations = 0, sanity = 0;
+  {
+    corvid::test::AllocationCounter counter;
+    for (int i = 0; i < 50; ++i) rig.run(i % 10 == 9 ? ControlMode::paused : ControlMode::explore);
+    allocations = counter.count();
+  }
+  {
+    // The counter does see allocations (whichever runtime owns operator new).
+    corvid::test::AllocationCounter counter;
+    volatile std::size_t n = 100;
+    std::vector<int> v(n);
+    CHECK(v.data() != nullptr);
+    sanity = counter.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(sanity >= 1);
 }

@@ -42,6 +42,20 @@ TEST_CASE("the shipped configuration is valid and complete") {
   CHECK(c->mode == ControlMode::curriculum);
 }
 
+TEST_CASE("the effective configuration corvidd --check-config prints loads back to the same configuration") {
+  auto c =
+      parse_config(replace(shipped_config(), "socket_group = \"corvid\"", "socket_group = \"a \\\"quoted\\\" group\""),
+                   "corvid.toml");
+  REQUIRE(c.ok());
+  const std::string described = describe(*c);
+  CHECK_THAT(described, Catch::Contains("stop_margin_m = 0.3\n"));
+  auto again = parse_config(described, "corvid.toml");
+  REQUIRE(again.ok());
+  CHECK(again->socket_group == "a \"quoted\" group");
+  CHECK(again->planner.safety.stop_margin_m == c->planner.safety.stop_margin_m);
+  CHECK(describe(*again) == described);
+}
+
 TEST_CASE("configuration errors name file, line, key and what is expected") {
   const std::string good = shipped_config();
   SECTION("a missing key") {

@@ -20,6 +20,18 @@ using namespace corvid::test;
 
 namespace {
 
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+constexpr bool kSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+constexpr bool kSanitized = true;
+#else
+constexpr bool kSanitized = false;
+#endif
+#else
+constexpr bool kSanitized = false;
+#endif
+
 std::string explore_config() {
   return replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
 }
@@ -347,6 +359,8 @@ TEST_CASE("killed at random points while saving models and appending frames, not
   }
   SECTION("log appends") {
     const std::string log = (dir / "experience").string();
+    // The directory exists before the first child could be killed.
+    REQUIRE(ExperienceLogWriter::open(log, {}).ok());
     std::uint64_t survived = 0;
     for (int cycle = 0; cycle < 40; ++cycle) {
       const pid_t pid = ::fork();
@@ -568,7 +582,9 @@ TEST_CASE("a flood of clients and malformed or endless requests leaves memory bo
   REQUIRE(s.value("ok", false));
   CHECK(steps_of(s) > steps_before);
   check_kept_period(s);
-  if (!under_emulator()) {
+  // Under an emulator the RSS is the emulator's; AddressSanitizer holds
+  // freed memory in quarantine on purpose.
+  if (!under_emulator() && !kSanitized) {
     const long growth = rss_kib() - rss_before;
     INFO("RSS grew by " << growth << " KiB");
     CHECK(growth < 2048);

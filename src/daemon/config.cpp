@@ -2,6 +2,8 @@
 
 #include <toml++/toml.h>
 
+#include <charconv>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <set>
@@ -276,33 +278,79 @@ Result<DaemonConfig> load_config(const std::string& path) {
   return parse_config(text.str(), path);
 }
 
+namespace {
+
+// The shortest decimal that reads back as the same float: 0.3, not
+// 0.30000001192092896.
+double decimal(float v) {
+  char buffer[32];
+  const auto end = std::to_chars(buffer, buffer + sizeof buffer, v).ptr;
+  return std::strtod(std::string(buffer, end).c_str(), nullptr);
+}
+
+template <typename Container>
+toml::array integers(const Container& values) {
+  toml::array a;
+  for (const auto& v : values) a.push_back(static_cast<std::int64_t>(v));
+  return a;
+}
+
+}  // namespace
+
 std::string describe(const DaemonConfig& c) {
+  toml::array groups;
+  for (const auto& g : c.sonars.groups) groups.push_back(integers(g));
+  const toml::table i2c{{"bus", c.i2c_bus},
+                        {"addresses", integers(c.sonars.addresses)},
+                        {"firing_groups", groups},
+                        {"ranging_ms", c.sonars.ranging_ms},
+                        {"failures_before_failed", c.sonars.failures_before_failed},
+                        {"reprobe_every_steps", c.sonars.reprobe_every_cycles}};
+  const toml::table serial{
+      {"port", c.serial.path},
+      {"baud", c.serial.baud},
+      {"sabertooth_address", static_cast<int>(c.sabertooth.address)},
+      {"protocol", c.sabertooth.protocol == SabertoothProtocol::simplified ? "simplified" : "packetized"},
+      {"mixed", c.sabertooth.mixed},
+      {"autobaud", c.sabertooth.autobaud},
+      {"timeout_s", c.sabertooth.serial_timeout_s},
+      {"left_motor", c.sabertooth.left_motor},
+      {"deadband", decimal(c.sabertooth.deadband)},
+      {"max_power", decimal(c.sabertooth.max_power)}};
+  const toml::table root{
+      {"devices", toml::table{{"i2c", i2c}, {"serial", serial}}},
+      {"robot", toml::table{{"forward_acceleration", decimal(c.planner.actions.forward_acceleration)},
+                            {"turn_acceleration", decimal(c.planner.actions.turn_acceleration)}}},
+      {"controller", toml::table{{"mode", to_string(c.mode)},
+                                 {"goal", to_string(c.goal)},
+                                 {"epsilon", decimal(c.epsilon)},
+                                 {"horizon", c.planner.depth},
+                                 {"period_ms", c.period_ms},
+                                 {"stop_margin_m", decimal(c.planner.safety.stop_margin_m)},
+                                 {"side_offset_m", decimal(c.planner.safety.side_offset_m)},
+                                 {"slow_down_m", decimal(c.planner.safety.slow_down_m)},
+                                 {"slow_speed", decimal(c.planner.safety.slow_speed)},
+                                 {"hold_distance_m", decimal(c.planner.rewards.hold_distance_m)},
+                                 {"forward_distance_m", decimal(c.planner.rewards.forward_distance_m)}}},
+      {"curriculum", toml::table{{"explore_steps", c.curriculum.explore_steps},
+                                 {"epsilon", decimal(c.curriculum.epsilon)},
+                                 {"goal_every_steps", c.curriculum.goal_every_steps}}},
+      {"learning", toml::table{{"hidden_sizes", integers(c.learning.hidden_sizes)},
+                               {"restarts", c.learning.restarts},
+                               {"max_iterations", c.learning.max_iterations},
+                               {"train_every_frames", c.learning.train_every_frames},
+                               {"verify_pairs", c.learning.verify_pairs},
+                               {"min_pairs", c.learning.min_pairs}}},
+      {"logging",
+       toml::table{{"level", c.log_level}, {"state_directory", c.state_directory}, {"log_cap_mib", c.log_cap_mib}}},
+      {"control", toml::table{{"socket", c.socket}, {"socket_group", c.socket_group}}},
+      {"realtime", toml::table{{"priority", c.priority}, {"lock_memory", c.lock_memory}}}};
   std::ostringstream o;
-  auto list = [&](const auto& v) {
-    o << "[";
-    for (std::size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << static_cast<int>(v[i]);
-    o << "]";
-  };
-  o << "# effective configuration from " << c.source << "\n[devices.i2c]\nbus = \"" << c.i2c_bus << "\"\naddresses = ";
-  list(c.sonars.addresses);
-  o << "\nfiring_groups = [";
-  for (std::size_t g = 0; g < c.sonars.groups.size(); ++g) {
-    o << (g ? ", " : "");
-    list(c.sonars.groups[g]);
-  }
-  o << "]\nranging_ms = " << c.sonars.ranging_ms << "\n\n[devices.serial]\nport = \"" << c.serial.path
-    << "\"\nbaud = " << c.serial.baud << "\nsabertooth_address = " << static_cast<int>(c.sabertooth.address)
-    << "\nprotocol = \"" << (c.sabertooth.protocol == SabertoothProtocol::simplified ? "simplified" : "packetized")
-    << "\"\nmixed = " << (c.sabertooth.mixed ? "true" : "false")
-    << "\nautobaud = " << (c.sabertooth.autobaud ? "true" : "false")
-    << "\ntimeout_s = " << c.sabertooth.serial_timeout_s << "\n\n[controller]\nmode = \"" << to_string(c.mode)
-    << "\"\ngoal = \"" << to_string(c.goal) << "\"\nepsilon = " << c.epsilon << "\nhorizon = " << c.planner.depth
-    << "\nperiod_ms = " << c.period_ms << "\nstop_margin_m = " << c.planner.safety.stop_margin_m
-    << "\n\n[learning]\nhidden_sizes = ";
-  list(c.learning.hidden_sizes);
-  o << "\nrestarts = " << c.learning.restarts << "\ntrain_every_frames = " << c.learning.train_every_frames
-    << "\n\n[logging]\nlevel = \"" << c.log_level << "\"\nstate_directory = \"" << c.state_directory
-    << "\"\nlog_cap_mib = " << c.log_cap_mib << "\n\n[control]\nsocket = \"" << c.socket << "\"\n";
+  // Loadable as it is: `corvidd --check-config` output can become a file.
+  // Fifteen digits: 0.8 prints as 0.8 and still reads back as the same value.
+  o << "# effective configuration from " << c.source << "\n"
+    << toml::toml_formatter(root, toml::toml_formatter::default_flags | toml::format_flags::relaxed_float_precision)
+    << "\n";
   return o.str();
 }
 

@@ -62,7 +62,9 @@ int main(int argc, char** argv) {
   if (!state_dir.empty()) config->state_directory = state_dir;
   if (!socket.empty()) config->socket = socket;
   if (check) {
-    std::cout << corvid::describe(*config) << "corvidd: " << path << " is valid\n";
+    // The effective configuration on stdout is itself a loadable file.
+    std::cout << corvid::describe(*config);
+    std::cerr << "corvidd: " << path << " is valid\n";
     return 0;
   }
 

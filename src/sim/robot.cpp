@@ -159,7 +159,7 @@ SimulatedCorvid::SimulatedCorvid(const World& world, const SimConfig& config, st
 }
 
 void SimulatedCorvid::advance(double dt_s) {
-  const double m1 = sabertooth_.motor1(), m2 = sabertooth_.motor2();
+  const double m1 = static_cast<double>(sabertooth_.motor1()), m2 = static_cast<double>(sabertooth_.motor2());
   robot_.set_track_power(config_.left_motor == 1 ? m1 : m2, config_.left_motor == 1 ? m2 : m1);
   robot_.advance(dt_s);
 }
