@@ -4,6 +4,11 @@ find_package(benchmark REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FANN REQUIRED IMPORTED_TARGET fann)
 
-add_executable(corvid_bench bench_rprop.cpp bench_plan.cpp bench_data.cpp)
-target_link_libraries(corvid_bench PRIVATE corvid_core benchmark::benchmark_main floatfann corvid_warnings)
+# The tests' allocation counter: a global operator new that counts.
+add_executable(corvid_bench bench_rprop.cpp bench_plan.cpp bench_data.cpp bench_step.cpp
+                            ${PROJECT_SOURCE_DIR}/tests/alloc_counter.cpp)
+target_link_libraries(corvid_bench PRIVATE corvid_core corvid_control corvid_experiment benchmark::benchmark_main
+                                           floatfann corvid_warnings)
+target_include_directories(corvid_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(corvid_bench PRIVATE CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_include_directories(corvid_bench SYSTEM PRIVATE ${FANN_INCLUDE_DIRS})

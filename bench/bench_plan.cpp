@@ -52,8 +52,7 @@ void BM_PlanStep_DynamicEigen(benchmark::State& state) {
   const Planner planner;
   Rng rng(1);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(
-        planner.plan_with(predict, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+    benchmark::DoNotOptimize(planner.plan_with(predict, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
   }
 }
 BENCHMARK(BM_PlanStep_DynamicEigen);
@@ -74,8 +73,7 @@ void BM_PlanStep_Fann(benchmark::State& state) {
   const Planner planner;
   Rng rng(1);
   for (auto _ : state) {
-    benchmark::DoNotOptimize(
-        planner.plan_with(predict, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+    benchmark::DoNotOptimize(planner.plan_with(predict, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
   }
   fann_destroy(ann);
 }

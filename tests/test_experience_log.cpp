@@ -143,6 +143,27 @@ TEST_CASE("segments rotate and the oldest are deleted past the cap") {
   CHECK(back.back().frame.timestamp_ms == 300 * 44);
 }
 
+TEST_CASE("reading only the newest records takes whole segments, newest first") {
+  const auto dir = scratch_dir("log_newest");
+  LogOptions options;
+  options.segment_bytes = kLogHeaderSize + 10 * kLogRecordSize;  // 10 records a segment
+  write_records(dir, 45, 0, options);
+  auto reader = ExperienceLogReader::open(dir.string(), 12);
+  REQUIRE(reader.ok());
+  std::vector<ExperienceRecord> back;
+  ExperienceRecord r;
+  while (reader->next(r)) back.push_back(r);
+  // Segments of 10, 10, 10, 10 and 5: the newest two hold 15 >= 12.
+  REQUIRE(back.size() == 15);
+  CHECK(back.front().frame.timestamp_ms == 300 * 30);
+  CHECK(back.back().frame.timestamp_ms == 300 * 44);
+  auto all = ExperienceLogReader::open(dir.string(), 1000);
+  REQUIRE(all.ok());
+  std::size_t n = 0;
+  while (all->next(r)) ++n;
+  CHECK(n == 45);
+}
+
 TEST_CASE("log errors are clear") {
   CHECK_THAT(ExperienceLogReader::open("/nonexistent/corvid-log").error(), Catch::Contains("no such directory"));
   const auto dir = scratch_dir("log_badheader");

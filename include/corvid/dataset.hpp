@@ -78,6 +78,8 @@ struct LoadedDataset {
   FilterReport filter;
   LogReadReport log;
 };
-Result<LoadedDataset> load_dataset(const std::string& log_directory, const FilterParams& params);
+// `newest_records` > 0: only (about, by whole segments) the newest records.
+Result<LoadedDataset> load_dataset(const std::string& log_directory, const FilterParams& params,
+                                   std::uint64_t newest_records = 0);
 
 }  // namespace corvid

@@ -116,7 +116,9 @@ class ExperienceLogReader {
   ExperienceLogReader& operator=(const ExperienceLogReader&) = delete;
 
   // Fails if the directory is missing or unreadable; an empty log is fine.
-  static Result<ExperienceLogReader> open(const std::string& directory);
+  // `newest_records` > 0: only the newest segments holding at least that
+  // many records (training needs the recent past, and a bounded amount).
+  static Result<ExperienceLogReader> open(const std::string& directory, std::uint64_t newest_records = 0);
 
   bool next(ExperienceRecord& record);
   const LogReadReport& report() const { return report_; }

@@ -118,8 +118,9 @@ Dataset DatasetBuilder::finish() {
   return out;
 }
 
-Result<LoadedDataset> load_dataset(const std::string& log_directory, const FilterParams& params) {
-  auto reader = ExperienceLogReader::open(log_directory);
+Result<LoadedDataset> load_dataset(const std::string& log_directory, const FilterParams& params,
+                                   std::uint64_t newest_records) {
+  auto reader = ExperienceLogReader::open(log_directory, newest_records);
   if (!reader) return Error{reader.error()};
   DatasetBuilder builder(params);
   ExperienceRecord record;

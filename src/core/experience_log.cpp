@@ -320,9 +320,21 @@ ExperienceLogReader::~ExperienceLogReader() {
   if (file_ != nullptr) std::fclose(file_);
 }
 
-Result<ExperienceLogReader> ExperienceLogReader::open(const std::string& directory) {
+Result<ExperienceLogReader> ExperienceLogReader::open(const std::string& directory, std::uint64_t newest_records) {
   auto segments = list_segments(directory);
   if (!segments) return Error{segments.error()};
+  if (newest_records > 0) {
+    // Whole segments, newest first, until they hold enough records.
+    std::uint64_t held = 0;
+    std::size_t first = segments->size();
+    while (first > 0 && held < newest_records) {
+      --first;
+      std::error_code ec;
+      const std::uint64_t size = fs::file_size((*segments)[first], ec);
+      if (!ec && size > kLogHeaderSize) held += (size - kLogHeaderSize) / kLogRecordSize;
+    }
+    segments->erase(segments->begin(), segments->begin() + static_cast<std::ptrdiff_t>(first));
+  }
   return ExperienceLogReader(std::move(*segments));
 }
 

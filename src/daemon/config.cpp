@@ -247,6 +247,9 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   c.learning.train_every_frames = static_cast<int>(r.get<std::int64_t>(learn, "train_every_frames", "an integer"));
   c.learning.verify_pairs = static_cast<int>(r.get<std::int64_t>(learn, "verify_pairs", "an integer"));
   c.learning.min_pairs = static_cast<int>(r.get<std::int64_t>(learn, "min_pairs", "an integer"));
+  c.learning.max_frames = static_cast<int>(r.get<std::int64_t>(learn, "max_frames", "an integer"));
+  r.check(c.learning.max_frames >= c.learning.min_pairs + c.learning.verify_pairs, learn, "max_frames",
+          "expected at least min_pairs + verify_pairs");
   r.check(c.learning.restarts >= 1 && c.learning.max_iterations >= 1 && c.learning.train_every_frames >= 1 &&
               c.learning.verify_pairs >= 10 && c.learning.min_pairs >= 20,
           learn, "restarts",
@@ -340,7 +343,8 @@ std::string describe(const DaemonConfig& c) {
                                {"max_iterations", c.learning.max_iterations},
                                {"train_every_frames", c.learning.train_every_frames},
                                {"verify_pairs", c.learning.verify_pairs},
-                               {"min_pairs", c.learning.min_pairs}}},
+                               {"min_pairs", c.learning.min_pairs},
+                               {"max_frames", c.learning.max_frames}}},
       {"logging",
        toml::table{{"level", c.log_level}, {"state_directory", c.state_directory}, {"log_cap_mib", c.log_cap_mib}}},
       {"control", toml::table{{"socket", c.socket}, {"socket_group", c.socket_group}}},

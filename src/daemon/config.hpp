@@ -26,6 +26,7 @@ struct LearningConfig {
   int train_every_frames = 1000;
   int verify_pairs = 300;
   int min_pairs = 100;
+  int max_frames = 20000;
 };
 
 struct DaemonConfig {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <grp.h>
+#include <malloc.h>
 #include <poll.h>
 #include <pthread.h>
 #include <sched.h>
@@ -34,6 +35,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+
+constexpr std::size_t kThreadStackBytes = 512 * 1024;
 
 // The simulated robot's clock, paced against the wall clock: sleeping
 // advances the simulation, then waits until the scaled real time catches
@@ -388,7 +391,9 @@ void Daemon::writer_thread() {
     }
     if (!any) {
       if (stopping_.load()) break;
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      // 20 ms holds 1/15 of a real period; a simulation at full speed fills
+      // the queue in a few milliseconds.
+      std::this_thread::sleep_for(std::chrono::milliseconds(options_.time_scale > 0.0 ? 20 : 1));
     }
   }
   if (log_writer_) log_writer_->sync();
@@ -481,7 +486,8 @@ void Daemon::trainer_thread() {
       train_status_ = s;
     };
     set_status("loading the experience log");
-    auto loaded = load_dataset(log_directory(config_), FilterParams{});
+    auto loaded =
+        load_dataset(log_directory(config_), FilterParams{}, static_cast<std::uint64_t>(config_.learning.max_frames));
     if (!loaded) {
       log_->error("training: {}", loaded.error());
       set_status("failed: " + loaded.error());
@@ -854,6 +860,18 @@ int Daemon::run() {
       log_->warn("socket group '{}' does not exist; {} keeps its default group", config_.socket_group, config_.socket);
     }
   }
+
+  // With memory locked, every thread's whole stack and every malloc arena
+  // is resident: glibc's defaults (8 MiB stacks, an arena per thread) would
+  // pin ~100 MiB of a 256 MiB board. None of our threads recurses or keeps
+  // big arrays on its stack, and only the loop (which never allocates) is
+  // time-critical, so small stacks and one arena cost nothing.
+  pthread_attr_t attributes;
+  pthread_attr_init(&attributes);
+  pthread_attr_setstacksize(&attributes, kThreadStackBytes);
+  pthread_setattr_default_np(&attributes);
+  pthread_attr_destroy(&attributes);
+  mallopt(M_ARENA_MAX, 1);
 
   writer_ = std::thread([this] { writer_thread(); });
   trainer_ = std::thread([this] { trainer_thread(); });

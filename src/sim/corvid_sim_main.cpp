@@ -142,13 +142,11 @@ int experiment(const std::string& world_path, int seeds, int first_seed, int job
     std::cerr << "corvid-sim: cannot write to " << out_dir << "\n";
     return 1;
   }
-  ExperimentConfig config = quick ? quick_experiment() : ExperimentConfig{};
-  if (restarts > 0) config.selection.restarts = restarts;
-  if (max_iterations > 0) config.selection.train.max_iterations = max_iterations;
-  if (!quick) {
-    config.generalization_selection.hidden_sizes = {4, 8, 12};
-    config.generalization_selection.restarts = 1;
-    config.generalization_selection.train.max_iterations = config.selection.train.max_iterations;
+  ExperimentConfig config = thesis_experiment(restarts, max_iterations);
+  if (quick) {
+    config = quick_experiment();
+    if (restarts > 0) config.selection.restarts = restarts;
+    if (max_iterations > 0) config.selection.train.max_iterations = max_iterations;
   }
 
   std::vector<SeedResult> results(static_cast<std::size_t>(seeds));

@@ -89,6 +89,18 @@ ExperimentConfig quick_experiment() {
   return c;
 }
 
+ExperimentConfig thesis_experiment(int restarts, int max_iterations) {
+  ExperimentConfig c;
+  if (restarts > 0) c.selection.restarts = restarts;
+  if (max_iterations > 0) c.selection.train.max_iterations = max_iterations;
+  // The generalisation curve needs a model per training-set size, not the
+  // best of eight: three sizes keep it to seconds.
+  c.generalization_selection.hidden_sizes = {4, 8, 12};
+  c.generalization_selection.restarts = 1;
+  c.generalization_selection.train.max_iterations = c.selection.train.max_iterations;
+  return c;
+}
+
 std::uint64_t protocol_steps(const ExperimentConfig& c) {
   const auto phases = static_cast<std::uint64_t>(c.phase_steps.size());
   return static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +

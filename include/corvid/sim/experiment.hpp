@@ -32,6 +32,9 @@ struct ExperimentConfig {
 // The --quick protocol for tests and smoke runs: same phases, short
 // evaluations and small model selections.
 ExperimentConfig quick_experiment();
+// The full protocol as corvid-sim runs it; restarts and max_iterations of
+// the per-phase model selection when positive.
+ExperimentConfig thesis_experiment(int restarts = 0, int max_iterations = 0);
 
 struct GoalResult {
   RewardSummary reward;

@@ -1,0 +1,68 @@
+// A whole control step (the real SRF02 and Sabertooth drivers against the
+// register-level fakes, encode, plan, govern, command) with the heap
+// allocations it makes, and one seed of the thesis protocol in the
+// simulator.
+#include "corvid/control_step.hpp"
+#include "corvid/sim/experiment.hpp"
+#include "corvid/sim/fake_srf02_bus.hpp"
+#include "corvid/sim/sim_sabertooth.hpp"
+
+#include "alloc_counter.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <string>
+
+namespace {
+
+using namespace corvid;
+
+void BM_ControlStep(benchmark::State& state) {
+  ManualClock clock;
+  sim::FakeSrf02Bus bus(clock);
+  bus.keep_transfers(false);
+  for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 150.0 + 20.0 * i);
+  sim::SimSabertooth serial(clock);
+  serial.keep_bytes(false);
+  (void)serial.open();
+  Srf02Array sonars(bus, Srf02ArrayConfig{});
+  Sabertooth tracks(serial, SabertoothConfig{});
+  (void)tracks.start();
+  ControlStep step(sonars, tracks, clock, PlannerParams{}, 5);
+  Rng rng(9);
+  const ForwardModel model = ForwardModel::random(8, rng);
+  StepCommand command;
+  command.mode = ControlMode::goal;
+  command.goal = Goal::keep_forward_distance;
+  command.epsilon = 0.1F;
+  for (int i = 0; i < 5; ++i) step.run(model, command, nullptr);
+  std::size_t allocations = 0;
+  std::int64_t steps = 0;
+  for (auto _ : state) {
+    test::AllocationCounter counter;
+    benchmark::DoNotOptimize(step.run(model, command, nullptr));
+    allocations += counter.count();
+    ++steps;
+  }
+  // The clock is manual: the ranging waits cost nothing here.
+  state.counters["allocations_per_step"] = static_cast<double>(allocations) / static_cast<double>(steps);
+}
+BENCHMARK(BM_ControlStep);
+
+void BM_SimSeed(benchmark::State& state) {
+  auto world = sim::load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  if (!world) {
+    state.SkipWithError(world.error().c_str());
+    return;
+  }
+  const sim::ExperimentConfig config = sim::thesis_experiment();
+  sim::SeedResult result;
+  for (auto _ : state) result = sim::run_seed(*world, config, 1);
+  const auto& last = result.phases.back();
+  state.counters["robot_steps"] = static_cast<double>(result.total_steps);
+  state.counters["phase4_direction_accuracy"] = last.prediction.direction_accuracy;
+}
+BENCHMARK(BM_SimSeed)->Iterations(1)->Unit(benchmark::kSecond);
+
+}  // namespace
