@@ -1,5 +1,13 @@
 # Benchmarks measure; they assert nothing. Built by the `bench` preset and
 # run by scripts/bench (host only: qemu timings mean nothing).
+
+# Every preset: the plan step alone, for instruction counts under qemu.
+add_executable(corvid_plan_steps plan_steps.cpp)
+target_link_libraries(corvid_plan_steps PRIVATE corvid_core corvid_warnings)
+if(NOT CORVID_BUILD_BENCH)
+  return()
+endif()
+
 find_package(benchmark REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FANN REQUIRED IMPORTED_TARGET fann)

@@ -292,14 +292,36 @@ TEST_CASE("corvidd trains on request and swaps the model in without a missed ste
   daemon.signal(SIGTERM);
   CHECK(daemon.wait(std::chrono::seconds(10)) == 0);
 
-  // Restarted, it resumes from the saved model and the existing log.
+  const auto saved = slurp(dir / "state" / "model.bin");
+
+  // Restarted, it resumes from the saved model and the existing log. Its
+  // training is now crippled (one iteration: a near-random candidate),
+  // and the gate keeps that candidate away from the motors.
+  { std::ofstream(config) << replace(text, "max_iterations = 300", "max_iterations = 1"); }
   NotifySocket again(dir / "notify2");
   Child second(
       {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
        "--time-scale", "20", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
       {"NOTIFY_SOCKET=" + (dir / "notify2").string()}, dir / "second.log");
   REQUIRE(again.wait_for("READY=1", std::chrono::seconds(30)));
+  Client second_client(dir / "control.sock");
+  REQUIRE(second_client.connected());
+  const json before = second_client.ask(R"({"request":"model_info"})");
+  REQUIRE(second_client.ask(R"({"request":"train_now"})")["ok"] == true);
+  for (int i = 0; i < 600; ++i) {
+    status = second_client.ask(R"({"request":"status"})");
+    if (status["training"]["accepted"].get<int>() + status["training"]["rejected"].get<int>() > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  CHECK(status["training"]["rejected"].get<int>() == 1);
+  CHECK(status["training"]["accepted"].get<int>() == 0);
+  const json after = second_client.ask(R"({"request":"model_info"})");
+  CHECK(after["sample_count"] == before["sample_count"]);
+  CHECK(after["validation_direction_accuracy"] == before["validation_direction_accuracy"]);
+  CHECK(slurp(dir / "state" / "model.bin") == saved);
   second.signal(SIGTERM);
   CHECK(second.wait(std::chrono::seconds(10)) == 0);
-  CHECK_THAT(slurp(dir / "second.log"), Catch::Contains("resuming with model"));
+  const std::string second_log = slurp(dir / "second.log");
+  CHECK_THAT(second_log, Catch::Contains("resuming with model"));
+  CHECK_THAT(second_log, Catch::Contains("candidate model rejected"));
 }

@@ -1,0 +1,29 @@
+// Runs N plan steps (the same scene as bench_plan.cpp's) and nothing else,
+// so that an instruction count of `plan_steps N` minus `plan_steps 0`,
+// divided by N, is the cost of one plan step. scripts/bench counts it for
+// armhf under qemu-arm, where timings mean nothing.
+#include "corvid/planner.hpp"
+
+#include <cstdio>
+#include <cstdlib>
+
+int main(int argc, char** argv) {
+  using namespace corvid;
+  const long steps = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 1000;
+  Rng rng(17);
+  const ForwardModel model = ForwardModel::random(8, rng);
+  Frame previous, last;
+  previous.distances_m << 1.2F, 0.9F, 1.4F, 2.0F, 2.1F, 0.7F, 0.8F, 1.1F;
+  last = previous;
+  last.distances_m.array() -= 0.02F;
+  last.motors = {0.3F, 0.0F};
+  const Planner planner;
+  float sum = 0.0F;
+  for (long i = 0; i < steps; ++i) {
+    const Plan plan = planner.plan(model, previous, last, Goal::keep_forward_distance, 0.0F, rng);
+    sum += plan.predicted_total;
+  }
+  // Printed so the loop cannot be optimised away.
+  std::printf("%ld plan steps, total score %g\n", steps, static_cast<double>(sum));
+  return 0;
+}
