@@ -106,17 +106,26 @@ class Child {
   pid_t pid_ = -1;
 };
 
+inline sockaddr_un unix_address(const fs::path& path) {
+  sockaddr_un addr{};
+  addr.sun_family = AF_UNIX;
+  std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
+  return addr;
+}
+
+// A UNIX socket of `type` bound to `path`, a stale file there removed first.
+inline int bound_socket(int type, const fs::path& path) {
+  const int fd = ::socket(AF_UNIX, type | SOCK_CLOEXEC, 0);
+  const sockaddr_un addr = unix_address(path);
+  ::unlink(path.c_str());
+  REQUIRE(::bind(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0);
+  return fd;
+}
+
 // A datagram socket standing in for systemd's NOTIFY_SOCKET.
 class NotifySocket {
  public:
-  explicit NotifySocket(const fs::path& path) : path_(path) {
-    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
-    ::unlink(path.c_str());
-    REQUIRE(::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
-  }
+  explicit NotifySocket(const fs::path& path) : path_(path), fd_(bound_socket(SOCK_DGRAM, path)) {}
   ~NotifySocket() {
     ::close(fd_);
     ::unlink(path_.c_str());
@@ -154,10 +163,8 @@ class Client {
  public:
   explicit Client(const fs::path& path) {
     fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
-    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+    const sockaddr_un addr = unix_address(path);
+    connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
   }
   ~Client() { ::close(fd_); }
   bool connected() const { return connected_; }

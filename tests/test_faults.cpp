@@ -188,13 +188,7 @@ namespace {
 // corvidd is killed.
 class RemoteSabertooth {
  public:
-  explicit RemoteSabertooth(const fs::path& path) : path_(path) {
-    listen_fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
-    ::unlink(path.c_str());
-    REQUIRE(::bind(listen_fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0);
+  explicit RemoteSabertooth(const fs::path& path) : path_(path), listen_fd_(bound_socket(SOCK_STREAM, path)) {
     REQUIRE(::listen(listen_fd_, 2) == 0);
     device_.keep_bytes(false);
     REQUIRE(device_.open().ok());
