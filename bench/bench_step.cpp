@@ -38,15 +38,19 @@ void BM_ControlStep(benchmark::State& state) {
   command.epsilon = 0.1F;
   for (int i = 0; i < 5; ++i) step.run(model, command, nullptr);
   std::size_t allocations = 0;
-  std::int64_t steps = 0;
+  std::int64_t steps = 0, halted = 0, leaves = 0;
   for (auto _ : state) {
     test::AllocationCounter counter;
-    benchmark::DoNotOptimize(step.run(model, command, nullptr));
+    const StepResult& r = step.run(model, command, nullptr);
     allocations += counter.count();
+    halted += r.halted ? 1 : 0;
+    leaves += r.plan.leaves;
     ++steps;
   }
   // The clock is manual: the ranging waits cost nothing here.
   state.counters["allocations_per_step"] = static_cast<double>(allocations) / static_cast<double>(steps);
+  state.counters["halted_share"] = static_cast<double>(halted) / static_cast<double>(steps);
+  state.counters["leaves_per_step"] = static_cast<double>(leaves) / static_cast<double>(steps);
 }
 BENCHMARK(BM_ControlStep);
 

@@ -108,7 +108,9 @@ def main():
     p.add_argument("build_dir")
     p.add_argument("source_dir")
     p.add_argument("--seconds", type=int, default=40)
-    p.add_argument("--hogs", type=int, default=2)
+    # One busy process on a 2-core machine: the loop competes for a core
+    # and the idle-class trainer still gets the other.
+    p.add_argument("--hogs", type=int, default=1)
     args = p.parse_args()
     corvidd = os.path.join(args.build_dir, "src", "daemon", "corvidd")
     world = os.path.join(args.source_dir, "worlds", "thesis-arena.toml")

@@ -83,10 +83,22 @@ TEST_CASE("a reading that does not change while the robot is driven is marked st
   CHECK(rig.run().record.frame.status[0] == SensorStatus::ok);
 }
 
-TEST_CASE("a robot standing still may hear the same reading for ever: not stuck") {
+TEST_CASE(
+    "a robot that stands still, or is driven but does not move, may hear the same readings for ever: not "
+    "stuck") {
   Rig rig;
   for (int i = 0; i < 3 * ControlStep::kStuckSteps; ++i) rig.run(ControlMode::paused);
   for (SensorStatus s : rig.step.last().record.frame.status) CHECK(s == SensorStatus::ok);
+  CHECK_FALSE(rig.step.last().halted);
+  // Driven against a wall (or lifted): nothing changes, and that says the
+  // robot, not its sonars, is stuck.
+  int driven = 0;
+  for (int i = 0; i < 6 * ControlStep::kStuckSteps; ++i) {
+    const StepResult& r = rig.run(ControlMode::explore);
+    driven += r.record.frame.motors.forward != 0.0F || r.record.frame.motors.turn != 0.0F ? 1 : 0;
+    for (SensorStatus s : r.record.frame.status) CHECK(s == SensorStatus::ok);
+  }
+  CHECK(driven > 2 * ControlStep::kStuckSteps);
   CHECK_FALSE(rig.step.last().halted);
 }
 

@@ -51,6 +51,9 @@ class ControlStep {
   // latched a value, or a transducer covered by debris. Echo noise changes
   // a real reading every few steps; 10 steps is 3 s of motion.
   static constexpr int kStuckSteps = 10;
+  // Steps count towards it only while at least this many other sonars
+  // changed their reading: a robot that does not move is not evidence.
+  static constexpr int kStuckWitnesses = 2;
 
   ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed);
 

@@ -9,15 +9,23 @@ ControlStep::ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, c
     : sonars_(sonars), tracks_(tracks), clock_(clock), planner_(planner), rng_(seed) {}
 
 void ControlStep::mark_stuck_sonars(Frame& frame) {
-  const bool driven = std::abs(commanded_.forward) + std::abs(commanded_.turn) > 0.05F;
+  std::array<bool, kSensorCount> same{};
+  int changed = 0;
+  for (int i = 0; i < kSensorCount; ++i) {
+    const auto s = static_cast<std::size_t>(i);
+    same[s] = have_previous_ && frame.status[s] == SensorStatus::ok && frame.distances_m(i) == previous_.distances_m(i);
+    changed += have_previous_ && frame.status[s] == SensorStatus::ok && !same[s] ? 1 : 0;
+  }
+  // Evidence that the robot moves: it was driven and the other sonars saw
+  // the room change. When every reading holds still the robot is what is
+  // stuck (blocked, lifted, tracks slipping), not its sonars.
+  const bool moving = std::abs(commanded_.forward) + std::abs(commanded_.turn) > 0.05F && changed >= kStuckWitnesses;
   for (int i = 0; i < kSensorCount; ++i) {
     const auto s = static_cast<std::size_t>(i);
     int& unchanged = unchanged_steps_[s];
-    const bool same =
-        have_previous_ && frame.status[s] == SensorStatus::ok && frame.distances_m(i) == previous_.distances_m(i);
-    if (!same) {
+    if (!same[s]) {
       unchanged = 0;
-    } else if (driven) {
+    } else if (moving) {
       ++unchanged;
     }
     // Kept stuck while the value does not change, even standing still.

@@ -889,7 +889,12 @@ int Daemon::run() {
       notes += "SCHED_FIFO " + std::to_string(config_.priority) + " not permitted; running at normal priority";
     }
   }
-  realtime_note_ = notes.empty() ? "SCHED_FIFO " + std::to_string(config_.priority) + ", memory locked" : notes;
+  if (notes.empty()) {
+    realtime_note_ = (config_.priority > 0 ? "SCHED_FIFO " + std::to_string(config_.priority) : "normal priority") +
+                     (config_.lock_memory ? ", memory locked" : ", memory not locked");
+  } else {
+    realtime_note_ = notes;
+  }
   if (!notes.empty()) log_->warn("{}", notes);
 
   if (std::uint64_t usec = 0; sd_watchdog_enabled(0, &usec) > 0) watchdog_usec_ = usec;
