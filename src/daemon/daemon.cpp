@@ -293,7 +293,14 @@ void Daemon::loop() {
   } recorder(queue_);
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
-    if (sim_) apply_faults();
+    if (sim_) {
+      apply_faults();
+      // Simulated time is free: at full speed the loop waits for the writer
+      // rather than outrun it. Never on the robot, whose loop never waits.
+      while (options_.time_scale == 0.0 && queue_.size() > 192 && g_stop_signal.load() == 0) {
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    }
     const std::int64_t start = clock_->now_ns();
     if (jitter_of_) jitter_.record(jitter_of_(deadline - period));
     const ForwardModel* model = active_model_.load(std::memory_order_acquire);
@@ -341,7 +348,7 @@ void Daemon::open_experience_log() {
 
 void Daemon::writer_thread() {
   StepResult r;
-  std::uint64_t next_sync = 0;
+  auto last_sync = std::chrono::steady_clock::now();
   std::uint64_t lost_at_degrade = 0;
   auto last_open_attempt = std::chrono::steady_clock::now();
   while (true) {
@@ -385,9 +392,12 @@ void Daemon::writer_thread() {
       }
       latest_seq_.fetch_add(1, std::memory_order_release);
     }
-    if (log_writer_ && logged_ >= next_sync) {
+    // At most 15 s of frames are only in the page cache when the power
+    // goes; by the clock, not a frame count, so a simulation at full speed
+    // does not sync hundreds of times a second.
+    if (log_writer_ && std::chrono::steady_clock::now() - last_sync > std::chrono::seconds(15)) {
       log_writer_->sync();
-      next_sync = logged_ + 50;  // about every 15 s of frames
+      last_sync = std::chrono::steady_clock::now();
     }
     if (!any) {
       if (stopping_.load()) break;
