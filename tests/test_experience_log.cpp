@@ -143,7 +143,7 @@ TEST_CASE("segments rotate and the oldest are deleted past the cap") {
   CHECK(back.back().frame.timestamp_ms == 300 * 44);
 }
 
-TEST_CASE("reading only the newest records takes whole segments, newest first") {
+TEST_CASE("reading only the newest records reads just those, in order") {
   const auto dir = scratch_dir("log_newest");
   LogOptions options;
   options.segment_bytes = kLogHeaderSize + 10 * kLogRecordSize;  // 10 records a segment
@@ -153,9 +153,10 @@ TEST_CASE("reading only the newest records takes whole segments, newest first") 
   std::vector<ExperienceRecord> back;
   ExperienceRecord r;
   while (reader->next(r)) back.push_back(r);
-  // Segments of 10, 10, 10, 10 and 5: the newest two hold 15 >= 12.
-  REQUIRE(back.size() == 15);
-  CHECK(back.front().frame.timestamp_ms == 300 * 30);
+  // Segments of 10, 10, 10, 10 and 5: the newest 12 are the last 2 of the
+  // fourth segment and the fifth.
+  REQUIRE(back.size() == 12);
+  CHECK(back.front().frame.timestamp_ms == 300 * 33);
   CHECK(back.back().frame.timestamp_ms == 300 * 44);
   auto all = ExperienceLogReader::open(dir.string(), 1000);
   REQUIRE(all.ok());

@@ -116,8 +116,8 @@ class ExperienceLogReader {
   ExperienceLogReader& operator=(const ExperienceLogReader&) = delete;
 
   // Fails if the directory is missing or unreadable; an empty log is fine.
-  // `newest_records` > 0: only the newest segments holding at least that
-  // many records (training needs the recent past, and a bounded amount).
+  // `newest_records` > 0: only the newest that many records (training
+  // needs the recent past, and a bounded amount of it).
   static Result<ExperienceLogReader> open(const std::string& directory, std::uint64_t newest_records = 0);
 
   bool next(ExperienceRecord& record);
@@ -131,6 +131,7 @@ class ExperienceLogReader {
   std::size_t next_segment_ = 0;
   std::FILE* file_ = nullptr;
   LogReadReport report_;
+  std::uint64_t skip_records_ = 0;  // at the start of the first segment
 };
 
 // Segment paths in the directory, oldest first.

@@ -312,7 +312,8 @@ ExperienceLogReader::ExperienceLogReader(ExperienceLogReader&& other) noexcept
     : segments_(std::move(other.segments_)),
       next_segment_(other.next_segment_),
       file_(other.file_),
-      report_(std::move(other.report_)) {
+      report_(std::move(other.report_)),
+      skip_records_(other.skip_records_) {
   other.file_ = nullptr;
 }
 
@@ -334,6 +335,11 @@ Result<ExperienceLogReader> ExperienceLogReader::open(const std::string& directo
       if (!ec && size > kLogHeaderSize) held += (size - kLogHeaderSize) / kLogRecordSize;
     }
     segments->erase(segments->begin(), segments->begin() + static_cast<std::ptrdiff_t>(first));
+    ExperienceLogReader reader(std::move(*segments));
+    // The oldest segment taken is entered part way, so that about exactly
+    // `newest_records` are read (a segment holds ~15000).
+    reader.skip_records_ = held > newest_records ? held - newest_records : 0;
+    return reader;
   }
   return ExperienceLogReader(std::move(*segments));
 }
@@ -346,6 +352,9 @@ bool ExperienceLogReader::open_next_segment() {
       report_.bad_segments.push_back(errno_text(path));
       continue;
     }
+    // Buffered reads of many records at a time; the log is never loaded
+    // whole. (setvbuf must come before the first read.)
+    std::setvbuf(f, nullptr, _IOFBF, 64U * 1024U);
     std::uint8_t header[kLogHeaderSize];
     const std::size_t got = std::fread(header, 1, sizeof header, f);
     const std::string problem = check_header(header, got);
@@ -354,8 +363,10 @@ bool ExperienceLogReader::open_next_segment() {
       std::fclose(f);
       continue;
     }
-    // Buffered reads of many records at a time; the log is never loaded whole.
-    std::setvbuf(f, nullptr, _IOFBF, 64U * 1024U);
+    if (skip_records_ > 0) {
+      std::fseek(f, static_cast<long>(kLogHeaderSize + skip_records_ * kLogRecordSize), SEEK_SET);
+      skip_records_ = 0;
+    }
     file_ = f;
     ++report_.segments;
     return true;
