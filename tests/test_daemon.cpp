@@ -113,6 +113,26 @@ TEST_CASE("control requests: malformed and unknown ones are errors") {
   CHECK_THAT(parse_request(std::string(5000, ' ')).error(), Catch::Contains("longer than 4096"));
 }
 
+TEST_CASE("fault requests name the device, a fault it can have, and its parameters") {
+  const auto stuck = parse_request(R"({"request":"fault","device":"sonar","position":3,"fault":"stuck","cm":120})");
+  REQUIRE(stuck.ok());
+  CHECK(stuck->fault.device == FaultDevice::sonar);
+  CHECK(stuck->fault.kind == FaultKind::stuck);
+  CHECK(stuck->fault.position == 3);
+  CHECK(stuck->fault.value == 120);
+  CHECK(parse_request(R"({"request":"fault","device":"loop","fault":"stall","ms":500})")->fault.value == 500);
+  CHECK_THAT(parse_request(R"({"request":"fault","device":"toaster","fault":"none"})").error(),
+             Catch::Contains("sonar, bus, motor_driver or loop"));
+  CHECK_THAT(parse_request(R"({"request":"fault","device":"bus","fault":"nack"})").error(),
+             Catch::Contains("\"nack\" is not a fault of the bus"));
+  CHECK_THAT(parse_request(R"({"request":"fault","device":"sonar","fault":"nack"})").error(),
+             Catch::Contains("\"position\": an integer in [0, 7]"));
+  CHECK_THAT(parse_request(R"({"request":"fault","device":"sonar","position":8,"fault":"nack"})").error(),
+             Catch::Contains("[0, 7]"));
+  CHECK_THAT(parse_request(R"({"request":"fault","device":"loop","fault":"stall","ms":0})").error(),
+             Catch::Contains("\"ms\": an integer in [1, 60000]"));
+}
+
 TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTERM stops the tracks") {
   const auto dir = scratch_dir("daemon_sim");
   const fs::path config = dir / "corvid.toml";

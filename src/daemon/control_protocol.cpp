@@ -47,17 +47,14 @@ Result<FaultSpec> parse_fault(const nlohmann::json& j) {
   FaultSpec f;
   const auto d = j.find("device");
   const std::string device = d != j.end() && d->is_string() ? d->get<std::string>() : "";
-  if (device == "sonar") {
-    f.device = FaultDevice::sonar;
-  } else if (device == "bus") {
-    f.device = FaultDevice::bus;
-  } else if (device == "motor_driver") {
-    f.device = FaultDevice::motor_driver;
-  } else if (device == "loop") {
-    f.device = FaultDevice::loop;
-  } else {
-    return Error{"fault needs \"device\": sonar, bus, motor_driver or loop"};
+  bool known_device = false;
+  for (FaultDevice candidate : {FaultDevice::sonar, FaultDevice::bus, FaultDevice::motor_driver, FaultDevice::loop}) {
+    if (device == to_string(candidate)) {
+      f.device = candidate;
+      known_device = true;
+    }
   }
+  if (!known_device) return Error{"fault needs \"device\": sonar, bus, motor_driver or loop"};
   const auto k = j.find("fault");
   const std::string kind = k != j.end() && k->is_string() ? k->get<std::string>() : "";
   bool known = false;
