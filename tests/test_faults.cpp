@@ -321,6 +321,33 @@ TEST_CASE("a stalled loop stops feeding the systemd watchdog, and feeding resume
 TEST_CASE("killed at random points while saving models and appending frames, nothing complete is lost") {
   const auto dir = scratch_dir("faults_kill");
   Rng rng(11);
+  // One life of a child: `work(ready)` runs until killed, calling ready()
+  // once it is under way (a child under an emulator needs a while to get
+  // going), and is killed at a random point after that.
+  auto life = [&](auto work, int max_delay_us) {
+    int pipe_fds[2];
+    REQUIRE(::pipe(pipe_fds) == 0);
+    const pid_t pid = ::fork();
+    REQUIRE(pid >= 0);
+    if (pid == 0) {
+      ::close(pipe_fds[0]);
+      bool told = false;
+      work([&] {
+        if (!told) (void)!::write(pipe_fds[1], "r", 1);
+        told = true;
+      });
+      ::_exit(5);
+    }
+    ::close(pipe_fds[1]);
+    pollfd p{pipe_fds[0], POLLIN, 0};
+    REQUIRE(::poll(&p, 1, 60000) == 1);
+    ::close(pipe_fds[0]);
+    std::this_thread::sleep_for(std::chrono::microseconds(rng.below(static_cast<std::uint64_t>(max_delay_us))));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    return status;
+  };
   SECTION("model saves") {
     const std::string path = (dir / "model.bin").string();
     Rng weights(5);
@@ -332,14 +359,15 @@ TEST_CASE("killed at random points while saving models and appending frames, not
     REQUIRE(save_model(path, a, ma).ok());
     int saw_new = 0;
     for (int cycle = 0; cycle < 40; ++cycle) {
-      const pid_t pid = ::fork();
-      REQUIRE(pid >= 0);
-      if (pid == 0) {
-        for (int i = 0;; ++i) (void)save_model(path, i % 2 == 0 ? b : a, i % 2 == 0 ? mb : ma);
-      }
-      std::this_thread::sleep_for(std::chrono::microseconds(500 + rng.below(15000)));
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, nullptr, 0);
+      const int status = life(
+          [&](auto ready) {
+            for (int i = 0;; ++i) {
+              (void)save_model(path, i % 2 == 0 ? b : a, i % 2 == 0 ? mb : ma);
+              ready();
+            }
+          },
+          15000);
+      REQUIRE(WIFSIGNALED(status));
       auto loaded = load_model(path);
       REQUIRE(loaded.ok());
       const std::uint64_t which = loaded->metadata.sample_count;
@@ -357,22 +385,19 @@ TEST_CASE("killed at random points while saving models and appending frames, not
     REQUIRE(ExperienceLogWriter::open(log, {}).ok());
     std::uint64_t survived = 0;
     for (int cycle = 0; cycle < 40; ++cycle) {
-      const pid_t pid = ::fork();
-      REQUIRE(pid >= 0);
-      if (pid == 0) {
-        // As corvidd after a crash: reopen (cutting any torn tail), go on.
-        LogOptions small;
-        small.segment_bytes = 16 * 1024;  // rotations happen too
-        auto writer = ExperienceLogWriter::open(log, small);
-        if (!writer) ::_exit(3);
-        for (auto i = static_cast<int>(survived);; ++i) {
-          if (!(*writer)->append(record_at(1000 + i, i))) ::_exit(4);
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::microseconds(500 + rng.below(8000)));
-      ::kill(pid, SIGKILL);
-      int status = 0;
-      ::waitpid(pid, &status, 0);
+      const int status = life(
+          [&](auto ready) {
+            // As corvidd after a crash: reopen (cutting any torn tail), go on.
+            LogOptions small;
+            small.segment_bytes = 16 * 1024;  // rotations happen too
+            auto writer = ExperienceLogWriter::open(log, small);
+            if (!writer) ::_exit(3);
+            for (auto i = static_cast<int>(survived);; ++i) {
+              if (!(*writer)->append(record_at(1000 + i, i))) ::_exit(4);
+              ready();
+            }
+          },
+          8000);
       REQUIRE(WIFSIGNALED(status));
       auto reader = ExperienceLogReader::open(log);
       REQUIRE(reader.ok());
