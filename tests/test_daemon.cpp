@@ -135,19 +135,13 @@ TEST_CASE("fault requests name the device, a fault it can have, and its paramete
 
 TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTERM stops the tracks") {
   const auto dir = scratch_dir("daemon_sim");
+  SimDaemon d(dir, shipped_config());
   const fs::path config = dir / "corvid.toml";
-  { std::ofstream(config) << shipped_config(); }
-  NotifySocket notify(dir / "notify");
   const fs::path out = dir / "corvidd.log";
-  Child daemon(
-      {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
-       "--time-scale", "10", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
-      {"NOTIFY_SOCKET=" + (dir / "notify").string()}, out);
-  REQUIRE(notify.wait_for("READY=1", std::chrono::seconds(30)));
-  CHECK_THAT(notify.received, Catch::Contains("STATUS=running curriculum (simulated robot)"));
+  Child& daemon = *d.child;
+  Client& client = *d.client;
+  CHECK_THAT(d.notify.received, Catch::Contains("STATUS=running curriculum (simulated robot)"));
 
-  Client client(dir / "control.sock");
-  REQUIRE(client.connected());
   json status = client.ask(R"({"request":"status"})");
   REQUIRE(status.value("ok", false));
   CHECK(status["simulated"] == true);
@@ -264,84 +258,59 @@ TEST_CASE("the verification gate rejects a worse or broken candidate and accepts
 
 TEST_CASE("corvidd trains on request and swaps the model in without a missed step") {
   const auto dir = scratch_dir("daemon_train");
-  const fs::path config = dir / "corvid.toml";
   std::string text = shipped_config();
   text = replace(text, "hidden_sizes = [2, 4, 6, 8, 10, 12, 14, 16]", "hidden_sizes = [4]");
   text = replace(text, "restarts = 3", "restarts = 1");
   text = replace(text, "max_iterations = 2000", "max_iterations = 300");
   text = replace(text, "verify_pairs = 300", "verify_pairs = 100");
   text = replace(text, "min_pairs = 100", "min_pairs = 40");
-  { std::ofstream(config) << text; }
-  NotifySocket notify(dir / "notify");
-  Child daemon(
-      {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
-       "--time-scale", "20", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
-      {"NOTIFY_SOCKET=" + (dir / "notify").string()}, dir / "corvidd.log");
-  REQUIRE(notify.wait_for("READY=1", std::chrono::seconds(30)));
-  Client client(dir / "control.sock");
-  REQUIRE(client.connected());
-  // Collect about 600 frames (3 minutes of robot time, under 4 s here).
-  json status;
-  for (int i = 0; i < 1200; ++i) {
-    status = client.ask(R"({"request":"status"})");
-    if (status["experience_log"]["frames"].get<int>() >= 600) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  auto decided = [](const json& j) {
+    return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() > 0;
+  };
+  {
+    SimDaemon daemon(dir, text, {}, {}, "20");
+    // Collect about 600 frames (3 minutes of robot time, under 4 s here).
+    json status = daemon.status_when([](const json& j) { return j["experience_log"]["frames"].get<int>() >= 600; },
+                                     std::chrono::seconds(60));
+    REQUIRE(status["experience_log"]["frames"].get<int>() >= 600);
+    REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);
+    status = daemon.status_when(decided, std::chrono::seconds(30));
+    INFO(daemon.log());
+    // The random starting model is beaten by one trained on the robot's data.
+    CHECK(status["training"]["accepted"].get<int>() == 1);
+    const json model = daemon.ask(R"({"request":"model_info"})");
+    CHECK(model["origin"].get<std::string>().find("model.bin") != std::string::npos);
+    CHECK(fs::exists(dir / "state" / "model.bin"));
+    // The loop kept its period while training ran (timing under an emulator
+    // means nothing, so only natively).
+    if (!under_emulator()) {
+      CHECK(status["loop"]["overruns"].get<int>() == 0);
+      CHECK(status["loop"]["jitter_us"]["p99"].get<int>() < 20000);
+    }
+    const auto steps_before = status["steps"].get<int>();
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    CHECK(daemon.status()["steps"].get<int>() > steps_before);
+    daemon.child->signal(SIGTERM);
+    CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
   }
-  REQUIRE(status["experience_log"]["frames"].get<int>() >= 600);
-  REQUIRE(client.ask(R"({"request":"train_now"})")["ok"] == true);
-  for (int i = 0; i < 600; ++i) {
-    status = client.ask(R"({"request":"status"})");
-    if (status["training"]["accepted"].get<int>() + status["training"]["rejected"].get<int>() > 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
-  INFO(slurp(dir / "corvidd.log"));
-  // The random starting model is beaten by one trained on the robot's data.
-  CHECK(status["training"]["accepted"].get<int>() == 1);
-  const json model = client.ask(R"({"request":"model_info"})");
-  CHECK(model["origin"].get<std::string>().find("model.bin") != std::string::npos);
-  CHECK(fs::exists(dir / "state" / "model.bin"));
-  // The loop kept its period while training ran (timing under an emulator
-  // means nothing, so only natively).
-  if (std::getenv("CORVID_EMULATOR") == nullptr || *std::getenv("CORVID_EMULATOR") == '\0') {
-    CHECK(status["loop"]["overruns"].get<int>() == 0);
-    CHECK(status["loop"]["jitter_us"]["p99"].get<int>() < 20000);
-  }
-  const auto steps_before = status["steps"].get<int>();
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  CHECK(client.ask(R"({"request":"status"})")["steps"].get<int>() > steps_before);
-  daemon.signal(SIGTERM);
-  CHECK(daemon.wait(std::chrono::seconds(10)) == 0);
-
   const auto saved = slurp(dir / "state" / "model.bin");
 
   // Restarted, it resumes from the saved model and the existing log. Its
   // training is now crippled (one iteration: a near-random candidate),
   // and the gate keeps that candidate away from the motors.
-  { std::ofstream(config) << replace(text, "max_iterations = 300", "max_iterations = 1"); }
-  NotifySocket again(dir / "notify2");
-  Child second(
-      {CORVIDD_PATH, "--config", config.string(), "--sim", std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
-       "--time-scale", "20", "--state-dir", (dir / "state").string(), "--socket", (dir / "control.sock").string()},
-      {"NOTIFY_SOCKET=" + (dir / "notify2").string()}, dir / "second.log");
-  REQUIRE(again.wait_for("READY=1", std::chrono::seconds(30)));
-  Client second_client(dir / "control.sock");
-  REQUIRE(second_client.connected());
-  const json before = second_client.ask(R"({"request":"model_info"})");
-  REQUIRE(second_client.ask(R"({"request":"train_now"})")["ok"] == true);
-  for (int i = 0; i < 600; ++i) {
-    status = second_client.ask(R"({"request":"status"})");
-    if (status["training"]["accepted"].get<int>() + status["training"]["rejected"].get<int>() > 0) break;
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  SimDaemon second(dir, replace(text, "max_iterations = 300", "max_iterations = 1"), {}, {}, "20");
+  const json before = second.ask(R"({"request":"model_info"})");
+  REQUIRE(second.ask(R"({"request":"train_now"})")["ok"] == true);
+  const json status = second.status_when(decided, std::chrono::seconds(30));
   CHECK(status["training"]["rejected"].get<int>() == 1);
   CHECK(status["training"]["accepted"].get<int>() == 0);
-  const json after = second_client.ask(R"({"request":"model_info"})");
+  const json after = second.ask(R"({"request":"model_info"})");
   CHECK(after["sample_count"] == before["sample_count"]);
   CHECK(after["validation_direction_accuracy"] == before["validation_direction_accuracy"]);
   CHECK(slurp(dir / "state" / "model.bin") == saved);
-  second.signal(SIGTERM);
-  CHECK(second.wait(std::chrono::seconds(10)) == 0);
-  const std::string second_log = slurp(dir / "second.log");
+  second.child->signal(SIGTERM);
+  CHECK(second.child->wait(std::chrono::seconds(10)) == 0);
+  const std::string second_log = second.log();
   CHECK_THAT(second_log, Catch::Contains("resuming with model"));
   CHECK_THAT(second_log, Catch::Contains("candidate model rejected"));
 }

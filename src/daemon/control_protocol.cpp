@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <initializer_list>
+#include <optional>
 
 namespace corvid {
 
@@ -43,28 +45,32 @@ bool applies(FaultDevice device, FaultKind kind) {
   return false;
 }
 
+// The string at `key`, or "" when it is missing or not a string.
+std::string string_field(const nlohmann::json& j, const char* key) {
+  const auto it = j.find(key);
+  return it != j.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+// The value among `candidates` whose to_string() is `text`.
+template <typename Enum>
+std::optional<Enum> named(const std::string& text, std::initializer_list<Enum> candidates) {
+  for (Enum candidate : candidates) {
+    if (text == to_string(candidate)) return candidate;
+  }
+  return std::nullopt;
+}
+
 Result<FaultSpec> parse_fault(const nlohmann::json& j) {
   FaultSpec f;
-  const auto d = j.find("device");
-  const std::string device = d != j.end() && d->is_string() ? d->get<std::string>() : "";
-  bool known_device = false;
-  for (FaultDevice candidate : {FaultDevice::sonar, FaultDevice::bus, FaultDevice::motor_driver, FaultDevice::loop}) {
-    if (device == to_string(candidate)) {
-      f.device = candidate;
-      known_device = true;
-    }
-  }
+  const std::string device = string_field(j, "device");
+  const auto known_device =
+      named(device, {FaultDevice::sonar, FaultDevice::bus, FaultDevice::motor_driver, FaultDevice::loop});
   if (!known_device) return Error{"fault needs \"device\": sonar, bus, motor_driver or loop"};
-  const auto k = j.find("fault");
-  const std::string kind = k != j.end() && k->is_string() ? k->get<std::string>() : "";
-  bool known = false;
-  for (FaultKind candidate : {FaultKind::none, FaultKind::nack, FaultKind::no_echo, FaultKind::stuck,
-                              FaultKind::unplugged, FaultKind::stall}) {
-    if (kind == to_string(candidate)) {
-      f.kind = candidate;
-      known = true;
-    }
-  }
+  f.device = *known_device;
+  const std::string kind = string_field(j, "fault");
+  const auto known = named(kind, {FaultKind::none, FaultKind::nack, FaultKind::no_echo, FaultKind::stuck,
+                                  FaultKind::unplugged, FaultKind::stall});
+  if (known) f.kind = *known;
   if (!known || !applies(f.device, f.kind)) {
     return Error{"\"" + kind + "\" is not a fault of the " + device +
                  " (sonar: none, nack, no_echo, stuck, unplugged; bus: none, stuck; motor_driver: none, unplugged; "
@@ -109,14 +115,12 @@ Result<Request> parse_request(std::string_view line) {
     r.kind = RequestKind::status;
   } else if (name == "set_goal") {
     r.kind = RequestKind::set_goal;
-    const auto g = j.find("goal");
-    const auto goal = g != j.end() && g->is_string() ? goal_from_string(g->get<std::string>()) : std::nullopt;
+    const auto goal = goal_from_string(string_field(j, "goal"));
     if (!goal) return Error{"set_goal needs \"goal\": hold_distance, maximize_distances or keep_forward_distance"};
     r.goal = *goal;
   } else if (name == "set_mode") {
     r.kind = RequestKind::set_mode;
-    const auto m = j.find("mode");
-    const auto mode = m != j.end() && m->is_string() ? mode_from_string(m->get<std::string>()) : std::nullopt;
+    const auto mode = mode_from_string(string_field(j, "mode"));
     if (!mode) return Error{"set_mode needs \"mode\": explore, goal, curriculum or paused"};
     r.mode = *mode;
   } else if (name == "set_epsilon") {

@@ -337,6 +337,7 @@ void Daemon::open_experience_log() {
     return;
   }
   log_writer_ = std::move(*writer);
+  log_degraded_ = false;
   const LogRecovery& rec = log_writer_->recovery();
   log_->info("experience log {}: {} segments; {} records in the newest", log_directory(config_), rec.segments,
              rec.records);
@@ -356,7 +357,6 @@ void Daemon::writer_thread() {
       // The state directory may come back (a remount, space freed).
       last_open_attempt = std::chrono::steady_clock::now();
       open_experience_log();
-      if (log_writer_) log_degraded_ = false;
     }
     bool any = false;
     while (queue_.pop(r)) {
