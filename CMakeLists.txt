@@ -34,6 +34,7 @@ add_subdirectory(drivers)
 add_subdirectory(src/control)
 add_subdirectory(src/sim)
 add_subdirectory(src/tools)
+add_subdirectory(src/dashboard)
 add_subdirectory(src/daemon)
 
 if(CORVID_BUILD_TESTS)

@@ -37,7 +37,7 @@ endif()
 # Listed by hand from the binaries' NEEDED entries (checked by
 # scripts/package with readelf): dpkg-shlibdeps cannot see the armhf sysroot.
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
-    "adduser, init-system-helpers (>= 1.50), libc6 (>= 2.34), libgcc-s1, libstdc++6 (>= 12), libi2c0, libserialport0, libspdlog1.10, libfmt9, libsystemd0, libtomlplusplus3, zlib1g")
+    "adduser, init-system-helpers (>= 1.50), libc6 (>= 2.34), libgcc-s1, libstdc++6 (>= 12), libi2c0, libserialport0, libspdlog1.10, libfmt9, libsystemd0, libtomlplusplus3, libcpp-httplib0.11, zlib1g")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/postinst ${CMAKE_CURRENT_SOURCE_DIR}/prerm ${CMAKE_CURRENT_SOURCE_DIR}/postrm
     ${CMAKE_CURRENT_SOURCE_DIR}/conffiles)

@@ -22,17 +22,20 @@ set(corvid_test_sources
   test_daemon.cpp
   test_faults.cpp
   test_control_step.cpp
+  test_dashboard.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)
-target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool Catch2::Catch2 Threads::Threads corvid_warnings)
+target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool corvid_dashboard Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                CORVIDD_PATH="$<TARGET_FILE:corvidd>"
                                                CORVIDCTL_PATH="$<TARGET_FILE:corvidctl>")
 add_dependencies(corvid_tests corvidd corvidctl)
 find_package(nlohmann_json REQUIRED)
-target_link_libraries(corvid_tests PRIVATE nlohmann_json::nlohmann_json)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+target_link_libraries(corvid_tests PRIVATE nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)
 # Under a cross-build the daemon test starts corvidd through the emulator.
 string(REPLACE ";" "\\;" corvid_emulator_escaped "${CMAKE_CROSSCOMPILING_EMULATOR}")
 
@@ -44,6 +47,22 @@ foreach(source IN LISTS corvid_test_sources)
   set_tests_properties(${area} PROPERTIES ENVIRONMENT
     "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;CORVID_EMULATOR=${corvid_emulator_escaped}")
 endforeach()
+
+# The dashboard in Debian's chromium, driven by puppeteer-core, which
+# scripts/bootstrap installs under build/node; 77 (no browser) is a skip.
+if(NOT CMAKE_CROSSCOMPILING)
+  find_program(CORVID_NODE node)
+  if(CORVID_NODE)
+    set(dashboard_browser_command ${CORVID_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/browser_test.cjs)
+  else()
+    set(dashboard_browser_command sh -c "echo 'dashboard browser test: SKIPPED: node is not installed'; exit 77")
+  endif()
+  add_test(NAME dashboard_browser
+           COMMAND ${dashboard_browser_command} $<TARGET_FILE:corvidd> $<TARGET_FILE:corvidctl> ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/dashboard_browser)
+  set_tests_properties(dashboard_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+                       ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node/node_modules")
+endif()
 
 # scripts/deploy end to end against a real sshd on loopback (host only: it
 # installs the amd64 package).

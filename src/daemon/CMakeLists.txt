@@ -19,5 +19,5 @@ target_link_libraries(corvidd PRIVATE corvid_daemon CLI11::CLI11 PkgConfig::LIBS
 install(TARGETS corvidd RUNTIME DESTINATION bin)
 
 add_executable(corvidctl corvidctl.cpp)
-target_link_libraries(corvidctl PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json corvid_warnings)
+target_link_libraries(corvidctl PRIVATE corvid_dashboard CLI11::CLI11 nlohmann_json::nlohmann_json corvid_warnings)
 install(TARGETS corvidctl RUNTIME DESTINATION bin)

@@ -1,4 +1,6 @@
 // corvidctl: operate a running corvidd over its control socket.
+#include "dashboard.hpp"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -134,7 +136,13 @@ int main(int argc, char** argv) {
   fault->add_option("--position", position, "sonar position 0..7");
   fault->add_option("--cm", amount, "what a stuck sonar reports");
   fault->add_option("--ms", amount, "how long the loop stalls");
+  corvid::dashboard::Options dashboard_options;
+  auto* dashboard = corvid::dashboard::add_subcommand(app, dashboard_options);
   CLI11_PARSE(app, argc, argv);
+  if (dashboard->parsed()) {
+    dashboard_options.socket = socket;
+    return corvid::dashboard::run(dashboard_options);
+  }
 
   json request;
   if (status->parsed()) request = {{"request", "status"}};

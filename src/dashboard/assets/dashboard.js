@@ -1,0 +1,264 @@
+// The dashboard page: one EventSource from corvidctl dashboard, drawn on
+// canvases without libraries (the robot has no internet to fetch them from).
+"use strict";
+
+const STATUS_CLASS = {ok: "status-ok", no_echo: "status-warn", below_minimum: "status-warn", stale: "status-warn"};
+const STATUS_COLOUR = {ok: "#2e7d32", no_echo: "#9e9e9e", below_minimum: "#e0a000", stale: "#e0a000"};
+const STATUS_TEXT = {ok: "ok", no_echo: "no echo", below_minimum: "too close", bus_error: "bus error",
+                     stale: "stale", failed: "failed", stuck: "stuck"};
+const RING_RANGE_M = 3.0;        // the ring's edge; farther readings are drawn there
+const REWARD_WINDOW_S = 300;     // "the last minutes" of reward
+const MAX_REWARD_POINTS = 2000;  // 10 minutes of 0.3 s steps
+const MAX_PATH_POSES = 600;
+
+const $ = (id) => document.getElementById(id);
+const state = {config: null, step: null, status: null, rewards: [], path: []};
+
+function fixed(x, digits) { return typeof x === "number" ? x.toFixed(digits) : "-"; }
+function text(id, value) { $(id).textContent = value; }
+
+// Robot frame (x forward, y left) to the ring's screen: forward up.
+function drawRing() {
+  const canvas = $("ring"), g = canvas.getContext("2d"), robot = state.config.robot;
+  const c = canvas.width / 2, scale = (c - 10) / (RING_RANGE_M + robot.length_m / 2);
+  g.clearRect(0, 0, canvas.width, canvas.height);
+  g.strokeStyle = "#ddd";
+  for (let r = 1; r <= RING_RANGE_M; ++r) {
+    g.beginPath(); g.arc(c, c, r * scale, 0, 2 * Math.PI); g.stroke();
+  }
+  g.fillStyle = "#2b3a42";
+  g.fillRect(c - robot.width_m / 2 * scale, c - robot.length_m / 2 * scale, robot.width_m * scale, robot.length_m * scale);
+  const s = state.step;
+  if (!s) return;
+  const half = robot.cone_deg / 2 * Math.PI / 180;
+  robot.mounts.forEach((m, i) => {
+    const ox = c - m.y * scale, oy = c - m.x * scale;
+    // Screen angle of robot-frame direction a: forward (a = 0) is up.
+    const screen = (a) => -Math.PI / 2 - a;
+    const wedge = (d) => {
+      const r = Math.min(d, RING_RANGE_M) * scale;
+      g.beginPath(); g.moveTo(ox, oy);
+      g.arc(ox, oy, r, screen(m.angle) - half, screen(m.angle) + half);
+      g.closePath();
+    };
+    g.fillStyle = (STATUS_COLOUR[s.status[i]] || "#b3261e") + "55";
+    wedge(s.distances_m[i]); g.fill();
+    g.setLineDash([4, 3]); g.strokeStyle = "#ff7f0e";
+    wedge(s.predicted_next_m[i]); g.stroke();
+    g.setLineDash([]);
+    g.fillStyle = "#222";
+    const lr = Math.min(s.distances_m[i], RING_RANGE_M) * scale + 12;
+    g.fillText(String(i), ox + lr * Math.cos(screen(m.angle)) - 3, oy + lr * Math.sin(screen(m.angle)) + 4);
+  });
+}
+
+function showSonars(s) {
+  const body = $("sonars").tBodies[0];
+  if (body.rows.length === 0) {
+    for (let i = 0; i < s.distances_m.length; ++i) {
+      const row = body.insertRow();
+      row.insertCell().textContent = String(i);
+      for (const part of ["d", "p", "s"]) row.insertCell().id = part + "-" + i;
+    }
+  }
+  s.distances_m.forEach((d, i) => {
+    text("d-" + i, fixed(d, 3));
+    text("p-" + i, fixed(s.predicted_next_m[i], 3));
+    const cell = $("s-" + i);
+    cell.textContent = STATUS_TEXT[s.status[i]] || s.status[i];
+    cell.className = STATUS_CLASS[s.status[i]] || "status-bad";
+  });
+  $("ring").dataset.timestamp = String(s.timestamp_ms);
+}
+
+function drawChart(canvas, series, windowS) {
+  const g = canvas.getContext("2d"), w = canvas.width, h = canvas.height, pad = 36;
+  g.clearRect(0, 0, w, h);
+  const all = series.flatMap((sr) => sr.points);
+  if (all.length < 2) return;
+  // Until the window has filled, the chart spans what there is.
+  const t1 = Math.max(...all.map((p) => p[0])), t0 = Math.max(t1 - windowS, Math.min(...all.map((p) => p[0])));
+  const span = Math.max(t1 - t0, 1);
+  const shown = all.filter((p) => p[0] >= t0);
+  let lo = Math.min(...shown.map((p) => p[1])), hi = Math.max(...shown.map((p) => p[1]));
+  if (hi - lo < 1e-6) { lo -= 0.5; hi += 0.5; }
+  const x = (t) => pad + (t - t0) / span * (w - pad - 4), y = (v) => h - 14 - (v - lo) / (hi - lo) * (h - 24);
+  g.strokeStyle = "#ccc"; g.strokeRect(pad, 4, w - pad - 4, h - 18);
+  g.fillStyle = "#555"; g.font = "10px sans-serif";
+  g.fillText(hi.toFixed(2), 2, 12); g.fillText(lo.toFixed(2), 2, h - 14);
+  g.fillText("-" + span.toFixed(0) + " s", pad, h - 2); g.fillText("now", w - 24, h - 2);
+  for (const sr of series) {
+    g.strokeStyle = sr.colour; g.beginPath();
+    let started = false;
+    for (const [t, v] of sr.points) {
+      if (t < t0) continue;
+      if (started) g.lineTo(x(t), y(v)); else { g.moveTo(x(t), y(v)); started = true; }
+    }
+    g.stroke();
+  }
+}
+
+function drawRewards() {
+  drawChart($("reward-chart"), [
+    {colour: "#1f77b4", points: state.rewards.map((r) => [r[0], r[1]])},
+    {colour: "#ff7f0e", points: state.rewards.map((r) => [r[0], r[2]])},
+  ], REWARD_WINDOW_S);
+}
+
+// World frame (x east, y north, heading counter-clockwise from +x) to the
+// room canvas: north up.
+function drawRoom() {
+  const world = state.config.world, canvas = $("room"), g = canvas.getContext("2d");
+  const span = Math.max(world.max[0] - world.min[0], world.max[1] - world.min[1]);
+  const scale = (canvas.width - 20) / span;
+  const X = (x) => 10 + (x - world.min[0]) * scale, Y = (y) => canvas.height - 10 - (y - world.min[1]) * scale;
+  g.clearRect(0, 0, canvas.width, canvas.height);
+  const polygon = (points, fill) => {
+    g.beginPath();
+    points.forEach((p, i) => (i ? g.lineTo(X(p[0]), Y(p[1])) : g.moveTo(X(p[0]), Y(p[1]))));
+    g.closePath(); g.fillStyle = fill; g.fill(); g.strokeStyle = "#333"; g.stroke();
+  };
+  world.walls.forEach((w) => polygon(w, "#fafafa"));
+  world.obstacles.forEach((o) => polygon(o, "#888"));
+  if (state.path.length > 1) {
+    g.strokeStyle = "#1f77b4"; g.beginPath();
+    state.path.forEach((p, i) => (i ? g.lineTo(X(p[0]), Y(p[1])) : g.moveTo(X(p[0]), Y(p[1]))));
+    g.stroke();
+  }
+  const pose = state.path[state.path.length - 1];
+  if (!pose) return;
+  const [px, py, ph] = pose, robot = state.config.robot, cos = Math.cos(ph), sin = Math.sin(ph);
+  const toWorld = (x, y) => [px + x * cos - y * sin, py + x * sin + y * cos];
+  const half = robot.cone_deg / 2 * Math.PI / 180;
+  if (state.step) {
+    robot.mounts.forEach((m, i) => {
+      const [mx, my] = toWorld(m.x, m.y), d = Math.min(state.step.distances_m[i], robot.max_range_m);
+      const a = ph + m.angle;
+      g.beginPath(); g.moveTo(X(mx), Y(my));
+      // The canvas's y points down, so world angles turn the other way.
+      g.arc(X(mx), Y(my), d * scale, -(a + half), -(a - half));
+      g.closePath();
+      g.fillStyle = (STATUS_COLOUR[state.step.status[i]] || "#b3261e") + "33"; g.fill();
+    });
+  }
+  const l = robot.length_m / 2, w = robot.width_m / 2;
+  polygon([toWorld(l, w), toWorld(l, -w), toWorld(-l, -w), toWorld(-l, w)], "#2b3a42");
+  const nose = toWorld(l, 0);
+  g.strokeStyle = "#fff"; g.beginPath(); g.moveTo(X(px), Y(py)); g.lineTo(X(nose[0]), Y(nose[1])); g.stroke();
+}
+
+function onStep(s) {
+  state.step = s;
+  text("step", s.step); text("mode", s.mode); text("goal", s.goal);
+  $("halted").hidden = !s.halted;
+  showSonars(s);
+  text("action", s.action);
+  text("explored", s.explored ? "yes (random action)" : "no");
+  text("motor-forward", fixed(s.motors[0], 2)); text("motor-turn", fixed(s.motors[1], 2));
+  text("reward", fixed(s.reward, 3)); text("predicted-reward", fixed(s.predicted_reward, 3));
+  state.rewards.push([s.timestamp_ms / 1000, s.reward, s.predicted_reward]);
+  if (state.rewards.length > MAX_REWARD_POINTS) state.rewards.shift();
+  drawRing(); drawRewards();
+  if (state.config.world) drawRoom();
+}
+
+function gateDecision(training) {
+  const st = training.state || "";
+  if (st.startsWith("rejected a candidate")) return st;
+  if (st.includes("accepted")) return "accepted the last candidate";
+  return training.accepted + training.rejected > 0 ? "(see training)" : "no candidate yet";
+}
+
+function onStatus(s) {
+  state.status = s;
+  text("mode", s.mode); text("goal", s.goal); text("epsilon", fixed(s.epsilon, 2));
+  const q = (h) => h.p50 + " / " + h.p99 + " / " + h.max + " us";
+  text("jitter", q(s.loop.jitter_us)); text("duration", q(s.loop.duration_us));
+  text("overruns", s.loop.overruns); text("realtime", s.loop.realtime);
+  const log = s.experience_log;
+  text("log", log.frames + " frames, " + log.errors + " errors" + (log.degraded ? ", DEGRADED" : ""));
+  text("training", (s.training.active ? "running: " : "") + s.training.state);
+  text("gate", gateDecision(s.training));
+  text("model", "hidden " + s.model.hidden + " (" + s.model.origin + ")");
+  text("models", s.training.accepted + " / " + s.training.rejected);
+  const bus = s.devices.bus, md = s.devices.motor_driver;
+  text("bus", bus.name + (bus.down ? ": DOWN" : ": up") + ", " + bus.reopens + " reopens" +
+       (bus.fault && bus.fault !== "none" ? ", fault " + bus.fault : ""));
+  text("motor-driver", md.port + ": " + md.connection + (md.open ? "" : " (closed)") + ", " +
+       md.reconnect_attempts + " reconnects, " + md.write_errors + " write errors" +
+       (md.fault && md.fault !== "none" ? ", fault " + md.fault : ""));
+  const sim = s.devices.simulated_robot;
+  if (sim && state.config.world) {
+    const [x, y, h] = sim.pose;
+    text("pose", x.toFixed(2) + ", " + y.toFixed(2) + " m, " + (h * 180 / Math.PI).toFixed(0) + " deg");
+    text("collisions", sim.collisions);
+    const last = state.path[state.path.length - 1];
+    if (!last || last[0] !== x || last[1] !== y || last[2] !== h) state.path.push([x, y, h]);
+    if (state.path.length > MAX_PATH_POSES) state.path.shift();
+    drawRoom();
+  }
+}
+
+function showLink(connected, message) {
+  const link = $("link");
+  link.textContent = connected ? "live" : message;
+  link.className = connected ? "good" : "bad";
+}
+
+async function send(request) {
+  const reply = $("reply");
+  reply.textContent = "sending " + request.request + " ...";
+  reply.className = "";
+  try {
+    const response = await fetch("/api/request", {method: "POST", body: JSON.stringify(request)});
+    const body = await response.json();
+    if (body.ok) {
+      reply.textContent = request.request + ": ok";
+    } else {
+      reply.textContent = request.request + ": " + (body.error || JSON.stringify(body));
+      reply.className = "error";
+    }
+  } catch (e) {
+    reply.textContent = request.request + ": no answer from the dashboard (" + e + ")";
+    reply.className = "error";
+  }
+}
+
+function setUpButtons() {
+  for (const b of document.querySelectorAll("button[data-request]")) {
+    if (state.config.read_only) b.disabled = true;
+    b.addEventListener("click", () => {
+      const r = {request: b.dataset.request};
+      if (b.dataset.goal) r.goal = b.dataset.goal;
+      if (b.dataset.mode) r.mode = b.dataset.mode;
+      send(r);
+    });
+  }
+  $("read-only").hidden = !state.config.read_only;
+}
+
+async function start() {
+  state.config = await (await fetch("/api/config")).json();
+  setUpButtons();
+  if (state.config.world) {
+    $("room-panel").hidden = false;
+    text("world-name", state.config.world.name);
+    drawRoom();
+  }
+  drawRing();
+  const events = new EventSource("/events");
+  events.addEventListener("history", (e) => {
+    const h = JSON.parse(e.data);
+    state.rewards = h.rewards; state.path = h.path;
+  });
+  events.addEventListener("link", (e) => {
+    const l = JSON.parse(e.data);
+    showLink(l.connected, "corvidd: " + l.error);
+  });
+  events.addEventListener("step", (e) => onStep(JSON.parse(e.data)));
+  events.addEventListener("status", (e) => onStatus(JSON.parse(e.data)));
+  // EventSource reconnects by itself; until it has, say so.
+  events.onerror = () => showLink(false, "lost the dashboard (corvidctl dashboard); retrying");
+}
+
+start().catch((e) => showLink(false, "could not start: " + e));

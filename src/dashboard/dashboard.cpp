@@ -1,0 +1,185 @@
+#include "dashboard.hpp"
+
+#include "assets.hpp"
+#include "daemon_link.hpp"
+#include "listen_address.hpp"
+#include "page_data.hpp"
+
+#include <httplib.h>
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+#include <pthread.h>
+#include <cerrno>
+#include <csignal>
+#include <cstring>
+#include <iostream>
+#include <memory>
+#include <set>
+
+namespace corvid::dashboard {
+
+namespace {
+
+using nlohmann::json;
+using std::chrono::milliseconds;
+
+// What the page's buttons may ask; faults and epsilon stay with corvidctl.
+const std::set<std::string> kCommands{"set_goal", "set_mode", "pause", "resume", "train_now", "model_rollback"};
+// Read-only requests, allowed with --read-only too.
+const std::set<std::string> kQueries{"model_info"};
+// A browser that has gone away is noticed at the next write at the latest.
+constexpr milliseconds kKeepAlive{10000};
+constexpr milliseconds kCommandTimeout{5000};
+
+std::string sse(const char* event, const std::string& data) {
+  return std::string("event: ") + event + "\ndata: " + data + "\n\n";
+}
+
+void reply_json(httplib::Response& res, int status, const json& body) {
+  res.status = status;
+  res.set_content(body.dump(), "application/json");
+}
+
+// The page's request, checked, passed to corvidd, its reply passed back
+// unchanged so the page shows the daemon's own words.
+void forward(const Options& options, const httplib::Request& req, httplib::Response& res) {
+  const json body = json::parse(req.body, nullptr, false);
+  const std::string name = body.is_object() ? body.value("request", "") : "";
+  if (kCommands.count(name) == 0 && kQueries.count(name) == 0) {
+    reply_json(res, 400, {{"ok", false}, {"error", "the dashboard does not pass on \"" + name + "\""}});
+    return;
+  }
+  if (options.read_only && kQueries.count(name) == 0) {
+    reply_json(res, 403, {{"ok", false}, {"error", "this dashboard is read-only (corvidctl dashboard --read-only)"}});
+    return;
+  }
+  const auto reply = exchange(options.socket, body.dump(), kCommandTimeout);
+  if (!reply) {
+    reply_json(res, 502, {{"ok", false}, {"error", reply.error()}});
+    return;
+  }
+  res.set_content(*reply, "application/json");
+}
+
+void serve_events(DaemonLink& link, httplib::Response& res) {
+  res.set_header("Cache-Control", "no-store");
+  auto seen = std::make_shared<Snapshot>();
+  auto first = std::make_shared<bool>(true);
+  res.set_chunked_content_provider("text/event-stream", [&link, seen, first](std::size_t, httplib::DataSink& sink) {
+    std::string out;
+    if (*first) {
+      out = sse("history", link.history_json());
+      *first = false;
+    }
+    const Snapshot now = link.wait_newer(*seen, kKeepAlive);
+    if (now.link_seq != seen->link_seq) {
+      out += sse("link", json{{"connected", now.connected}, {"error", now.link_error}}.dump());
+    }
+    if (now.status_seq != seen->status_seq && !now.status.empty()) out += sse("status", now.status);
+    if (now.step_seq != seen->step_seq && !now.step.empty()) out += sse("step", now.step);
+    if (out.empty()) out = ": keep-alive\n\n";
+    *seen = now;
+    return !link.stopping() && sink.write(out.data(), out.size());
+  });
+}
+
+std::string url_of(const ListenAddress& a, int port) {
+  const bool v6 = a.host.find(':') != std::string::npos;
+  return "http://" + (v6 ? "[" + a.host + "]" : a.host) + ":" + std::to_string(port) + "/";
+}
+
+}  // namespace
+
+CLI::App* add_subcommand(CLI::App& app, Options& options) {
+  auto* sub = app.add_subcommand("dashboard", "serve a live web page of the robot, bridged to the control socket");
+  sub->add_option("--listen", options.listen, "HOST:PORT to serve on (port 0: any free port)")->capture_default_str();
+  sub->add_flag("--listen-any", options.listen_any,
+                "allow a --listen address other than loopback (there is no authentication)");
+  sub->add_flag("--read-only", options.read_only, "show the robot, offer no buttons");
+  sub->add_option("--world", options.world, "the simulated robot's world file, to draw the room and its pose");
+  return sub;
+}
+
+int run(const Options& options) {
+  auto address = parse_listen_address(options.listen);
+  if (!address) {
+    std::cerr << "corvidctl dashboard: " << address.error() << "\n";
+    return 2;
+  }
+  if (!address->loopback && !options.listen_any) {
+    std::cerr << "corvidctl dashboard: refusing to listen on " << options.listen
+              << ": not a loopback address, and the dashboard has no authentication. Reach it through SSH "
+                 "(ssh -L 8080:localhost:8080 robot corvidctl dashboard), or give --listen-any.\n";
+    return 2;
+  }
+  if (!address->loopback) {
+    std::cerr << "corvidctl dashboard: WARNING: listening on " << options.listen
+              << " without authentication: anyone who can reach this port can "
+              << (options.read_only ? "watch the robot" : "drive the robot") << "\n";
+  }
+  json world = nullptr;
+  if (!options.world.empty()) {
+    auto loaded = sim::load_world(options.world);
+    if (!loaded) {
+      std::cerr << "corvidctl dashboard: " << loaded.error() << "\n";
+      return 2;
+    }
+    world = world_json(*loaded);
+  }
+  // A daemon that is not there at all is a mistake to report now; one that
+  // goes away later is shown on the page and retried.
+  if (const auto probe = exchange(options.socket, R"({"request":"status"})", kCommandTimeout); !probe) {
+    std::cerr << "corvidctl dashboard: " << probe.error() << "\n";
+    return 1;
+  }
+
+  // Every thread started from here on inherits the mask, so only sigwait
+  // below sees SIGINT and SIGTERM.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+
+  DaemonLink link(options.socket);
+  httplib::Server server;
+  const json config{{"read_only", options.read_only}, {"robot", robot_json()}, {"world", world}};
+  for (std::size_t i = 0; i < kAssetCount; ++i) {
+    const Asset& a = kAssets[i];
+    server.Get(a.path, [&a](const httplib::Request&, httplib::Response& res) {
+      res.set_content(reinterpret_cast<const char*>(a.data), a.size, a.content_type);
+    });
+  }
+  server.Get("/api/config", [&config](const httplib::Request&, httplib::Response& res) {
+    res.set_content(config.dump(), "application/json");
+  });
+  server.Get("/events", [&link](const httplib::Request&, httplib::Response& res) { serve_events(link, res); });
+  server.Post("/api/request",
+              [&options](const httplib::Request& req, httplib::Response& res) { forward(options, req, res); });
+
+  int port = address->port;
+  errno = 0;
+  if (port == 0) {
+    port = server.bind_to_any_port(address->host);
+  } else if (!server.bind_to_port(address->host, port)) {
+    port = -1;
+  }
+  if (port <= 0) {
+    std::cerr << "corvidctl dashboard: cannot listen on " << options.listen << ": "
+              << (errno != 0 ? std::strerror(errno) : "bind failed") << "\n";
+    return 1;
+  }
+  std::cout << "corvidctl dashboard: " << url_of(*address, port) << " bridging " << options.socket
+            << (options.read_only ? " (read-only)" : "") << std::endl;
+  std::thread serving([&server] { server.listen_after_bind(); });
+  int received = 0;
+  sigwait(&stop_signals, &received);
+  link.stop();
+  server.stop();
+  serving.join();
+  return 0;
+}
+
+}  // namespace corvid::dashboard
