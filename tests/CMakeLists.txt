@@ -23,10 +23,11 @@ set(corvid_test_sources
   test_faults.cpp
   test_control_step.cpp
   test_dashboard.cpp
+  test_render.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)
-target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool corvid_dashboard Catch2::Catch2 Threads::Threads corvid_warnings)
+target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool corvid_dashboard corvid_render ZLIB::ZLIB Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                CORVIDD_PATH="$<TARGET_FILE:corvidd>"

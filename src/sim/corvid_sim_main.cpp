@@ -3,6 +3,7 @@
 // results.json, summary.csv and each run's experience log.
 #include "corvid/file_io.hpp"
 #include "corvid/sim/experiment.hpp"
+#include "corvid/sim/render.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -215,7 +216,10 @@ int main(int argc, char** argv) {
   exp->add_flag("--quick", quick, "short evaluations and small model selections (tests)");
   exp->add_option("--restarts", restarts, "model selection restarts per hidden size (default 3)");
   exp->add_option("--max-iterations", max_iterations, "RPROP iterations per training at most");
+  RenderOptions render_options;
+  CLI::App* render = add_render_subcommand(app, render_options);
   CLI11_PARSE(app, argc, argv);
+  if (render->parsed()) return run_render(render_options);
   try {
     return experiment(world, seeds, first_seed, jobs, out_dir, quick, restarts, max_iterations);
   } catch (const std::exception& e) {
