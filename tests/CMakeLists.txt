@@ -65,6 +65,11 @@ if(NOT CMAKE_CROSSCOMPILING)
                        ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node/node_modules")
 endif()
 
+# scripts/plot-experiment's evaluation paths, from a hand-made paths.json.
+add_test(NAME plot_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_paths_test.py ${PROJECT_SOURCE_DIR}
+                                 ${CMAKE_CURRENT_BINARY_DIR}/plot_paths)
+set_tests_properties(plot_paths PROPERTIES TIMEOUT 120)
+
 # scripts/deploy end to end against a real sshd on loopback (host only: it
 # installs the amd64 package).
 if(NOT CMAKE_CROSSCOMPILING)
