@@ -88,7 +88,7 @@ function drawChart(canvas, series, windowS) {
   g.fillText(hi.toFixed(2), 2, 12); g.fillText(lo.toFixed(2), 2, h - 14);
   g.fillText("-" + span.toFixed(0) + " s", pad, h - 2); g.fillText("now", w - 24, h - 2);
   for (const sr of series) {
-    g.strokeStyle = sr.colour; g.beginPath();
+    g.strokeStyle = sr.colour; g.setLineDash(sr.dash || []); g.beginPath();
     let started = false;
     for (const [t, v] of sr.points) {
       if (t < t0) continue;
@@ -96,12 +96,14 @@ function drawChart(canvas, series, windowS) {
     }
     g.stroke();
   }
+  g.setLineDash([]);
 }
 
 function drawRewards() {
   drawChart($("reward-chart"), [
     {colour: "#1f77b4", points: state.rewards.map((r) => [r[0], r[1]])},
-    {colour: "#ff7f0e", points: state.rewards.map((r) => [r[0], r[2]])},
+    // Dashed, so the measured reward shows through where they agree.
+    {colour: "#ff7f0e", dash: [4, 3], points: state.rewards.map((r) => [r[0], r[2]])},
   ], REWARD_WINDOW_S);
 }
 
@@ -190,7 +192,9 @@ function onStatus(s) {
   const sim = s.devices.simulated_robot;
   if (sim && state.config.world) {
     const [x, y, h] = sim.pose;
-    text("pose", x.toFixed(2) + ", " + y.toFixed(2) + " m, " + (h * 180 / Math.PI).toFixed(0) + " deg");
+    // The simulator's heading keeps counting turns; shown within one turn.
+    const degrees = (((h * 180) / Math.PI) % 360 + 360) % 360;
+    text("pose", x.toFixed(2) + ", " + y.toFixed(2) + " m, " + degrees.toFixed(0) + " deg");
     text("collisions", sim.collisions);
     const last = state.path[state.path.length - 1];
     if (!last || last[0] !== x || last[1] !== y || last[2] !== h) state.path.push([x, y, h]);
