@@ -90,6 +90,10 @@ TEST_CASE("corvidctl dashboard refuses bad input with a reason", "[dashboard]") 
   auto [code, err] = refused(dir, {"--listen", "0.0.0.0:8080"});
   CHECK(code == 2);
   CHECK_THAT(err, Catch::Contains("not a loopback address") && Catch::Contains("--listen-any"));
+  // Allowed, with a warning, and then it still wants its daemon.
+  std::tie(code, err) = refused(dir, {"--listen", "0.0.0.0:0", "--listen-any"});
+  CHECK(code == 1);
+  CHECK_THAT(err, Catch::Contains("WARNING") && Catch::Contains("without authentication"));
   std::tie(code, err) = refused(dir, {"--listen", "localhost"});
   CHECK(code == 2);
   CHECK_THAT(err, Catch::Contains("HOST:PORT"));
@@ -133,6 +137,11 @@ TEST_CASE("corvidctl dashboard passes the buttons' requests on and shows a lost 
   r = driving.post({{"request", "fault"}, {"device", "bus"}, {"fault", "stuck"}});
   REQUIRE(r);
   CHECK(r->status == 400);
+
+  // Its port is taken: said so, and the first dashboard keeps serving.
+  auto [code, err] = refused(dir, {"--listen", "127.0.0.1:" + std::to_string(driving.port)});
+  CHECK(code == 1);
+  CHECK_THAT(err, Catch::Contains("cannot listen on 127.0.0.1:" + std::to_string(driving.port)));
 
   CHECK(driving.events_show(R"("event":"step")", std::chrono::seconds(10)));
   CHECK(driving.events_show(R"({"connected":true,"error":""})", std::chrono::seconds(10)));

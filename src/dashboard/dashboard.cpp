@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <pthread.h>
+#include <sys/socket.h>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -159,6 +160,13 @@ int run(const Options& options) {
   server.Post("/api/request",
               [&options](const httplib::Request& req, httplib::Response& res) { forward(options, req, res); });
 
+  // cpp-httplib's default is SO_REUSEPORT, which lets a second dashboard
+  // bind the same port and silently take half of the connections;
+  // SO_REUSEADDR alone still allows a restart while old connections linger.
+  server.set_socket_options([](int fd) {
+    const int yes = 1;
+    ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
   int port = address->port;
   errno = 0;
   if (port == 0) {
