@@ -65,7 +65,7 @@ void BM_SimSeed(benchmark::State& state) {
   for (auto _ : state) result = sim::run_seed(*world, config, 1);
   const auto& last = result.phases.back();
   state.counters["robot_steps"] = static_cast<double>(result.total_steps);
-  state.counters["phase4_direction_accuracy"] = last.prediction.direction_accuracy;
+  state.counters["phase4_direction_accuracy"] = last.test_log.direction_accuracy;
 }
 BENCHMARK(BM_SimSeed)->Iterations(1)->Unit(benchmark::kSecond);
 

@@ -138,3 +138,35 @@ TEST_CASE("a control step makes no heap allocation") {
   CHECK(allocations == 0);
   CHECK(sanity >= 1);
 }
+
+TEST_CASE("a sonar that goes silent keeps blocking for no_echo_hold_s, then counts as far") {
+  Rig rig;
+  bool silent = false;
+  rig.bus.set_range_source([&](const sim::Srf02Chip& chip) -> std::optional<double> {
+    if (chip.address == 0x70) return silent ? std::nullopt : std::optional<double>(25.0);  // a wall 25 cm ahead
+    // Another 25 cm behind, so the robot can only turn on the spot and the
+    // held reading is not moved by its own motion.
+    if (chip.address == 0x73) return 25.0;
+    return 250.0 + chip.address - 0x70;
+  });
+  for (int i = 0; i < 3; ++i) CHECK(rig.run().plan.forward_blocked);
+  // The echo is gone (a glancing wall reflects it away, or open space):
+  // the held 25 cm keeps the robot from driving on for the hold time.
+  silent = true;
+  int blocked = 0, steps = 0;
+  while (steps < 20 && rig.run().plan.forward_blocked) {
+    CHECK(rig.step.last().record.frame.status[0] == SensorStatus::no_echo);
+    CHECK_FALSE(rig.step.last().halted);
+    ++blocked;
+    ++steps;
+  }
+  const float hold_s = PlannerParams{}.safety.no_echo_hold_s;
+  const int period_steps = static_cast<int>(hold_s / 0.3F + 0.5F);
+  CHECK(blocked >= period_steps - 1);
+  CHECK(blocked <= period_steps + 1);
+  // After the hold the silence counts as far: forward motion is allowed.
+  CHECK_FALSE(rig.step.last().plan.forward_blocked);
+  // And an echo again blocks at once.
+  silent = false;
+  CHECK(rig.run().plan.forward_blocked);
+}

@@ -67,19 +67,23 @@ void check_kept_period(const json& status) {
 }  // namespace
 
 TEST_CASE(
-    "a sonar that NACKs, hears nothing, sticks or disappears is reported, blocks motion towards it, and "
-    "comes back without a restart") {
+    "a sonar that NACKs, hears nothing, sticks or disappears is reported, a failed one blocks motion towards it, and "
+    "each comes back without a restart") {
   const auto dir = scratch_dir("faults_sonar");
   SimDaemon d(dir, explore_config());
   struct Case {
     std::string request;
     std::string status;  // what the sonar reports while faulted
+    bool blocks_forward;
   };
+  // A no-echo is not a failure: open space ahead sounds the same. The
+  // governor holds the last reading for safety.no_echo_hold_s and then lets
+  // the robot go (tests/test_safety.cpp); it must not halt the robot.
   const std::vector<Case> cases{
-      {R"({"request":"fault","device":"sonar","position":0,"fault":"nack"})", "failed"},
-      {R"({"request":"fault","device":"sonar","position":0,"fault":"no_echo"})", "no_echo"},
-      {R"({"request":"fault","device":"sonar","position":0,"fault":"stuck","cm":123})", "stuck"},
-      {R"({"request":"fault","device":"sonar","position":0,"fault":"unplugged"})", "failed"},
+      {R"({"request":"fault","device":"sonar","position":0,"fault":"nack"})", "failed", true},
+      {R"({"request":"fault","device":"sonar","position":0,"fault":"no_echo"})", "no_echo", false},
+      {R"({"request":"fault","device":"sonar","position":0,"fault":"stuck","cm":123})", "stuck", true},
+      {R"({"request":"fault","device":"sonar","position":0,"fault":"unplugged"})", "failed", true},
   };
   for (const Case& c : cases) {
     INFO(c.request);
@@ -91,8 +95,10 @@ TEST_CASE(
     CHECK(s["devices"]["sonars"][0]["fault"] != "none");
     // Sonar 0 looks ahead: whatever the exploration picks, the governor
     // does not let the robot drive forward into what it cannot see.
-    over_steps(d, 10, [](const json& j) {
-      if (j["last_step"]["status"][0] != "ok") CHECK(j["last_step"]["motors"][0].get<double>() <= 0.0);
+    over_steps(d, 10, [&](const json& j) {
+      if (j["last_step"]["status"][0] == "ok") return;
+      if (c.blocks_forward) CHECK(j["last_step"]["motors"][0].get<double>() <= 0.0);
+      CHECK(j["last_step"]["halted"] == false);
     });
     REQUIRE(d.ask(R"({"request":"fault","device":"sonar","position":0,"fault":"none"})")["ok"] == true);
     s = d.status_when([](const json& j) {

@@ -50,3 +50,46 @@ TEST_CASE("average reward with the thesis's 95 % interval, only from n = 60") {
   CHECK(s.ci95 == Approx(2.0 * std::sqrt(60.0 / 59.0) / std::sqrt(60.0)));
   CHECK(summarize({}).n == 0);
 }
+
+TEST_CASE("RMSE against the raw and the clamped change, for all, front/back and side sensors") {
+  ForwardModel model(2);  // zero weights: predicts no change, like the naive predictor
+  Dataset d;
+  d.inputs = Eigen::MatrixXf::Zero(kInputSize, 2);
+  d.changes_m = Eigen::MatrixXf::Zero(kOutputSize, 2);
+  // Sensor 0 (front) sees an echo vanish: +3 m, clamped to +10 cm. Sensor 1
+  // (side) moves 2 cm. Everything else stands still.
+  d.changes_m(0, 0) = 3.0F;
+  d.changes_m(1, 1) = 0.02F;
+  d.targets = (d.changes_m * 10.0F).cwiseMax(-1.0F).cwiseMin(1.0F);
+  const PredictionMetrics m = evaluate_model(model, d);
+  // Clamped: 10 cm and 2 cm among 16 outputs; front/back 10 cm among 8; side 2 cm among 8.
+  CHECK(m.clamped_cm.all.naive == Approx(std::sqrt((100.0 + 4.0) / 16.0)).epsilon(1e-5));
+  CHECK(m.clamped_cm.front_back.naive == Approx(std::sqrt(100.0 / 8.0)).epsilon(1e-5));
+  CHECK(m.clamped_cm.side.naive == Approx(std::sqrt(4.0 / 8.0)).epsilon(1e-5));
+  // Raw: 300 cm counts as it is.
+  CHECK(m.raw_cm.all.naive == Approx(std::sqrt((90000.0 + 4.0) / 16.0)).epsilon(1e-5));
+  CHECK(m.raw_cm.front_back.naive == Approx(std::sqrt(90000.0 / 8.0)).epsilon(1e-5));
+  CHECK(m.raw_cm.side.model == Approx(std::sqrt(4.0 / 8.0)).epsilon(1e-4));
+  // A zero model is the naive predictor.
+  CHECK(m.clamped_cm.all.model == Approx(m.clamped_cm.all.naive));
+  CHECK(m.rmse_cm == m.clamped_cm.all.model);
+  CHECK(m.naive_rmse_cm == m.clamped_cm.all.naive);
+}
+
+TEST_CASE("over seeds: Student's t with n - 1 degrees of freedom") {
+  CHECK(student_t_975(1) == Approx(12.706));
+  CHECK(student_t_975(9) == Approx(2.262));
+  CHECK(student_t_975(30) == Approx(2.042));
+  CHECK(student_t_975(40) == Approx(2.021).margin(5e-4));
+  CHECK(student_t_975(120) == Approx(1.980).margin(5e-4));
+  CHECK(student_t_975(100000) == Approx(1.960).margin(5e-4));
+  const SeedSummary s = summarize_seeds({1.0, 2.0, 3.0, 4.0});
+  CHECK(s.n == 4);
+  CHECK(s.mean == Approx(2.5));
+  CHECK(s.sd == Approx(std::sqrt(5.0 / 3.0)));
+  CHECK(s.ci95 == Approx(3.182 * std::sqrt(5.0 / 3.0) / 2.0));
+  // One seed has no spread to speak of.
+  const SeedSummary one = summarize_seeds({7.0});
+  CHECK(one.mean == 7.0);
+  CHECK(one.ci95 == 0.0);
+}

@@ -60,14 +60,92 @@ TEST_CASE("reversing is clamped by the nearest obstacle behind") {
   CHECK(forward_after(f, 0.9F) == Approx(0.9F));
 }
 
-TEST_CASE("a sensor that is not ok counts as an obstacle at minimum range") {
+TEST_CASE("a failed sensor counts as an obstacle at minimum range, a no-echo as the range it reports") {
   Frame f = open_room();
   f.status[7] = SensorStatus::failed;
   CHECK(forward_after(f, 0.6F) == Approx(0.0F));
   CHECK(forward_after(f, -0.6F) == Approx(-0.6F));
+  for (SensorStatus s : {SensorStatus::bus_error, SensorStatus::stale, SensorStatus::stuck}) {
+    f = open_room();
+    f.status[0] = s;
+    CHECK(forward_after(f, 0.6F) == Approx(0.0F));
+  }
   f = open_room();
   f.status[4] = SensorStatus::no_echo;
+  f.distances_m(4) = 6.0F;  // the driver reports a no-echo as its maximum range
+  CHECK(forward_after(f, -0.6F) == Approx(-0.6F));
+  // Below the minimum range is an echo from something very close.
+  f = open_room();
+  f.status[3] = SensorStatus::below_minimum;
+  f.distances_m(3) = 0.15F;
   CHECK(forward_after(f, -0.6F) == Approx(0.0F));
+}
+
+namespace {
+Frame silent_front(const Frame& base) {
+  Frame f = base;
+  f.status[0] = SensorStatus::no_echo;
+  f.distances_m(0) = 6.0F;
+  return f;
+}
+}  // namespace
+
+TEST_CASE("a no-echo keeps the last valid reading, moved by the commanded motion, for no_echo_hold_s") {
+  SafetyParams p = kDefaults;  // 1.5 s hold, full speed 0.4 m/s
+  EchoHold hold;
+  Frame seen = open_room();
+  seen.distances_m(0) = 0.9F;  // a wall 0.9 m ahead, then it goes silent
+  hold.update(seen, {0.0F, 0.0F}, 0.3F, p);
+  CHECK(hold.clearance(seen, p).ahead_m == Approx(0.9F));
+  const Frame silent = silent_front(seen);
+  // Driving at half speed for 0.3 s: 0.06 m nearer.
+  hold.update(silent, {0.5F, 0.0F}, 0.3F, p);
+  CHECK(hold.holding(0, p));
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(0.84F));
+  CHECK(govern({1.0F, 0.0F}, hold.clearance(silent, p), p).forward == Approx(0.54F));
+  // Reversing moves it away again; side sonars are not moved.
+  hold.update(silent, {-0.5F, 0.0F}, 0.3F, p);
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(0.9F));
+  // 0.6 s old so far, 1.2 s after this: still held; at 1.8 s the hold has
+  // expired and the silence is far.
+  hold.update(silent, {0.0F, 0.0F}, 0.6F, p);
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(0.9F));
+  hold.update(silent, {0.0F, 0.0F}, 0.6F, p);
+  CHECK_FALSE(hold.holding(0, p));
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(3.0F));  // the nearest other front-facing sonar
+  // A valid reading starts it again.
+  hold.update(seen, {0.0F, 0.0F}, 0.3F, p);
+  hold.update(silent, {0.0F, 0.0F}, 0.3F, p);
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(0.9F));
+}
+
+TEST_CASE("a sonar that never had an echo, or failed since, holds nothing") {
+  const SafetyParams p = kDefaults;
+  EchoHold hold;
+  const Frame silent = silent_front(open_room());
+  hold.update(silent, {}, 0.3F, p);
+  CHECK_FALSE(hold.holding(0, p));
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(3.0F));
+  Frame seen = open_room();
+  seen.distances_m(0) = 0.5F;
+  hold.update(seen, {}, 0.3F, p);
+  Frame failed = seen;
+  failed.status[0] = SensorStatus::failed;
+  hold.update(failed, {}, 0.3F, p);
+  CHECK(hold.clearance(failed, p).ahead_m == Approx(p.invalid_distance_m));
+  hold.update(silent, {}, 0.3F, p);
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(3.0F));
+  hold.reset();
+  hold.update(seen, {}, 0.3F, p);
+  hold.update(silent, {}, 0.3F, p);
+  CHECK(hold.clearance(silent, p).ahead_m == Approx(0.5F));
+}
+
+TEST_CASE("moved clearance: what is ahead comes nearer when driving forward") {
+  const Clearance c{1.0F, 2.0F};
+  const Clearance m = moved(c, 0.5F, 0.3F, kDefaults);
+  CHECK(m.ahead_m == Approx(0.94F));
+  CHECK(m.behind_m == Approx(2.06F));
 }
 
 TEST_CASE("turning on the spot is not limited; disabled governor passes everything") {

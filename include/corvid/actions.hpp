@@ -16,6 +16,12 @@ inline constexpr std::array<Action, kActionCount> kAllActions{Action::hold, Acti
 
 const char* to_string(Action action);
 
+// The real robot's full forward speed (original implementation); the
+// simulated robot is built with the same.
+inline constexpr float kFullForwardSpeed_mps = 0.4F;
+// Its full turn speed on the spot.
+inline constexpr float kFullTurnSpeed_rps = 1.0F;
+
 struct ActionParams {
   // Acceleration limits as fractions of full speed per second; the real
   // robot's values (original implementation: simulation used turn 0.5).

@@ -37,6 +37,28 @@ struct StepResult {
   std::int64_t finished_ns = 0;
 };
 
+// Chooses a step's plan: the forward model on the robot; in experiments
+// also the simulator's oracle. Must not allocate, block or throw.
+class PlanSource {
+ public:
+  virtual ~PlanSource() = default;
+  virtual Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+                    float epsilon, Rng& rng) const = 0;
+};
+
+// The forward model as a source of plans.
+class ModelPlanSource final : public PlanSource {
+ public:
+  explicit ModelPlanSource(const ForwardModel& model) : model_(model) {}
+  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+            float epsilon, Rng& rng) const override {
+    return planner.plan(model_, previous, last, room, goal, epsilon, rng);
+  }
+
+ private:
+  const ForwardModel& model_;
+};
+
 // Receives every step's result; must not block (the daemon queues it).
 class StepRecorder {
  public:
@@ -59,6 +81,8 @@ class ControlStep {
 
   // Runs one step with `model`; returns when the tracks have been commanded.
   const StepResult& run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder);
+  // The same with any source of plans.
+  const StepResult& run(const PlanSource& source, const StepCommand& command, StepRecorder* recorder);
 
   // Forget the history (after the robot was moved, or a long pause), and
   // treat the tracks as stopped.
@@ -81,6 +105,7 @@ class ControlStep {
   Frame previous_;
   bool have_previous_ = false;
   MotorState commanded_;
+  EchoHold echo_hold_;
   // Steps each sonar has repeated its reading while the tracks were driven.
   std::array<int, kSensorCount> unchanged_steps_{};
   StepResult result_;

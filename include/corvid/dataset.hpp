@@ -44,6 +44,9 @@ struct Dataset {
   Eigen::MatrixXf inputs;     // 22 x N
   Eigen::MatrixXf targets;    // 8 x N, encoded changes in [-1, 1]
   Eigen::MatrixXf changes_m;  // 8 x N, the measured change in metres (unclamped)
+  // Timestamp of each pair's last frame (the one the change starts from),
+  // to find a pair's frames again; may be empty in hand-built sets.
+  std::vector<std::int64_t> last_timestamp_ms;
   Eigen::Index size() const { return inputs.cols(); }
   // The columns listed, in that order.
   Dataset subset(const std::vector<Eigen::Index>& columns) const;
@@ -70,6 +73,7 @@ class DatasetBuilder {
   bool have_previous_ = false;
   Distances previous_distances_;
   std::vector<float> inputs_, targets_, changes_;
+  std::vector<std::int64_t> timestamps_;
 };
 
 // All pairs of a log directory (helper for tools and tests).

@@ -19,17 +19,51 @@ double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixX
 double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
                           const std::vector<int>& rows);
 
+// Root mean squared error of the predicted change in centimetres, and the
+// same for the naive predictor that always says "no change".
+struct RmseCm {
+  double model = 0.0;
+  double naive = 0.0;
+};
+struct RmseBySensors {
+  RmseCm all, front_back, side;
+};
+
 struct PredictionMetrics {
   Eigen::Index pairs = 0;
   double direction_accuracy = 0.0;
   double direction_accuracy_front_back = 0.0;  // sensors 0, 7, 3, 4
   double direction_accuracy_side = 0.0;        // sensors 1, 2, 5, 6
-  double rmse_cm = 0.0;                        // predicted vs measured change
-  double naive_rmse_cm = 0.0;                  // "no change" vs measured change
-  double mse = 0.0;                            // on the encoded targets, as trained
+  // Against the measured change clamped to the model's output range
+  // (+-10 cm), as the model is trained: a jump of metres when an echo
+  // appears or vanishes counts as 10 cm. `rmse_cm`/`naive_rmse_cm` are its
+  // `all` row.
+  RmseBySensors clamped_cm;
+  // Against the raw measured change: what a user of the prediction sees.
+  RmseBySensors raw_cm;
+  double rmse_cm = 0.0;        // clamped_cm.all.model
+  double naive_rmse_cm = 0.0;  // clamped_cm.all.naive
+  double mse = 0.0;            // on the encoded targets, as trained
 };
 
 PredictionMetrics evaluate_model(const ForwardModel& model, const Dataset& data);
+// The same for any predictor's outputs (8 x N, encoded as the model's).
+PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data);
+
+// Two kinds of 95 % interval, used for different things:
+// - within one run (the rewards of n >= 60 steps of one evaluation), the
+//   thesis's 2 sd / sqrt(n) (summarize());
+// - across seeds (a handful of independent runs), Student's t with n - 1
+//   degrees of freedom: t(0.975, n - 1) sd / sqrt(n) (summarize_seeds()).
+double student_t_975(int degrees_of_freedom);
+
+struct SeedSummary {
+  std::size_t n = 0;
+  double mean = 0.0;
+  double sd = 0.0;    // sample standard deviation (n - 1); 0 for n < 2
+  double ci95 = 0.0;  // Student's t half-width; 0 for n < 2
+};
+SeedSummary summarize_seeds(const std::vector<double>& values);
 
 // Average reward with the thesis's 95 % interval: 2 sigma / sqrt(n), sample
 // variance (n - 1), reported only for n >= 60.

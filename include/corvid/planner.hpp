@@ -35,8 +35,9 @@ struct Plan {
   float predicted_reward = 0.0F;  // r(t+1) of the chosen action's outcome
   float predicted_total = 0.0F;   // best path score behind the chosen action
   Distances predicted_next_m = Distances::Zero();
-  bool explored = false;      // chosen at random (exploration), not by score
-  bool model_failed = false;  // the model produced no finite score: stopped
+  bool explored = false;         // chosen at random (exploration), not by score
+  bool model_failed = false;     // the model produced no finite score: stopped
+  bool forward_blocked = false;  // the governor allowed no forward motion at all
   int leaves = 0;
   std::array<float, kActionCount> action_totals{};
 };
@@ -50,8 +51,12 @@ class Planner {
   // With probability `epsilon` the executed action is drawn at random from
   // the five (still safety-governed); scores are computed either way, so a
   // step costs the same whether it explores or not.
+  // The root's clearance is the measured frame's, or `room` when the
+  // caller knows more (held readings through no-echoes: EchoHold).
   Plan plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,
             Rng& rng) const;
+  Plan plan(const ForwardModel& model, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+            float epsilon, Rng& rng) const;
 
   // The same search over any inference engine: `predict` maps a ModelInput
   // to a ModelOutput. plan() uses the forward model; the benchmarks plug in
@@ -60,16 +65,24 @@ class Planner {
   Plan plan_with(const Predict& predict, const Frame& previous, const Frame& last, Goal goal, float epsilon,
                  Rng& rng) const;
 
+  // The search over an engine (see detail::ModelEngine for the protocol):
+  // the simulator's oracle plugs in here, carrying the true state of each
+  // node of the tree.
+  template <typename Engine>
+  Plan plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+                   float epsilon, Rng& rng) const;
+
  private:
-  // An engine gives a context for one sensorimotor state (the parent of
-  // five candidates) and predicts each candidate's outcome from it.
   template <typename Engine>
-  Plan plan_engine(const Engine& engine, const Frame& previous, const Frame& last, Goal goal, float epsilon,
-                   Rng& rng) const;
-  template <typename Engine>
-  float search(const Engine& engine, const Frame& previous, const Frame& last, int level, Goal goal, int& leaves) const;
+  float search(const Engine& engine, const Frame& previous, const Frame& last, const typename Engine::State& state,
+               const Clearance& parent_room, int level, Goal goal, int& leaves) const;
   template <typename Engine, typename Context>
-  Frame outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate) const;
+  Frame outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate,
+                typename Engine::State& next_state) const;
+  // A node's clearance: what its frame shows, but never more than its
+  // parent's moved by the motion that led to it, so an obstacle a held
+  // reading stands for does not vanish further down the tree.
+  Clearance node_room(const Frame& node, const Clearance& parent_room) const;
 
   PlannerParams params_;
 };

@@ -11,18 +11,24 @@ namespace corvid {
 
 namespace detail {
 
+// Engines predict from the sensorimotor history alone and keep no state of
+// their own per node of the tree.
+struct NoState {};
+
 // Any function ModelInput -> ModelOutput: the context is the encoded
 // history, completed with each candidate.
 template <typename Predict>
 struct FunctionEngine {
   const Predict& predict;
+  using State = NoState;
   using Context = ModelInput;
-  Context context(const Frame& previous, const Frame& last) const {
+  State root() const { return {}; }
+  Context context(const Frame& previous, const Frame& last, const State&) const {
     ModelInput input;
     encode_input_into(previous, last, MotorState{}, input);
     return input;
   }
-  ModelOutput outcome(Context input, MotorState candidate) const {
+  ModelOutput outcome(Context input, MotorState candidate, State&) const {
     input(kInputSize - 2) = candidate.forward;
     input(kInputSize - 1) = candidate.turn;
     return predict(input);
@@ -31,15 +37,23 @@ struct FunctionEngine {
 
 // The forward model itself: the history's share of the hidden layer is
 // computed once per parent, each candidate adds only its two inputs.
+//
+// The engine protocol: `State` is whatever an engine knows about a node
+// beyond its frames (nothing, for a model; the simulator's true pose, for
+// the oracle), `root()` the state now; `context(previous, last, state)` is
+// computed once per parent, `outcome(context, candidate, child)` predicts
+// one candidate's output and fills in the child's state.
 struct ModelEngine {
   const ForwardModel& model;
+  using State = NoState;
   using Context = ForwardModel::HistoryActivation;
-  Context context(const Frame& previous, const Frame& last) const {
+  State root() const { return {}; }
+  Context context(const Frame& previous, const Frame& last, const State&) const {
     ModelInput input;
     encode_input_into(previous, last, MotorState{}, input);
     return model.history_activation(input);
   }
-  ModelOutput outcome(const Context& history, MotorState candidate) const {
+  ModelOutput outcome(const Context& history, MotorState candidate, State&) const {
     return model.predict_from(history, candidate);
   }
 };
@@ -49,33 +63,43 @@ struct ModelEngine {
 template <typename Predict>
 Plan Planner::plan_with(const Predict& predict, const Frame& previous, const Frame& last, Goal goal, float epsilon,
                         Rng& rng) const {
-  return plan_engine(detail::FunctionEngine<Predict>{predict}, previous, last, goal, epsilon, rng);
+  return plan_engine(detail::FunctionEngine<Predict>{predict}, previous, last,
+                     clearance(last.distances_m, last.status, params_.safety), goal, epsilon, rng);
 }
 
 template <typename Engine, typename Context>
-Frame Planner::outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate) const {
+Frame Planner::outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate,
+                       typename Engine::State& next_state) const {
   Frame next;
   next.timestamp_ms = last.timestamp_ms + params_.step_ms;
   next.motors = candidate;
-  next.distances_m = decode_prediction(last.distances_m, engine.outcome(context, candidate));
+  next.distances_m = decode_prediction(last.distances_m, engine.outcome(context, candidate, next_state));
   // A sensor that is not ok now is not trusted in the prediction either, so
   // the governor keeps treating it as an obstacle further down the tree.
   next.status = last.status;
   return next;
 }
 
+inline Clearance Planner::node_room(const Frame& node, const Clearance& parent_room) const {
+  const Clearance seen = clearance(node.distances_m, node.status, params_.safety);
+  const Clearance kept = moved(parent_room, node.motors.forward, params_.actions.step_s, params_.safety);
+  return {std::min(seen.ahead_m, kept.ahead_m), std::min(seen.behind_m, kept.behind_m)};
+}
+
 template <typename Engine>
-float Planner::search(const Engine& engine, const Frame& previous, const Frame& last, int level, Goal goal,
+float Planner::search(const Engine& engine, const Frame& previous, const Frame& last,
+                      const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
                       int& leaves) const {
-  const Clearance room = clearance(last.distances_m, last.status, params_.safety);
-  const auto context = engine.context(previous, last);
+  const Clearance room = node_room(last, parent_room);
+  const auto context = engine.context(previous, last, state);
   float best = -std::numeric_limits<float>::infinity();
   for (Action action : kAllActions) {
     const MotorState candidate = govern(apply_action(last.motors, action, params_.actions), room, params_.safety);
-    const Frame next = outcome(engine, context, last, candidate);
+    typename Engine::State next_state{};
+    const Frame next = outcome(engine, context, last, candidate, next_state);
     float value = static_cast<float>(level) * reward(goal, next.distances_m, params_.rewards);
     if (level < params_.depth) {
-      value += search(engine, last, next, level + 1, goal, leaves);
+      value += search(engine, last, next, next_state, room, level + 1, goal, leaves);
     } else {
       ++leaves;
     }
@@ -85,22 +109,24 @@ float Planner::search(const Engine& engine, const Frame& previous, const Frame& 
 }
 
 template <typename Engine>
-Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Frame& last, Goal goal, float epsilon,
-                          Rng& rng) const {
+Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room,
+                          Goal goal, float epsilon, Rng& rng) const {
   Plan result;
-  const Clearance room = clearance(last.distances_m, last.status, params_.safety);
-  const auto context = engine.context(previous, last);
+  const typename Engine::State state = engine.root();
+  const auto context = engine.context(previous, last, state);
+  result.forward_blocked = params_.safety.enabled && govern({1.0F, 0.0F}, room, params_.safety).forward <= 0.0F;
   std::array<MotorState, kActionCount> candidates{};
   std::array<Frame, kActionCount> outcomes{};
+  std::array<typename Engine::State, kActionCount> states{};
   int best = -1;
   float best_total = -std::numeric_limits<float>::infinity();
   for (int i = 0; i < kActionCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     candidates[slot] = govern(apply_action(last.motors, kAllActions[slot], params_.actions), room, params_.safety);
-    outcomes[slot] = outcome(engine, context, last, candidates[slot]);
+    outcomes[slot] = outcome(engine, context, last, candidates[slot], states[slot]);
     float total = reward(goal, outcomes[slot].distances_m, params_.rewards);
     if (params_.depth > 1) {
-      total += search(engine, last, outcomes[slot], 2, goal, result.leaves);
+      total += search(engine, last, outcomes[slot], states[slot], room, 2, goal, result.leaves);
     } else {
       ++result.leaves;
     }

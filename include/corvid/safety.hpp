@@ -4,6 +4,7 @@
 // the tracks, so the planner never counts on a motion the robot won't make.
 #pragma once
 
+#include "corvid/actions.hpp"
 #include "corvid/types.hpp"
 
 namespace corvid {
@@ -20,19 +21,54 @@ struct SafetyParams {
   // Thesis 6.2: below this distance the robot creeps at most `slow_speed`.
   float slow_down_m = 0.40F;
   float slow_speed = 0.10F;
-  // A sensor that is not ok is treated as an obstacle at this range (the
-  // SRF02's minimum), so a silent sonar stops motion towards it.
+  // A sensor that failed (bus error, stale, failed, stuck) is treated as an
+  // obstacle at this range (the SRF02's minimum), so a dead sonar stops
+  // motion towards it.
   float invalid_distance_m = 0.15F;
+  // A sonar that hears no echo may be facing open space or a flat surface
+  // at a glancing angle that reflects the sound away (thesis 6.2). Neither
+  // "obstacle at minimum range" (the robot would never drive into open
+  // space) nor "far" (it would drive into the glancing wall) is right: the
+  // last valid reading is held, moved by the robot's own commanded motion,
+  // for this long, and only then does the silence count as far.
+  float no_echo_hold_s = 1.5F;
+  // Full forward speed, to move held readings by the commanded motion: the
+  // real robot's (original implementation), which the simulator shares.
+  float full_speed_mps = kFullForwardSpeed_mps;
 };
 
-// Nearest obstacle ahead and behind, sides included with their offset and
-// invalid sensors counted at `invalid_distance_m`.
+// Nearest obstacle ahead and behind, sides included with their offset;
+// failed sensors counted at `invalid_distance_m`, a no-echo as the range it
+// reports (its maximum: far).
 struct Clearance {
   float ahead_m;
   float behind_m;
 };
 Clearance clearance(const Distances& distances_m, const std::array<SensorStatus, kSensorCount>& status,
                     const SafetyParams& params);
+
+// The same clearance after the robot has moved `forward` (fraction of full
+// speed) for `dt_s`: what was ahead is nearer, what was behind farther.
+Clearance moved(const Clearance& clearance, float forward, float dt_s, const SafetyParams& params);
+
+// Each sonar's last valid reading, kept through no-echo frames for
+// `no_echo_hold_s` and moved by the commanded motion meanwhile. No heap.
+class EchoHold {
+ public:
+  EchoHold() { reset(); }
+  void reset();
+  // Takes the new frame; `commanded` is the motor state in force since the
+  // previous one, `dt_s` the time between them.
+  void update(const Frame& frame, MotorState commanded, float dt_s, const SafetyParams& params);
+  // The clearance of that frame, held readings standing in for no-echoes.
+  Clearance clearance(const Frame& frame, const SafetyParams& params) const;
+  // Whether sonar `sensor`'s no-echo is being covered by a held reading.
+  bool holding(int sensor, const SafetyParams& params) const;
+
+ private:
+  Distances held_m_;
+  std::array<float, kSensorCount> age_s_{};
+};
 
 MotorState govern(MotorState candidate, const Clearance& clearance, const SafetyParams& params);
 

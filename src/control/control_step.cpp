@@ -37,6 +37,7 @@ void ControlStep::reset() {
   unchanged_steps_ = {};
   have_previous_ = false;
   commanded_ = MotorState{};
+  echo_hold_.reset();
 }
 
 SerialResult ControlStep::stop() {
@@ -45,6 +46,10 @@ SerialResult ControlStep::stop() {
 }
 
 const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder) {
+  return run(ModelPlanSource(model), command, recorder);
+}
+
+const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& command, StepRecorder* recorder) {
   StepResult& r = result_;
   r.started_ns = clock_.now_ns();
   // Sonars that fire together must not hear each other: one group at a
@@ -61,6 +66,9 @@ const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand&
   frame.motors = commanded_;
   sonars_.fill_frame(frame);
   mark_stuck_sonars(frame);
+  const SafetyParams& safety = planner_.params().safety;
+  const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
+  echo_hold_.update(frame, commanded_, dt_s, safety);
   if (!have_previous_) {
     previous_ = frame;
     have_previous_ = true;
@@ -76,7 +84,7 @@ const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand&
     r.plan.predicted_next_m = frame.distances_m;
   } else {
     const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
-    r.plan = planner_.plan(model, previous_, frame, command.goal, epsilon, rng_);
+    r.plan = source.plan(planner_, previous_, frame, echo_hold_.clearance(frame, safety), command.goal, epsilon, rng_);
   }
   r.drive_ok = tracks_.drive(r.plan.motors).ok();
 

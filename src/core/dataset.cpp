@@ -24,6 +24,9 @@ Dataset Dataset::subset(const std::vector<Eigen::Index>& columns) const {
     out.targets.col(i) = targets.col(c);
     out.changes_m.col(i) = changes_m.col(c);
   }
+  if (static_cast<Eigen::Index>(last_timestamp_ms.size()) == size()) {
+    for (Eigen::Index c : columns) out.last_timestamp_ms.push_back(last_timestamp_ms[static_cast<std::size_t>(c)]);
+  }
   return out;
 }
 
@@ -33,6 +36,9 @@ Dataset Dataset::head(Eigen::Index n) const {
   out.inputs = inputs.leftCols(n);
   out.targets = targets.leftCols(n);
   out.changes_m = changes_m.leftCols(n);
+  if (static_cast<Eigen::Index>(last_timestamp_ms.size()) == size()) {
+    out.last_timestamp_ms.assign(last_timestamp_ms.begin(), last_timestamp_ms.begin() + n);
+  }
   return out;
 }
 
@@ -100,6 +106,7 @@ void DatasetBuilder::close_run() {
     targets_.insert(targets_.end(), target.data(), target.data() + kOutputSize);
     const Distances change = next.distances_m - last.distances_m;
     changes_.insert(changes_.end(), change.data(), change.data() + kOutputSize);
+    timestamps_.push_back(last.timestamp_ms);
     ++report_.pairs;
   }
   run_.clear();
@@ -111,6 +118,8 @@ Dataset DatasetBuilder::finish() {
   out.inputs = columns_of(inputs_, kInputSize);
   out.targets = columns_of(targets_, kOutputSize);
   out.changes_m = columns_of(changes_, kOutputSize);
+  out.last_timestamp_ms = std::move(timestamps_);
+  timestamps_.clear();
   inputs_.clear();
   targets_.clear();
   changes_.clear();

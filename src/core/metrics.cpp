@@ -1,6 +1,9 @@
 #include "corvid/metrics.hpp"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 namespace corvid {
@@ -29,26 +32,78 @@ double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixX
   return direction_accuracy(predicted, target, rows);
 }
 
+namespace {
+
+RmseCm rmse_of(const Eigen::ArrayXXd& predicted_cm, const Eigen::ArrayXXd& measured_cm,
+               const std::array<int, 4>* rows) {
+  double model = 0.0, naive = 0.0;
+  Eigen::Index count = 0;
+  for (Eigen::Index r = 0; r < measured_cm.rows(); ++r) {
+    if (rows != nullptr && std::find(rows->begin(), rows->end(), static_cast<int>(r)) == rows->end()) continue;
+    model += (predicted_cm.row(r) - measured_cm.row(r)).square().sum();
+    naive += measured_cm.row(r).square().sum();
+    count += measured_cm.cols();
+  }
+  if (count == 0) return {};
+  return {std::sqrt(model / static_cast<double>(count)), std::sqrt(naive / static_cast<double>(count))};
+}
+
+RmseBySensors rmse_by_sensors(const Eigen::ArrayXXd& predicted_cm, const Eigen::ArrayXXd& measured_cm) {
+  return {rmse_of(predicted_cm, measured_cm, nullptr), rmse_of(predicted_cm, measured_cm, &kFrontBackSensors),
+          rmse_of(predicted_cm, measured_cm, &kSideSensors)};
+}
+
+}  // namespace
+
 PredictionMetrics evaluate_model(const ForwardModel& model, const Dataset& data) {
+  if (data.size() == 0) return {};
+  return evaluate_predictions(model.predict_batch(data.inputs), data);
+}
+
+PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data) {
   PredictionMetrics m;
   m.pairs = data.size();
   if (m.pairs == 0) return m;
-  const Eigen::MatrixXf predicted = model.predict_batch(data.inputs);
   m.direction_accuracy = direction_accuracy(predicted, data.targets);
   m.direction_accuracy_front_back =
       direction_accuracy(predicted, data.targets, {kFrontBackSensors.begin(), kFrontBackSensors.end()});
   m.direction_accuracy_side = direction_accuracy(predicted, data.targets, {kSideSensors.begin(), kSideSensors.end()});
-  const double count = static_cast<double>(predicted.size());
-  // Outputs and targets are in units of 10 cm. Changes beyond +-10 cm
-  // (mostly an echo appearing or vanishing, a jump of metres) count as
-  // +-10 cm: no predictor of this output range can do better, and a few such
-  // jumps would otherwise swamp every other error.
+  // Outputs and targets are in units of 10 cm.
   const Eigen::ArrayXXd predicted_cm = predicted.cast<double>().array() * 10.0;
-  const Eigen::ArrayXXd measured_cm = data.targets.cast<double>().array() * 10.0;
-  m.rmse_cm = std::sqrt((predicted_cm - measured_cm).square().sum() / count);
-  m.naive_rmse_cm = std::sqrt(measured_cm.square().sum() / count);
-  m.mse = (predicted - data.targets).cast<double>().array().square().sum() / count;
+  m.clamped_cm = rmse_by_sensors(predicted_cm, data.targets.cast<double>().array() * 10.0);
+  m.raw_cm = rmse_by_sensors(predicted_cm, data.changes_m.cast<double>().array() * 100.0);
+  m.rmse_cm = m.clamped_cm.all.model;
+  m.naive_rmse_cm = m.clamped_cm.all.naive;
+  m.mse = (predicted - data.targets).cast<double>().array().square().sum() / static_cast<double>(predicted.size());
   return m;
+}
+
+double student_t_975(int df) {
+  // t(0.975, df) for df = 1..30 (standard tables, 3 decimals).
+  static constexpr double kTable[] = {12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+                                      2.201,  2.179, 2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086,
+                                      2.080,  2.074, 2.069, 2.064, 2.060, 2.056, 2.052, 2.048, 2.045, 2.042};
+  if (df < 1) return std::numeric_limits<double>::quiet_NaN();
+  if (df <= 30) return kTable[df - 1];
+  // Beyond the table, the Cornish-Fisher expansion around the normal
+  // quantile (error < 1e-4 from df = 30 on).
+  const double z = 1.959963984540054, n = df;
+  const double z3 = z * z * z, z5 = z3 * z * z, z7 = z5 * z * z;
+  return z + (z3 + z) / (4 * n) + (5 * z5 + 16 * z3 + 3 * z) / (96 * n * n) +
+         (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * n * n * n);
+}
+
+SeedSummary summarize_seeds(const std::vector<double>& values) {
+  SeedSummary s;
+  s.n = values.size();
+  if (s.n == 0) return s;
+  s.mean = std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(s.n);
+  if (s.n < 2) return s;
+  double ss = 0.0;
+  for (double v : values) ss += (v - s.mean) * (v - s.mean);
+  s.sd = std::sqrt(ss / static_cast<double>(s.n - 1));
+  s.ci95 = student_t_975(static_cast<int>(s.n) - 1) * s.sd / std::sqrt(static_cast<double>(s.n));
+  return s;
 }
 
 RewardSummary summarize(const std::vector<double>& values) {

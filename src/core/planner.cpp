@@ -19,7 +19,12 @@ Planner::Planner(const PlannerParams& params) : params_(params) {
 
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,
                    Rng& rng) const {
-  return plan_engine(detail::ModelEngine{model}, previous, last, goal, epsilon, rng);
+  return plan(model, previous, last, clearance(last.distances_m, last.status, params_.safety), goal, epsilon, rng);
+}
+
+Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, const Clearance& room,
+                   Goal goal, float epsilon, Rng& rng) const {
+  return plan_engine(detail::ModelEngine{model}, previous, last, room, goal, epsilon, rng);
 }
 
 }  // namespace corvid

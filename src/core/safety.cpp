@@ -1,6 +1,7 @@
 #include "corvid/safety.hpp"
 
 #include <algorithm>
+#include <limits>
 
 namespace corvid {
 namespace {
@@ -20,19 +21,87 @@ float limit_for(float nearest_m, const SafetyParams& params) {
   return std::min(limit, 1.0F);
 }
 
-}  // namespace
+// A below-minimum reading is an echo from something very close (its
+// distance is the minimum range): an obstacle like any valid reading.
+bool carries_distance(SensorStatus s) {
+  return s == SensorStatus::ok || s == SensorStatus::below_minimum;
+}
 
-Clearance clearance(const Distances& distances_m, const std::array<SensorStatus, kSensorCount>& status,
-                    const SafetyParams& params) {
-  auto seen = [&](int i) {
-    return status[static_cast<std::size_t>(i)] == SensorStatus::ok ? distances_m(i) : params.invalid_distance_m;
-  };
+template <typename Seen>
+Clearance nearest(const Seen& seen, const SafetyParams& params) {
   Clearance c{1e9F, 1e9F};
   for (int i : kAhead) c.ahead_m = std::min(c.ahead_m, seen(i));
   for (int i : kAheadSides) c.ahead_m = std::min(c.ahead_m, seen(i) + params.side_offset_m);
   for (int i : kBehind) c.behind_m = std::min(c.behind_m, seen(i));
   for (int i : kBehindSides) c.behind_m = std::min(c.behind_m, seen(i) + params.side_offset_m);
   return c;
+}
+
+// How far a sonar's reading moves when the robot advances `advance_m`: the
+// front pair sees things come nearer, the back pair go away; the side
+// sonars look across the motion.
+float along_axis(int sensor, float advance_m) {
+  if (sensor == kAhead[0] || sensor == kAhead[1]) return -advance_m;
+  if (sensor == kBehind[0] || sensor == kBehind[1]) return advance_m;
+  return 0.0F;
+}
+
+}  // namespace
+
+Clearance clearance(const Distances& distances_m, const std::array<SensorStatus, kSensorCount>& status,
+                    const SafetyParams& params) {
+  return nearest(
+      [&](int i) {
+        const SensorStatus s = status[static_cast<std::size_t>(i)];
+        if (carries_distance(s) || s == SensorStatus::no_echo) return distances_m(i);
+        return params.invalid_distance_m;
+      },
+      params);
+}
+
+Clearance moved(const Clearance& c, float forward, float dt_s, const SafetyParams& params) {
+  const float advance_m = forward * params.full_speed_mps * dt_s;
+  return {c.ahead_m - advance_m, c.behind_m + advance_m};
+}
+
+void EchoHold::reset() {
+  held_m_.setZero();
+  age_s_.fill(std::numeric_limits<float>::infinity());
+}
+
+void EchoHold::update(const Frame& frame, MotorState commanded, float dt_s, const SafetyParams& params) {
+  const float advance_m = commanded.forward * params.full_speed_mps * dt_s;
+  for (int i = 0; i < kSensorCount; ++i) {
+    const auto slot = static_cast<std::size_t>(i);
+    const SensorStatus s = frame.status[slot];
+    if (carries_distance(s)) {
+      held_m_(i) = frame.distances_m(i);
+      age_s_[slot] = 0.0F;
+    } else if (s == SensorStatus::no_echo) {
+      held_m_(i) = std::max(0.0F, held_m_(i) + along_axis(i, advance_m));
+      age_s_[slot] += dt_s;
+    } else {
+      // A failed sonar counts as an obstacle anyway; once it is back, an
+      // old reading from before the failure is no evidence.
+      age_s_[slot] = std::numeric_limits<float>::infinity();
+    }
+  }
+}
+
+bool EchoHold::holding(int sensor, const SafetyParams& params) const {
+  const auto slot = static_cast<std::size_t>(sensor);
+  return age_s_[slot] <= params.no_echo_hold_s;
+}
+
+Clearance EchoHold::clearance(const Frame& frame, const SafetyParams& params) const {
+  return nearest(
+      [&](int i) {
+        const SensorStatus s = frame.status[static_cast<std::size_t>(i)];
+        if (carries_distance(s)) return frame.distances_m(i);
+        if (s == SensorStatus::no_echo) return holding(i, params) ? held_m_(i) : frame.distances_m(i);
+        return params.invalid_distance_m;
+      },
+      params);
 }
 
 MotorState govern(MotorState candidate, const Clearance& c, const SafetyParams& params) {

@@ -1,72 +1,90 @@
 #include "corvid/sim/experiment.hpp"
 
-#include "corvid/control_step.hpp"
 #include "corvid/dataset.hpp"
-#include "corvid/experience_log.hpp"
+#include "corvid/encoding.hpp"
+#include "corvid/sim/oracle.hpp"
+#include "experiment_rig.hpp"
 
 #include <chrono>
 #include <memory>
+#include <unordered_map>
 
 namespace corvid::sim {
+
+Rig::Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed)
+    : sim(world, config.sim, seed),
+      sonars(sim.i2c(), sonar_config(config)),
+      tracks(sim.serial(),
+             [&] {
+               SabertoothConfig c;
+               c.address = config.sim.sabertooth_address;
+               c.left_motor = config.sim.left_motor;
+               return c;
+             }()),
+      step(sonars, tracks, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
+      rng(seed * 104729U + 3U) {
+  sim.serial().open();
+  tracks.start();
+}
+
+Srf02ArrayConfig Rig::sonar_config(const ExperimentConfig& config) {
+  Srf02ArrayConfig c;
+  c.addresses = config.sim.addresses;
+  return c;
+}
+
+void Rig::tick(const PlanSource& source, const StepCommand& command, StepRecorder& recorder) {
+  const std::int64_t start = sim.clock().now_ns();
+  step.run(source, command, &recorder);
+  sim.clock().sleep_until_ns(start + kPeriodNs);
+}
+
+void Rig::teleport() {
+  teleport_to(sim.robot().random_free_pose(rng));
+}
+
+void Rig::teleport_to(const Pose& pose) {
+  step.stop();
+  sim.robot().set_pose(pose);
+  step.reset();
+}
+
+void Rig::pause() {
+  sim.clock().sleep_until_ns(sim.clock().now_ns() + 10 * kPeriodNs);
+}
+
+GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start, int steps,
+                         std::vector<ExperienceRecord>* frames, ExperimentProgress* progress) {
+  GoalResult gr;
+  teleport_to(start);
+  gr.start = sim.robot().pose();
+  Collector eval;
+  const std::uint64_t collisions_before = sim.robot().collisions();
+  std::uint64_t seen_collisions = collisions_before;
+  const StepCommand command{ControlMode::evaluate, goal, 0.0F};
+  gr.path.reserve(static_cast<std::size_t>(steps));
+  for (int s = 0; s < steps; ++s) {
+    tick(source, command, eval);
+    const Pose& p = sim.robot().pose();
+    gr.path.push_back(p);
+    if (sim.robot().collisions() != seen_collisions) {
+      seen_collisions = sim.robot().collisions();
+      gr.collisions_at.push_back({p.x, p.y});
+    }
+    if (progress != nullptr) ++progress->steps;
+  }
+  // The first two steps have no history to plan from.
+  gr.reward = summarize(
+      std::vector<double>(eval.rewards.begin() + std::min<std::size_t>(2, eval.rewards.size()), eval.rewards.end()));
+  gr.collisions_per_1000_steps = 1000.0 * static_cast<double>(seen_collisions - collisions_before) / steps;
+  gr.forward_blocked_share = static_cast<double>(eval.forward_blocked) / steps;
+  if (frames != nullptr) frames->insert(frames->end(), eval.frames.begin(), eval.frames.end());
+  // Evaluation runs are separate runs: a gap keeps them apart.
+  pause();
+  return gr;
+}
+
 namespace {
-
-constexpr std::int64_t kPeriodNs = 300'000'000;
-
-// Collects a step's records for training or evaluation, and logs them.
-class Collector final : public StepRecorder {
- public:
-  explicit Collector(ExperienceLogWriter* log) : log_(log) {}
-  void record(const StepResult& r) override {
-    frames.push_back(r.record);
-    rewards.push_back(static_cast<double>(r.reward));
-    if (log_ != nullptr) log_->append(r.record);
-  }
-  std::vector<ExperienceRecord> frames;
-  std::vector<double> rewards;
-
- private:
-  ExperienceLogWriter* log_;
-};
-
-struct Rig {
-  SimulatedCorvid sim;
-  Srf02Array sonars;
-  Sabertooth tracks;
-  ControlStep step;
-  Rng rng;
-
-  Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed)
-      : sim(world, config.sim, seed),
-        sonars(sim.i2c(), sonar_config(config)),
-        tracks(sim.serial(), tracks_config(config)),
-        step(sonars, tracks, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
-        rng(seed * 104729U + 3U) {
-    sim.serial().open();
-    tracks.start();
-  }
-  static Srf02ArrayConfig sonar_config(const ExperimentConfig& config) {
-    Srf02ArrayConfig c;
-    c.addresses = config.sim.addresses;
-    return c;
-  }
-  static SabertoothConfig tracks_config(const ExperimentConfig& config) {
-    SabertoothConfig c;
-    c.address = config.sim.sabertooth_address;
-    c.left_motor = config.sim.left_motor;
-    return c;
-  }
-  // One 0.3 s step on the virtual clock, period kept as the daemon keeps it.
-  void tick(const ForwardModel& model, const StepCommand& command, StepRecorder& recorder) {
-    const std::int64_t start = sim.clock().now_ns();
-    step.run(model, command, &recorder);
-    sim.clock().sleep_until_ns(start + kPeriodNs);
-  }
-  void teleport() {
-    step.stop();
-    sim.robot().set_pose(sim.robot().random_free_pose(rng));
-    step.reset();
-  }
-};
 
 Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation) {
   FilterParams filter;
@@ -76,11 +94,20 @@ Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation) {
   return builder.finish();
 }
 
+// Seeds of a seed's independent random streams: the protocol's own robot,
+// the oracle's twin, the test log and the generalisation log never share
+// one, so adding or removing one part changes none of the others.
+enum class Stream : std::uint64_t { test_log = 1, generalization_log = 2, oracle = 3 };
+std::uint64_t stream_seed(std::uint64_t seed, Stream s) {
+  return seed * 1'000'003U + static_cast<std::uint64_t>(s) * 7'777'777U + 11U;
+}
+
 }  // namespace
 
 ExperimentConfig quick_experiment() {
   ExperimentConfig c;
   c.evaluation_steps = 100;
+  c.test_log_pairs = 1000;
   c.generalization_pairs = {50, 100, 200, 500, 1000};
   c.selection.hidden_sizes = {4, 8};
   c.selection.restarts = 1;
@@ -93,18 +120,68 @@ ExperimentConfig thesis_experiment(int restarts, int max_iterations) {
   ExperimentConfig c;
   if (restarts > 0) c.selection.restarts = restarts;
   if (max_iterations > 0) c.selection.train.max_iterations = max_iterations;
-  // The generalisation curve needs a model per training-set size, not the
-  // best of eight: three sizes keep it to seconds.
-  c.generalization_selection.hidden_sizes = {4, 8, 12};
-  c.generalization_selection.restarts = 1;
-  c.generalization_selection.train.max_iterations = c.selection.train.max_iterations;
+  // Thesis 7.5: each size trained with 2, 4, ..., 16 hidden units, three
+  // times each, the best shown - the same selection as after each phase.
+  c.generalization_selection = c.selection;
   return c;
 }
 
 std::uint64_t protocol_steps(const ExperimentConfig& c) {
   const auto phases = static_cast<std::uint64_t>(c.phase_steps.size());
+  const std::uint64_t evaluations = phases * kGoalCount * static_cast<std::uint64_t>(c.evaluation_steps);
+  const int largest = c.generalization_pairs.empty() ? 0 : c.generalization_pairs.back();
   return static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
-         phases * kGoalCount * static_cast<std::uint64_t>(c.evaluation_steps);
+         evaluations * (c.oracle ? 3U : 1U) + static_cast<std::uint64_t>(c.test_log_pairs + largest);
+}
+
+ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,
+                                  ExperimentProgress* progress) {
+  ExplorationLog log;
+  if (pairs <= 0) return log;
+  Rig rig(world, config, seed);
+  const ForwardModel unused(1);  // exploration never consults the model
+  const StepCommand explore{ControlMode::explore, Goal::hold_distance, 1.0F};
+  Collector collector;
+  int counted = 0;
+  // A run of n frames gives at most n - 2 pairs; short of the target
+  // after a run, record another (bounded: a room where the robot cannot
+  // move yields fewer pairs, not an endless loop).
+  for (int run = 0; counted < pairs && run < 4 * (pairs / config.exploration_run_steps + 2); ++run) {
+    rig.teleport();
+    const std::size_t first = collector.frames.size();
+    for (int s = 0; s < config.exploration_run_steps; ++s) {
+      rig.tick(unused, explore, collector);
+      Distances truth;
+      for (int i = 0; i < kSensorCount; ++i) {
+        truth(i) = reported_m(rig.sim.robot().last_true_range_m(i), rig.sonars.config());
+      }
+      log.truth.push_back(truth);
+      if (progress != nullptr) ++progress->steps;
+    }
+    rig.pause();
+    counted += static_cast<int>(
+        pairs_of({collector.frames.begin() + static_cast<std::ptrdiff_t>(first), collector.frames.end()}, false)
+            .size());
+  }
+  log.frames = std::move(collector.frames);
+  log.data = pairs_of(log.frames, false).head(pairs);
+  return log;
+}
+
+Eigen::MatrixXf noise_free_outputs(const ExplorationLog& log) {
+  std::unordered_map<std::int64_t, std::size_t> index;
+  for (std::size_t i = 0; i < log.frames.size(); ++i) index[log.frames[i].frame.timestamp_ms] = i;
+  Eigen::MatrixXf out(kOutputSize, log.data.size());
+  for (Eigen::Index k = 0; k < log.data.size(); ++k) {
+    std::size_t i = index.at(log.data.last_timestamp_ms[static_cast<std::size_t>(k)]);
+    const Distances& last = log.frames[i].frame.distances_m;
+    // The pair's next frame is the next one the filter kept: it skips
+    // exact repeats of the last reading.
+    std::size_t next = i + 1;
+    while (next + 1 < log.frames.size() && log.frames[next].frame.distances_m == last) ++next;
+    out.col(k) = encode_target(last, log.truth[next]);
+  }
+  return out;
 }
 
 SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uint64_t seed,
@@ -117,11 +194,31 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     auto opened = ExperienceLogWriter::open(config.log_directory, LogOptions{});
     if (opened) log = std::move(*opened);
   }
+
+  // The fixed test set of 7.5, recorded before anything is learnt.
+  const ExplorationLog test_log =
+      record_exploration(world, config, stream_seed(seed, Stream::test_log), config.test_log_pairs, progress);
+  if (test_log.data.size() > 0)
+    result.oracle_test_log = evaluate_predictions(noise_free_outputs(test_log), test_log.data);
+
   Rig rig(world, config, seed);
+  std::unique_ptr<Rig> twin;  // the oracles' robot: the same room, its own noise
+  std::unique_ptr<OracleEngine> oracle, oracle_clamped;
+  if (config.oracle) {
+    twin = std::make_unique<Rig>(world, config, stream_seed(seed, Stream::oracle));
+    oracle = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), kPeriod_s);
+    oracle_clamped = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), kPeriod_s, true);
+  }
+  double training_seconds = 0.0;
+  auto timed_selection = [&](const Dataset& data, const SelectionParams& params) {
+    const auto start = std::chrono::steady_clock::now();
+    auto selected = select_model(data, params);
+    training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return selected;
+  };
   Rng model_rng(seed * 31U + 7U);
   ForwardModel model = ForwardModel::random(config.initial_hidden, model_rng);
   Collector experience(log.get());
-  Collector evaluation_log(log.get());
   int trained_steps = 0;
   int hidden = config.initial_hidden;
   int pairs = 0;
@@ -135,7 +232,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       StepCommand command;
       while (trained_steps < target) {
         if (trained_steps < 100) {
-          command.mode = ControlMode::explore;  // motor babbling, safety on
+          command.mode = ControlMode::explore;  // random actions, safety on
         } else {
           // Phases 3 and 4: half random actions, otherwise a goal redrawn
           // every 30 s, so the data is relevant to the tasks.
@@ -152,7 +249,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       const Dataset data = pairs_of(experience.frames, false);
       SelectionParams selection = config.selection;
       selection.seed = seed * 1000U + phase;
-      auto selected = select_model(data, selection);
+      auto selected = timed_selection(data, selection);
       if (selected) {
         model = selected->model;
         hidden = model.hidden();
@@ -166,53 +263,52 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     pr.training_pairs = pairs;
     pr.hidden = hidden;
     std::vector<ExperienceRecord> phase_frames;
-    std::uint64_t phase_collisions = 0;
+    double collisions = 0.0, blocked = 0.0;
     for (int g = 0; g < kGoalCount; ++g) {
-      rig.teleport();
-      Collector eval(nullptr);
-      const std::uint64_t collisions_before = rig.sim.robot().collisions();
-      StepCommand command{ControlMode::evaluate, kAllGoals[static_cast<std::size_t>(g)], 0.0F};
-      for (int s = 0; s < config.evaluation_steps; ++s) {
-        rig.tick(model, command, eval);
-        if (progress != nullptr) ++progress->steps;
+      const auto slot = static_cast<std::size_t>(g);
+      const Goal goal = kAllGoals[slot];
+      const Pose start = rig.sim.robot().random_free_pose(rig.rng);
+      pr.goals[slot] =
+          rig.evaluate(ModelPlanSource(model), goal, start, config.evaluation_steps, &phase_frames, progress);
+      collisions += pr.goals[slot].collisions_per_1000_steps / kGoalCount;
+      blocked += pr.goals[slot].forward_blocked_share / kGoalCount;
+      if (oracle) {
+        pr.oracle[slot] =
+            twin->evaluate(OraclePlanSource(*oracle), goal, start, config.evaluation_steps, nullptr, progress);
+        pr.oracle_clamped[slot] =
+            twin->evaluate(OraclePlanSource(*oracle_clamped), goal, start, config.evaluation_steps, nullptr, progress);
       }
-      const std::uint64_t collisions = rig.sim.robot().collisions() - collisions_before;
-      phase_collisions += collisions;
-      GoalResult& gr = pr.goals[static_cast<std::size_t>(g)];
-      // The first two steps have no history to plan from.
-      gr.reward = summarize(std::vector<double>(eval.rewards.begin() + std::min<std::size_t>(2, eval.rewards.size()),
-                                                eval.rewards.end()));
-      gr.collisions_per_1000_steps = 1000.0 * static_cast<double>(collisions) / config.evaluation_steps;
-      for (const auto& f : eval.frames) {
-        phase_frames.push_back(f);
-        if (log) log->append(f);
-      }
-      // Evaluation runs are separate runs: a gap keeps them apart.
-      rig.sim.clock().sleep_until_ns(rig.sim.clock().now_ns() + 10 * kPeriodNs);
     }
-    pr.collisions_per_1000_steps =
-        1000.0 * static_cast<double>(phase_collisions) / (kGoalCount * config.evaluation_steps);
-    pr.prediction = evaluate_model(model, pairs_of(phase_frames, true));
-    if (phase + 1 == config.phase_steps.size()) evaluation_log.frames = phase_frames;
-    result.phases.push_back(pr);
+    if (log) {
+      for (const auto& f : phase_frames) log->append(f);
+    }
+    pr.collisions_per_1000_steps = collisions;
+    pr.forward_blocked_share = blocked;
+    pr.evaluation = evaluate_model(model, pairs_of(phase_frames, true));
+    pr.test_log = evaluate_model(model, test_log.data);
+    result.phases.push_back(std::move(pr));
   }
 
-  // Generalisation (thesis 7.5): more training pairs, held-out pairs from
-  // the last evaluation (never trained on).
-  const Dataset all = pairs_of(experience.frames, false);
-  const Dataset held_out = pairs_of(evaluation_log.frames, true);
-  const auto order = shuffled_indices(all.size(), seed * 17U + 5U);
-  for (int n : config.generalization_pairs) {
-    if (n > all.size() || held_out.size() == 0) break;
-    std::vector<Eigen::Index> pick(order.begin(), order.begin() + n);
-    SelectionParams s = config.generalization_selection;
-    s.seed = seed * 100U + static_cast<std::uint64_t>(n);
-    s.min_pairs = 4;
-    auto selected = select_model(all.subset(pick), s);
-    if (!selected) continue;
-    result.generalization.push_back({n, evaluate_model(selected->model, held_out)});
+  // Generalisation (thesis 7.5): growing training sets of exploration
+  // pairs, each with the full model selection, all tested on the test log.
+  const int largest = config.generalization_pairs.empty() ? 0 : config.generalization_pairs.back();
+  if (largest > 0 && test_log.data.size() > 0) {
+    const ExplorationLog training =
+        record_exploration(world, config, stream_seed(seed, Stream::generalization_log), largest, progress);
+    const auto order = shuffled_indices(training.data.size(), seed * 17U + 5U);
+    for (int n : config.generalization_pairs) {
+      if (n > training.data.size()) break;
+      std::vector<Eigen::Index> pick(order.begin(), order.begin() + n);
+      SelectionParams s = config.generalization_selection;
+      s.seed = seed * 100U + static_cast<std::uint64_t>(n);
+      s.min_pairs = 4;
+      auto selected = timed_selection(training.data.subset(pick), s);
+      if (!selected) continue;
+      result.generalization.push_back({n, selected->model.hidden(), evaluate_model(selected->model, test_log.data)});
+    }
   }
   if (log) log->sync();
+  result.training_seconds = training_seconds;
   result.total_steps = rig.step.steps();
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   if (progress != nullptr) ++progress->seeds_done;

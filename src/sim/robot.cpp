@@ -42,8 +42,14 @@ bool SimRobot::footprint_free(const Pose& pose, double margin_m) const {
                            to_world(pose, {-fx, sy})};
   for (int i = 0; i < 4; ++i) {
     const Segment edge{corners[i], corners[(i + 1) % 4]};
-    for (const Segment& s : world_.segments) {
-      if (segments_intersect(edge, s)) return false;
+    for (const SegmentGroup& g : world_.groups) {
+      // The edge (at most a body diagonal long) cannot reach a polygon
+      // whose bounding circle is farther than that from its start.
+      const double reach = std::hypot(edge.b.x - edge.a.x, edge.b.y - edge.a.y) + g.radius;
+      if (std::hypot(g.centre.x - edge.a.x, g.centre.y - edge.a.y) > reach) continue;
+      for (std::size_t k = g.first; k < g.first + g.count; ++k) {
+        if (segments_intersect(edge, world_.segments[k])) return false;
+      }
     }
   }
   return world_.free({pose.x, pose.y});
@@ -68,7 +74,7 @@ Pose SimRobot::random_free_pose(Rng& rng) const {
     if (!footprint_free(grown)) continue;
     bool clear = true;
     for (double a = 0.0; a < 2.0 * kPi && clear; a += kPi / 4.0) {
-      const RayHit hit = cast_ray(world_.segments, {p.x, p.y}, {std::cos(a), std::sin(a)}, 10.0);
+      const RayHit hit = cast_ray(world_, {p.x, p.y}, {std::cos(a), std::sin(a)}, 10.0);
       clear = !hit.hit || hit.distance > robot_.length_m * 0.71 + margin;
     }
     if (clear) return p;
@@ -81,48 +87,76 @@ void SimRobot::set_track_power(double left, double right) {
   right_ = std::clamp(right, -1.0, 1.0);
 }
 
+Motion SimRobot::kinematics(const Motion& from, double want_forward, double want_turn, double dt, bool collide) const {
+  Motion m = from;
+  m.forward = approach(from.forward, want_forward, robot_.forward_acceleration * dt);
+  m.turn = approach(from.turn, want_turn, robot_.turn_acceleration * dt);
+  m.blocked = false;
+  const double v = m.forward * robot_.max_speed_mps;
+  const double omega = -m.turn * robot_.max_turn_rps;  // positive turn = right = clockwise
+  if (v == 0.0 && omega == 0.0) return m;
+  const double mid = from.pose.heading + omega * dt / 2.0;
+  const Pose next{from.pose.x + v * std::cos(mid) * dt, from.pose.y + v * std::sin(mid) * dt,
+                  from.pose.heading + omega * dt};
+  if (!collide || footprint_free(next)) {
+    m.pose = next;
+    return m;
+  }
+  // Blocked: the tracks stall against the obstacle.
+  m.blocked = true;
+  m.forward = 0.0;
+  m.turn = 0.0;
+  return m;
+}
+
 void SimRobot::advance(double dt) {
   // Track powers back to the thesis's forward/turn (left = f + t).
-  const double want_forward = (left_ + right_) / 2.0;
-  const double want_turn = (left_ - right_) / 2.0;
-  forward_ = approach(forward_, want_forward, robot_.forward_acceleration * dt);
-  turn_ = approach(turn_, want_turn, robot_.turn_acceleration * dt);
-  const double v = forward_ * robot_.max_speed_mps;
-  const double omega = -turn_ * robot_.max_turn_rps;  // positive turn = right = clockwise
-  const double mid = pose_.heading + omega * dt / 2.0;
-  const Pose next{pose_.x + v * std::cos(mid) * dt, pose_.y + v * std::sin(mid) * dt, pose_.heading + omega * dt};
-  if (v == 0.0 && omega == 0.0) return;
-  if (footprint_free(next)) {
-    pose_ = next;
-    // Contact ends once the robot is clear by a centimetre, so creeping
-    // along a wall it touches is one collision, not one per tick.
-    if (in_contact_ && footprint_free(pose_, 0.01)) in_contact_ = false;
+  const Motion m = kinematics(motion(), (left_ + right_) / 2.0, (left_ - right_) / 2.0, dt);
+  const bool moved = m.pose.x != pose_.x || m.pose.y != pose_.y || m.pose.heading != pose_.heading;
+  forward_ = m.forward;
+  turn_ = m.turn;
+  if (m.blocked) {
+    // One contact counts once.
+    if (!in_contact_) ++collisions_;
+    in_contact_ = true;
     return;
   }
-  // Blocked: the tracks stall against the obstacle. One contact counts once.
-  if (!in_contact_) ++collisions_;
-  in_contact_ = true;
-  forward_ = 0.0;
-  turn_ = 0.0;
+  if (!moved) return;
+  pose_ = m.pose;
+  // Contact ends once the robot is clear by a centimetre, so creeping
+  // along a wall it touches is one collision, not one per tick.
+  if (in_contact_ && footprint_free(pose_, 0.01)) in_contact_ = false;
 }
 
 std::optional<double> SimRobot::true_range_m(int sensor) const {
+  return true_range_at(pose_, sensor);
+}
+
+std::optional<double> SimRobot::true_range_at(const Pose& pose, int sensor) const {
   const SonarMount& m = mounts_[static_cast<std::size_t>(sensor)];
-  const Vec2 origin = to_world(pose_, m.offset);
-  const double axis = pose_.heading + m.angle;
+  const Vec2 origin = to_world(pose, m.offset);
+  const double axis = pose.heading + m.angle;
+  const Vec2 axis_dir{std::cos(axis), std::sin(axis)};
   const double cone = sonar_.cone_deg * kPi / 180.0;
   const double cos_specular = std::cos(sonar_.specular_deg * kPi / 180.0);
   std::optional<double> nearest;
   for (int k = 0; k < sonar_.rays; ++k) {
     const double a = sonar_.rays == 1 ? axis : axis + cone * (static_cast<double>(k) / (sonar_.rays - 1) - 0.5);
-    const RayHit hit = cast_ray(world_.segments, origin, {std::cos(a), std::sin(a)}, sonar_.max_range_m);
-    if (hit.hit && hit.cos_incidence >= cos_specular && (!nearest || hit.distance < *nearest)) nearest = hit.distance;
+    const RayHit hit = cast_ray(world_, origin, {std::cos(a), std::sin(a)}, sonar_.max_range_m);
+    if (!hit.hit) continue;
+    // A flat surface sends the sound back only if it faces the transducer:
+    // the angle between the sonar's axis and the surface normal decides,
+    // not the angle of the ray that happened to reach it.
+    const double facing = -(hit.normal.x * axis_dir.x + hit.normal.y * axis_dir.y);
+    const bool echoes = hit.round || facing >= cos_specular;
+    if (echoes && (!nearest || hit.distance < *nearest)) nearest = hit.distance;
   }
   return nearest;
 }
 
 std::optional<double> SimRobot::sonar_range_m(int sensor) {
   std::optional<double> range = true_range_m(sensor);
+  last_true_m_[static_cast<std::size_t>(sensor)] = range;
   if (static_cast<double>(rng_.uniform()) < sonar_.dropout_probability) return std::nullopt;
   if (range && sonar_.noise_sd_m > 0.0)
     range = std::max(0.0, *range + sonar_.noise_sd_m * static_cast<double>(rng_.normal()));
@@ -140,7 +174,7 @@ void SimClock::sleep_until_ns(std::int64_t deadline_ns) {
 SimulatedCorvid::SimulatedCorvid(const World& world, const SimConfig& config, std::uint64_t seed)
     : config_(config),
       robot_(world, config.robot, config.sonar, seed),
-      clock_([this](double dt) { advance(dt); }),
+      clock_([this](double dt) { advance(dt); }, static_cast<std::int64_t>(kTick_s * 1e9)),
       bus_(clock_, "sim-i2c", seed ^ 0x5A5AU),
       sabertooth_(clock_, config.sabertooth_address) {
   for (std::uint8_t address : config_.addresses) bus_.add(address);

@@ -34,12 +34,45 @@ std::string where(const std::string& source, const toml::source_region& region) 
   return source + ":" + std::to_string(region.begin.line);
 }
 
+Result<Polygon> read_circle(const toml::table& entry, const std::string& source, const std::string& what) {
+  Polygon poly;
+  poly.name = entry["name"].value_or(std::string());
+  poly.round = true;
+  const toml::array* centre = entry["centre"].as_array();
+  const auto x = centre != nullptr && centre->size() == 2 ? (*centre)[0].value<double>() : std::nullopt;
+  const auto y = centre != nullptr && centre->size() == 2 ? (*centre)[1].value<double>() : std::nullopt;
+  const auto radius = entry["radius"].value<double>();
+  if (!x || !y) return Error{where(source, entry.source()) + ": " + what + ": centre must be [x, y] in metres"};
+  if (!radius || !(*radius > 0.0) || *radius > 100.0) {
+    return Error{where(source, entry.source()) + ": " + what + ": a circle needs radius = r in metres (0 < r <= 100)"};
+  }
+  for (int k = 0; k < kCircleSides; ++k) {
+    const double a = 2.0 * kPi * k / kCircleSides;
+    poly.points.push_back({*x + *radius * std::cos(a), *y + *radius * std::sin(a)});
+  }
+  return poly;
+}
+
 Result<Polygon> read_polygon(const toml::table& entry, const std::string& source, const std::string& what) {
+  for (const auto& [key, value] : entry) {
+    const std::string k(key.str());
+    if (k != "name" && k != "points" && k != "centre" && k != "radius") {
+      return Error{where(source, value.source()) + ": " + what + ": unknown key '" + k +
+                   "' (expected name and points, or name, centre and radius)"};
+    }
+  }
+  if (entry.contains("centre") || entry.contains("radius")) {
+    if (entry.contains("points")) {
+      return Error{where(source, entry.source()) + ": " + what + " has both points and a centre: choose one"};
+    }
+    return read_circle(entry, source, what);
+  }
   Polygon poly;
   if (auto name = entry["name"].value<std::string>()) poly.name = *name;
   const toml::array* points = entry["points"].as_array();
   if (points == nullptr) {
-    return Error{where(source, entry.source()) + ": " + what + " needs points = [[x, y], ...] (metres)"};
+    return Error{where(source, entry.source()) + ": " + what +
+                 " needs points = [[x, y], ...] or centre = [x, y] and radius = r (metres)"};
   }
   for (const auto& node : *points) {
     const toml::array* pair = node.as_array();
@@ -75,12 +108,19 @@ Status read_polygons(const toml::table& root, const char* key, const std::string
 
 void World::build_segments() {
   segments.clear();
+  groups.clear();
   min = {1e9, 1e9};
   max = {-1e9, -1e9};
   auto add = [&](const Polygon& poly) {
+    SegmentGroup g;
+    g.first = segments.size();
+    g.count = poly.points.size();
+    for (const auto& p : poly.points) g.centre = {g.centre.x + p.x / g.count, g.centre.y + p.y / g.count};
     for (std::size_t i = 0; i < poly.points.size(); ++i) {
-      segments.push_back({poly.points[i], poly.points[(i + 1) % poly.points.size()]});
+      segments.push_back({poly.points[i], poly.points[(i + 1) % poly.points.size()], poly.round});
+      g.radius = std::max(g.radius, std::hypot(poly.points[i].x - g.centre.x, poly.points[i].y - g.centre.y));
     }
+    groups.push_back(g);
   };
   for (const auto& w : walls) {
     add(w);
@@ -152,23 +192,50 @@ Result<World> load_world(const std::string& path) {
   return parse_world(text.str(), path);
 }
 
+namespace {
+
+// The nearest hit of the ray on `s` if nearer than `best`.
+void hit_segment(const Segment& s, const Vec2& origin, const Vec2& direction, RayHit& best) {
+  const Vec2 e = sub(s.b, s.a);
+  const double denom = cross(direction, e);
+  if (std::fabs(denom) < 1e-12) return;  // parallel
+  const Vec2 w = sub(s.a, origin);
+  const double t = cross(w, e) / denom;          // along the ray
+  const double u = cross(w, direction) / denom;  // along the segment
+  if (t > 1e-9 && u >= 0.0 && u <= 1.0 && t < best.distance) {
+    const double length = std::hypot(e.x, e.y);
+    best.hit = true;
+    best.distance = t;
+    // |cos| of the angle between the ray and the surface normal.
+    best.cos_incidence = std::fabs(cross(direction, e)) / length;
+    best.round = s.round;
+    // The normal that faces back along the ray.
+    const Vec2 n{-e.y / length, e.x / length};
+    const bool towards = n.x * direction.x + n.y * direction.y < 0.0;
+    best.normal = towards ? n : Vec2{-n.x, -n.y};
+  }
+}
+
+}  // namespace
+
 RayHit cast_ray(const std::vector<Segment>& segments, const Vec2& origin, const Vec2& direction, double max_range) {
   RayHit best;
   best.distance = max_range;
-  for (const Segment& s : segments) {
-    const Vec2 e = sub(s.b, s.a);
-    const double denom = cross(direction, e);
-    if (std::fabs(denom) < 1e-12) continue;  // parallel
-    const Vec2 w = sub(s.a, origin);
-    const double t = cross(w, e) / denom;          // along the ray
-    const double u = cross(w, direction) / denom;  // along the segment
-    if (t > 1e-9 && u >= 0.0 && u <= 1.0 && t < best.distance) {
-      const double length = std::hypot(e.x, e.y);
-      best.hit = true;
-      best.distance = t;
-      // |cos| of the angle between the ray and the surface normal.
-      best.cos_incidence = std::fabs(cross(direction, e)) / length;
-    }
+  for (const Segment& s : segments) hit_segment(s, origin, direction, best);
+  return best;
+}
+
+RayHit cast_ray(const World& world, const Vec2& origin, const Vec2& direction, double max_range) {
+  RayHit best;
+  best.distance = max_range;
+  for (const SegmentGroup& g : world.groups) {
+    // Distance from the circle's centre to the ray (a half-line up to the
+    // best hit so far): beyond the radius, nothing in the group is hit.
+    const Vec2 w = sub(g.centre, origin);
+    const double along = w.x * direction.x + w.y * direction.y;
+    const double off = std::fabs(cross(direction, w));
+    if (off > g.radius + 1e-9 || along < -g.radius || along - g.radius > best.distance) continue;
+    for (std::size_t i = g.first; i < g.first + g.count; ++i) hit_segment(world.segments[i], origin, direction, best);
   }
   return best;
 }

@@ -1,6 +1,8 @@
 // The thesis's experiment (chapter 6) on the simulated robot: learning
 // phases at 0, 100, 1000 and 5000 training steps, each followed by an
-// evaluation of the three goals, plus the generalisation analysis of 7.5.
+// evaluation of the three goals - by the learned model and by the oracle
+// (the limit of the architecture) from the same start poses - and the
+// predictor tests of 7.5 on a fixed test log of 10000 exploration pairs.
 #pragma once
 
 #include "corvid/metrics.hpp"
@@ -21,24 +23,39 @@ struct ExperimentConfig {
   int evaluation_steps = 1000;                       // per goal
   int goal_every_steps = 100;                        // curriculum: a new goal every 30 s
   float curriculum_epsilon = 0.5F;
-  std::vector<int> generalization_pairs{50, 100, 200, 500, 1000, 2000, 5000};
+  // Thesis 7.5: "the testing set always consisted of 10000 data pairs".
+  // Recorded by exploration (random actions, safety on) with its own start
+  // poses and random stream; never trained on.
+  int test_log_pairs = 10000;
+  // Exploration logs start from a new random pose this often (so they
+  // cover the room, not one corner of it).
+  int exploration_run_steps = 500;
+  // Training-set sizes of the generalisation analysis, drawn from an
+  // exploration log of its own (as many pairs as the largest size).
+  std::vector<int> generalization_pairs{50, 100, 200, 500, 1000, 2000, 5000, 10000};
   SelectionParams selection;                 // model selection after each phase
   SelectionParams generalization_selection;  // per training-set size
+  bool oracle = true;                        // evaluate the oracles after each phase too
   SimConfig sim;
   int initial_hidden = 8;
   std::string log_directory;  // empty: frames are not logged
 };
 
 // The --quick protocol for tests and smoke runs: same phases, short
-// evaluations and small model selections.
+// evaluations and logs, small model selections.
 ExperimentConfig quick_experiment();
-// The full protocol as corvid-sim runs it; restarts and max_iterations of
-// the per-phase model selection when positive.
+// The full protocol: the thesis's model selection (2, 4, ..., 16 hidden
+// units, three restarts, best on validation) after each phase and for each
+// generalisation size. restarts and max_iterations override when positive.
 ExperimentConfig thesis_experiment(int restarts = 0, int max_iterations = 0);
 
 struct GoalResult {
   RewardSummary reward;
   double collisions_per_1000_steps = 0.0;
+  double forward_blocked_share = 0.0;  // steps on which the governor allowed no forward motion
+  Pose start;
+  std::vector<Pose> path;           // the true pose at each step (the robot itself never knows it)
+  std::vector<Vec2> collisions_at;  // where each collision happened
 };
 
 struct PhaseResult {
@@ -47,20 +64,31 @@ struct PhaseResult {
   int training_pairs = 0;
   int hidden = 0;
   std::array<GoalResult, kGoalCount> goals;
+  // From the same start poses: the oracle engine with exact predictions,
+  // and with predictions clamped to the model's output range (+-10 cm).
+  std::array<GoalResult, kGoalCount> oracle;
+  std::array<GoalResult, kGoalCount> oracle_clamped;
   double collisions_per_1000_steps = 0.0;
-  PredictionMetrics prediction;  // of the phase's model on its evaluation frames
+  double forward_blocked_share = 0.0;
+  PredictionMetrics evaluation;  // the phase's model on its own goal-driven evaluation frames
+  PredictionMetrics test_log;    // the phase's model on the seed's 10000-pair test log
 };
 
 struct GeneralizationResult {
   int training_pairs = 0;
-  PredictionMetrics held_out;
+  int hidden = 0;
+  PredictionMetrics test_log;
 };
 
 struct SeedResult {
   std::uint64_t seed = 0;
   std::vector<PhaseResult> phases;
   std::vector<GeneralizationResult> generalization;
+  // A perfect, noise-free reading of the next frame clamped to the model's
+  // output range, against the test log: the ceiling sensor noise leaves.
+  PredictionMetrics oracle_test_log;
   double wall_seconds = 0.0;
+  double training_seconds = 0.0;  // of wall_seconds: model selections
   std::uint64_t total_steps = 0;
 };
 
@@ -72,7 +100,22 @@ struct ExperimentProgress {
 SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uint64_t seed,
                     ExperimentProgress* progress = nullptr);
 
-// Steps one seed's protocol takes, for progress displays.
+// Steps one seed's protocol takes, for progress displays (approximate).
 std::uint64_t protocol_steps(const ExperimentConfig& config);
+
+// Exploration (random actions, safety governed) from random start poses
+// until the frames give `pairs` training pairs; `truth[i]` is frame i's
+// readings without noise, as the driver would have reported them.
+struct ExplorationLog {
+  std::vector<ExperienceRecord> frames;
+  std::vector<Distances> truth;
+  Dataset data;  // exactly `pairs` pairs (fewer only if the room allows no more)
+};
+ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,
+                                  ExperimentProgress* progress = nullptr);
+
+// The outputs a perfect reader of the next frame would give for each pair
+// of `log.data` (8 x N, encoded as a model's).
+Eigen::MatrixXf noise_free_outputs(const ExplorationLog& log);
 
 }  // namespace corvid::sim

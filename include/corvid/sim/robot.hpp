@@ -31,9 +31,11 @@ struct RobotParams {
 struct SonarParams {
   double cone_deg = 40.0;  // SRF02 beam: roughly 40-55 degrees
   int rays = 9;
-  // A flat surface hit at more than this from its normal reflects the
-  // sound away: that ray returns no echo (thesis 6.2, Figure 11).
-  double specular_deg = 50.0;
+  // A flat surface whose normal is more than this from the sonar's axis
+  // reflects the sound away: no echo from it, whichever ray of the cone
+  // reaches it (thesis 6.2, Figure 11: "a surface with about 45 degrees
+  // angle reflects the sound away"). Round objects echo from any angle.
+  double specular_deg = 45.0;
   double max_range_m = 6.0;
   double noise_sd_m = 0.01;
   double dropout_probability = 0.005;
@@ -46,6 +48,14 @@ struct SonarMount {
 
 // Eight sonars at the body edge, clockwise from front-right.
 std::array<SonarMount, kSensorCount> default_mounts(const RobotParams& robot);
+
+// The tracks' state: where the robot is and how fast it actually moves.
+struct Motion {
+  Pose pose;
+  double forward = 0.0;  // fractions of full speed, after acceleration limits
+  double turn = 0.0;
+  bool blocked = false;  // the last tick ran into something and stalled
+};
 
 class SimRobot {
  public:
@@ -68,14 +78,28 @@ class SimRobot {
 
   // What sonar `sensor` hears now (noise and dropouts included), metres.
   std::optional<double> sonar_range_m(int sensor);
+  // The noise-free range behind the last sonar_range_m() of `sensor`: what
+  // a perfect sensor would have reported at that moment.
+  std::optional<double> last_true_range_m(int sensor) const { return last_true_m_[static_cast<std::size_t>(sensor)]; }
   // The same without noise or dropouts.
   std::optional<double> true_range_m(int sensor) const;
+  // What sonar `sensor` would hear, without noise, from `pose`.
+  std::optional<double> true_range_at(const Pose& pose, int sensor) const;
+
+  Motion motion() const { return {pose_, forward_, turn_, in_contact_}; }
+  // One tick of the kinematics from `from` towards the wanted speeds
+  // (fractions of full speed; positive turn = right): the acceleration
+  // limits, then the move unless the footprint would hit something, in
+  // which case the pose stays and the tracks stall. Changes nothing here.
+  // `collide` false skips the footprint check (the caller checks once at
+  // the end of several ticks).
+  Motion kinematics(const Motion& from, double want_forward, double want_turn, double dt_s, bool collide = true) const;
+  bool footprint_free(const Pose& pose, double margin_m = 0.0) const;
+  const RobotParams& params() const { return robot_; }
 
   const World& world() const { return world_; }
 
  private:
-  bool footprint_free(const Pose& pose, double margin_m = 0.0) const;
-
   const World& world_;
   RobotParams robot_;
   SonarParams sonar_;
@@ -86,6 +110,7 @@ class SimRobot {
   double forward_ = 0.0, turn_ = 0.0;
   std::uint64_t collisions_ = 0;
   bool in_contact_ = false;
+  std::array<std::optional<double>, kSensorCount> last_true_m_{};
 };
 
 // The virtual clock of a simulation: sleeping advances the world.
@@ -119,6 +144,8 @@ class SimulatedCorvid {
   SimulatedCorvid& operator=(const SimulatedCorvid&) = delete;
 
   Clock& clock() { return clock_; }
+  // The virtual clock's tick: the kinematics are integrated in these steps.
+  static constexpr double kTick_s = 0.01;
   FakeSrf02Bus& i2c() { return bus_; }
   SimSabertooth& serial() { return sabertooth_; }
   SimRobot& robot() { return robot_; }

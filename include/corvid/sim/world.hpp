@@ -24,11 +24,27 @@ struct Pose {
 
 struct Segment {
   Vec2 a, b;
+  // Part of a round object (a chair leg, a pillar): it scatters sound in
+  // every direction, so a sonar hears it from any angle (thesis 6.2, Fig. 11).
+  bool round = false;
 };
 
 struct Polygon {
   std::string name;
   std::vector<Vec2> points;  // closed: the last point joins the first
+  bool round = false;        // a circle, stored as a polygon of kCircleSides
+};
+
+// Sides of the polygon a circle is stored as: at the thesis's scale (legs of
+// 1-2 cm, pillars of 10 cm) 16 sides keep the outline within 2 % of the radius.
+inline constexpr int kCircleSides = 16;
+
+// The segments of one polygon and a circle around them: a ray or a
+// footprint that misses the circle misses every segment in it.
+struct SegmentGroup {
+  Vec2 centre;
+  double radius = 0.0;
+  std::size_t first = 0, count = 0;
 };
 
 struct World {
@@ -37,8 +53,9 @@ struct World {
   std::vector<Polygon> walls;      // the room's outline(s): the robot is inside
   std::vector<Polygon> obstacles;  // boxes, pillars: the robot is outside
   std::map<std::string, Pose> starts;
-  std::vector<Segment> segments;  // every edge, for ray casting and collisions
-  Vec2 min, max;                  // bounding box of the walls
+  std::vector<Segment> segments;     // every edge, for ray casting and collisions
+  std::vector<SegmentGroup> groups;  // segments by polygon, with bounding circles
+  Vec2 min, max;                     // bounding box of the walls
 
   void build_segments();
   // Inside the walls and outside every obstacle.
@@ -55,8 +72,13 @@ struct RayHit {
   bool hit = false;
   double distance = 0.0;
   double cos_incidence = 0.0;
+  bool round = false;  // the surface hit belongs to a round object
+  Vec2 normal;         // unit normal of the surface hit, facing the ray's origin
 };
 RayHit cast_ray(const std::vector<Segment>& segments, const Vec2& origin, const Vec2& direction, double max_range);
+// The same over a world, skipping polygons whose bounding circle the ray
+// misses (the simulator casts tens of thousands of rays a second).
+RayHit cast_ray(const World& world, const Vec2& origin, const Vec2& direction, double max_range);
 
 bool segments_intersect(const Segment& s, const Segment& t);
 

@@ -1,0 +1,35 @@
+// What corvid-sim writes: results.json (every figure per seed and over
+// seeds), summary.csv, the table it prints, each seed's paths.json, and the
+// survey.
+#pragma once
+
+#include "corvid/sim/experiment.hpp"
+#include "corvid/sim/survey.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace corvid::sim {
+
+struct RunDescription {
+  std::string world;     // its name
+  std::string protocol;  // "quick", "default" or "full"
+  const ExperimentConfig* config = nullptr;
+};
+
+nlohmann::json results_json(const RunDescription& run, const std::vector<SeedResult>& results,
+                            const std::optional<SurveyResult>& survey);
+std::string csv_summary(const nlohmann::json& results);
+void print_table(std::ostream& out, const nlohmann::json& results);
+
+// One seed's evaluation paths with the room, for scripts/plot-experiment.
+nlohmann::json paths_json(const World& world, const SeedResult& result);
+
+nlohmann::json survey_json(const std::string& world, const SurveyResult& survey);
+void print_survey(std::ostream& out, const std::string& world, const SurveyResult& survey);
+
+}  // namespace corvid::sim

@@ -1,0 +1,301 @@
+#include "corvid/sim/results_json.hpp"
+
+#include <iomanip>
+#include <sstream>
+
+namespace corvid::sim {
+namespace {
+
+using nlohmann::json;
+
+// Over seeds: Student's t with n - 1 degrees of freedom (a handful of
+// independent runs); 0 for a single seed.
+json aggregate(const std::vector<double>& values) {
+  const SeedSummary s = summarize_seeds(values);
+  return json{{"mean", s.mean}, {"ci95", s.ci95}, {"sd", s.sd}, {"n", s.n}, {"per_seed", values}};
+}
+
+template <typename Get>
+json across(const std::vector<SeedResult>& results, Get&& get) {
+  std::vector<double> values;
+  for (const auto& r : results) values.push_back(static_cast<double>(get(r)));
+  return aggregate(values);
+}
+
+template <typename Get>
+json goals_json(const std::vector<SeedResult>& results, Get&& goal_of) {
+  json goals;
+  for (std::size_t g = 0; g < kGoalCount; ++g) {
+    json m = across(results, [&](const SeedResult& r) { return goal_of(r, g).reward.mean; });
+    // Within each run: the thesis's 2 sd / sqrt(n) over its steps.
+    std::vector<double> within;
+    for (const auto& r : results) within.push_back(goal_of(r, g).reward.ci95);
+    m["within_run_ci95"] = within;
+    goals[to_string(kAllGoals[g])] = m;
+  }
+  return goals;
+}
+
+// Prediction measures of one PredictionMetrics member across seeds.
+template <typename Get>
+json prediction_json(const std::vector<SeedResult>& results, Get&& metrics_of) {
+  auto of = [&](auto field) { return across(results, [&](const SeedResult& r) { return field(metrics_of(r)); }); };
+  auto rmse = [&](auto kind) {
+    return json{{"model", of([&](const PredictionMetrics& m) { return kind(m).all.model; })},
+                {"naive", of([&](const PredictionMetrics& m) { return kind(m).all.naive; })},
+                {"model_front_back", of([&](const PredictionMetrics& m) { return kind(m).front_back.model; })},
+                {"naive_front_back", of([&](const PredictionMetrics& m) { return kind(m).front_back.naive; })},
+                {"model_side", of([&](const PredictionMetrics& m) { return kind(m).side.model; })},
+                {"naive_side", of([&](const PredictionMetrics& m) { return kind(m).side.naive; })}};
+  };
+  return json{{"pairs", of([](const PredictionMetrics& m) { return m.pairs; })},
+              {"direction_accuracy",
+               {{"all", of([](const PredictionMetrics& m) { return m.direction_accuracy; })},
+                {"front_back", of([](const PredictionMetrics& m) { return m.direction_accuracy_front_back; })},
+                {"side", of([](const PredictionMetrics& m) { return m.direction_accuracy_side; })}}},
+              {"rmse_cm", rmse([](const PredictionMetrics& m) -> const RmseBySensors& { return m.clamped_cm; })},
+              {"rmse_cm_raw", rmse([](const PredictionMetrics& m) -> const RmseBySensors& { return m.raw_cm; })}};
+}
+
+json protocol_json(const RunDescription& run) {
+  const ExperimentConfig& c = *run.config;
+  return json{{"name", run.protocol},
+              {"phase_steps", c.phase_steps},
+              {"evaluation_steps", c.evaluation_steps},
+              {"test_log_pairs", c.test_log_pairs},
+              {"exploration_run_steps", c.exploration_run_steps},
+              {"generalization_pairs", c.generalization_pairs},
+              {"oracle", c.oracle},
+              {"selection",
+               {{"hidden_sizes", c.selection.hidden_sizes},
+                {"restarts", c.selection.restarts},
+                {"max_iterations", c.selection.train.max_iterations}}},
+              {"generalization_selection",
+               {{"hidden_sizes", c.generalization_selection.hidden_sizes},
+                {"restarts", c.generalization_selection.restarts},
+                {"max_iterations", c.generalization_selection.train.max_iterations}}},
+              {"sonar_specular_deg", c.sim.sonar.specular_deg}};
+}
+
+double mean_of(const json& aggregate) {
+  return aggregate["mean"].get<double>();
+}
+
+}  // namespace
+
+json results_json(const RunDescription& run, const std::vector<SeedResult>& results,
+                  const std::optional<SurveyResult>& survey) {
+  json out;
+  out["world"] = run.world;
+  out["protocol"] = protocol_json(run);
+  out["intervals"] = {
+      {"over_seeds", "ci95 = t(0.975, n - 1) sd / sqrt(n), Student's t over the n seeds"},
+      {"within_run", "within_run_ci95 = 2 sd / sqrt(n) over a run's n >= 60 steps (the thesis's), 0 below 60"}};
+  std::vector<std::uint64_t> seeds;
+  for (const auto& r : results) seeds.push_back(r.seed);
+  out["seeds"] = seeds;
+  json phases = json::array();
+  const std::size_t n_phases = results.empty() ? 0 : results[0].phases.size();
+  for (std::size_t p = 0; p < n_phases; ++p) {
+    json phase;
+    phase["phase"] = results[0].phases[p].phase;
+    phase["training_steps"] = results[0].phases[p].training_steps;
+    phase["training_pairs"] = across(results, [&](const SeedResult& r) { return r.phases[p].training_pairs; });
+    phase["hidden"] = across(results, [&](const SeedResult& r) { return r.phases[p].hidden; });
+    phase["goals"] = goals_json(
+        results, [&](const SeedResult& r, std::size_t g) -> const GoalResult& { return r.phases[p].goals[g]; });
+    phase["collisions_per_1000_steps"] =
+        across(results, [&](const SeedResult& r) { return r.phases[p].collisions_per_1000_steps; });
+    phase["forward_blocked_share"] =
+        across(results, [&](const SeedResult& r) { return r.phases[p].forward_blocked_share; });
+    // On the phase's own goal-driven evaluation frames (not the thesis's
+    // measure: see test_log).
+    const json evaluation = prediction_json(results, [&](const SeedResult& r) { return r.phases[p].evaluation; });
+    phase["direction_accuracy"] = evaluation["direction_accuracy"];
+    phase["rmse_cm"] = {{"model", evaluation["rmse_cm"]["model"]}, {"naive", evaluation["rmse_cm"]["naive"]}};
+    phase["evaluation_frames"] = evaluation;
+    phase["test_log"] = prediction_json(results, [&](const SeedResult& r) { return r.phases[p].test_log; });
+    if (!results.empty() && results[0].phases[p].oracle[0].path.size() > 0) {
+      auto oracle_json = [&](auto which) {
+        json oracle;
+        oracle["goals"] = goals_json(
+            results, [&](const SeedResult& r, std::size_t g) -> const GoalResult& { return which(r.phases[p])[g]; });
+        oracle["collisions_per_1000_steps"] = across(results, [&](const SeedResult& r) {
+          double sum = 0.0;
+          for (const auto& g : which(r.phases[p])) sum += g.collisions_per_1000_steps / kGoalCount;
+          return sum;
+        });
+        return oracle;
+      };
+      phase["oracle"] = oracle_json([](const PhaseResult& r) -> const auto& { return r.oracle; });
+      phase["oracle_clamped"] = oracle_json([](const PhaseResult& r) -> const auto& { return r.oracle_clamped; });
+    }
+    phases.push_back(phase);
+  }
+  // The oracles do not learn: their level is the mean over every phase's
+  // evaluations, and the architecture's limit for a goal is the better of
+  // the two (exact or clamped predictions; the planner's two-step search
+  // is myopic in different ways with each).
+  json limit;
+  if (!phases.empty() && phases[0].contains("oracle")) {
+    for (const auto& [goal, m] : phases[0]["goals"].items()) {
+      double exact = 0.0, clamped = 0.0;
+      for (const auto& phase : phases) {
+        exact += mean_of(phase["oracle"]["goals"][goal]) / static_cast<double>(phases.size());
+        clamped += mean_of(phase["oracle_clamped"]["goals"][goal]) / static_cast<double>(phases.size());
+      }
+      limit[goal] = {{"exact", exact}, {"clamped", clamped}, {"best", std::max(exact, clamped)}};
+    }
+    out["oracle_level"] = limit;
+  }
+  // (learned - untrained) / (limit - untrained), from the means over
+  // seeds; untrained is phase 1's model. Null where the limit is no gain.
+  for (auto& phase : phases) {
+    if (limit.is_null()) break;
+    json share;
+    for (const auto& [goal, m] : phase["goals"].items()) {
+      const double untrained = mean_of(phases[0]["goals"][goal]);
+      const double gain = limit[goal]["best"].get<double>() - untrained;
+      share[goal] = gain > 1e-9 ? json((mean_of(m) - untrained) / gain) : json(nullptr);
+    }
+    phase["achievable_gain_share"] = share;
+  }
+  out["phases"] = phases;
+  out["oracle_test_log"] = prediction_json(results, [](const SeedResult& r) { return r.oracle_test_log; });
+
+  json generalization = json::array();
+  const std::size_t n_sizes = results.empty() ? 0 : results[0].generalization.size();
+  for (std::size_t i = 0; i < n_sizes; ++i) {
+    bool everywhere = true;
+    for (const auto& r : results) everywhere = everywhere && r.generalization.size() > i;
+    if (!everywhere) break;
+    const json t = prediction_json(results, [&](const SeedResult& r) { return r.generalization[i].test_log; });
+    generalization.push_back(
+        {{"training_pairs", results[0].generalization[i].training_pairs},
+         {"hidden", across(results, [&](const SeedResult& r) { return r.generalization[i].hidden; })},
+         {"test_pairs", t["pairs"]},
+         {"direction_accuracy", t["direction_accuracy"]["all"]},
+         {"direction_accuracy_front_back", t["direction_accuracy"]["front_back"]},
+         {"direction_accuracy_side", t["direction_accuracy"]["side"]},
+         {"rmse_cm", t["rmse_cm"]["model"]},
+         {"naive_rmse_cm", t["rmse_cm"]["naive"]},
+         {"rmse_cm_raw", t["rmse_cm_raw"]["model"]},
+         {"naive_rmse_cm_raw", t["rmse_cm_raw"]["naive"]},
+         {"test_log", t}});
+  }
+  out["generalization"] = generalization;
+  out["wall_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.wall_seconds; });
+  out["training_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.training_seconds; });
+  if (survey) out["survey"] = survey_json(run.world, *survey);
+  return out;
+}
+
+std::string csv_summary(const json& results) {
+  std::ostringstream csv;
+  csv << "phase,training_steps,metric,mean,ci95\n";
+  for (const auto& phase : results["phases"]) {
+    auto row = [&](const std::string& metric, const json& m) {
+      csv << phase["phase"] << ',' << phase["training_steps"] << ',' << metric << ',' << m["mean"].get<double>() << ','
+          << m["ci95"].get<double>() << '\n';
+    };
+    for (const auto& [goal, m] : phase["goals"].items()) row("reward_" + goal, m);
+    if (phase.contains("oracle")) {
+      for (const auto& [goal, m] : phase["oracle"]["goals"].items()) row("oracle_reward_" + goal, m);
+      for (const auto& [goal, m] : phase["oracle_clamped"]["goals"].items()) row("oracle_clamped_reward_" + goal, m);
+    }
+    row("collisions_per_1000_steps", phase["collisions_per_1000_steps"]);
+    row("forward_blocked_share", phase["forward_blocked_share"]);
+    row("evaluation_direction_accuracy", phase["direction_accuracy"]["all"]);
+    row("evaluation_rmse_cm_model", phase["rmse_cm"]["model"]);
+    row("evaluation_rmse_cm_naive", phase["rmse_cm"]["naive"]);
+    row("test_log_direction_accuracy", phase["test_log"]["direction_accuracy"]["all"]);
+    row("test_log_direction_accuracy_front_back", phase["test_log"]["direction_accuracy"]["front_back"]);
+    row("test_log_direction_accuracy_side", phase["test_log"]["direction_accuracy"]["side"]);
+    row("test_log_rmse_cm_model", phase["test_log"]["rmse_cm"]["model"]);
+    row("test_log_rmse_cm_naive", phase["test_log"]["rmse_cm"]["naive"]);
+    row("test_log_rmse_cm_raw_model", phase["test_log"]["rmse_cm_raw"]["model"]);
+    row("test_log_rmse_cm_raw_naive", phase["test_log"]["rmse_cm_raw"]["naive"]);
+  }
+  return csv.str();
+}
+
+void print_table(std::ostream& out, const json& r) {
+  auto m = [](const json& j) { return j["mean"].get<double>(); };
+  out << std::fixed << std::setprecision(3);
+  out << "phase steps  hold_distance  maximize_distances  keep_forward  test-log direction  rmse_cm(model/naive)  "
+         "coll/1000  fwd-blocked\n";
+  for (const auto& p : r["phases"]) {
+    out << std::setw(5) << p["phase"].get<int>() << std::setw(6) << p["training_steps"].get<int>() << std::setw(15)
+        << m(p["goals"]["hold_distance"]) << std::setw(20) << m(p["goals"]["maximize_distances"]) << std::setw(14)
+        << m(p["goals"]["keep_forward_distance"]) << std::setw(18)
+        << 100.0 * m(p["test_log"]["direction_accuracy"]["all"]) << "%" << std::setw(11)
+        << m(p["test_log"]["rmse_cm"]["model"]) << " / " << std::setw(6) << m(p["test_log"]["rmse_cm"]["naive"])
+        << std::setw(11) << m(p["collisions_per_1000_steps"]) << std::setw(12) << m(p["forward_blocked_share"]) << "\n";
+  }
+  if (r.contains("oracle_level")) {
+    const json& o = r["oracle_level"];
+    auto best = [&](const char* goal) { return o[goal]["best"].get<double>(); };
+    out << "oracle (limit of the architecture):" << std::setw(7) << best("hold_distance") << std::setw(20)
+        << best("maximize_distances") << std::setw(14) << best("keep_forward_distance") << std::setw(18)
+        << 100.0 * m(r["oracle_test_log"]["direction_accuracy"]["all"]) << "% (noise-free next reading)\n";
+    const json& last = r["phases"].back()["achievable_gain_share"];
+    auto share = [&](const char* goal) { return last[goal].is_null() ? 0.0 : last[goal].get<double>(); };
+    out << "phase-4 share of the achievable gain:" << std::setw(5) << share("hold_distance") << std::setw(20)
+        << share("maximize_distances") << std::setw(14) << share("keep_forward_distance") << "\n";
+  }
+  out << "thesis (real robot, phase 4): hold -0.25, maximize 8.1 -> 8.65, keep forward -0.5, direction ~64 %\n";
+  out.unsetf(std::ios::floatfield);
+}
+
+json paths_json(const World& world, const SeedResult& result) {
+  auto polygons = [](const std::vector<Polygon>& list) {
+    json out = json::array();
+    for (const auto& p : list) {
+      json points = json::array();
+      for (const auto& v : p.points) points.push_back({v.x, v.y});
+      out.push_back(points);
+    }
+    return out;
+  };
+  json phases = json::array();
+  for (const auto& p : result.phases) {
+    json goals;
+    for (std::size_t g = 0; g < kGoalCount; ++g) {
+      json poses = json::array(), hits = json::array();
+      for (const auto& pose : p.goals[g].path) poses.push_back({pose.x, pose.y, pose.heading});
+      for (const auto& at : p.goals[g].collisions_at) hits.push_back({at.x, at.y});
+      goals[to_string(kAllGoals[g])] = {{"poses", poses}, {"collisions", hits}};
+    }
+    phases.push_back({{"phase", p.phase}, {"training_steps", p.training_steps}, {"goals", goals}});
+  }
+  return json{
+      {"world", {{"name", world.name}, {"walls", polygons(world.walls)}, {"obstacles", polygons(world.obstacles)}}},
+      {"seed", result.seed},
+      {"phases", phases}};
+}
+
+json survey_json(const std::string& world, const SurveyResult& s) {
+  json goals;
+  for (std::size_t g = 0; g < kGoalCount; ++g) {
+    const Distribution& d = s.reward[g];
+    goals[to_string(kAllGoals[g])] = {{"mean", d.mean}, {"p10", d.p10}, {"p50", d.p50},
+                                      {"p90", d.p90},   {"max", d.max}, {"untrained_mean", s.untrained_reward[g]}};
+  }
+  return json{{"world", world}, {"poses", s.poses}, {"no_echo_share", s.no_echo_share}, {"goals", goals}};
+}
+
+void print_survey(std::ostream& out, const std::string& world, const SurveyResult& s) {
+  out << std::fixed << std::setprecision(3);
+  out << "survey of " << world << ": " << s.poses << " random free standing poses, no echo on "
+      << 100.0 * s.no_echo_share << " % of readings\n";
+  out << "goal                     mean      p10      p50      p90      max   untrained robot\n";
+  for (std::size_t g = 0; g < kGoalCount; ++g) {
+    const Distribution& d = s.reward[g];
+    out << std::left << std::setw(22) << to_string(kAllGoals[g]) << std::right << std::setw(8) << d.mean << std::setw(9)
+        << d.p10 << std::setw(9) << d.p50 << std::setw(9) << d.p90 << std::setw(9) << d.max << std::setw(12)
+        << s.untrained_reward[g] << "\n";
+  }
+  out.unsetf(std::ios::floatfield);
+}
+
+}  // namespace corvid::sim
