@@ -50,4 +50,7 @@ endforeach()
 if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME deploy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(deploy PROPERTIES TIMEOUT 300)
+  # Experiment shards with GNU parallel, locally and over SSH to loopback.
+  add_test(NAME shards COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shards_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(shards PROPERTIES TIMEOUT 300)
 endif()

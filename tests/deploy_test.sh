@@ -15,38 +15,13 @@ cleanup() {
 trap cleanup EXIT
 fail() { echo "deploy test: FAILED: $*" >&2; exit 1; }
 
-[ -x /usr/sbin/sshd ] || fail "openssh-server is not installed (scripts/bootstrap installs it)"
-
 # The package, from this build.
 cpack --config "$build/CPackConfig.cmake" -B "$work/pkg" >/dev/null
 deb=$(ls "$work"/pkg/corvid_*_amd64.deb)
 
 # A throwaway sshd on a spare loopback port.
-ssh-keygen -q -t ed25519 -N '' -f "$work/host_key"
-ssh-keygen -q -t ed25519 -N '' -f "$work/user_key"
-cp "$work/user_key.pub" "$work/authorized_keys"
-chmod 600 "$work/authorized_keys"
-port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
-cat >"$work/sshd_config" <<CONF
-ListenAddress 127.0.0.1
-Port $port
-HostKey $work/host_key
-AuthorizedKeysFile $work/authorized_keys
-PidFile $work/sshd.pid
-PermitRootLogin prohibit-password
-PasswordAuthentication no
-KbdInteractiveAuthentication no
-UsePAM no
-StrictModes no
-Subsystem sftp internal-sftp
-CONF
-mkdir -p /run/sshd
-/usr/sbin/sshd -D -e -f "$work/sshd_config" 2>"$work/sshd.log" &
-sshd_pid=$!
-for _ in $(seq 1 50); do
-  python3 -c "import socket; socket.create_connection(('127.0.0.1', $port), 0.2)" 2>/dev/null && break
-  sleep 0.1
-done
+. "$src/tests/loopback_sshd.sh"
+start_loopback_sshd 127.0.0.1
 
 opts=(--ssh-option "Port=$port" --ssh-option "IdentityFile=$work/user_key" --ssh-option "User=$(id -un)"
       --ssh-option "UserKnownHostsFile=$work/known_hosts" --ssh-option "StrictHostKeyChecking=accept-new")

@@ -2,6 +2,7 @@
 #include "corvid/sim/oracle.hpp"
 #include "corvid/sim/results_json.hpp"
 #include "corvid/sim/robot.hpp"
+#include "corvid/sim/seed_json.hpp"
 #include "corvid/sim/survey.hpp"
 #include "corvid/sim/world.hpp"
 
@@ -406,8 +407,8 @@ TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable
   }
   CHECK(seeds[0].phases[1].test_log.direction_accuracy != seeds[1].phases[1].test_log.direction_accuracy);
 
-  const RunDescription run{world->name, "test", &config};
-  const nlohmann::json j = results_json(run, seeds, std::nullopt);
+  const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
+  const nlohmann::json j = results_json(run, seeds);
   const auto& phase = j["phases"][1];
   for (const char* key : {"all", "front_back", "side"}) CHECK(phase["test_log"]["direction_accuracy"].contains(key));
   for (const char* key : {"model", "naive", "model_front_back", "naive_side"}) {
@@ -438,4 +439,32 @@ TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable
   const nlohmann::json paths = paths_json(*world, seeds[0]);
   CHECK(paths["world"]["walls"].size() == 1);
   CHECK(paths["phases"][1]["goals"]["keep_forward_distance"]["poses"].size() == 60);
+}
+
+TEST_CASE("seed.json reads back to the same values, so merged shards aggregate exactly as one run") {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.phase_steps = {0, 150};
+  config.evaluation_steps = 60;
+  config.test_log_pairs = 200;
+  config.exploration_run_steps = 100;
+  config.generalization_pairs = {50};
+  const std::vector<SeedResult> seeds{run_seed(*world, config, 7), run_seed(*world, config, 8)};
+  std::vector<SeedResult> read;
+  for (const auto& r : seeds) {
+    // Through text, as a shard's file is.
+    auto back = seed_from_json(nlohmann::json::parse(seed_json(r).dump()));
+    REQUIRE(back.ok());
+    read.push_back(*back);
+  }
+  const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
+  CHECK(results_json(run, read).dump() == results_json(run, seeds).dump());
+  CHECK(read[1].phases[1].test_log.raw_cm.side.naive == seeds[1].phases[1].test_log.raw_cm.side.naive);
+  CHECK(read[0].phases[1].oracle[2].start.heading == seeds[0].phases[1].oracle[2].start.heading);
+  // A file that is not a seed's result is refused with a reason.
+  CHECK_THAT(seed_from_json(nlohmann::json{{"seed", 1}}).error(), Catch::Contains("not a seed result"));
+  nlohmann::json two_goals = seed_json(seeds[0]);
+  two_goals["phases"][0]["goals"].erase(0);
+  CHECK_THAT(seed_from_json(two_goals).error(), Catch::Contains("expected 3 goals"));
 }

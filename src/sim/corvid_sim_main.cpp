@@ -5,6 +5,7 @@
 #include "corvid/file_io.hpp"
 #include "corvid/sim/experiment.hpp"
 #include "corvid/sim/results_json.hpp"
+#include "corvid/sim/seed_json.hpp"
 #include "corvid/sim/survey.hpp"
 
 #include <CLI/CLI.hpp>
@@ -17,6 +18,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -67,6 +69,21 @@ int survey(const Options& o) {
     std::cout << "wrote " << o.out << "\n";
   }
   return 0;
+}
+
+bool write_results(const std::string& out_dir, const RunDescription& run, const std::vector<SeedResult>& results) {
+  const json out = results_json(run, results);
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{"results.json", out.dump(2) + "\n"},
+                                   std::pair<std::string, std::string>{"summary.csv", csv_summary(out)}}) {
+    if (auto written = write_text(out_dir + "/" + name, text); !written) {
+      fail(written.error());
+      return false;
+    }
+  }
+  print_table(std::cout, out);
+  std::cout << "wall time per seed: " << out["wall_seconds_per_seed"]["mean"].get<double>() << " s; wrote " << out_dir
+            << "/results.json, summary.csv and seed-*/{log,paths.json,seed.json}\n";
+  return true;
 }
 
 int experiment(const Options& o) {
@@ -120,18 +137,83 @@ int experiment(const Options& o) {
 
   // The room's own figures, to read the rewards against.
   const SurveyResult room = survey_world(*world, survey_config(o, config));
-  const RunDescription run{world->name, o.quick ? "quick" : "full", &config};
-  const json out = results_json(run, results, room);
+  const RunDescription run{world->name, protocol_json(config, o.quick ? "quick" : "full"),
+                           survey_json(world->name, room)};
   for (const auto& r : results) {
-    const std::string path = out_dir + "/seed-" + std::to_string(r.seed) + "/paths.json";
-    if (auto written = write_text(path, paths_json(*world, r).dump() + "\n"); !written) return fail(written.error());
+    const std::string dir = out_dir + "/seed-" + std::to_string(r.seed);
+    if (auto written = write_text(dir + "/paths.json", paths_json(*world, r).dump() + "\n"); !written) {
+      return fail(written.error());
+    }
+    if (auto written = write_text(dir + "/seed.json", seed_json(r).dump() + "\n"); !written) {
+      return fail(written.error());
+    }
   }
-  if (auto written = write_text(out_dir + "/results.json", out.dump(2) + "\n"); !written) return fail(written.error());
-  if (auto written = write_text(out_dir + "/summary.csv", csv_summary(out)); !written) return fail(written.error());
-  print_table(std::cout, out);
-  std::cout << "wall time per seed: " << out["wall_seconds_per_seed"]["mean"].get<double>() << " s; wrote " << out_dir
-            << "/results.json, summary.csv and seed-*/{log,paths.json}\n";
-  return 0;
+  return write_results(out_dir, run, results) ? 0 : 1;
+}
+
+// Shards of one experiment (the same world, protocol and corvid, disjoint
+// seeds) into the result of one run over all their seeds.
+int merge(const std::string& out_dir, const std::vector<std::string>& shards) {
+  struct Shard {
+    std::string dir;
+    json results;
+  };
+  std::vector<Shard> read;
+  for (const auto& dir : shards) {
+    std::ifstream in(dir + "/results.json");
+    if (!in) return fail("merge: cannot read " + dir + "/results.json");
+    json j = json::parse(in, nullptr, false);
+    if (j.is_discarded() || !j.is_object()) return fail("merge: " + dir + "/results.json is not JSON");
+    read.push_back({dir, std::move(j)});
+  }
+  const Shard& first = read.front();
+  std::map<std::uint64_t, std::pair<SeedResult, std::string>> seeds;
+  for (const Shard& shard : read) {
+    for (const char* field : {"world", "corvid_version", "protocol", "survey"}) {
+      const json a = first.results.value(field, json()), b = shard.results.value(field, json());
+      if (a == b) continue;
+      std::string detail;
+      if (a.is_object() && b.is_object()) {
+        for (const auto& [key, value] : a.items()) {
+          if (!b.contains(key) || b[key] != value) {
+            detail = "." + key + ": " + value.dump() + " vs " + b.value(key, json()).dump();
+            break;
+          }
+        }
+      } else {
+        detail = ": " + a.dump() + " vs " + b.dump();
+      }
+      return fail("merge: " + shard.dir + " differs from " + first.dir + " in " + field + detail);
+    }
+    for (const auto& seed : shard.results.value("seeds", json::array())) {
+      const auto n = seed.get<std::uint64_t>();
+      const std::string path = shard.dir + "/seed-" + std::to_string(n) + "/seed.json";
+      if (auto seen = seeds.find(n); seen != seeds.end()) {
+        return fail("merge: seed " + std::to_string(n) + " is in both " + seen->second.second + " and " + shard.dir);
+      }
+      std::ifstream in(path);
+      const json j = in ? json::parse(in, nullptr, false) : json();
+      auto result = seed_from_json(j);
+      if (!result) return fail("merge: " + path + ": " + result.error());
+      seeds.emplace(n, std::make_pair(std::move(*result), shard.dir));
+    }
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(out_dir, ec);
+  std::vector<SeedResult> results;
+  for (auto& [n, entry] : seeds) {
+    results.push_back(std::move(entry.first));
+    const std::filesystem::path from = entry.second + "/seed-" + std::to_string(n);
+    const std::filesystem::path to = out_dir + "/seed-" + std::to_string(n);
+    if (std::filesystem::equivalent(from.parent_path(), to.parent_path(), ec)) continue;
+    std::filesystem::copy(
+        from, to, std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing, ec);
+    if (ec) return fail("merge: cannot copy " + from.string() + " to " + to.string() + ": " + ec.message());
+  }
+  const RunDescription run{first.results.value("world", ""), first.results.value("protocol", json()),
+                           first.results.value("survey", json())};
+  std::cout << "merged " << results.size() << " seeds from " << read.size() << " shards\n";
+  return write_results(out_dir, run, results) ? 0 : 1;
 }
 
 }  // namespace
@@ -167,7 +249,19 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 90.0));
   sur->add_option("--out", o.out, "also write the figures as JSON to this file");
+  std::string merged;
+  std::vector<std::string> shards;
+  CLI::App* mer = app.add_subcommand("merge", "merge experiment outputs over disjoint seeds into one");
+  mer->add_option("OUT", merged, "output directory")->required();
+  mer->add_option("DIR", shards, "shard output directories")->required()->expected(1, 10000);
   CLI11_PARSE(app, argc, argv);
+  if (mer->parsed()) {
+    try {
+      return merge(merged, shards);
+    } catch (const std::exception& e) {
+      return fail(std::string("merge: ") + e.what());
+    }
+  }
   if (sur->parsed() && sur->count("--out") == 0) o.out.clear();
   try {
     return sur->parsed() ? survey(o) : experiment(o);

@@ -130,8 +130,12 @@ std::uint64_t protocol_steps(const ExperimentConfig& c) {
   const auto phases = static_cast<std::uint64_t>(c.phase_steps.size());
   const std::uint64_t evaluations = phases * kGoalCount * static_cast<std::uint64_t>(c.evaluation_steps);
   const int largest = c.generalization_pairs.empty() ? 0 : c.generalization_pairs.back();
+  // An exploration log records whole runs, two frames of each without a
+  // pair, and the filter drops the odd repeated reading: a few % more
+  // steps than pairs.
+  const auto exploration = static_cast<std::uint64_t>(1.03 * (c.test_log_pairs + largest));
   return static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
-         evaluations * (c.oracle ? 3U : 1U) + static_cast<std::uint64_t>(c.test_log_pairs + largest);
+         evaluations * (c.oracle ? 3U : 1U) + exploration;
 }
 
 ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,

@@ -57,11 +57,19 @@ json prediction_json(const std::vector<SeedResult>& results, Get&& metrics_of) {
               {"rmse_cm_raw", rmse([](const PredictionMetrics& m) -> const RmseBySensors& { return m.raw_cm; })}};
 }
 
-json protocol_json(const RunDescription& run) {
-  const ExperimentConfig& c = *run.config;
-  return json{{"name", run.protocol},
+}  // namespace
+
+const char* corvid_version() {
+  return CORVID_VERSION;
+}
+
+json protocol_json(const ExperimentConfig& c, const std::string& name) {
+  return json{{"name", name},
               {"phase_steps", c.phase_steps},
               {"evaluation_steps", c.evaluation_steps},
+              {"goal_every_steps", c.goal_every_steps},
+              {"curriculum_epsilon", c.curriculum_epsilon},
+              {"initial_hidden", c.initial_hidden},
               {"test_log_pairs", c.test_log_pairs},
               {"exploration_run_steps", c.exploration_run_steps},
               {"generalization_pairs", c.generalization_pairs},
@@ -77,17 +85,19 @@ json protocol_json(const RunDescription& run) {
               {"sonar_specular_deg", c.sim.sonar.specular_deg}};
 }
 
+namespace {
+
 double mean_of(const json& aggregate) {
   return aggregate["mean"].get<double>();
 }
 
 }  // namespace
 
-json results_json(const RunDescription& run, const std::vector<SeedResult>& results,
-                  const std::optional<SurveyResult>& survey) {
+json results_json(const RunDescription& run, const std::vector<SeedResult>& results) {
   json out;
   out["world"] = run.world;
-  out["protocol"] = protocol_json(run);
+  out["corvid_version"] = corvid_version();
+  out["protocol"] = run.protocol;
   out["intervals"] = {
       {"over_seeds", "ci95 = t(0.975, n - 1) sd / sqrt(n), Student's t over the n seeds"},
       {"within_run", "within_run_ci95 = 2 sd / sqrt(n) over a run's n >= 60 steps (the thesis's), 0 below 60"}};
@@ -115,7 +125,7 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
     phase["rmse_cm"] = {{"model", evaluation["rmse_cm"]["model"]}, {"naive", evaluation["rmse_cm"]["naive"]}};
     phase["evaluation_frames"] = evaluation;
     phase["test_log"] = prediction_json(results, [&](const SeedResult& r) { return r.phases[p].test_log; });
-    if (!results.empty() && results[0].phases[p].oracle[0].path.size() > 0) {
+    if (run.protocol.value("oracle", false)) {
       auto oracle_json = [&](auto which) {
         json oracle;
         oracle["goals"] = goals_json(
@@ -186,7 +196,7 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
   out["generalization"] = generalization;
   out["wall_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.wall_seconds; });
   out["training_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.training_seconds; });
-  if (survey) out["survey"] = survey_json(run.world, *survey);
+  if (!run.survey.is_null()) out["survey"] = run.survey;
   return out;
 }
 

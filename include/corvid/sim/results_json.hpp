@@ -15,14 +15,18 @@
 
 namespace corvid::sim {
 
+// What a run was: everything two shards must agree on to be merged.
 struct RunDescription {
-  std::string world;     // its name
-  std::string protocol;  // "quick", "default" or "full"
-  const ExperimentConfig* config = nullptr;
+  std::string world;        // its name
+  nlohmann::json protocol;  // protocol_json()
+  nlohmann::json survey;    // survey_json() of the world, or null
 };
+nlohmann::json protocol_json(const ExperimentConfig& config, const std::string& name);
+// The version of corvid that wrote a result.
+const char* corvid_version();
 
-nlohmann::json results_json(const RunDescription& run, const std::vector<SeedResult>& results,
-                            const std::optional<SurveyResult>& survey);
+// Aggregates over the seeds, which must be in seed order.
+nlohmann::json results_json(const RunDescription& run, const std::vector<SeedResult>& results);
 std::string csv_summary(const nlohmann::json& results);
 void print_table(std::ostream& out, const nlohmann::json& results);
 

@@ -5,6 +5,7 @@
 // real drivers run against it unchanged.
 #pragma once
 
+#include "corvid/actions.hpp"
 #include "corvid/clock.hpp"
 #include "corvid/rng.hpp"
 #include "corvid/sim/fake_srf02_bus.hpp"
@@ -21,8 +22,8 @@ namespace corvid::sim {
 struct RobotParams {
   double length_m = 0.30;
   double width_m = 0.30;
-  double max_speed_mps = 0.4;  // full forward speed (original implementation)
-  double max_turn_rps = 1.0;   // full turn speed
+  double max_speed_mps = kFullForwardSpeed_mps;  // full forward speed (original implementation)
+  double max_turn_rps = kFullTurnSpeed_rps;      // full turn speed
   // Acceleration limits, fractions of full speed per second.
   double forward_acceleration = 1.0;
   double turn_acceleration = 2.0;
