@@ -62,12 +62,6 @@ class PacedClock final : public Clock {
   std::int64_t wall_origin_;
 };
 
-std::string model_path(const DaemonConfig& c) {
-  return c.state_directory + "/model.bin";
-}
-std::string previous_model_path(const DaemonConfig& c) {
-  return c.state_directory + "/model.prev.bin";
-}
 std::string log_directory(const DaemonConfig& c) {
   return c.state_directory + "/experience";
 }
@@ -117,7 +111,7 @@ GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel*
 }
 
 Daemon::Daemon(DaemonConfig config, DaemonOptions options, std::shared_ptr<spdlog::logger> log)
-    : config_(std::move(config)), options_(std::move(options)), log_(std::move(log)) {
+    : config_(std::move(config)), options_(std::move(options)), log_(std::move(log)), models_(config_.state_directory) {
   mode_ = static_cast<int>(config_.mode);
   goal_ = static_cast<int>(config_.goal);
   epsilon_ = config_.epsilon;
@@ -221,33 +215,6 @@ bool Daemon::start_devices() {
   return true;
 }
 
-void Daemon::load_initial_model() {
-  for (const std::string& path : {model_path(config_), previous_model_path(config_)}) {
-    if (!fs::exists(path)) continue;
-    auto loaded = load_model(path);
-    if (loaded) {
-      log_->info("resuming with model {} (hidden {}, {} training pairs, validation direction accuracy {:.1f} %)", path,
-                 loaded->model.hidden(), loaded->metadata.sample_count,
-                 100.0F * loaded->metadata.validation_direction_accuracy);
-      publish_model({std::make_shared<ForwardModel>(loaded->model), loaded->metadata, path});
-      return;
-    }
-    log_->error("{}; not used", loaded.error());
-  }
-  Rng rng(options_.seed);
-  log_->info("no saved model: starting with a random forward model (learning phase 1)");
-  publish_model({std::make_shared<ForwardModel>(ForwardModel::random(8, rng)), ModelMetadata{}, "random"});
-}
-
-void Daemon::publish_model(ModelSlot slot) {
-  std::lock_guard<std::mutex> lock(models_mutex_);
-  models_.push_back(std::move(slot));
-  active_model_.store(models_.back().model.get(), std::memory_order_release);
-  // The loop may still be in a step with the previous model; models are
-  // replaced minutes apart, so keeping the last three is ample.
-  while (models_.size() > 3) models_.pop_front();
-}
-
 StepCommand Daemon::command_for_step() {
   StepCommand c;
   c.mode = static_cast<ControlMode>(mode_.load(std::memory_order_relaxed));
@@ -303,8 +270,7 @@ void Daemon::loop() {
     }
     const std::int64_t start = clock_->now_ns();
     if (jitter_of_) jitter_.record(jitter_of_(deadline - period));
-    const ForwardModel* model = active_model_.load(std::memory_order_acquire);
-    const StepResult& r = step_->run(*model, command_for_step(), &recorder);
+    const StepResult& r = step_->run(models_.loop_acquire(), command_for_step(), &recorder);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t end = clock_->now_ns();
     duration_.record(end - start);
@@ -537,7 +503,8 @@ void Daemon::trainer_thread() {
       training_ = false;
       continue;
     }
-    const GateDecision gate = verify_candidate(selected->model, active_model_.load(), check);
+    const ModelStore::Entry in_force = models_.current();
+    const GateDecision gate = verify_candidate(selected->model, in_force.model.get(), check);
     const double candidate_accuracy = gate.candidate_accuracy;
     const double current_accuracy = gate.current_accuracy;
     if (!gate.accept) {
@@ -551,12 +518,9 @@ void Daemon::trainer_thread() {
     meta.sample_count = static_cast<std::uint64_t>(train.size());
     meta.validation_direction_accuracy = static_cast<float>(candidate_accuracy);
     meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
-    std::error_code ec;
-    if (fs::exists(model_path(config_))) fs::rename(model_path(config_), previous_model_path(config_), ec);
-    if (auto saved = save_model(model_path(config_), selected->model, meta); !saved) {
+    if (auto saved = models_.save_and_publish({std::make_shared<ForwardModel>(selected->model), meta, {}}); !saved) {
       log_->error("{}", saved.error());
     }
-    publish_model({std::make_shared<ForwardModel>(selected->model), meta, model_path(config_)});
     ++models_accepted_;
     log_->info("new model in use: hidden {}, direction accuracy {:.1f} % vs {:.1f} % for the previous one",
                selected->model.hidden(), 100.0 * candidate_accuracy, 100.0 * current_accuracy);
@@ -566,8 +530,7 @@ void Daemon::trainer_thread() {
 }
 
 std::string Daemon::model_json() {
-  std::lock_guard<std::mutex> lock(models_mutex_);
-  const ModelSlot& m = models_.back();
+  const ModelStore::Entry m = models_.current();
   return json{{"ok", true},
               {"hidden", m.model->hidden()},
               {"origin", m.origin},
@@ -653,10 +616,8 @@ std::string Daemon::status_json() {
                      {"accepted", models_accepted_.load()},
                      {"rejected", models_rejected_.load()}};
   }
-  {
-    std::lock_guard<std::mutex> lock(models_mutex_);
-    j["model"] = {{"hidden", models_.back().model->hidden()}, {"origin", models_.back().origin}};
-  }
+  const ModelStore::Entry m = models_.current();
+  j["model"] = {{"hidden", m.model->hidden()}, {"origin", m.origin}};
   if (latest_seq_.load() > 0) {
     std::lock_guard<std::mutex> lock(latest_mutex_);
     j["last_step"] = step_json(latest_, steps_.load());
@@ -690,15 +651,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     }
     case RequestKind::model_info: return model_json();
     case RequestKind::model_rollback: {
-      auto previous = load_model(previous_model_path(config_));
-      if (!previous) return error_reply("no previous model to roll back to: " + previous.error());
-      std::error_code ec;
-      const std::string current = model_path(config_), prev = previous_model_path(config_);
-      const std::string swap = current + ".swap";
-      fs::rename(current, swap, ec);
-      fs::rename(prev, current, ec);
-      fs::rename(swap, prev, ec);
-      publish_model({std::make_shared<ForwardModel>(previous->model), previous->metadata, current});
+      if (auto s = models_.rollback(); !s) return error_reply(s.error());
       log_->info("rolled back to the previous model");
       return ok.dump();
     }
@@ -842,7 +795,7 @@ int Daemon::run() {
   }
   log_options_.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
   open_experience_log();
-  load_initial_model();
+  models_.load_initial(options_.seed, *log_);
   if (!start_devices()) return 1;
 
   // The control socket.

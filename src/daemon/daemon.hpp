@@ -7,6 +7,7 @@
 #include "config.hpp"
 #include "control_protocol.hpp"
 #include "histogram.hpp"
+#include "model_store.hpp"
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
@@ -73,15 +74,7 @@ class Daemon {
   int run();
 
  private:
-  struct ModelSlot {
-    std::shared_ptr<const ForwardModel> model;
-    ModelMetadata metadata;
-    std::string origin;
-  };
-
   bool start_devices();
-  void load_initial_model();
-  void publish_model(ModelSlot slot);
   void loop();
   StepCommand command_for_step();
   void writer_thread();
@@ -140,11 +133,8 @@ class Daemon {
   FaultKind bus_fault_ = FaultKind::none;
   FaultKind motor_driver_fault_ = FaultKind::none;
 
-  // Loop <-> others. The loop reads the model through one atomic pointer at
-  // each step boundary; the slots keep every model it may still hold alive.
-  std::atomic<const ForwardModel*> active_model_{nullptr};
-  std::mutex models_mutex_;  // never taken by the loop
-  std::deque<ModelSlot> models_;
+  // Loop <-> others.
+  ModelStore models_;
   std::atomic<int> mode_{0};
   std::atomic<int> goal_{0};
   std::atomic<float> epsilon_{0.0F};

@@ -1,0 +1,118 @@
+#include "model_store.hpp"
+
+#include "corvid/rng.hpp"
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+
+namespace corvid {
+namespace {
+
+namespace fs = std::filesystem;
+
+// rename(2) with the reason in the message; ENOENT of the source is the
+// caller's business.
+Status checked_rename(const std::string& from, const std::string& to) {
+  if (std::rename(from.c_str(), to.c_str()) != 0) {
+    return Error{"cannot rename " + from + " to " + to + ": " + std::strerror(errno)};
+  }
+  return success();
+}
+
+}  // namespace
+
+ModelStore::ModelStore(std::string state_directory) : directory_(std::move(state_directory)) {}
+
+void ModelStore::load_initial(std::uint64_t seed, spdlog::logger& log) {
+  for (const std::string& path : {model_path(), previous_path()}) {
+    if (!fs::exists(path)) continue;
+    auto loaded = load_model(path);
+    if (loaded) {
+      log.info("resuming with model {} (hidden {}, {} training pairs, validation direction accuracy {:.1f} %)", path,
+               loaded->model.hidden(), loaded->metadata.sample_count,
+               100.0F * loaded->metadata.validation_direction_accuracy);
+      publish({std::make_shared<ForwardModel>(loaded->model), loaded->metadata, path});
+      return;
+    }
+    log.error("{}; not used", loaded.error());
+  }
+  Rng rng(seed);
+  log.info("no saved model: starting with a random forward model (learning phase 1)");
+  publish({std::make_shared<ForwardModel>(ForwardModel::random(8, rng)), ModelMetadata{}, "random"});
+}
+
+ModelStore::Entry ModelStore::current() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return retained_.back();
+}
+
+void ModelStore::reclaim_locked(std::deque<Entry>& freed) {
+  // Hazard-pointer reclamation with one hazard: latest_ has already moved
+  // on, so a loop that has not yet announced an old model will see the new
+  // one when it re-checks latest_ (seq_cst on both sides).
+  const ForwardModel* in_use = loop_hazard_.load();
+  for (auto it = retained_.begin(); it + 1 < retained_.end();) {
+    if (it->model.get() == in_use) {
+      ++it;
+    } else {
+      freed.push_back(std::move(*it));
+      it = retained_.erase(it);
+    }
+  }
+}
+
+void ModelStore::publish(Entry entry) {
+  std::deque<Entry> freed;  // destroyed after the lock is released
+  std::lock_guard<std::mutex> lock(mutex_);
+  retained_.push_back(std::move(entry));
+  latest_.store(retained_.back().model.get());
+  reclaim_locked(freed);
+}
+
+const ForwardModel& ModelStore::loop_acquire() {
+  const ForwardModel* p = latest_.load();
+  for (;;) {
+    loop_hazard_.store(p);
+    const ForwardModel* again = latest_.load();
+    if (again == p) return *p;
+    p = again;
+  }
+}
+
+Status ModelStore::save_and_publish(Entry entry) {
+  std::lock_guard<std::mutex> files(files_mutex_);
+  Status status = success();
+  if (fs::exists(model_path())) status = checked_rename(model_path(), previous_path());
+  if (status) status = save_model(model_path(), *entry.model, entry.metadata);
+  entry.origin = model_path();
+  publish(std::move(entry));
+  return status;
+}
+
+Status ModelStore::rollback() {
+  std::lock_guard<std::mutex> files(files_mutex_);
+  auto previous = load_model(previous_path());
+  if (!previous) return Error{"no previous model to roll back to: " + previous.error()};
+  const std::string current = model_path(), prev = previous_path(), swap = current + ".swap";
+  if (fs::exists(current)) {
+    if (auto s = checked_rename(current, swap); !s) return s;
+    if (auto s = checked_rename(prev, current); !s) {
+      // Put the current one back: the files stay as they were.
+      (void)checked_rename(swap, current);
+      return s;
+    }
+    if (auto s = checked_rename(swap, prev); !s) {
+      // model.bin already holds the previous model: run what it holds.
+      publish({std::make_shared<ForwardModel>(previous->model), previous->metadata, current});
+      return s;
+    }
+  } else if (auto s = checked_rename(prev, current); !s) {
+    return s;
+  }
+  publish({std::make_shared<ForwardModel>(previous->model), previous->metadata, current});
+  return success();
+}
+
+}  // namespace corvid

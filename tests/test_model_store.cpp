@@ -1,0 +1,104 @@
+// The model store: the loop's model survives any number of publishes and
+// rollbacks from other threads (run under ASan and TSan to see a free under
+// it), and rollbacks and saves keep the two files consistent.
+#include "model_store.hpp"
+
+#include "corvid/rng.hpp"
+
+#include "test_support.hpp"
+
+#include <spdlog/sinks/null_sink.h>
+#include <spdlog/spdlog.h>
+
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+#include <vector>
+
+using namespace corvid;
+
+namespace {
+
+ForwardModel filled(float value) {
+  ForwardModel m(4);
+  m.input_weights().setConstant(value);
+  m.hidden_bias().setConstant(value);
+  m.output_weights().setConstant(value);
+  m.output_bias().setConstant(value);
+  m.zero_unused();
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks hammer the store") {
+  const auto dir = test::scratch_dir("model_store_hammer");
+  ModelStore store(dir.string());
+  auto log = std::make_shared<spdlog::logger>("null", std::make_shared<spdlog::sinks::null_sink_mt>());
+  store.load_initial(1, *log);
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(1.0F)), {}, {}}));
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(2.0F)), {}, {}}));
+
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> loop_steps{0}, bad_reads{0};
+  std::thread loop([&] {
+    while (!stop.load()) {
+      const ForwardModel& m = store.loop_acquire();
+      // Hold it as a step does, across other threads' publishes; every
+      // weight of one model is the same value, so a torn or freed model
+      // shows as a mixture.
+      const float first = m.input_weights()(0, 0);
+      std::this_thread::yield();
+      for (int k = 0; k < 50; ++k) {
+        if (m.output_bias()(k % 8) != first || m.input_weights()(k % 4, k % 22) != first) bad_reads.fetch_add(1);
+      }
+      loop_steps.fetch_add(1);
+    }
+  });
+  std::vector<std::thread> clients;
+  std::atomic<std::uint64_t> rollbacks{0};
+  for (int c = 0; c < 3; ++c) {
+    clients.emplace_back([&, c] {
+      for (int i = 0; i < 300; ++i) {
+        if (c == 0) {
+          store.save_and_publish({std::make_shared<ForwardModel>(filled(static_cast<float>(10 + i))), {}, {}});
+        } else if (store.rollback()) {
+          rollbacks.fetch_add(1);
+        }
+        const ModelStore::Entry e = store.current();  // the gate's owned snapshot
+        CHECK(e.model != nullptr);
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  const std::uint64_t seen = loop_steps.load();
+  while (loop_steps.load() < seen + 10 && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+  stop = true;
+  loop.join();
+  CHECK(bad_reads.load() == 0);
+  CHECK(loop_steps.load() > 10);
+  CHECK(rollbacks.load() > 0);
+}
+
+TEST_CASE("a rollback swaps the model file with the previous one, and refuses when there is none") {
+  const auto dir = test::scratch_dir("model_store_rollback");
+  ModelStore store(dir.string());
+  const Status none = store.rollback();
+  REQUIRE_FALSE(none);
+  CHECK_THAT(none.error(), Catch::Contains("no previous model") && Catch::Contains("No such file"));
+
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(1.0F)), {}, {}}));
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(2.0F)), {}, {}}));
+  CHECK(store.loop_acquire().output_bias()(0) == 2.0F);
+  REQUIRE(store.rollback());
+  CHECK(store.loop_acquire().output_bias()(0) == 1.0F);
+  CHECK(store.current().model->output_bias()(0) == 1.0F);
+  CHECK(load_model(store.model_path())->model.output_bias()(0) == 1.0F);
+  CHECK(load_model(store.previous_path())->model.output_bias()(0) == 2.0F);
+  REQUIRE(store.rollback());
+  CHECK(store.loop_acquire().output_bias()(0) == 2.0F);
+  CHECK(load_model(store.model_path())->model.output_bias()(0) == 2.0F);
+}
