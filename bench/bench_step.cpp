@@ -29,7 +29,8 @@ void BM_ControlStep(benchmark::State& state) {
   Srf02Array sonars(bus, Srf02ArrayConfig{});
   Sabertooth tracks(serial, SabertoothConfig{});
   (void)tracks.start();
-  ControlStep step(sonars, tracks, clock, PlannerParams{}, 5);
+  SabertoothMotorDriver motors(tracks);
+  ControlStep step(sonars, motors, clock, PlannerParams{}, 5);
   Rng rng(9);
   const ForwardModel model = ForwardModel::random(8, rng);
   StepCommand command;

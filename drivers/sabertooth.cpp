@@ -54,6 +54,10 @@ std::uint8_t Sabertooth::timeout_units() const {
       std::clamp(static_cast<int>(std::ceil(config_.serial_timeout_s * 10.0 - 1e-9)), 1, 127));
 }
 
+std::int64_t Sabertooth::command_timeout_ms() const {
+  return config_.protocol == SabertoothProtocol::simplified ? 0 : 100 * static_cast<std::int64_t>(timeout_units());
+}
+
 SerialResult Sabertooth::start() {
   if (config_.autobaud && config_.protocol == SabertoothProtocol::packetized) {
     // v1 units take the first byte after power-up as the baud reference;

@@ -2,6 +2,10 @@
 // failing sonars, a dead bus and a stuck reading.
 #include "corvid/control_step.hpp"
 
+#include "corvid/actions.hpp"
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/srf02.hpp"
+
 #include "corvid/sim/fake_srf02_bus.hpp"
 #include "corvid/sim/sim_sabertooth.hpp"
 
@@ -9,6 +13,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <vector>
 
 using namespace corvid;
@@ -21,6 +26,7 @@ struct Rig {
   sim::SimSabertooth serial{clock};
   Srf02Array sonars;
   Sabertooth tracks;
+  SabertoothMotorDriver motors{tracks};
   ControlStep step;
   Rng rng{3};
   ForwardModel model = ForwardModel::random(8, rng);
@@ -34,7 +40,7 @@ struct Rig {
             }(),
             Srf02ArrayConfig{}),
         tracks(serial, SabertoothConfig{}),
-        step(sonars, tracks, clock, PlannerParams{}, 7) {
+        step(sonars, motors, clock, PlannerParams{}, 7) {
     serial.keep_bytes(false);
     bus.keep_transfers(false);
     REQUIRE(serial.open().ok());
@@ -137,4 +143,49 @@ TEST_CASE("a control step makes no heap allocation") {
   }
   CHECK(allocations == 0);
   CHECK(sanity >= 1);
+}
+
+namespace {
+
+bool moving(MotorState m) {
+  return m.forward != 0.0F || m.turn != 0.0F;
+}
+
+}  // namespace
+
+TEST_CASE("a command that never reached the tracks is recorded as stopped tracks, and speeds ramp up from zero") {
+  Rig rig;
+  for (int i = 0; i < 100 && !moving(rig.step.last().plan.motors); ++i) rig.run();
+  REQUIRE(moving(rig.step.last().plan.motors));
+  REQUIRE(rig.step.last().drive_ok);
+
+  rig.serial.set_unplugged(true);
+  for (int i = 0; i < 10; ++i) {
+    const StepResult& r = rig.run();
+    CHECK_FALSE(r.drive_ok);
+    CHECK(r.halted);
+    CHECK_FALSE(moving(r.plan.motors));
+    // From the second failed step on, the frame's motors are what the
+    // tracks were told during the measurement: nothing.
+    if (i > 0) CHECK_FALSE(moving(r.record.frame.motors));
+  }
+  rig.serial.set_unplugged(false);
+  const StepResult& first = rig.run();
+  REQUIRE(first.drive_ok);
+  CHECK_FALSE(first.halted);
+  CHECK_FALSE(moving(first.record.frame.motors));
+  // One action's worth of acceleration from standstill (ActionParams{}:
+  // 1.0/s forward, 2.0/s turn, 0.3 s step), not the speed before the loss.
+  const ActionParams a;
+  CHECK(std::abs(first.plan.motors.forward) <= a.forward_acceleration * a.step_s + 1e-6F);
+  CHECK(std::abs(first.plan.motors.turn) <= a.turn_acceleration * a.step_s + 1e-6F);
+}
+
+TEST_CASE("a step later than the driver's serial timeout records the tracks as stopped by it") {
+  Rig rig;
+  for (int i = 0; i < 100 && !moving(rig.step.last().plan.motors); ++i) rig.run();
+  REQUIRE(moving(rig.step.last().plan.motors));
+  // SabertoothConfig{}: 1 s serial timeout.
+  rig.clock.advance_ms(1200);
+  CHECK_FALSE(moving(rig.run().record.frame.motors));
 }

@@ -11,8 +11,7 @@
 #pragma once
 
 #include "corvid/clock.hpp"
-#include "corvid/drivers/sabertooth.hpp"
-#include "corvid/drivers/srf02.hpp"
+#include "corvid/drivers/devices.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/planner.hpp"
 
@@ -31,8 +30,10 @@ struct StepResult {
   ExperienceRecord record;  // the frame and what was decided on it
   Plan plan;
   float reward = 0.0F;  // of the measured distances under the goal
-  bool halted = false;  // no usable sonar: tracks stopped whatever the mode
-  bool drive_ok = true;
+  // No usable sonar, or the tracks did not get the command: stopped
+  // whatever the mode.
+  bool halted = false;
+  bool drive_ok = true;  // the motor driver got this step's command
   std::int64_t started_ns = 0;
   std::int64_t finished_ns = 0;
 };
@@ -55,7 +56,7 @@ class ControlStep {
   // changed their reading: a robot that does not move is not evidence.
   static constexpr int kStuckWitnesses = 2;
 
-  ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed);
+  ControlStep(SonarArray& sonars, MotorDriver& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed);
 
   // Runs one step with `model`; returns when the tracks have been commanded.
   const StepResult& run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder);
@@ -63,8 +64,9 @@ class ControlStep {
   // Forget the history (after the robot was moved, or a long pause), and
   // treat the tracks as stopped.
   void reset();
-  // Stop the tracks now (shutdown, pause, error paths).
-  SerialResult stop();
+  // Stop the tracks now (shutdown, pause, error paths); false when the
+  // command did not reach the driver.
+  bool stop();
 
   const Planner& planner() const { return planner_; }
   const StepResult& last() const { return result_; }
@@ -73,14 +75,16 @@ class ControlStep {
  private:
   void mark_stuck_sonars(Frame& frame);
 
-  Srf02Array& sonars_;
-  Sabertooth& tracks_;
+  SonarArray& sonars_;
+  MotorDriver& tracks_;
   Clock& clock_;
   Planner planner_;
   Rng rng_;
   Frame previous_;
   bool have_previous_ = false;
+  // What the tracks were last told and when; zero once a command failed.
   MotorState commanded_;
+  std::int64_t commanded_ns_ = 0;
   // Steps each sonar has repeated its reading while the tracks were driven.
   std::array<int, kSensorCount> unchanged_steps_{};
   StepResult result_;

@@ -4,7 +4,7 @@
 
 namespace corvid {
 
-ControlStep::ControlStep(Srf02Array& sonars, Sabertooth& tracks, Clock& clock, const PlannerParams& planner,
+ControlStep::ControlStep(SonarArray& sonars, MotorDriver& tracks, Clock& clock, const PlannerParams& planner,
                          std::uint64_t seed)
     : sonars_(sonars), tracks_(tracks), clock_(clock), planner_(planner), rng_(seed) {}
 
@@ -39,7 +39,7 @@ void ControlStep::reset() {
   commanded_ = MotorState{};
 }
 
-SerialResult ControlStep::stop() {
+bool ControlStep::stop() {
   commanded_ = MotorState{};
   return tracks_.stop();
 }
@@ -58,6 +58,10 @@ const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand&
 
   Frame& frame = r.record.frame;
   frame.timestamp_ms = r.started_ns / 1'000'000;
+  // A driver that heard nothing for its timeout has stopped the tracks by
+  // itself (a stalled step); the frame says what they did.
+  const std::int64_t timeout_ms = tracks_.command_timeout_ms();
+  if (timeout_ms > 0 && r.started_ns - commanded_ns_ > timeout_ms * 1'000'000) commanded_ = MotorState{};
   frame.motors = commanded_;
   sonars_.fill_frame(frame);
   mark_stuck_sonars(frame);
@@ -78,7 +82,15 @@ const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand&
     const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
     r.plan = planner_.plan(model, previous_, frame, command.goal, epsilon, rng_);
   }
-  r.drive_ok = tracks_.drive(r.plan.motors).ok();
+  r.drive_ok = tracks_.drive(r.plan.motors);
+  if (!r.drive_ok) {
+    // The command never reached the tracks: they are stopped, or will be by
+    // the driver's timeout. Recording it as motion would teach the model
+    // motion that did not happen; planning on from zero makes the speeds
+    // ramp up again after the link comes back.
+    r.halted = true;
+    r.plan.motors = MotorState{};
+  }
 
   r.record.goal = command.goal;
   r.record.action = r.plan.action;
@@ -91,6 +103,7 @@ const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand&
 
   previous_ = frame;
   commanded_ = r.plan.motors;
+  if (r.drive_ok) commanded_ns_ = r.finished_ns;
   return r;
 }
 

@@ -211,7 +211,8 @@ bool Daemon::start_devices() {
   tracks_ = std::make_unique<Sabertooth>(*serial, config_.sabertooth, report);
   if (auto r = tracks_->start(); !r.ok()) log_->error("motor driver: {}", r.message);
   tracks_->stop();
-  step_ = std::make_unique<ControlStep>(*sonars_, *tracks_, *clock_, config_.planner, options_.seed * 2654435761ULL);
+  motors_ = std::make_unique<SabertoothMotorDriver>(*tracks_);
+  step_ = std::make_unique<ControlStep>(*sonars_, *motors_, *clock_, config_.planner, options_.seed * 2654435761ULL);
   return true;
 }
 
@@ -869,12 +870,10 @@ int Daemon::run() {
 
   // Shutdown: the tracks first, then the threads, then the log.
   notify("STOPPING=1");
-  const SerialResult stopped = step_->stop();
-  if (stopped.ok()) {
+  if (step_->stop()) {
     log_->info("tracks stopped");
   } else {
-    log_->error("could not write the stop command ({}); the Sabertooth's serial timeout stops the tracks",
-                stopped.message);
+    log_->error("could not write the stop command; the Sabertooth's serial timeout stops the tracks");
   }
   stopping_ = true;
   cancel_training_ = true;

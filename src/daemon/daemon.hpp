@@ -104,6 +104,7 @@ class Daemon {
   std::unique_ptr<ReconnectingSerialPort> serial_;
   std::unique_ptr<Srf02Array> sonars_;
   std::unique_ptr<Sabertooth> tracks_;
+  std::unique_ptr<SabertoothMotorDriver> motors_;
   std::unique_ptr<ControlStep> step_;
   std::unique_ptr<ExperienceLogWriter> log_writer_;  // the writer thread's once running
 

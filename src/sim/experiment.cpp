@@ -2,6 +2,8 @@
 
 #include "corvid/control_step.hpp"
 #include "corvid/dataset.hpp"
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/srf02.hpp"
 #include "corvid/experience_log.hpp"
 
 #include <chrono>
@@ -32,6 +34,7 @@ struct Rig {
   SimulatedCorvid sim;
   Srf02Array sonars;
   Sabertooth tracks;
+  SabertoothMotorDriver motors{tracks};
   ControlStep step;
   Rng rng;
 
@@ -39,7 +42,7 @@ struct Rig {
       : sim(world, config.sim, seed),
         sonars(sim.i2c(), sonar_config(config)),
         tracks(sim.serial(), tracks_config(config)),
-        step(sonars, tracks, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
+        step(sonars, motors, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
         rng(seed * 104729U + 3U) {
     sim.serial().open();
     tracks.start();

@@ -8,6 +8,7 @@
 // sends a command, which is the keep-alive.
 #pragma once
 
+#include "corvid/drivers/devices.hpp"
 #include "corvid/drivers/report.hpp"
 #include "corvid/drivers/serial_port.hpp"
 #include "corvid/types.hpp"
@@ -87,6 +88,9 @@ class Sabertooth {
   SerialResult stop();
 
   const TrackPower& last_power() const { return last_; }
+  // The serial timeout as the driver applies it (whole 100 ms units); 0 in
+  // simplified serial, which has none.
+  std::int64_t command_timeout_ms() const;
   std::uint64_t write_errors() const { return write_errors_; }
 
  private:
@@ -106,6 +110,18 @@ class Sabertooth {
   TrackPower last_;
   std::uint64_t write_errors_ = 0;
   Condition link_down_;
+};
+
+// The Sabertooth as the control step sees it.
+class SabertoothMotorDriver final : public MotorDriver {
+ public:
+  explicit SabertoothMotorDriver(Sabertooth& tracks) : tracks_(tracks) {}
+  bool drive(MotorState motors) override { return tracks_.drive(motors).ok(); }
+  bool stop() override { return tracks_.stop().ok(); }
+  std::int64_t command_timeout_ms() const override { return tracks_.command_timeout_ms(); }
+
+ private:
+  Sabertooth& tracks_;
 };
 
 }  // namespace corvid

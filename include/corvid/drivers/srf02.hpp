@@ -8,6 +8,7 @@
 // unverified; both are treated as busy).
 #pragma once
 
+#include "corvid/drivers/devices.hpp"
 #include "corvid/drivers/i2c_bus.hpp"
 #include "corvid/drivers/report.hpp"
 #include "corvid/types.hpp"
@@ -109,25 +110,25 @@ struct ProbeResult {
 
 // The eight sonars. The loop owns the timing: for each group, fire_group(),
 // wait ranging_ms() on its own clock, collect_group(); then end_cycle().
-class Srf02Array {
+class Srf02Array final : public SonarArray {
  public:
   Srf02Array(I2cBus& bus, const Srf02ArrayConfig& config, ReportSink sink = {});
 
   const Srf02ArrayConfig& config() const { return config_; }
-  std::size_t group_count() const { return config_.groups.size(); }
-  int ranging_ms() const { return config_.ranging_ms; }
+  std::size_t group_count() const override { return config_.groups.size(); }
+  int ranging_ms() const override { return config_.ranging_ms; }
 
   // Start-up: which positions answer (software revision register).
   std::vector<ProbeResult> probe();
 
-  void fire_group(std::size_t group);
-  void collect_group(std::size_t group);
+  void fire_group(std::size_t group) override;
+  void collect_group(std::size_t group) override;
   // Whole-bus health and re-probing; call once per cycle after collecting.
-  void end_cycle();
+  void end_cycle() override;
 
   const SonarReading& reading(int position) const { return readings_[static_cast<std::size_t>(position)]; }
-  void fill_frame(Frame& frame) const;
-  bool bus_down() const { return bus_down_.active(); }
+  void fill_frame(Frame& frame) const override;
+  bool bus_down() const override { return bus_down_.active(); }
   std::uint64_t bus_reopens() const { return reopens_; }
 
  private:
