@@ -3,6 +3,8 @@
 // allocations it makes, and one seed of the thesis protocol in the
 // simulator.
 #include "corvid/control_step.hpp"
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/srf02.hpp"
 #include "corvid/sim/experiment.hpp"
 #include "corvid/sim/fake_srf02_bus.hpp"
 #include "corvid/sim/sim_sabertooth.hpp"

@@ -16,6 +16,7 @@ const char* to_string(FaultDevice device) {
     case FaultDevice::bus: return "bus";
     case FaultDevice::motor_driver: return "motor_driver";
     case FaultDevice::loop: return "loop";
+    case FaultDevice::trainer: return "trainer";
   }
   return "unknown";
 }
@@ -28,6 +29,7 @@ const char* to_string(FaultKind kind) {
     case FaultKind::stuck: return "stuck";
     case FaultKind::unplugged: return "unplugged";
     case FaultKind::stall: return "stall";
+    case FaultKind::crash: return "crash";
   }
   return "unknown";
 }
@@ -37,10 +39,11 @@ namespace {
 // Which faults make sense for which device.
 bool applies(FaultDevice device, FaultKind kind) {
   switch (device) {
-    case FaultDevice::sonar: return kind != FaultKind::stall;
+    case FaultDevice::sonar: return kind != FaultKind::stall && kind != FaultKind::crash;
     case FaultDevice::bus: return kind == FaultKind::none || kind == FaultKind::stuck;
     case FaultDevice::motor_driver: return kind == FaultKind::none || kind == FaultKind::unplugged;
     case FaultDevice::loop: return kind == FaultKind::stall;
+    case FaultDevice::trainer: return kind == FaultKind::crash;
   }
   return false;
 }
@@ -63,18 +66,18 @@ std::optional<Enum> named(const std::string& text, std::initializer_list<Enum> c
 Result<FaultSpec> parse_fault(const nlohmann::json& j) {
   FaultSpec f;
   const std::string device = string_field(j, "device");
-  const auto known_device =
-      named(device, {FaultDevice::sonar, FaultDevice::bus, FaultDevice::motor_driver, FaultDevice::loop});
-  if (!known_device) return Error{"fault needs \"device\": sonar, bus, motor_driver or loop"};
+  const auto known_device = named(device, {FaultDevice::sonar, FaultDevice::bus, FaultDevice::motor_driver,
+                                           FaultDevice::loop, FaultDevice::trainer});
+  if (!known_device) return Error{"fault needs \"device\": sonar, bus, motor_driver, loop or trainer"};
   f.device = *known_device;
   const std::string kind = string_field(j, "fault");
   const auto known = named(kind, {FaultKind::none, FaultKind::nack, FaultKind::no_echo, FaultKind::stuck,
-                                  FaultKind::unplugged, FaultKind::stall});
+                                  FaultKind::unplugged, FaultKind::stall, FaultKind::crash});
   if (known) f.kind = *known;
   if (!known || !applies(f.device, f.kind)) {
     return Error{"\"" + kind + "\" is not a fault of the " + device +
                  " (sonar: none, nack, no_echo, stuck, unplugged; bus: none, stuck; motor_driver: none, unplugged; "
-                 "loop: stall)"};
+                 "loop: stall; trainer: crash)"};
   }
   auto integer = [&](const char* key, int lo, int hi, int& out) -> std::string {
     const auto v = j.find(key);

@@ -37,14 +37,17 @@ enum class RequestKind {
 
 // Faults the simulated robot can be given, to try the daemon's failure
 // handling without breaking hardware.
-enum class FaultDevice : std::uint8_t { sonar, bus, motor_driver, loop };
+// `trainer` is the training thread: a fault there tries the daemon's
+// handling of an exception escaping a thread.
+enum class FaultDevice : std::uint8_t { sonar, bus, motor_driver, loop, trainer };
 enum class FaultKind : std::uint8_t {
   none,       // clear the device's faults
   nack,       // sonar: NACKs every transfer
   no_echo,    // sonar: hears nothing
   stuck,      // sonar: reports `value` cm whatever it sees; bus: SDA held low
   unplugged,  // sonar or motor driver: gone from its bus or port
-  stall       // loop: one step takes `value` ms longer (a hung driver call)
+  stall,      // loop: one step takes `value` ms longer (a hung driver call)
+  crash       // trainer: throws an exception it does not catch
 };
 struct FaultSpec {
   FaultDevice device = FaultDevice::sonar;

@@ -129,8 +129,8 @@ int main(int argc, char** argv) {
   std::string device, fault_kind;
   int position = 0, amount = 0;
   auto* fault = app.add_subcommand("fault", "simulated robot only: inject a fault (none clears it)");
-  fault->add_option("DEVICE", device, "sonar, bus, motor_driver or loop")->required();
-  fault->add_option("FAULT", fault_kind, "none, nack, no_echo, stuck, unplugged or stall")->required();
+  fault->add_option("DEVICE", device, "sonar, bus, motor_driver, loop or trainer")->required();
+  fault->add_option("FAULT", fault_kind, "none, nack, no_echo, stuck, unplugged, stall or crash")->required();
   fault->add_option("--position", position, "sonar position 0..7");
   fault->add_option("--cm", amount, "what a stuck sonar reports");
   fault->add_option("--ms", amount, "how long the loop stalls");

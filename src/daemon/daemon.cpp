@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <stdexcept>
 
 namespace corvid {
 
@@ -402,6 +403,10 @@ void Daemon::apply_faults() {
         motor_driver_fault_ = f.kind;
         break;
       case FaultDevice::loop: stall_ms += f.value; break;
+      case FaultDevice::trainer:
+        crash_trainer_ = true;
+        train_cv_.notify_one();
+        break;
     }
   }
   pending_faults_.clear();
@@ -446,10 +451,11 @@ void Daemon::trainer_thread() {
     {
       std::unique_lock<std::mutex> lock(train_mutex_);
       train_cv_.wait_for(lock, std::chrono::seconds(1), [&] {
-        return stopping_.load() || train_requested_ ||
+        return stopping_.load() || train_requested_ || crash_trainer_.load() ||
                frames_since_training_.load() >= static_cast<std::uint64_t>(config_.learning.train_every_frames);
       });
       if (stopping_.load()) return;
+      if (crash_trainer_.load()) throw std::runtime_error("injected fault: trainer crash");
       if (!train_requested_ &&
           frames_since_training_.load() < static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
         continue;
@@ -701,24 +707,55 @@ void Daemon::socket_thread() {
   struct Client {
     int fd;
     std::string in;
+    std::string out;  // whole lines not yet taken by the client
     bool subscribed = false;
-    std::uint64_t dropped = 0;
+    bool closing = false;  // sends what it has of a line, then is closed
+    std::chrono::steady_clock::time_point closing_since{};
   };
   std::vector<Client> clients;
   constexpr std::size_t kMaxClients = 32;
+  // A subscriber more than this behind is dropped: 64 KiB is some 100 step
+  // lines, half a minute at the real period.
+  constexpr std::size_t kMaxBacklogBytes = 64 * 1024;
+  // What a closing client has left of a line; after this it is cut off.
+  constexpr auto kClosingGrace = std::chrono::seconds(2);
   std::uint64_t sent_seq = latest_seq_.load();
-  auto send_line = [](Client& c, const std::string& line) {
-    const std::string data = line + "\n";
-    // Never wait for a slow client: what does not fit now is dropped.
-    const ssize_t n = ::send(c.fd, data.data(), data.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
-    if (n != static_cast<ssize_t>(data.size())) ++c.dropped;
-    return n >= 0 || errno == EAGAIN || errno == EWOULDBLOCK;
+  auto close_client = [](Client& c) {
+    ::close(c.fd);
+    c.fd = -1;
+  };
+  auto flush = [&](Client& c) {
+    while (!c.out.empty()) {
+      const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+      if (n < 0) {
+        if (errno != EAGAIN && errno != EWOULDBLOCK) close_client(c);
+        return;
+      }
+      c.out.erase(0, static_cast<std::size_t>(n));
+    }
+    if (c.closing) close_client(c);
+  };
+  // Only whole lines are queued; a client that cannot keep up gets the rest
+  // of the line it is in the middle of, then is closed.
+  auto send_line = [&](Client& c, const std::string& line) {
+    if (c.closing) return;
+    if (c.out.size() + line.size() + 1 > kMaxBacklogBytes) {
+      c.out.resize(c.out.find('\n') + 1);
+      c.closing = true;
+      c.closing_since = std::chrono::steady_clock::now();
+    } else {
+      c.out += line;
+      c.out += '\n';
+    }
+    flush(c);
   };
   while (!stopping_.load()) {
     if (g_reload_signal.exchange(false)) reload();
     std::vector<pollfd> fds;
     fds.push_back({listen_fd_, POLLIN, 0});
-    for (const auto& c : clients) fds.push_back({c.fd, POLLIN, 0});
+    for (const auto& c : clients) {
+      fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
+    }
     ::poll(fds.data(), fds.size(), 50);
     if ((fds[0].revents & POLLIN) != 0) {
       const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
@@ -728,41 +765,41 @@ void Daemon::socket_thread() {
           ::send(fd, busy.data(), busy.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
           ::close(fd);
         } else {
-          clients.push_back({fd, {}, false, 0});
+          clients.push_back({fd, {}, {}, false, false, {}});
         }
       }
     }
+    const auto now = std::chrono::steady_clock::now();
     for (std::size_t i = 1; i < fds.size(); ++i) {
       Client& c = clients[i - 1];
-      if ((fds[i].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
+      if (c.fd >= 0 && (fds[i].revents & POLLOUT) != 0) flush(c);
+      if (c.fd >= 0 && c.closing && now - c.closing_since > kClosingGrace) close_client(c);
+      if (c.fd < 0 || (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) == 0) continue;
       char buffer[1024];
       const ssize_t n = ::recv(c.fd, buffer, sizeof buffer, MSG_DONTWAIT);
       if (n <= 0) {
-        if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK)) {
-          ::close(c.fd);
-          c.fd = -1;
-        }
+        if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK)) close_client(c);
         continue;
       }
       c.in.append(buffer, static_cast<std::size_t>(n));
       std::size_t newline;
-      while (c.fd >= 0 && (newline = c.in.find('\n')) != std::string::npos) {
+      while (c.fd >= 0 && !c.closing && (newline = c.in.find('\n')) != std::string::npos) {
         const std::string line = c.in.substr(0, newline);
         c.in.erase(0, newline + 1);
         auto request = parse_request(line);
         bool subscribe = false;
         const std::string reply = request ? handle(*request, subscribe) : error_reply(request.error());
         if (subscribe) c.subscribed = true;
-        if (!send_line(c, reply)) {
-          ::close(c.fd);
-          c.fd = -1;
-        }
+        send_line(c, reply);
       }
-      if (c.fd >= 0 && c.in.size() > kMaxRequestBytes) {
+      if (c.fd >= 0 && !c.closing && c.in.size() > kMaxRequestBytes) {
         // An endless line: answer once and hang up, memory stays bounded.
         send_line(c, error_reply("request longer than " + std::to_string(kMaxRequestBytes) + " bytes"));
-        ::close(c.fd);
-        c.fd = -1;
+        if (c.fd >= 0 && !c.closing) {
+          c.closing = true;
+          c.closing_since = now;
+          flush(c);
+        }
       }
     }
     const std::uint64_t seq = latest_seq_.load(std::memory_order_acquire);
@@ -775,10 +812,7 @@ void Daemon::socket_thread() {
           std::lock_guard<std::mutex> lock(latest_mutex_);
           line = step_json(latest_, steps_.load()).dump();
         }
-        if (!send_line(c, line)) {
-          ::close(c.fd);
-          c.fd = -1;
-        }
+        send_line(c, line);
       }
     }
     clients.erase(std::remove_if(clients.begin(), clients.end(), [](const Client& c) { return c.fd < 0; }),
@@ -837,9 +871,9 @@ int Daemon::run() {
   pthread_attr_destroy(&attributes);
   mallopt(M_ARENA_MAX, 1);
 
-  writer_ = std::thread([this] { writer_thread(); });
-  trainer_ = std::thread([this] { trainer_thread(); });
-  socket_ = std::thread([this] { socket_thread(); });
+  writer_ = guarded("log writer", [this] { writer_thread(); });
+  trainer_ = guarded("training", [this] { trainer_thread(); });
+  socket_ = guarded("control socket", [this] { socket_thread(); });
 
   // Real-time: lock memory and ask for SCHED_FIFO, once, and run anyway.
   std::string notes;
@@ -866,7 +900,13 @@ int Daemon::run() {
   log_->info("corvidd running: period {} ms, mode {}, goal {}", config_.period_ms, to_string(config_.mode),
              to_string(config_.goal));
 
-  loop();
+  try {
+    loop();
+  } catch (const std::exception& e) {
+    fatal("control loop", e.what());
+  } catch (...) {
+    fatal("control loop", "unknown exception");
+  }
 
   // Shutdown: the tracks first, then the threads, then the log.
   notify("STOPPING=1");
@@ -890,7 +930,19 @@ int Daemon::run() {
   }
   log_->info("corvidd stopped after {} steps ({} overruns, {} frames logged)", steps_.load(), overruns_.load(),
              logged_.load());
-  return 0;
+  return failed_.load() ? 1 : 0;
+}
+
+void Daemon::fatal(const char* thread, const char* what) {
+  // The loop sees stopping_ at its next step boundary and leaves; run()
+  // then stops the tracks and joins the others, so the exit is orderly
+  // instead of std::terminate leaving the tracks to the serial timeout.
+  if (!failed_.exchange(true)) {
+    log_->critical("{} thread: uncaught exception: {}; stopping the tracks and exiting", thread, what);
+  }
+  stopping_ = true;
+  cancel_training_ = true;
+  train_cv_.notify_all();
 }
 
 }  // namespace corvid

@@ -89,6 +89,20 @@ class Daemon {
   void apply_faults();
   void publish_devices();
   void open_experience_log();
+  // An exception escaping any thread ends the daemon, tracks stopped first.
+  void fatal(const char* thread, const char* what);
+  template <typename Body>
+  std::thread guarded(const char* name, Body body) {
+    return std::thread([this, name, body] {
+      try {
+        body();
+      } catch (const std::exception& e) {
+        fatal(name, e.what());
+      } catch (...) {
+        fatal(name, "unknown exception");
+      }
+    });
+  }
 
   DaemonConfig config_;
   DaemonOptions options_;
@@ -147,6 +161,7 @@ class Daemon {
   LatencyHistogram duration_;
   SpscQueue<StepResult, 256> queue_;
   std::atomic<bool> stopping_{false};
+  std::atomic<bool> failed_{false};  // a thread ended by an exception
 
   // Writer -> socket/trainer.
   std::mutex latest_mutex_;
@@ -164,6 +179,7 @@ class Daemon {
   bool train_requested_ = false;
   std::atomic<bool> training_{false};
   std::atomic<bool> cancel_training_{false};
+  std::atomic<bool> crash_trainer_{false};  // the simulated robot's fault
   std::mutex train_status_mutex_;
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};

@@ -1,0 +1,81 @@
+// How corvidd's threads end and what its subscribers receive: an exception
+// escaping a thread stops the tracks and exits non-zero, and a subscriber
+// that cannot keep up is cut off at a line boundary.
+#include "daemon_harness.hpp"
+#include "test_support.hpp"
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+using namespace corvid;
+using namespace corvid::test;
+
+namespace {
+
+std::string explore_config() {
+  return replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
+}
+
+}  // namespace
+
+TEST_CASE("an exception escaping the training thread stops the tracks, says so and exits non-zero") {
+  const auto dir = scratch_dir("threads_crash");
+  SimDaemon d(dir, explore_config());
+  d.status_when([](const json& s) { return s.value("steps", 0) > 5; });
+  CHECK(d.ask(R"({"request":"fault","device":"trainer","fault":"crash"})")["ok"] == true);
+  const int code = d.child->wait(std::chrono::seconds(20));
+  CHECK(code == 1);
+  const std::string log = d.log();
+  CHECK_THAT(log, Catch::Contains("training thread: uncaught exception: injected fault: trainer crash"));
+  CHECK_THAT(log, Catch::Contains("tracks stopped"));
+  // The simulated Sabertooth's last packet is the stop.
+  CHECK_THAT(log, Catch::Contains("motors 0.00 0.00"));
+}
+
+TEST_CASE("a subscriber that does not keep up is cut off between lines, never in the middle of one") {
+  const auto dir = scratch_dir("threads_subscriber");
+  SimDaemon d(dir, explore_config());
+  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  REQUIRE(fd >= 0);
+  int small = 4096;
+  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
+  const sockaddr_un addr = unix_address(dir / "control.sock");
+  REQUIRE(::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0);
+  const std::string subscribe = "{\"request\":\"subscribe\"}\n";
+  REQUIRE(::send(fd, subscribe.data(), subscribe.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(subscribe.size()));
+  // 3000 status requests, megabytes of replies, and not reading them:
+  // more than the socket buffers and the daemon's backlog for one client.
+  std::string burst;
+  for (int i = 0; i < 3000; ++i) burst += "{\"request\":\"status\"}\n";
+  REQUIRE(::send(fd, burst.data(), burst.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(burst.size()));
+  std::string received;
+  char buffer[65536];
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  bool closed = false;
+  while (!closed && std::chrono::steady_clock::now() < until) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 200) <= 0) continue;
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n <= 0) {
+      closed = true;
+    } else {
+      received.append(buffer, static_cast<std::size_t>(n));
+    }
+  }
+  ::close(fd);
+  CHECK(closed);
+  INFO("received " << received.size() << " bytes");
+  REQUIRE(received.size() > 1000);
+  CHECK(received.back() == '\n');
+  std::size_t lines = 0, begin = 0;
+  for (std::size_t end; (end = received.find('\n', begin)) != std::string::npos; begin = end + 1) {
+    const std::string line = received.substr(begin, end - begin);
+    INFO(line);
+    CHECK_NOTHROW(json::parse(line));
+    ++lines;
+  }
+  CHECK(lines > 10);
+  CHECK(d.stop() == 0);
+}
