@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 namespace corvid {
@@ -36,14 +37,20 @@ Sabertooth::~Sabertooth() {
 SerialResult Sabertooth::send(const std::uint8_t* bytes, std::size_t size) {
   SerialResult r = port_.write(bytes, size, config_.write_timeout_ms);
   if (!r.ok()) return link_failed(r);
-  link_down_.clear(sink_, [&] { return "motor driver on " + port_.name() + " reachable again"; });
+  link_down_.clear(sink_, [&](ReportText& t) { t.append("motor driver on %s reachable again", port_.name().c_str()); });
   return r;
 }
 
 SerialResult Sabertooth::link_failed(const SerialResult& r) {
   ++write_errors_;
-  link_down_.raise(sink_, Severity::error, [&] {
-    return "motor driver on " + port_.name() + ": " + r.message + "; the Sabertooth's serial timeout stops the tracks";
+  link_down_.raise(sink_, Severity::error, [&](ReportText& t) {
+    // An open's message names the port and the cause; a write's is errno.
+    if (r.message.empty()) {
+      t.append("motor driver on %s: %s (errno %d)", port_.name().c_str(), std::strerror(r.error), r.error);
+    } else {
+      t.append("motor driver: %s", r.message.c_str());
+    }
+    t.append("; the Sabertooth's serial timeout stops the tracks");
   });
   return r;
 }

@@ -79,21 +79,20 @@ void LibSerialPort::close() {
 }
 
 SerialResult LibSerialPort::write(const std::uint8_t* data, std::size_t size, int timeout_ms) {
-  if (port_ == nullptr) return {EBADF, config_.path + ": not open"};
+  if (port_ == nullptr) return SerialResult::failed(EBADF);
   errno = 0;
   const sp_return n = sp_blocking_write(port_, data, size, static_cast<unsigned>(std::max(timeout_ms, 1)));
-  if (n < 0) return failure(config_.path, "write failed");
-  if (static_cast<std::size_t>(n) != size) {
-    return {ETIMEDOUT, config_.path + ": wrote " + std::to_string(n) + " of " + std::to_string(size) +
-                           " bytes within " + std::to_string(timeout_ms) + " ms"};
-  }
+  // libserialport keeps errno for SP_ERR_FAIL; its message text would
+  // allocate.
+  if (n < 0) return SerialResult::failed(errno != 0 ? errno : EIO);
+  if (static_cast<std::size_t>(n) != size) return SerialResult::failed(ETIMEDOUT);
   return {};
 }
 
 SerialResult LibSerialPort::drain(int /*timeout_ms*/) {
-  if (port_ == nullptr) return {EBADF, config_.path + ": not open"};
+  if (port_ == nullptr) return SerialResult::failed(EBADF);
   // sp_drain has no timeout; the writes before it were already bounded.
-  if (sp_drain(port_) != SP_OK) return failure(config_.path, "drain failed");
+  if (sp_drain(port_) != SP_OK) return SerialResult::failed(errno != 0 ? errno : EIO);
   return {};
 }
 
@@ -102,7 +101,8 @@ ReconnectingSerialPort::ReconnectingSerialPort(SerialPort& inner, std::function<
 
 SerialResult ReconnectingSerialPort::try_open() {
   const std::int64_t now = now_ms_();
-  if (now < next_attempt_ms_) return {EAGAIN, inner_.name() + ": reconnect backing off"};
+  // Most steps while the port is gone end here: no look-up, no message.
+  if (now < next_attempt_ms_) return SerialResult::failed(EAGAIN);
   ++attempts_;
   SerialResult r = inner_.open();
   if (r.ok()) {
@@ -133,7 +133,7 @@ SerialResult ReconnectingSerialPort::write(const std::uint8_t* data, std::size_t
 }
 
 SerialResult ReconnectingSerialPort::drain(int timeout_ms) {
-  if (!inner_.is_open()) return {EBADF, inner_.name() + ": not open"};
+  if (!inner_.is_open()) return SerialResult::failed(EBADF);
   return inner_.drain(timeout_ms);
 }
 

@@ -43,7 +43,7 @@ void SocketSerialPort::close() {
 }
 
 SerialResult SocketSerialPort::write(const std::uint8_t* data, std::size_t size, int timeout_ms) {
-  if (fd_ < 0) return {EBADF, path_ + ": not open"};
+  if (fd_ < 0) return SerialResult::failed(EBADF);
   const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
   std::size_t done = 0;
   while (done < size) {
@@ -53,12 +53,12 @@ SerialResult SocketSerialPort::write(const std::uint8_t* data, std::size_t size,
       continue;
     }
     if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-      return {errno, path_ + ": " + std::strerror(errno)};
+      return SerialResult::failed(errno);
     }
     const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
     pollfd p{fd_, POLLOUT, 0};
     if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) {
-      return {ETIMEDOUT, path_ + ": write timed out"};
+      return SerialResult::failed(ETIMEDOUT);
     }
   }
   return {};

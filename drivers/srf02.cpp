@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstring>
 
 namespace corvid {
 namespace {
@@ -173,9 +174,8 @@ void Srf02Array::succeed(int position, std::uint16_t range_cm) {
   s.consecutive_failures = 0;
   ++s.readings;
   any_ok_this_cycle_ = true;
-  failed_[i].clear(sink_, [&] {
-    return "sonar " + std::to_string(position) + " (" + hex(sonars_[i].address()) + " on " + bus_.name() +
-           ") answers again";
+  failed_[i].clear(sink_, [&](ReportText& t) {
+    t.append("sonar %d (0x%02x on %s) answers again", position, sonars_[i].address(), bus_.name().c_str());
   });
 }
 
@@ -187,11 +187,16 @@ void Srf02Array::fail(int position, SensorStatus status, const I2cResult& result
   if (s.consecutive_failures >= config_.failures_before_failed) {
     s.status = SensorStatus::failed;
     reprobe_countdown_[i] = config_.reprobe_every_cycles;
-    failed_[i].raise(sink_, Severity::warning, [&] {
-      const std::string why = result.ok() ? "no reading after the ranging time"
-                                          : describe_i2c_error(bus_.name(), sonars_[i].address(), result.error);
-      return "sonar " + std::to_string(position) + " failed after " + std::to_string(s.consecutive_failures) +
-             " attempts: " + why + "; re-probing every " + std::to_string(config_.reprobe_every_cycles) + " cycles";
+    failed_[i].raise(sink_, Severity::warning, [&](ReportText& t) {
+      t.append("sonar %d failed after %d attempts: ", position, s.consecutive_failures);
+      if (result.ok()) {
+        t.append("no reading after the ranging time");
+      } else {
+        // As describe_i2c_error() words it.
+        t.append("%s: address 0x%02x: %s (errno %d)", bus_.name().c_str(), sonars_[i].address(),
+                 std::strerror(result.error), result.error);
+      }
+      t.append("; re-probing every %d cycles", config_.reprobe_every_cycles);
     });
   } else {
     s.status = status;
@@ -206,11 +211,11 @@ void Srf02Array::end_cycle() {
     all_failing_cycles_ = 0;
     reopen_backoff_ = 1;
     reopen_countdown_ = 0;
-    bus_down_.clear(sink_, [&] { return bus_.name() + ": sonars answering again"; });
+    bus_down_.clear(sink_, [&](ReportText& t) { t.append("%s: sonars answering again", bus_.name().c_str()); });
   } else if (++all_failing_cycles_ >= config_.bus_down_cycles) {
-    bus_down_.raise(sink_, Severity::error, [&] {
-      return bus_.name() + ": no sonar has answered for " + std::to_string(all_failing_cycles_) +
-             " cycles; reopening the bus with backoff";
+    bus_down_.raise(sink_, Severity::error, [&](ReportText& t) {
+      t.append("%s: no sonar has answered for %d cycles; reopening the bus with backoff", bus_.name().c_str(),
+               all_failing_cycles_);
     });
     if (reopen_countdown_ > 0) {
       --reopen_countdown_;

@@ -1,5 +1,7 @@
-// Counts heap allocations made by this thread between start and stop, by
-// replacing the global operator new in the test binary.
+// Counts the heap calls (malloc, calloc, realloc, free, and operator new and
+// delete through them) this thread makes while a counter lives, by
+// interposing on glibc's malloc in the test binary (the sanitizers' hooks in
+// a sanitized build).
 #pragma once
 
 #include <cstddef>

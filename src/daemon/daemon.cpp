@@ -131,15 +131,7 @@ void Daemon::notify(const std::string& message) {
 }
 
 bool Daemon::start_devices() {
-  auto report = [this](Severity s, const std::string& m) {
-    if (s == Severity::error) {
-      log_->error("{}", m);
-    } else if (s == Severity::warning) {
-      log_->warn("{}", m);
-    } else {
-      log_->info("{}", m);
-    }
-  };
+  const ReportSink report = reports_.sink();
   I2cBus* bus = nullptr;
   if (!options_.sim_world.empty()) {
     auto world = sim::load_world(options_.sim_world);
@@ -210,7 +202,8 @@ bool Daemon::start_devices() {
   }
   log_->info("{} of 8 sonars answer on {}", answering, bus->name());
   tracks_ = std::make_unique<Sabertooth>(*serial, config_.sabertooth, report);
-  if (auto r = tracks_->start(); !r.ok()) log_->error("motor driver: {}", r.message);
+  // A failure is reported by the driver itself, once.
+  (void)tracks_->start();
   tracks_->stop();
   motors_ = std::make_unique<SabertoothMotorDriver>(*tracks_);
   step_ = std::make_unique<ControlStep>(*sonars_, *motors_, *clock_, config_.planner, options_.seed * 2654435761ULL);
@@ -315,6 +308,18 @@ void Daemon::open_experience_log() {
   for (const auto& q : rec.quarantined) log_->warn("experience log: set aside {}", q);
 }
 
+void Daemon::log_reports() {
+  reports_.drain([this](const ReportQueue::Item& item) {
+    if (item.severity == Severity::error) {
+      log_->error("{}", item.text);
+    } else if (item.severity == Severity::warning) {
+      log_->warn("{}", item.text);
+    } else {
+      log_->info("{}", item.text);
+    }
+  });
+}
+
 void Daemon::writer_thread() {
   StepResult r;
   auto last_sync = std::chrono::steady_clock::now();
@@ -326,6 +331,7 @@ void Daemon::writer_thread() {
       last_open_attempt = std::chrono::steady_clock::now();
       open_experience_log();
     }
+    log_reports();
     bool any = false;
     while (queue_.pop(r)) {
       any = true;
@@ -375,6 +381,7 @@ void Daemon::writer_thread() {
     }
   }
   if (log_writer_) log_writer_->sync();
+  log_reports();
 }
 
 void Daemon::apply_faults() {
@@ -610,7 +617,8 @@ std::string Daemon::status_json() {
       {"jitter_us", {{"p50", jitter_.quantile_us(0.5)}, {"p99", jitter_.quantile_us(0.99)}, {"max", jitter_.max_us()}}},
       {"duration_us",
        {{"p50", duration_.quantile_us(0.5)}, {"p99", duration_.quantile_us(0.99)}, {"max", duration_.max_us()}}},
-      {"realtime", realtime_note_}};
+      {"realtime", realtime_note_},
+      {"reports_dropped", reports_.dropped()}};
   j["experience_log"] = {{"frames", logged_.load()},
                          {"errors", log_errors_.load()},
                          {"degraded", log_degraded_.load()},

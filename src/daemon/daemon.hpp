@@ -8,6 +8,7 @@
 #include "control_protocol.hpp"
 #include "histogram.hpp"
 #include "model_store.hpp"
+#include "report_queue.hpp"
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
@@ -78,6 +79,7 @@ class Daemon {
   void loop();
   StepCommand command_for_step();
   void writer_thread();
+  void log_reports();
   void trainer_thread();
   void socket_thread();
   std::string handle(const Request& request, bool& subscribe);
@@ -160,6 +162,7 @@ class Daemon {
   LatencyHistogram jitter_;
   LatencyHistogram duration_;
   SpscQueue<StepResult, 256> queue_;
+  ReportQueue reports_;  // the drivers' messages, from the loop's thread
   std::atomic<bool> stopping_{false};
   std::atomic<bool> failed_{false};  // a thread ended by an exception
 

@@ -22,8 +22,8 @@ void SimSabertooth::set_unplugged(bool unplugged) {
 }
 
 SerialResult SimSabertooth::write(const std::uint8_t* data, std::size_t size, int /*timeout_ms*/) {
-  if (unplugged_) return {EIO, name_ + ": Input/output error"};
-  if (!open_) return {EBADF, name_ + ": not open"};
+  if (unplugged_) return SerialResult::failed(EIO);
+  if (!open_) return SerialResult::failed(EBADF);
   for (std::size_t i = 0; i < size; ++i) {
     if (keep_bytes_) bytes_.push_back(data[i]);
     feed(data[i]);

@@ -15,9 +15,12 @@ struct sp_port;  // libserialport
 namespace corvid {
 
 struct SerialResult {
-  int error = 0;        // errno-style, 0 on success
-  std::string message;  // filled on failure only
+  int error = 0;  // errno-style, 0 on success
+  // Filled by the start-up paths (open) on failure. Writes leave it empty:
+  // they run in the control loop, which must not allocate; `error` says it.
+  std::string message;
   bool ok() const { return error == 0; }
+  static SerialResult failed(int error) { return {error, {}}; }
 };
 
 class SerialPort {
@@ -82,7 +85,7 @@ class SocketSerialPort final : public SerialPort {
   void close() override;
   bool is_open() const override { return fd_ >= 0; }
   SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) override;
-  SerialResult drain(int) override { return is_open() ? SerialResult{} : SerialResult{EBADF, path_ + ": not open"}; }
+  SerialResult drain(int) override { return is_open() ? SerialResult{} : SerialResult::failed(EBADF); }
   std::uint64_t connection() const override { return connection_; }
   const std::string& name() const override { return path_; }
 

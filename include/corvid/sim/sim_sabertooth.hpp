@@ -28,7 +28,7 @@ class SimSabertooth final : public SerialPort {
   void close() override { open_ = false; }
   bool is_open() const override { return open_; }
   SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) override;
-  SerialResult drain(int) override { return open_ ? SerialResult{} : SerialResult{EBADF, name_ + ": not open"}; }
+  SerialResult drain(int) override { return open_ ? SerialResult{} : SerialResult::failed(EBADF); }
   std::uint64_t connection() const override { return connection_; }
   const std::string& name() const override { return name_; }
 
