@@ -25,43 +25,56 @@ std::string describe_i2c_error(const std::string& bus, std::uint8_t address, int
   return bus + ": address " + addr + ": " + std::strerror(error) + " (errno " + std::to_string(error) + ")";
 }
 
-LinuxI2cBus::LinuxI2cBus(std::string path) : path_(std::move(path)) {}
+LinuxI2cBus::LinuxI2cBus(std::string path, int timeout_ms) : path_(std::move(path)), timeout_ms_(timeout_ms) {}
 
 LinuxI2cBus::~LinuxI2cBus() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-std::string LinuxI2cBus::open() {
+int LinuxI2cBus::open_device(const char** failed_call) {
   if (fd_ >= 0) {
     ::close(fd_);
     fd_ = -1;
   }
   selected_ = -1;
+  auto fail = [&](const char* call, int err, int fd) {
+    if (fd >= 0) ::close(fd);
+    if (failed_call != nullptr) *failed_call = call;
+    return err;
+  };
   const int fd = ::open(path_.c_str(), O_RDWR | O_CLOEXEC);
-  if (fd < 0) {
-    const int err = errno;
+  if (fd < 0) return fail("open", errno, -1);
+  unsigned long funcs = 0;
+  if (::ioctl(fd, I2C_FUNCS, &funcs) != 0) return fail("I2C_FUNCS", errno, fd);
+  if ((funcs & I2C_FUNC_I2C) == 0) return fail("I2C_FUNC_I2C", EOPNOTSUPP, fd);
+  const unsigned long units = static_cast<unsigned long>((timeout_ms_ + 9) / 10);
+  if (::ioctl(fd, I2C_TIMEOUT, units) != 0) return fail("I2C_TIMEOUT", errno, fd);
+  fd_ = fd;
+  return 0;
+}
+
+std::string LinuxI2cBus::open() {
+  const char* call = "";
+  const int err = open_device(&call);
+  if (err == 0) return {};
+  const std::string code = std::string(std::strerror(err)) + " (errno " + std::to_string(err) + ")";
+  if (std::strcmp(call, "open") == 0) {
     std::string hint;
     if (err == ENOENT) hint = " (no such bus: is the i2c-dev module loaded and the bus enabled in the device tree?)";
     if (err == EACCES) hint = " (no permission: add the user to the group that owns the device, usually i2c)";
-    return path_ + ": " + std::strerror(err) + " (errno " + std::to_string(err) + ")" + hint;
+    return path_ + ": " + code + hint;
   }
-  unsigned long funcs = 0;
-  if (::ioctl(fd, I2C_FUNCS, &funcs) != 0) {
-    const int err = errno;
-    ::close(fd);
-    return path_ + ": not an I2C adapter (I2C_FUNCS: " + std::strerror(err) + ")";
-  }
-  if ((funcs & I2C_FUNC_I2C) == 0) {
-    ::close(fd);
+  if (std::strcmp(call, "I2C_FUNCS") == 0) return path_ + ": not an I2C adapter (I2C_FUNCS: " + code + ")";
+  if (std::strcmp(call, "I2C_FUNC_I2C") == 0) {
     return path_ + ": the adapter cannot do plain I2C transfers (I2C_FUNC_I2C), which the SRF02 read needs";
   }
-  fd_ = fd;
-  return {};
+  return path_ + ": cannot set the adapter timeout to " + std::to_string(timeout_ms_) + " ms (I2C_TIMEOUT: " + code +
+         ")";
 }
 
 I2cResult LinuxI2cBus::reopen() {
-  const std::string problem = open();
-  return problem.empty() ? I2cResult{} : I2cResult{EIO};
+  // The real errno, for the caller's report.
+  return {open_device(nullptr)};
 }
 
 I2cResult LinuxI2cBus::select(std::uint8_t address) {

@@ -220,7 +220,15 @@ void Srf02Array::end_cycle() {
     if (reopen_countdown_ > 0) {
       --reopen_countdown_;
     } else {
-      bus_.reopen();
+      const I2cResult reopened = bus_.reopen();
+      if (!reopened.ok()) {
+        reopen_failed_.raise(sink_, Severity::error, [&](ReportText& t) {
+          t.append("%s: reopen failed: %s (errno %d)", bus_.name().c_str(), std::strerror(reopened.error),
+                   reopened.error);
+        });
+      } else {
+        reopen_failed_.clear(sink_, [&](ReportText& t) { t.append("%s: reopened", bus_.name().c_str()); });
+      }
       ++reopens_;
       reopen_countdown_ = reopen_backoff_;
       reopen_backoff_ = std::min(reopen_backoff_ * 2, config_.max_reopen_backoff_cycles);

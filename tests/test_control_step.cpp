@@ -13,6 +13,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -188,4 +189,23 @@ TEST_CASE("a step later than the driver's serial timeout records the tracks as s
   // SabertoothConfig{}: 1 s serial timeout.
   rig.clock.advance_ms(1200);
   CHECK_FALSE(moving(rig.run().record.frame.motors));
+}
+
+TEST_CASE("on a bus held low each transfer costs the adapter timeout, and the step stays bounded by it") {
+  Rig rig;
+  rig.bus.set_adapter_timeout(&rig.clock, 10);
+  for (int i = 0; i < 5; ++i) rig.run();
+  rig.bus.set_stuck(true);
+  std::int64_t longest_ns = 0;
+  for (int i = 0; i < 40; ++i) {
+    const StepResult& r = rig.run();
+    longest_ns = std::max(longest_ns, r.finished_ns - r.started_ns);
+    CHECK(r.halted);
+  }
+  constexpr std::int64_t kMs = 1'000'000;
+  // The fake did block: more than the two 70 ms ranging waits.
+  CHECK(longest_ns > 2 * 70 * kMs);
+  // At most the eight triggers and eight reads of one cycle time out.
+  CHECK(longest_ns <= (2 * 70 + 16 * 10) * kMs);
+  WARN("longest step with the bus held low (10 ms adapter timeout): " << longest_ns / 1000 << " us");
 }

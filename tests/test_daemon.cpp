@@ -314,3 +314,37 @@ TEST_CASE("corvidd trains on request and swaps the model in without a missed ste
   CHECK_THAT(second_log, Catch::Contains("resuming with model"));
   CHECK_THAT(second_log, Catch::Contains("candidate model rejected"));
 }
+
+TEST_CASE("addresses are checked before they are narrowed to a byte") {
+  const std::string shipped = shipped_config();
+  auto sonar = parse_config(replace(shipped, "0x70, 0x71", "0x170, 0x71"), "test.toml");
+  REQUIRE_FALSE(sonar);
+  CHECK_THAT(sonar.error(), Catch::Contains("devices.i2c.addresses") && Catch::Contains("368"));
+  auto tracks = parse_config(replace(shipped, "sabertooth_address = 128", "sabertooth_address = 384"), "test.toml");
+  REQUIRE_FALSE(tracks);
+  CHECK_THAT(tracks.error(), Catch::Contains("devices.serial.sabertooth_address") && Catch::Contains("128..135"));
+}
+
+TEST_CASE("the I2C adapter timeout is optional (files from 0.1 have none) and bounded") {
+  const std::string shipped = shipped_config();
+  auto absent = parse_config(replace(shipped, "timeout_ms = 10\n", ""), "test.toml");
+  REQUIRE(absent);
+  CHECK(absent->i2c_timeout_ms == 10);
+  auto set = parse_config(replace(shipped, "timeout_ms = 10\n", "timeout_ms = 50\n"), "test.toml");
+  REQUIRE(set);
+  CHECK(set->i2c_timeout_ms == 50);
+  CHECK_FALSE(parse_config(replace(shipped, "timeout_ms = 10\n", "timeout_ms = 5000\n"), "test.toml"));
+}
+
+TEST_CASE("the actions' step and the training pairs' gaps follow the period") {
+  auto c = parse_config(replace(shipped_config(), "period_ms = 300", "period_ms = 600"), "test.toml");
+  REQUIRE(c);
+  CHECK(c->planner.actions.step_s == Approx(0.6F));
+  CHECK(training_filter(*c).min_step_ms == 500);
+  CHECK(training_filter(*c).max_step_ms == 700);
+  auto shipped = parse_config(shipped_config(), "test.toml");
+  REQUIRE(shipped);
+  CHECK(shipped->planner.actions.step_s == Approx(0.3F));
+  CHECK(training_filter(*shipped).min_step_ms == 250);
+  CHECK(training_filter(*shipped).max_step_ms == 350);
+}

@@ -49,6 +49,17 @@ class Reader {
     return T{};
   }
 
+  // A key added after the first release: absent means `fallback`, so an
+  // older file still loads.
+  std::int64_t integer_or(const std::string& path, const char* key, const char* expected, std::int64_t fallback) {
+    const toml::table* t = table(path);
+    if (t == nullptr || t->get(key) == nullptr) {
+      used_[path].insert(key);
+      return fallback;
+    }
+    return get<std::int64_t>(path, key, expected);
+  }
+
   std::vector<std::int64_t> integers(const std::string& path, const char* key, const char* expected) {
     std::vector<std::int64_t> out;
     const toml::table* t = table(path);
@@ -154,6 +165,10 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   const auto addresses = r.integers(i2c, "addresses", "an array of 8 integers 0x70..0x7f");
   r.check(addresses.size() == kSensorCount, i2c, "addresses", "expected an array of 8 integers 0x70..0x7f");
   for (std::size_t i = 0; i < addresses.size() && i < kSensorCount; ++i) {
+    // Checked before narrowing: 0x170 must not pass as 0x70.
+    r.check(
+        addresses[i] >= srf02::kFirstAddress && addresses[i] <= srf02::kLastAddress, i2c, "addresses",
+        "sonar " + std::to_string(i) + ": address " + std::to_string(addresses[i]) + " is outside 0x70..0x7f (7-bit)");
     c.sonars.addresses[i] = static_cast<std::uint8_t>(addresses[i]);
   }
   c.sonars.groups.clear();
@@ -170,6 +185,9 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   c.sonars.ranging_ms = static_cast<int>(r.get<std::int64_t>(i2c, "ranging_ms", "an integer (ms)"));
   c.sonars.failures_before_failed = static_cast<int>(r.get<std::int64_t>(i2c, "failures_before_failed", "an integer"));
   c.sonars.reprobe_every_cycles = static_cast<int>(r.get<std::int64_t>(i2c, "reprobe_every_steps", "an integer"));
+  const std::int64_t timeout_ms = r.integer_or(i2c, "timeout_ms", "an integer (ms)", LinuxI2cBus::kDefaultTimeoutMs);
+  r.check(timeout_ms >= 10 && timeout_ms <= 1000, i2c, "timeout_ms", "expected an integer 10..1000 (ms)");
+  c.i2c_timeout_ms = static_cast<int>(timeout_ms);
   if (r.ok()) {
     const std::string why = validate(c.sonars);
     r.check(why.empty(), i2c, "addresses", why);
@@ -180,7 +198,11 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   c.serial.baud = static_cast<int>(r.get<std::int64_t>(serial, "baud", "an integer (2400, 9600, 19200, 38400)"));
   r.check(c.serial.baud == 2400 || c.serial.baud == 9600 || c.serial.baud == 19200 || c.serial.baud == 38400, serial,
           "baud", "expected one of the Sabertooth's rates: 2400, 9600, 19200, 38400");
-  c.sabertooth.address = static_cast<std::uint8_t>(r.get<std::int64_t>(serial, "sabertooth_address", "128..135"));
+  const std::int64_t sabertooth_address = r.get<std::int64_t>(serial, "sabertooth_address", "128..135");
+  // Checked before narrowing: 384 must not pass as 128.
+  r.check(sabertooth_address >= sabertooth::kFirstAddress && sabertooth_address <= sabertooth::kLastAddress, serial,
+          "sabertooth_address", "expected 128..135 (DIP switches 4-6)");
+  c.sabertooth.address = static_cast<std::uint8_t>(sabertooth_address);
   const std::string protocol = r.get<std::string>(serial, "protocol", "\"packetized\" or \"simplified\"");
   r.check(protocol == "packetized" || protocol == "simplified", serial, "protocol",
           "expected \"packetized\" or \"simplified\"");
@@ -217,6 +239,8 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   r.check(c.planner.depth >= 1 && c.planner.depth <= kMaxPlanDepth, ctl, "horizon", "expected an integer 1..4");
   c.period_ms = static_cast<int>(r.get<std::int64_t>(ctl, "period_ms", "an integer (ms)"));
   c.planner.step_ms = c.period_ms;
+  // One action is one period's worth of acceleration, whatever the period.
+  c.planner.actions.step_s = static_cast<float>(c.period_ms) / 1000.0F;
   c.planner.safety.stop_margin_m = static_cast<float>(r.get<double>(ctl, "stop_margin_m", "metres"));
   c.planner.safety.side_offset_m = static_cast<float>(r.get<double>(ctl, "side_offset_m", "metres"));
   c.planner.safety.slow_down_m = static_cast<float>(r.get<double>(ctl, "slow_down_m", "metres"));
@@ -273,6 +297,14 @@ Result<DaemonConfig> parse_config(const std::string& text, const std::string& so
   return c;
 }
 
+FilterParams training_filter(const DaemonConfig& c) {
+  FilterParams f;
+  // The thesis's 250-350 ms at its 300 ms period: within a sixth of it.
+  f.min_step_ms = c.period_ms - c.period_ms / 6;
+  f.max_step_ms = c.period_ms + c.period_ms / 6;
+  return f;
+}
+
 Result<DaemonConfig> load_config(const std::string& path) {
   std::ifstream in(path);
   if (!in) return Error{path + ": cannot open configuration file"};
@@ -308,7 +340,8 @@ std::string describe(const DaemonConfig& c) {
                         {"firing_groups", groups},
                         {"ranging_ms", c.sonars.ranging_ms},
                         {"failures_before_failed", c.sonars.failures_before_failed},
-                        {"reprobe_every_steps", c.sonars.reprobe_every_cycles}};
+                        {"reprobe_every_steps", c.sonars.reprobe_every_cycles},
+                        {"timeout_ms", c.i2c_timeout_ms}};
   const toml::table serial{
       {"port", c.serial.path},
       {"baud", c.serial.baud},
@@ -364,6 +397,7 @@ std::vector<std::string> restart_required(const DaemonConfig& a, const DaemonCon
     if (changed) keys.emplace_back(key);
   };
   differs(a.i2c_bus != b.i2c_bus, "devices.i2c.bus");
+  differs(a.i2c_timeout_ms != b.i2c_timeout_ms, "devices.i2c.timeout_ms");
   differs(a.sonars.addresses != b.sonars.addresses, "devices.i2c.addresses");
   differs(a.sonars.groups != b.sonars.groups || a.sonars.ranging_ms != b.sonars.ranging_ms, "devices.i2c (timing)");
   differs(a.serial.path != b.serial.path || a.serial.baud != b.serial.baud, "devices.serial.port/baud");

@@ -2,6 +2,7 @@
 // errors naming file, line, key and what was expected.
 #pragma once
 
+#include "corvid/dataset.hpp"
 #include "corvid/drivers/sabertooth.hpp"
 #include "corvid/drivers/srf02.hpp"
 #include "corvid/experience_log.hpp"
@@ -32,6 +33,7 @@ struct LearningConfig {
 struct DaemonConfig {
   std::string source;  // the file it was read from
   std::string i2c_bus;
+  int i2c_timeout_ms = LinuxI2cBus::kDefaultTimeoutMs;  // the adapter's, per transfer
   Srf02ArrayConfig sonars;
   SerialConfig serial;
   SabertoothConfig sabertooth;
@@ -53,6 +55,8 @@ struct DaemonConfig {
 
 Result<DaemonConfig> parse_config(const std::string& text, const std::string& source);
 Result<DaemonConfig> load_config(const std::string& path);
+// Which gaps between frames make training pairs: around the period.
+FilterParams training_filter(const DaemonConfig& config);
 
 // The effective configuration as TOML (what --check-config prints).
 std::string describe(const DaemonConfig& config);

@@ -91,6 +91,7 @@ class Daemon {
   void apply_faults();
   void publish_devices();
   void open_experience_log();
+  std::string log_directory() const { return config_.state_directory + "/experience"; }
   // An exception escaping any thread ends the daemon, tracks stopped first.
   void fatal(const char* thread, const char* what);
   template <typename Body>
@@ -155,7 +156,6 @@ class Daemon {
   std::atomic<int> mode_{0};
   std::atomic<int> goal_{0};
   std::atomic<float> epsilon_{0.0F};
-  std::atomic<int> curriculum_goal_{0};
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> overruns_{0};
   std::atomic<std::uint64_t> halted_steps_{0};

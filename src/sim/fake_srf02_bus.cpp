@@ -51,6 +51,7 @@ void FakeSrf02Bus::log(I2cTransfer::Kind kind, std::uint8_t address, const std::
 
 Srf02Chip* FakeSrf02Bus::acknowledge(std::uint8_t address, I2cResult& result) {
   if (stuck_) {
+    if (waiter_ != nullptr) waiter_->sleep_until_ns(waiter_->now_ns() + timeout_ns_);
     result = {ETIMEDOUT};
     return nullptr;
   }
@@ -195,6 +196,7 @@ I2cResult FakeSrf02Bus::write_read(std::uint8_t address, const std::uint8_t* tx,
 
 I2cResult FakeSrf02Bus::reopen() {
   ++reopens_;
+  // Reopening the device does not touch the wires: it does not block.
   return stuck_ ? I2cResult{ETIMEDOUT} : I2cResult{};
 }
 

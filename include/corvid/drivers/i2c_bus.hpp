@@ -37,7 +37,11 @@ class I2cBus {
 // Linux i2c-dev. Opening fails with a message naming the path and errno.
 class LinuxI2cBus final : public I2cBus {
  public:
-  explicit LinuxI2cBus(std::string path);
+  // Whole units of 10 ms (I2C_TIMEOUT counts jiffies of 10 ms); without it a
+  // bus held low blocks each transfer for the adapter's own default
+  // (omap-i2c: 1 s), which would stall the control loop.
+  static constexpr int kDefaultTimeoutMs = 10;
+  explicit LinuxI2cBus(std::string path, int timeout_ms = kDefaultTimeoutMs);
   ~LinuxI2cBus() override;
   LinuxI2cBus(const LinuxI2cBus&) = delete;
   LinuxI2cBus& operator=(const LinuxI2cBus&) = delete;
@@ -56,8 +60,12 @@ class LinuxI2cBus final : public I2cBus {
 
  private:
   I2cResult select(std::uint8_t address);
+  // open() without the message (reopen() runs in the loop): errno, and
+  // which call failed.
+  int open_device(const char** failed_call);
 
   std::string path_;
+  int timeout_ms_;
   int fd_ = -1;
   int selected_ = -1;
 };

@@ -145,6 +145,7 @@ class Srf02Array final : public SonarArray {
   std::array<Condition, kSensorCount> failed_{};
   std::array<int, kSensorCount> reprobe_countdown_{};
   Condition bus_down_;
+  Condition reopen_failed_;
   int all_failing_cycles_ = 0;
   int reopen_backoff_ = 1;
   int reopen_countdown_ = 0;

@@ -74,6 +74,13 @@ class FakeSrf02Bus final : public I2cBus {
   void set_busy_behaviour(Busy busy) { busy_ = busy; }
   // Whole-bus fault: every transfer times out (SDA held low).
   void set_stuck(bool stuck) { stuck_ = stuck; }
+  // Models the adapter's timeout (i2c-dev's I2C_TIMEOUT): a transfer on a
+  // stuck bus returns only after `timeout_ms` on `waiter`, as a real one
+  // blocks in the ioctl. Without a waiter it fails at once.
+  void set_adapter_timeout(Clock* waiter, int timeout_ms) {
+    waiter_ = waiter;
+    timeout_ns_ = static_cast<std::int64_t>(timeout_ms) * 1'000'000;
+  }
   bool stuck() const { return stuck_; }
 
   const std::vector<std::string>& violations() const { return violations_; }
@@ -108,6 +115,8 @@ class FakeSrf02Bus final : public I2cBus {
   std::function<std::optional<double>(const Srf02Chip&)> range_source_;
   Busy busy_ = Busy::nack;
   bool stuck_ = false;
+  Clock* waiter_ = nullptr;
+  std::int64_t timeout_ns_ = 0;
   bool keep_transfers_ = true;
   int reopens_ = 0;
   std::vector<std::string> violations_;

@@ -1,0 +1,31 @@
+// The thesis's schedule as a pure function of the step count: babble
+// (explore) for explore_steps, then goal-directed with the curriculum's
+// epsilon and a goal redrawn every goal_every_steps. No state, so the loop
+// and a test compute the same command from the same step.
+#pragma once
+
+#include "config.hpp"
+
+#include "corvid/control_step.hpp"
+
+#include <cstdint>
+
+namespace corvid {
+
+// `base` is the command the user asked for; only curriculum mode is changed.
+inline StepCommand curriculum_command(const CurriculumConfig& c, std::uint64_t step, StepCommand base) {
+  if (base.mode != ControlMode::curriculum) return base;
+  const auto explore_steps = static_cast<std::uint64_t>(c.explore_steps);
+  if (step < explore_steps) {
+    base.mode = ControlMode::explore;
+    return base;
+  }
+  base.epsilon = c.epsilon;
+  // A fixed pseudo-random sequence of goals (Knuth's multiplicative hash of
+  // the goal period's index): no RNG shared with other threads.
+  const std::uint64_t period = (step - explore_steps) / static_cast<std::uint64_t>(c.goal_every_steps);
+  base.goal = static_cast<Goal>((period * 2654435761ULL >> 7U) % kGoalCount);
+  return base;
+}
+
+}  // namespace corvid

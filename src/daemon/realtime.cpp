@@ -1,0 +1,45 @@
+#include "realtime.hpp"
+
+#include <malloc.h>
+#include <pthread.h>
+#include <sched.h>
+#include <sys/mman.h>
+#include <cerrno>
+#include <cstddef>
+#include <cstring>
+
+namespace corvid {
+
+void small_thread_stacks() {
+  // With memory locked, every thread's whole stack and every malloc arena
+  // is resident: glibc's defaults (8 MiB stacks, an arena per thread) would
+  // pin ~100 MiB of a 256 MiB board. None of our threads recurses or keeps
+  // big arrays on its stack, and only the loop (which never allocates) is
+  // time-critical, so small stacks and one arena cost nothing.
+  constexpr std::size_t kThreadStackBytes = 512 * 1024;
+  pthread_attr_t attributes;
+  pthread_attr_init(&attributes);
+  pthread_attr_setstacksize(&attributes, kThreadStackBytes);
+  pthread_setattr_default_np(&attributes);
+  pthread_attr_destroy(&attributes);
+  mallopt(M_ARENA_MAX, 1);
+}
+
+RealtimeSetup enter_realtime(bool lock_memory, int priority) {
+  std::string refused;
+  if (lock_memory && ::mlockall(MCL_CURRENT | MCL_FUTURE) != 0) {
+    refused += std::string("mlockall refused (") + std::strerror(errno) + "); ";
+  }
+  if (priority > 0) {
+    sched_param p{};
+    p.sched_priority = priority;
+    if (pthread_setschedparam(pthread_self(), SCHED_FIFO, &p) != 0) {
+      refused += "SCHED_FIFO " + std::to_string(priority) + " not permitted; running at normal priority";
+    }
+  }
+  if (!refused.empty()) return {false, refused};
+  return {true, (priority > 0 ? "SCHED_FIFO " + std::to_string(priority) : std::string("normal priority")) +
+                    (lock_memory ? ", memory locked" : ", memory not locked")};
+}
+
+}  // namespace corvid

@@ -1,0 +1,126 @@
+#include "daemon.hpp"
+
+#include "corvid/dataset.hpp"
+#include "corvid/metrics.hpp"
+#include "corvid/trainer.hpp"
+
+#include <pthread.h>
+#include <sched.h>
+#include <sys/resource.h>
+#include <cmath>
+#include <ctime>
+#include <stdexcept>
+
+namespace corvid {
+
+GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest) {
+  GateDecision d;
+  if (!candidate.finite()) {
+    d.reason = "non-finite weights";
+    return d;
+  }
+  d.candidate_accuracy = evaluate_model(candidate, newest).direction_accuracy;
+  d.current_accuracy = current != nullptr ? evaluate_model(*current, newest).direction_accuracy : 0.0;
+  if (!std::isfinite(d.candidate_accuracy) || !(d.candidate_accuracy > d.current_accuracy)) {
+    d.reason = "direction accuracy " + std::to_string(d.candidate_accuracy) +
+               " on the newest pairs does not beat the current model's " + std::to_string(d.current_accuracy);
+    return d;
+  }
+  d.accept = true;
+  return d;
+}
+
+void Daemon::trainer_thread() {
+  // The robot's learning happens when nothing else wants the CPU.
+  sched_param idle{};
+  if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &idle) != 0) ::setpriority(PRIO_PROCESS, 0, 19);
+  while (true) {
+    {
+      std::unique_lock<std::mutex> lock(train_mutex_);
+      train_cv_.wait_for(lock, std::chrono::seconds(1), [&] {
+        return stopping_.load() || train_requested_ || crash_trainer_.load() ||
+               frames_since_training_.load() >= static_cast<std::uint64_t>(config_.learning.train_every_frames);
+      });
+      if (stopping_.load()) return;
+      if (crash_trainer_.load()) throw std::runtime_error("injected fault: trainer crash");
+      if (!train_requested_ &&
+          frames_since_training_.load() < static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
+        continue;
+      }
+      train_requested_ = false;
+    }
+    frames_since_training_ = 0;
+    training_ = true;
+    auto set_status = [&](const std::string& s) {
+      std::lock_guard<std::mutex> lock(train_status_mutex_);
+      train_status_ = s;
+    };
+    set_status("loading the experience log");
+    auto loaded = load_dataset(log_directory(), training_filter(config_),
+                               static_cast<std::uint64_t>(config_.learning.max_frames));
+    if (!loaded) {
+      log_->error("training: {}", loaded.error());
+      set_status("failed: " + loaded.error());
+      training_ = false;
+      continue;
+    }
+    const Eigen::Index n = loaded->data.size();
+    const Eigen::Index verify = config_.learning.verify_pairs;
+    if (n < config_.learning.min_pairs + verify) {
+      const std::string why = "not enough usable pairs yet (" + std::to_string(n) + ", need " +
+                              std::to_string(config_.learning.min_pairs + verify) + ")";
+      log_->info("training postponed: {}", why);
+      set_status("waiting: " + why);
+      training_ = false;
+      continue;
+    }
+    // The newest pairs verify; the candidate never sees them.
+    const Dataset train = loaded->data.head(n - verify);
+    std::vector<Eigen::Index> newest(static_cast<std::size_t>(verify));
+    for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
+    const Dataset check = loaded->data.subset(newest);
+    SelectionParams s;
+    s.hidden_sizes = config_.learning.hidden_sizes;
+    s.restarts = config_.learning.restarts;
+    s.train.max_iterations = config_.learning.max_iterations;
+    s.seed = options_.seed + models_accepted_ + models_rejected_;
+    TrainControl control;
+    control.cancel = &cancel_training_;
+    control.progress = [&](const TrainProgress& p) {
+      set_status("training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
+                 std::to_string(p.hidden) + ", iteration " + std::to_string(p.iteration) + ")");
+    };
+    log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
+    auto selected = select_model(train, s, control);
+    if (!selected || selected->cancelled) {
+      set_status(selected ? "cancelled" : "failed: " + selected.error());
+      training_ = false;
+      continue;
+    }
+    const ModelStore::Entry in_force = models_.current();
+    const GateDecision gate = verify_candidate(selected->model, in_force.model.get(), check);
+    const double candidate_accuracy = gate.candidate_accuracy;
+    const double current_accuracy = gate.current_accuracy;
+    if (!gate.accept) {
+      ++models_rejected_;
+      log_->warn("candidate model rejected: {}", gate.reason);
+      set_status("rejected a candidate: " + gate.reason);
+      training_ = false;
+      continue;
+    }
+    ModelMetadata meta;
+    meta.sample_count = static_cast<std::uint64_t>(train.size());
+    meta.validation_direction_accuracy = static_cast<float>(candidate_accuracy);
+    meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
+    if (auto saved = models_.save_and_publish({std::make_shared<ForwardModel>(selected->model), meta, {}}); !saved) {
+      log_->error("{}", saved.error());
+    }
+    ++models_accepted_;
+    log_->info("new model in use: hidden {}, direction accuracy {:.1f} % vs {:.1f} % for the previous one",
+               selected->model.hidden(), 100.0 * candidate_accuracy, 100.0 * current_accuracy);
+    set_status("idle; last candidate accepted");
+    training_ = false;
+  }
+}
+
+}  // namespace corvid
