@@ -1,13 +1,20 @@
-// How corvidd's threads end and what its subscribers receive: an exception
-// escaping a thread stops the tracks and exits non-zero, and a subscriber
-// that cannot keep up is cut off at a line boundary.
+// How corvidd's threads end, share the model and feed subscribers: an exception
+// escaping a thread stops the tracks and exits non-zero, pipelined rollbacks
+// never free the loop's model, and a subscriber that cannot keep up is cut
+// off at a line boundary.
 #include "daemon_harness.hpp"
 #include "test_support.hpp"
+
+#include "corvid/model_file.hpp"
+#include "corvid/rng.hpp"
 
 #include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <atomic>
+#include <thread>
+#include <vector>
 
 using namespace corvid;
 using namespace corvid::test;
@@ -78,4 +85,37 @@ TEST_CASE("a subscriber that does not keep up is cut off between lines, never in
   }
   CHECK(lines > 10);
   CHECK(d.stop() == 0);
+}
+
+TEST_CASE("pipelined rollbacks and training requests from several clients never take the model from the loop") {
+  const auto dir = scratch_dir("threads_model_hammer");
+  fs::create_directories(dir / "state");
+  Rng rng(5);
+  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
+  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  SimDaemon d(dir, explore_config(), {}, {}, "max");
+  const std::int64_t start = d.status().value("steps", std::int64_t{0});
+  std::vector<std::thread> clients;
+  std::atomic<int> replies{0};
+  for (int c = 0; c < 3; ++c) {
+    clients.emplace_back([&] {
+      Client client(dir / "control.sock");
+      if (!client.connected()) return;
+      for (int round = 0; round < 30; ++round) {
+        // Three rollbacks and a training request in one write: one socket read.
+        if (client
+                .ask("{\"request\":\"model_rollback\"}\n{\"request\":\"model_rollback\"}\n"
+                     "{\"request\":\"train_now\"}\n{\"request\":\"model_rollback\"}")
+                .contains("ok")) {
+          replies.fetch_add(1);
+        }
+      }
+    });
+  }
+  for (auto& t : clients) t.join();
+  CHECK(replies.load() == 90);
+  const json s = d.status_when([&](const json& j) { return j.value("steps", std::int64_t{0}) > start + 200; });
+  CHECK(s.value("steps", std::int64_t{0}) > start + 200);
+  CHECK(d.stop() == 0);
+  CHECK_THAT(d.log(), Catch::Contains("rolled back to the previous model"));
 }
