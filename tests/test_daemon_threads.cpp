@@ -57,6 +57,8 @@ TEST_CASE("a subscriber that does not keep up is cut off between lines, never in
   std::string burst;
   for (int i = 0; i < 3000; ++i) burst += "{\"request\":\"status\"}\n";
   REQUIRE(::send(fd, burst.data(), burst.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(burst.size()));
+  const json s = d.status_when([](const json& j) { return j["control"]["clients_cut_off"].get<int>() >= 1; });
+  REQUIRE(s["control"]["clients_cut_off"].get<int>() >= 1);
   std::string received;
   char buffer[65536];
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);

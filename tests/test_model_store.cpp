@@ -58,7 +58,7 @@ TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks 
     }
   });
   std::vector<std::thread> clients;
-  std::atomic<std::uint64_t> rollbacks{0};
+  std::atomic<std::uint64_t> rollbacks{0}, empty_snapshots{0};
   for (int c = 0; c < 3; ++c) {
     clients.emplace_back([&, c] {
       for (int i = 0; i < 300; ++i) {
@@ -67,8 +67,9 @@ TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks 
         } else if (store.rollback()) {
           rollbacks.fetch_add(1);
         }
-        const ModelStore::Entry e = store.current();  // the gate's owned snapshot
-        CHECK(e.model != nullptr);
+        // The gate's owned snapshot. (Catch's assertions are not thread-safe:
+        // count here, check after the join.)
+        if (store.current().model == nullptr) empty_snapshots.fetch_add(1);
       }
     });
   }
@@ -81,6 +82,7 @@ TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks 
   CHECK(bad_reads.load() == 0);
   CHECK(loop_steps.load() > 10);
   CHECK(rollbacks.load() > 0);
+  CHECK(empty_snapshots.load() == 0);
 }
 
 TEST_CASE("a rollback swaps the model file with the previous one, and refuses when there is none") {

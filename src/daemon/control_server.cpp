@@ -124,6 +124,7 @@ std::string Daemon::status_json() {
                          {"degraded", log_degraded_.load()},
                          {"queue_dropped", queue_.dropped()}};
   j["devices"] = devices_json();
+  j["control"] = {{"clients_cut_off", clients_cut_off_.load(std::memory_order_relaxed)}};
   {
     std::lock_guard<std::mutex> lock(train_status_mutex_);
     j["training"] = {{"active", training_.load()},
@@ -251,6 +252,7 @@ void Daemon::socket_thread() {
       c.out.resize(c.out.find('\n') + 1);
       c.closing = true;
       c.closing_since = std::chrono::steady_clock::now();
+      clients_cut_off_.fetch_add(1, std::memory_order_relaxed);
     } else {
       c.out += line;
       c.out += '\n';

@@ -194,6 +194,7 @@ class Daemon {
   std::string realtime_note_;
   std::thread writer_, trainer_, socket_;
   int listen_fd_ = -1;
+  std::atomic<std::uint64_t> clients_cut_off_{0};  // too far behind on their replies
 };
 
 }  // namespace corvid
