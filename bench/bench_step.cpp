@@ -3,6 +3,8 @@
 // allocations it makes, and one seed of the thesis protocol in the
 // simulator.
 #include "corvid/control_step.hpp"
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/srf02.hpp"
 #include "corvid/sim/experiment.hpp"
 #include "corvid/sim/fake_srf02_bus.hpp"
 #include "corvid/sim/sim_sabertooth.hpp"
@@ -29,7 +31,8 @@ void BM_ControlStep(benchmark::State& state) {
   Srf02Array sonars(bus, Srf02ArrayConfig{});
   Sabertooth tracks(serial, SabertoothConfig{});
   (void)tracks.start();
-  ControlStep step(sonars, tracks, clock, PlannerParams{}, 5);
+  SabertoothMotorDriver motors(tracks);
+  ControlStep step(sonars, motors, clock, PlannerParams{}, 5);
   Rng rng(9);
   const ForwardModel model = ForwardModel::random(8, rng);
   StepCommand command;

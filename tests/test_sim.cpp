@@ -1,3 +1,4 @@
+#include "corvid/drivers/sabertooth.hpp"
 #include "corvid/sim/experiment.hpp"
 #include "corvid/sim/oracle.hpp"
 #include "corvid/sim/results_json.hpp"

@@ -7,6 +7,8 @@
 #include "config.hpp"
 #include "control_protocol.hpp"
 #include "histogram.hpp"
+#include "model_store.hpp"
+#include "report_queue.hpp"
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
@@ -73,18 +75,11 @@ class Daemon {
   int run();
 
  private:
-  struct ModelSlot {
-    std::shared_ptr<const ForwardModel> model;
-    ModelMetadata metadata;
-    std::string origin;
-  };
-
   bool start_devices();
-  void load_initial_model();
-  void publish_model(ModelSlot slot);
   void loop();
   StepCommand command_for_step();
   void writer_thread();
+  void log_reports();
   void trainer_thread();
   void socket_thread();
   std::string handle(const Request& request, bool& subscribe);
@@ -96,6 +91,21 @@ class Daemon {
   void apply_faults();
   void publish_devices();
   void open_experience_log();
+  std::string log_directory() const { return config_.state_directory + "/experience"; }
+  // An exception escaping any thread ends the daemon, tracks stopped first.
+  void fatal(const char* thread, const char* what);
+  template <typename Body>
+  std::thread guarded(const char* name, Body body) {
+    return std::thread([this, name, body] {
+      try {
+        body();
+      } catch (const std::exception& e) {
+        fatal(name, e.what());
+      } catch (...) {
+        fatal(name, "unknown exception");
+      }
+    });
+  }
 
   DaemonConfig config_;
   DaemonOptions options_;
@@ -111,6 +121,7 @@ class Daemon {
   std::unique_ptr<ReconnectingSerialPort> serial_;
   std::unique_ptr<Srf02Array> sonars_;
   std::unique_ptr<Sabertooth> tracks_;
+  std::unique_ptr<SabertoothMotorDriver> motors_;
   std::unique_ptr<ControlStep> step_;
   std::unique_ptr<ExperienceLogWriter> log_writer_;  // the writer thread's once running
 
@@ -140,22 +151,20 @@ class Daemon {
   FaultKind bus_fault_ = FaultKind::none;
   FaultKind motor_driver_fault_ = FaultKind::none;
 
-  // Loop <-> others. The loop reads the model through one atomic pointer at
-  // each step boundary; the slots keep every model it may still hold alive.
-  std::atomic<const ForwardModel*> active_model_{nullptr};
-  std::mutex models_mutex_;  // never taken by the loop
-  std::deque<ModelSlot> models_;
+  // Loop <-> others.
+  ModelStore models_;
   std::atomic<int> mode_{0};
   std::atomic<int> goal_{0};
   std::atomic<float> epsilon_{0.0F};
-  std::atomic<int> curriculum_goal_{0};
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> overruns_{0};
   std::atomic<std::uint64_t> halted_steps_{0};
   LatencyHistogram jitter_;
   LatencyHistogram duration_;
   SpscQueue<StepResult, 256> queue_;
+  ReportQueue reports_;  // the drivers' messages, from the loop's thread
   std::atomic<bool> stopping_{false};
+  std::atomic<bool> failed_{false};  // a thread ended by an exception
 
   // Writer -> socket/trainer.
   std::mutex latest_mutex_;
@@ -173,6 +182,7 @@ class Daemon {
   bool train_requested_ = false;
   std::atomic<bool> training_{false};
   std::atomic<bool> cancel_training_{false};
+  std::atomic<bool> crash_trainer_{false};  // the simulated robot's fault
   std::mutex train_status_mutex_;
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};
@@ -184,6 +194,7 @@ class Daemon {
   std::string realtime_note_;
   std::thread writer_, trainer_, socket_;
   int listen_fd_ = -1;
+  std::atomic<std::uint64_t> clients_cut_off_{0};  // too far behind on their replies
 };
 
 }  // namespace corvid

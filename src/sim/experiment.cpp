@@ -21,7 +21,7 @@ Rig::Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed)
                c.left_motor = config.sim.left_motor;
                return c;
              }()),
-      step(sonars, tracks, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
+      step(sonars, motors, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
       rng(seed * 104729U + 3U) {
   sim.serial().open();
   tracks.start();

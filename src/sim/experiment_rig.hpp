@@ -5,6 +5,8 @@
 #pragma once
 
 #include "corvid/control_step.hpp"
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/srf02.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/sim/experiment.hpp"
 
@@ -37,6 +39,7 @@ struct Rig {
   SimulatedCorvid sim;
   Srf02Array sonars;
   Sabertooth tracks;
+  SabertoothMotorDriver motors{tracks};
   ControlStep step;
   Rng rng;
 

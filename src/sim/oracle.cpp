@@ -1,5 +1,6 @@
 #include "corvid/sim/oracle.hpp"
 
+#include "corvid/drivers/sabertooth.hpp"
 #include "corvid/encoding.hpp"
 
 #include <cmath>

@@ -12,6 +12,7 @@
 #pragma once
 
 #include "corvid/control_step.hpp"
+#include "corvid/drivers/srf02.hpp"
 #include "corvid/sim/robot.hpp"
 
 namespace corvid::sim {
