@@ -44,3 +44,9 @@ set(ENV{PKG_CONFIG_LIBDIR}
 list(JOIN _corvid_libdirs ":" _corvid_ld_path)
 set(CMAKE_CROSSCOMPILING_EMULATOR
   qemu-arm -L ${CORVID_CROSS_LIBC} -E LD_LIBRARY_PATH=${_corvid_ld_path})
+
+# Debian's multiarch headers (openssl's opensslconf.h, for the dashboard's
+# cpp-httplib) live below the architecture's own include directory, which
+# a cross compiler without --sysroot does not search.
+set(CMAKE_C_STANDARD_INCLUDE_DIRECTORIES "${CORVID_SYSROOT}/usr/include/arm-linux-gnueabihf")
+set(CMAKE_CXX_STANDARD_INCLUDE_DIRECTORIES "${CORVID_SYSROOT}/usr/include/arm-linux-gnueabihf")
