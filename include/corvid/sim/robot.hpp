@@ -22,8 +22,8 @@ namespace corvid::sim {
 struct RobotParams {
   double length_m = 0.30;
   double width_m = 0.30;
-  double max_speed_mps = kFullForwardSpeed_mps;  // full forward speed (original implementation)
-  double max_turn_rps = kFullTurnSpeed_rps;      // full turn speed
+  double max_speed_mps = static_cast<double>(kFullForwardSpeed_mps);  // full forward speed (original implementation)
+  double max_turn_rps = static_cast<double>(kFullTurnSpeed_rps);      // full turn speed
   // Acceleration limits, fractions of full speed per second.
   double forward_acceleration = 1.0;
   double turn_acceleration = 2.0;
