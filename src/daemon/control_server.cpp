@@ -117,7 +117,7 @@ std::string Daemon::status_json() {
       {"jitter_us", {{"p50", jitter_.quantile_us(0.5)}, {"p99", jitter_.quantile_us(0.99)}, {"max", jitter_.max_us()}}},
       {"duration_us",
        {{"p50", duration_.quantile_us(0.5)}, {"p99", duration_.quantile_us(0.99)}, {"max", duration_.max_us()}}},
-      {"realtime", realtime_note_},
+      {"realtime", realtime_noted_.load(std::memory_order_acquire) ? realtime_note_ : std::string("starting")},
       {"reports_dropped", reports_.dropped()}};
   j["experience_log"] = {{"frames", logged_.load()},
                          {"errors", log_errors_.load()},

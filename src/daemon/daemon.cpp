@@ -150,6 +150,7 @@ int Daemon::run() {
   // Real-time: lock memory and ask for SCHED_FIFO, once, and run anyway.
   const RealtimeSetup rt = enter_realtime(config_.lock_memory, config_.priority);
   realtime_note_ = rt.note;
+  realtime_noted_.store(true, std::memory_order_release);
   if (!rt.ok) log_->warn("{}", rt.note);
 
   if (std::uint64_t usec = 0; sd_watchdog_enabled(0, &usec) > 0) watchdog_usec_ = usec;

@@ -191,7 +191,10 @@ class Daemon {
   // Lateness of a step start against its deadline, on the wall clock.
   std::function<std::int64_t(std::int64_t expected_ns)> jitter_of_;
   std::uint64_t watchdog_usec_ = 0;  // 0: systemd does not watch us
+  // Written once by the loop's thread after the others have started;
+  // readers look only once the flag says it is there.
   std::string realtime_note_;
+  std::atomic<bool> realtime_noted_{false};
   std::thread writer_, trainer_, socket_;
   int listen_fd_ = -1;
   std::atomic<std::uint64_t> clients_cut_off_{0};  // too far behind on their replies
