@@ -8,19 +8,37 @@
 
 namespace corvid {
 
-std::string validate(const SabertoothConfig& c) {
+std::string validate(const SabertoothConfig& c, const void** field) {
+  auto blame = [field](const void* member, std::string why) {
+    if (field != nullptr) *field = member;
+    return why;
+  };
   if (c.address < sabertooth::kFirstAddress || c.address > sabertooth::kLastAddress) {
-    return "Sabertooth address " + std::to_string(c.address) + " is outside 128..135 (DIP switches 4-6)";
+    return blame(&c.address,
+                 "Sabertooth address " + std::to_string(c.address) + " is outside 128..135 (DIP switches 4-6)");
   }
   if (!(c.serial_timeout_s > 0.3) || c.serial_timeout_s > 12.7) {
-    return "serial timeout " + std::to_string(c.serial_timeout_s) +
-           " s must exceed the 0.3 s control step and be at most 12.7 s";
+    return blame(&c.serial_timeout_s, "serial timeout " + std::to_string(c.serial_timeout_s) +
+                                          " s must exceed the 0.3 s control step and be at most 12.7 s");
   }
-  if (!(c.deadband >= 0.0F && c.deadband < 1.0F)) return "deadband must be in [0, 1)";
-  if (!(c.max_power > 0.0F && c.max_power <= 1.0F)) return "max power must be in (0, 1]";
-  if (c.left_motor != 1 && c.left_motor != 2) return "left motor must be 1 or 2";
-  if (c.mixed && c.protocol == SabertoothProtocol::simplified) return "mixed mode needs packetized serial";
+  if (!(c.deadband >= 0.0F && c.deadband < 1.0F)) return blame(&c.deadband, "deadband must be in [0, 1)");
+  if (!(c.max_power > 0.0F && c.max_power <= 1.0F)) return blame(&c.max_power, "max power must be in (0, 1]");
+  if (c.left_motor != 1 && c.left_motor != 2) return blame(&c.left_motor, "left motor must be 1 or 2");
+  if (c.mixed && c.protocol == SabertoothProtocol::simplified) {
+    return blame(&c.mixed, "mixed mode needs packetized serial");
+  }
   return {};
+}
+
+bool Sabertooth::set_power_limits(float deadband, float max_power) {
+  SabertoothConfig next = config_;
+  next.deadband = deadband;
+  next.max_power = max_power;
+  // validate() builds a message (allocates) only on failure, and the loop
+  // hands over values the configuration already checked.
+  if (!validate(next).empty()) return false;
+  config_ = next;
+  return true;
 }
 
 TrackPower track_power(MotorState m) {

@@ -74,33 +74,48 @@ I2cResult Srf02::change_address(std::uint8_t new_address) {
   return bus_->write(address_, bytes, sizeof bytes);
 }
 
-std::string validate(const Srf02ArrayConfig& c) {
+std::string validate(const Srf02ArrayConfig& c, const void** field) {
+  // Names the member at fault, for a caller that maps members to its keys.
+  auto blame = [field](const void* member, std::string why) {
+    if (field != nullptr) *field = member;
+    return why;
+  };
   for (std::size_t i = 0; i < c.addresses.size(); ++i) {
     if (c.addresses[i] < srf02::kFirstAddress || c.addresses[i] > srf02::kLastAddress) {
-      return "sonar " + std::to_string(i) + ": address " + hex(c.addresses[i]) + " is outside 0x70..0x7f";
+      return blame(&c.addresses,
+                   "sonar " + std::to_string(i) + ": address " + hex(c.addresses[i]) + " is outside 0x70..0x7f");
     }
     for (std::size_t j = 0; j < i; ++j) {
       if (c.addresses[i] == c.addresses[j]) {
-        return "sonars " + std::to_string(j) + " and " + std::to_string(i) + " share address " + hex(c.addresses[i]);
+        return blame(&c.addresses, "sonars " + std::to_string(j) + " and " + std::to_string(i) + " share address " +
+                                       hex(c.addresses[i]));
       }
     }
   }
   std::array<int, kSensorCount> seen{};
   for (const auto& group : c.groups) {
-    if (group.empty()) return "a firing group is empty";
+    if (group.empty()) return blame(&c.groups, "a firing group is empty");
     for (int p : group) {
-      if (p < 0 || p >= kSensorCount) return "firing group names sensor " + std::to_string(p) + ", not 0..7";
-      if (seen[static_cast<std::size_t>(p)]++ > 0) return "sensor " + std::to_string(p) + " is in two firing groups";
+      if (p < 0 || p >= kSensorCount) {
+        return blame(&c.groups, "firing group names sensor " + std::to_string(p) + ", not 0..7");
+      }
+      if (seen[static_cast<std::size_t>(p)]++ > 0) {
+        return blame(&c.groups, "sensor " + std::to_string(p) + " is in two firing groups");
+      }
     }
   }
   for (int p = 0; p < kSensorCount; ++p) {
-    if (seen[static_cast<std::size_t>(p)] == 0) return "sensor " + std::to_string(p) + " is in no firing group";
+    if (seen[static_cast<std::size_t>(p)] == 0) {
+      return blame(&c.groups, "sensor " + std::to_string(p) + " is in no firing group");
+    }
   }
-  if (c.ranging_ms < 66)
-    return "ranging wait " + std::to_string(c.ranging_ms) + " ms is below the 65 ms a ranging takes";
-  if (c.failures_before_failed < 1 || c.reprobe_every_cycles < 1 || c.bus_down_cycles < 1) {
-    return "failure thresholds must be at least 1";
+  if (c.ranging_ms < srf02::kMinRangingWaitMs) {
+    return blame(&c.ranging_ms,
+                 "ranging wait " + std::to_string(c.ranging_ms) + " ms is below the 65 ms a ranging takes");
   }
+  if (c.failures_before_failed < 1) return blame(&c.failures_before_failed, "failure threshold must be at least 1");
+  if (c.reprobe_every_cycles < 1) return blame(&c.reprobe_every_cycles, "reprobe interval must be at least 1");
+  if (c.bus_down_cycles < 1) return blame(&c.bus_down_cycles, "bus-down threshold must be at least 1");
   return {};
 }
 

@@ -1,6 +1,7 @@
 // The configuration loader: whatever is typed over SSH must come back as a
 // configuration or a located error, never a crash. A configuration that
-// loads must describe itself as one that loads again to the same thing.
+// loads must describe itself as one that loads again to the same values
+// (the text itself differs where keys were defaulted: those are marked).
 #include "config.hpp"
 
 #include <cstddef>
@@ -17,6 +18,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   }
   const std::string described = corvid::describe(*config);
   auto again = corvid::parse_config(described, "fuzz.toml");
-  if (!again || corvid::describe(*again) != described) std::abort();
+  if (!again || corvid::config_json(*again) != corvid::config_json(*config)) std::abort();
   return 0;
 }

@@ -54,7 +54,9 @@ inline int line_of(const std::string& text, const std::string& needle) {
 // test itself runs under one.
 class Child {
  public:
-  Child(const std::vector<std::string>& args, const std::vector<std::string>& env, const fs::path& output) {
+  // stderr goes to `output`, stdout to `out` (default: nowhere).
+  Child(const std::vector<std::string>& args, const std::vector<std::string>& env, const fs::path& output,
+        const fs::path& out = "/dev/null") {
     std::vector<std::string> argv;
     if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
       std::stringstream words(emulator);
@@ -76,7 +78,7 @@ class Child {
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
     posix_spawn_file_actions_addopen(&actions, 2, output.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     REQUIRE(posix_spawnp(&pid_, cargv[0], &actions, nullptr, cargv.data(), cenv.data()) == 0);
     posix_spawn_file_actions_destroy(&actions);
   }

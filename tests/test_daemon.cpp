@@ -58,19 +58,17 @@ TEST_CASE("the effective configuration corvidd --check-config prints loads back 
 
 TEST_CASE("configuration errors name file, line, key and what is expected") {
   const std::string good = shipped_config();
-  SECTION("a missing key") {
-    const std::string text = replace(good, "ranging_ms = 70\n", "");
-    auto c = parse_config(text, "corvid.toml");
-    REQUIRE_FALSE(c.ok());
-    CHECK_THAT(c.error(), Catch::StartsWith("corvid.toml:") &&
-                              Catch::Contains("devices.i2c.ranging_ms: missing key (expected an integer (ms))"));
+  SECTION("a missing key takes its default") {
+    auto c = parse_config(replace(good, "ranging_ms = 70\n", ""), "corvid.toml");
+    REQUIRE(c.ok());
+    CHECK(c->sonars.ranging_ms == srf02::kDefaultRangingMs);
   }
   SECTION("a wrong type") {
     const std::string text = replace(good, "ranging_ms = 70", "ranging_ms = \"70\"");
     auto c = parse_config(text, "corvid.toml");
     REQUIRE_FALSE(c.ok());
     CHECK(c.error() == "corvid.toml:" + std::to_string(line_of(text, "ranging_ms = \"70\"")) +
-                           ": devices.i2c.ranging_ms: expected an integer (ms)");
+                           ": devices.i2c.ranging_ms: expected an integer, 66 to 1000");
   }
   SECTION("an unknown key (a typo)") {
     const std::string text = replace(good, "epsilon = 0.0\n", "epsilon = 0.0\nepsilom = 0.1\n");
@@ -322,7 +320,8 @@ TEST_CASE("addresses are checked before they are narrowed to a byte") {
   CHECK_THAT(sonar.error(), Catch::Contains("devices.i2c.addresses") && Catch::Contains("368"));
   auto tracks = parse_config(replace(shipped, "sabertooth_address = 128", "sabertooth_address = 384"), "test.toml");
   REQUIRE_FALSE(tracks);
-  CHECK_THAT(tracks.error(), Catch::Contains("devices.serial.sabertooth_address") && Catch::Contains("128..135"));
+  CHECK_THAT(tracks.error(),
+             Catch::Contains("devices.serial.sabertooth_address") && Catch::Contains("128 to 135, not 384"));
 }
 
 TEST_CASE("the I2C adapter timeout is optional (files from 0.1 have none) and bounded") {

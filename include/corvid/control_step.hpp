@@ -92,6 +92,10 @@ class ControlStep {
   // command did not reach the driver.
   bool stop();
 
+  // New planner settings (a reload), from the next step on; false and
+  // ignored when the depth is outside 1..kMaxPlanDepth. Allocation-free.
+  bool set_planner(const PlannerParams& params);
+
   const Planner& planner() const { return planner_; }
   const StepResult& last() const { return result_; }
   std::uint64_t steps() const { return steps_; }

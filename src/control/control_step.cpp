@@ -33,6 +33,13 @@ void ControlStep::mark_stuck_sonars(Frame& frame) {
   }
 }
 
+bool ControlStep::set_planner(const PlannerParams& params) {
+  // Checked here so that the Planner's constructor cannot throw in the loop.
+  if (params.depth < 1 || params.depth > kMaxPlanDepth) return false;
+  planner_ = Planner(params);
+  return true;
+}
+
 void ControlStep::reset() {
   unchanged_steps_ = {};
   have_previous_ = false;

@@ -1,5 +1,9 @@
-// corvidd's configuration: TOML (toml++), every key required and checked,
-// errors naming file, line, key and what was expected.
+// corvidd's configuration: TOML (toml++), read through one table of keys
+// (config.cpp) that drives parsing, defaults, validation, printing, the
+// reload classification and the corvid.toml(5) man page. A key absent from
+// the file takes its default (the value of a default-constructed
+// DaemonConfig, whose members mostly come from the core's own parameter
+// structs); an unknown key is an error naming file, line and key.
 #pragma once
 
 #include "corvid/dataset.hpp"
@@ -8,6 +12,8 @@
 #include "corvid/experience_log.hpp"
 #include "corvid/planner.hpp"
 #include "corvid/result.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <string>
 #include <vector>
@@ -21,7 +27,7 @@ struct CurriculumConfig {
 };
 
 struct LearningConfig {
-  std::vector<int> hidden_sizes;
+  std::vector<int> hidden_sizes{2, 4, 6, 8, 10, 12, 14, 16};
   int restarts = 3;
   int max_iterations = 2000;
   int train_every_frames = 1000;
@@ -30,9 +36,12 @@ struct LearningConfig {
   int max_frames = 20000;
 };
 
+// Where the value of a key came from.
+enum class KeyOrigin : std::uint8_t { file, default_value, command_line };
+
 struct DaemonConfig {
   std::string source;  // the file it was read from
-  std::string i2c_bus;
+  std::string i2c_bus = "/dev/i2c-3";
   int i2c_timeout_ms = LinuxI2cBus::kDefaultTimeoutMs;  // the adapter's, per transfer
   Srf02ArrayConfig sonars;
   SerialConfig serial;
@@ -44,26 +53,64 @@ struct DaemonConfig {
   PlannerParams planner;
   CurriculumConfig curriculum;
   LearningConfig learning;
-  std::string log_level;
-  std::string state_directory;
+  std::string log_level = "info";
+  std::string state_directory = "/var/lib/corvid";
   int log_cap_mib = 64;
-  std::string socket;
-  std::string socket_group;
+  std::string socket = "/run/corvid/control.sock";
+  std::string socket_group = "corvid";
   int priority = 20;
   bool lock_memory = true;
+  // One entry per key of the table, in its order; empty: all from a file.
+  std::vector<KeyOrigin> origins;
 };
 
+// When a changed key takes effect on reload.
+enum class Reload : std::uint8_t {
+  next_step,      // the loop picks it up at its next step boundary
+  next_training,  // the trainer reads it when the next training starts
+  at_once,        // the socket thread applies it itself (the log level)
+  restart,        // only `systemctl restart corvid` applies it
+};
+const char* to_string(Reload when);
+
+// Command-line settings that replace keys of the file, at start and on
+// every reload alike.
+struct ConfigOverrides {
+  std::string state_directory;  // --state-dir
+  std::string socket;           // --socket
+};
+void apply_overrides(DaemonConfig& config, const ConfigOverrides& overrides);
+
 Result<DaemonConfig> parse_config(const std::string& text, const std::string& source);
+// A file that cannot be read says why (errno's text).
 Result<DaemonConfig> load_config(const std::string& path);
 // Which gaps between frames make training pairs: around the period.
 FilterParams training_filter(const DaemonConfig& config);
 
-// The effective configuration as TOML (what --check-config prints).
+// The effective configuration as TOML (what --check-config prints), every
+// key, those not set in the file marked `# default` (or `# command line`).
 std::string describe(const DaemonConfig& config);
+// Every key's value by dotted name, for the status reply.
+nlohmann::json config_json(const DaemonConfig& config);
+// corvid.toml(5) in scdoc's format, every key with its type, default, units
+// and reload behaviour.
+std::string config_reference();
 
-// Keys that differ between two configurations and cannot change while the
-// daemon runs (empty: the new one may be applied at the next step).
+struct KeyChange {
+  std::string key;  // dotted name
+  Reload when;
+};
+// Every key of the table, in its order, with when a reload applies it.
+std::vector<KeyChange> config_keys();
+// Every key whose value differs between two configurations.
+std::vector<KeyChange> changed_keys(const DaemonConfig& running, const DaemonConfig& next);
+// The changed keys that cannot change while the daemon runs (empty: the
+// new one may be applied as it is).
 std::vector<std::string> restart_required(const DaemonConfig& running, const DaemonConfig& next);
+// `running` with every key that reload applies taken from `next`; the keys
+// needing a restart keep their running values. Empty error: the mix is a
+// valid configuration.
+Result<DaemonConfig> merge_reloadable(const DaemonConfig& running, const DaemonConfig& next);
 
 std::optional<ControlMode> mode_from_string(const std::string& name);
 

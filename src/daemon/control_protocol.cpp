@@ -143,6 +143,8 @@ Result<Request> parse_request(std::string_view line) {
     r.kind = RequestKind::model_info;
   } else if (name == "model_rollback") {
     r.kind = RequestKind::model_rollback;
+  } else if (name == "reload") {
+    r.kind = RequestKind::reload;
   } else if (name == "subscribe") {
     r.kind = RequestKind::subscribe;
   } else if (name == "fault") {

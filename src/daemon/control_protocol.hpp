@@ -4,6 +4,7 @@
 //   -> {"request": "set_mode", "mode": "explore"}
 //   -> {"request": "set_epsilon", "epsilon": 0.1}
 //   -> {"request": "pause"} / "resume" / "train_now" / "model_info" / "model_rollback" / "subscribe"
+//   -> {"request": "reload"}  <- {"ok": ..., "applied": [{"key", "when"}], "refused": [{"key", "reason"}]}
 //   -> {"request": "fault", "device": "sonar", "position": 3, "fault": "nack"}   (simulated robot only)
 // Errors: {"ok": false, "error": "..."}.
 #pragma once
@@ -32,7 +33,8 @@ enum class RequestKind {
   model_info,
   model_rollback,
   subscribe,
-  fault
+  fault,
+  reload
 };
 
 // Faults the simulated robot can be given, to try the daemon's failure

@@ -125,6 +125,7 @@ std::string Daemon::status_json() {
                          {"queue_dropped", queue_.dropped()}};
   j["devices"] = devices_json();
   j["control"] = {{"clients_cut_off", clients_cut_off_.load(std::memory_order_relaxed)}};
+  j["configuration"] = configuration_json();
   {
     std::lock_guard<std::mutex> lock(train_status_mutex_);
     j["training"] = {{"active", training_.load()},
@@ -157,7 +158,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     case RequestKind::pause: mode_ = static_cast<int>(ControlMode::paused); return ok.dump();
     case RequestKind::resume:
       if (mode_ == static_cast<int>(ControlMode::paused))
-        mode_ = static_cast<int>(config_.mode == ControlMode::paused ? ControlMode::goal : config_.mode);
+        mode_ = static_cast<int>(in_effect_.mode == ControlMode::paused ? ControlMode::goal : in_effect_.mode);
       return ok.dump();
     case RequestKind::train_now: {
       std::lock_guard<std::mutex> lock(train_mutex_);
@@ -172,6 +173,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
       return ok.dump();
     }
     case RequestKind::subscribe: subscribe = true; return ok.dump();
+    case RequestKind::reload: return reload_json(reload());
     case RequestKind::fault: {
       if (!sim_ || options_.real_motor_driver) {
         return error_reply("faults can only be injected into a fully simulated robot (corvidd --sim)");
@@ -187,29 +189,99 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
   return error_reply("unhandled request");
 }
 
-void Daemon::reload() {
-  auto next = load_config(config_.source);
-  if (!next) {
-    log_->error("reload refused, running configuration kept: {}", next.error());
-    return;
+ReloadOutcome Daemon::reload() {
+  ReloadOutcome out;
+  auto next = load_config(in_effect_.source);
+  if (next) apply_overrides(*next, options_.overrides);
+  Result<DaemonConfig> merged = next ? merge_reloadable(in_effect_, *next) : Error{next.error()};
+  if (!merged) {
+    out.error = merged.error();
+    log_->error("reload refused, running configuration kept: {}", out.error);
+    return out;
   }
-  const auto keys = restart_required(config_, *next);
-  if (!keys.empty()) {
-    std::string list;
-    for (const auto& k : keys) list += (list.empty() ? "" : ", ") + k;
-    log_->error("reload refused, running configuration kept: changing {} needs a restart", list);
-    return;
+  bool loop_changed = false, training_changed = false;
+  for (const KeyChange& k : changed_keys(in_effect_, *next)) {
+    if (k.when == Reload::restart) {
+      out.refused.push_back(k.key);
+      continue;
+    }
+    out.applied.push_back(k);
+    loop_changed = loop_changed || k.when == Reload::next_step;
+    training_changed = training_changed || k.when == Reload::next_training;
   }
-  mode_ = static_cast<int>(next->mode);
-  goal_ = static_cast<int>(next->goal);
-  epsilon_ = next->epsilon;
-  log_->set_level(spdlog::level::from_str(next->log_level));
-  config_.learning.train_every_frames = next->learning.train_every_frames;
-  config_.mode = next->mode;
-  config_.goal = next->goal;
-  config_.epsilon = next->epsilon;
-  config_.log_level = next->log_level;
-  log_->info("configuration reloaded from {}", config_.source);
+  const DaemonConfig& m = *merged;
+  // Only what changed in the file: a mode or goal set with corvidctl since
+  // stays unless the file changes it too.
+  if (m.mode != in_effect_.mode) mode_ = static_cast<int>(m.mode);
+  if (m.goal != in_effect_.goal) goal_ = static_cast<int>(m.goal);
+  if (m.epsilon != in_effect_.epsilon) epsilon_ = m.epsilon;
+  if (loop_changed) {
+    std::lock_guard<std::mutex> lock(settings_mutex_);
+    pending_settings_ = loop_settings(m);
+    ++pending_generation_;
+  }
+  if (training_changed) {
+    std::lock_guard<std::mutex> lock(train_mutex_);
+    learning_ = m.learning;
+    train_every_frames_ = m.learning.train_every_frames;
+    train_cv_.notify_one();
+  }
+  if (m.log_level != in_effect_.log_level) log_->set_level(spdlog::level::from_str(m.log_level));
+  in_effect_ = m;
+  ++reloads_;
+
+  std::string applied, refused;
+  for (const KeyChange& k : out.applied)
+    applied += (applied.empty() ? "" : ", ") + k.key + " (" + to_string(k.when) + ")";
+  for (const std::string& k : out.refused) refused += (refused.empty() ? "" : ", ") + k;
+  if (!refused.empty()) {
+    log_->error("reload: refused {}: needs a restart (systemctl restart corvid); the running value{} kept", refused,
+                out.refused.size() > 1 ? "s are" : " is");
+  }
+  log_->info("configuration reloaded from {}: {}", in_effect_.source,
+             applied.empty() ? std::string("nothing applied") : "applied " + applied);
+  return out;
+}
+
+std::string Daemon::reload_json(const ReloadOutcome& outcome) {
+  json applied = json::array(), refused = json::array();
+  for (const KeyChange& k : outcome.applied) applied.push_back({{"key", k.key}, {"when", to_string(k.when)}});
+  for (const std::string& k : outcome.refused) refused.push_back({{"key", k}, {"reason", to_string(Reload::restart)}});
+  json j{{"ok", outcome.ok()}, {"applied", applied}, {"refused", refused}};
+  if (!outcome.error.empty()) {
+    j["error"] = "reload refused, running configuration kept: " + outcome.error;
+  } else if (!outcome.refused.empty()) {
+    std::string keys;
+    for (const std::string& k : outcome.refused) keys += (keys.empty() ? "" : ", ") + k;
+    j["error"] = "refused " + keys + ": needs a restart (systemctl restart corvid); running values kept";
+  }
+  return j.dump();
+}
+
+json Daemon::configuration_json() {
+  // What the threads hold, not only what the socket thread was told: the
+  // loop's settings as it took them, the trainer's, the logger's level.
+  DaemonConfig view = in_effect_;
+  bool loop_pending = false;
+  {
+    std::lock_guard<std::mutex> lock(settings_mutex_);
+    view.planner = settings_in_force_.planner;
+    view.curriculum = settings_in_force_.curriculum;
+    view.sabertooth.deadband = settings_in_force_.deadband;
+    view.sabertooth.max_power = settings_in_force_.max_power;
+    loop_pending = taken_generation_ != pending_generation_;
+  }
+  {
+    std::lock_guard<std::mutex> lock(train_mutex_);
+    view.learning = learning_;
+  }
+  const auto level = spdlog::level::to_string_view(log_->level());
+  view.log_level = std::string(level.data(), level.size());
+  if (view.log_level == "warning") view.log_level = "warn";  // spdlog's name for the file's "warn"
+  return json{{"source", in_effect_.source},
+              {"reloads", reloads_},
+              {"loop_pending", loop_pending},
+              {"values", config_json(view)}};
 }
 
 void Daemon::socket_thread() {
@@ -260,7 +332,7 @@ void Daemon::socket_thread() {
     flush(c);
   };
   while (!stopping_.load()) {
-    if (g_reload_signal.exchange(false)) reload();
+    if (g_reload_signal.exchange(false)) (void)reload();
     std::vector<pollfd> fds;
     fds.push_back({listen_fd_, POLLIN, 0});
     for (const auto& c : clients) {

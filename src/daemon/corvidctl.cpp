@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
   auto* train = app.add_subcommand("train", "train now instead of waiting for enough new frames");
   auto* model = app.add_subcommand("model", "the forward model in use, or roll back to the previous one");
   model->add_option("WHAT", which, "info or rollback")->check(CLI::IsMember({"info", "rollback"}));
+  auto* reload = app.add_subcommand("reload", "read the configuration file again (as systemctl reload corvid)");
   auto* watch = app.add_subcommand("watch", "live view of the robot (Ctrl-C to leave)");
   std::string device, fault_kind;
   int position = 0, amount = 0;
@@ -154,6 +155,7 @@ int main(int argc, char** argv) {
   if (train->parsed()) request = {{"request", "train_now"}};
   if (model->parsed()) request = {{"request", which == "rollback" ? "model_rollback" : "model_info"}};
   if (watch->parsed()) request = {{"request", "subscribe"}};
+  if (reload->parsed()) request = {{"request", "reload"}};
   if (fault->parsed()) {
     request = {{"request", "fault"}, {"device", device}, {"fault", fault_kind}, {"position", position}};
     request[fault_kind == "stall" ? "ms" : "cm"] = amount;
@@ -170,6 +172,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   const json reply = json::parse(line, nullptr, false);
+  if (reload->parsed() && !reply.is_discarded() && !as_json) {
+    // Each changed key, applied or refused: the reply lists both.
+    for (const auto& k : reply.value("applied", json::array())) {
+      std::cout << "applied " << k.value("key", "?") << " (" << k.value("when", "?") << ")\n";
+    }
+    for (const auto& k : reply.value("refused", json::array())) {
+      std::cout << "refused " << k.value("key", "?") << " (" << k.value("reason", "?") << ")\n";
+    }
+  }
   if (reply.is_discarded() || !reply.value("ok", false)) {
     std::cerr << "corvidctl: " << (reply.is_discarded() ? line : reply.value("error", line)) << "\n";
     return 1;
@@ -195,6 +206,8 @@ int main(int argc, char** argv) {
   }
   if (as_json || status->parsed() || model->parsed()) {
     std::cout << (as_json ? reply.dump() : reply.dump(2)) << "\n";
+  } else if (reload->parsed()) {
+    if (reply.value("applied", json::array()).empty()) std::cout << "nothing changed\n";
   } else {
     std::cout << "ok\n";
   }

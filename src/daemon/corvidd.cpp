@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
       ->each([&](const std::string&) { check = true; });
   app.add_flag_callback(
       "--check", [&] { check = true; }, "same as --check-config with --config's file");
+  bool reference = false;
+  app.add_flag("--config-reference", reference,
+               "print corvid.toml(5), every key with its type, default, units and reload behaviour, in scdoc's "
+               "format");
   app.add_option("--sim", sim_world, "run on the simulated robot in this world file");
   app.add_option("--time-scale", time_scale, "simulated robot: times real time, or 'max'")->capture_default_str();
   app.add_option("--state-dir", state_dir, "override logging.state_directory");
@@ -52,6 +56,10 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   if (app.count("--check-config") > 0) check = true;
+  if (reference) {
+    std::cout << corvid::config_reference();
+    return 0;
+  }
 
   const std::string path = check && !check_path.empty() ? check_path : config_path;
   auto config = corvid::load_config(path);
@@ -59,8 +67,10 @@ int main(int argc, char** argv) {
     std::cerr << "corvidd: " << config.error() << "\n";
     return 2;
   }
-  if (!state_dir.empty()) config->state_directory = state_dir;
-  if (!socket.empty()) config->socket = socket;
+  // Applied again to the file on every reload, so that it is compared
+  // with what runs.
+  const corvid::ConfigOverrides overrides{state_dir, socket};
+  corvid::apply_overrides(*config, overrides);
   if (check) {
     // The effective configuration on stdout is itself a loadable file.
     std::cout << corvid::describe(*config);
@@ -70,6 +80,7 @@ int main(int argc, char** argv) {
 
   corvid::DaemonOptions options;
   options.config_path = path;
+  options.overrides = overrides;
   options.sim_world = sim_world;
   options.seed = seed;
   options.max_steps = max_steps;

@@ -26,7 +26,14 @@ std::atomic<bool> g_reload_signal{false};
 namespace fs = std::filesystem;
 
 Daemon::Daemon(DaemonConfig config, DaemonOptions options, std::shared_ptr<spdlog::logger> log)
-    : config_(std::move(config)), options_(std::move(options)), log_(std::move(log)), models_(config_.state_directory) {
+    : config_(std::move(config)),
+      options_(std::move(options)),
+      log_(std::move(log)),
+      in_effect_(config_),
+      models_(config_.state_directory) {
+  pending_settings_ = settings_in_force_ = loop_settings_ = loop_settings(config_);
+  learning_ = config_.learning;
+  train_every_frames_ = learning_.train_every_frames;
   mode_ = static_cast<int>(config_.mode);
   goal_ = static_cast<int>(config_.goal);
   epsilon_ = config_.epsilon;
@@ -48,7 +55,21 @@ StepCommand Daemon::command_for_step() {
   c.mode = static_cast<ControlMode>(mode_.load(std::memory_order_relaxed));
   c.goal = static_cast<Goal>(goal_.load(std::memory_order_relaxed));
   c.epsilon = epsilon_.load(std::memory_order_relaxed);
-  return curriculum_command(config_.curriculum, steps_.load(std::memory_order_relaxed), c);
+  return curriculum_command(loop_settings_.curriculum, steps_.load(std::memory_order_relaxed), c);
+}
+
+LoopSettings loop_settings(const DaemonConfig& c) {
+  return {c.planner, c.curriculum, c.sabertooth.deadband, c.sabertooth.max_power};
+}
+
+void Daemon::take_settings() {
+  std::unique_lock<std::mutex> lock(settings_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || pending_generation_ == taken_generation_) return;
+  loop_settings_ = pending_settings_;
+  step_->set_planner(loop_settings_.planner);
+  tracks_->set_power_limits(loop_settings_.deadband, loop_settings_.max_power);
+  settings_in_force_ = loop_settings_;
+  taken_generation_ = pending_generation_;
 }
 
 void Daemon::loop() {
@@ -70,6 +91,7 @@ void Daemon::loop() {
   } recorder(queue_);
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
+    take_settings();
     if (sim_) {
       apply_faults();
       // Simulated time is free: at full speed the loop waits for the writer

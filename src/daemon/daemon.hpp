@@ -39,8 +39,9 @@ struct World;
 
 struct DaemonOptions {
   std::string config_path;
-  std::string sim_world;    // empty: real hardware
-  double time_scale = 1.0;  // simulated robot only; 0 = as fast as possible
+  ConfigOverrides overrides;  // applied to the file at start and on reload
+  std::string sim_world;      // empty: real hardware
+  double time_scale = 1.0;    // simulated robot only; 0 = as fast as possible
   std::uint64_t seed = 1;
   std::uint64_t max_steps = 0;  // 0 = until a signal
   // With a simulated robot: drive the motor driver configured in [devices.serial]
@@ -59,6 +60,25 @@ struct GateDecision {
   std::string reason;  // why it was rejected
 };
 GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest);
+
+// What the loop takes from a reload at a step boundary: plain values, so
+// that taking them neither allocates nor frees.
+struct LoopSettings {
+  PlannerParams planner;
+  CurriculumConfig curriculum;
+  float deadband = 0.0F;
+  float max_power = 1.0F;
+};
+LoopSettings loop_settings(const DaemonConfig& config);
+
+// What a reload did: each changed key applied or refused, or the file
+// refused whole (`error`).
+struct ReloadOutcome {
+  std::string error;
+  std::vector<KeyChange> applied;
+  std::vector<std::string> refused;  // keys that need a restart
+  bool ok() const { return error.empty() && refused.empty(); }
+};
 
 // Signals only set these; the threads read them.
 extern std::atomic<int> g_stop_signal;
@@ -86,7 +106,11 @@ class Daemon {
   std::string status_json();
   std::string model_json();
   nlohmann::json devices_json();
-  void reload();
+  ReloadOutcome reload();
+  std::string reload_json(const ReloadOutcome& outcome);
+  nlohmann::json configuration_json();
+  // The loop's side of a reload, at a step boundary; never waits.
+  void take_settings();
   void notify(const std::string& message);
   void apply_faults();
   void publish_devices();
@@ -107,7 +131,10 @@ class Daemon {
     });
   }
 
-  DaemonConfig config_;
+  // The configuration at start: its restart-only keys are what runs, and
+  // any thread may read them. Reloadable keys reach the threads through
+  // the hand-offs below, never through this.
+  const DaemonConfig config_;
   DaemonOptions options_;
   std::shared_ptr<spdlog::logger> log_;
 
@@ -151,6 +178,19 @@ class Daemon {
   FaultKind bus_fault_ = FaultKind::none;
   FaultKind motor_driver_fault_ = FaultKind::none;
 
+  // Socket thread only: the configuration in effect (the start's, then each
+  // reload's merged in), which the next reload is compared with.
+  DaemonConfig in_effect_;
+  std::uint64_t reloads_ = 0;
+  // Socket thread -> loop: a reload's settings, taken at a step boundary
+  // with a try-lock. The loop's copy is its own.
+  std::mutex settings_mutex_;
+  LoopSettings pending_settings_;         // guarded
+  std::uint64_t pending_generation_ = 0;  // guarded
+  LoopSettings settings_in_force_;        // guarded: what the loop took last, for status
+  std::uint64_t taken_generation_ = 0;    // guarded
+  LoopSettings loop_settings_;            // the loop's own
+
   // Loop <-> others.
   ModelStore models_;
   std::atomic<int> mode_{0};
@@ -180,6 +220,9 @@ class Daemon {
   std::mutex train_mutex_;
   std::condition_variable train_cv_;
   bool train_requested_ = false;
+  LearningConfig learning_;  // guarded by train_mutex_; read when a training starts
+  // learning_'s trigger for the writer, which only wakes the trainer with it.
+  std::atomic<int> train_every_frames_{0};
   std::atomic<bool> training_{false};
   std::atomic<bool> cancel_training_{false};
   std::atomic<bool> crash_trainer_{false};  // the simulated robot's fault

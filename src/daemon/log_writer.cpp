@@ -71,7 +71,7 @@ void Daemon::writer_thread() {
           }
           logged_.fetch_add(1, std::memory_order_relaxed);
           if (frames_since_training_.fetch_add(1) + 1 >=
-              static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
+              static_cast<std::uint64_t>(train_every_frames_.load(std::memory_order_relaxed))) {
             train_cv_.notify_one();
           }
         }

@@ -35,19 +35,21 @@ void Daemon::trainer_thread() {
   sched_param idle{};
   if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &idle) != 0) ::setpriority(PRIO_PROCESS, 0, 19);
   while (true) {
+    LearningConfig learning;  // this training's, as the last reload left them
     {
       std::unique_lock<std::mutex> lock(train_mutex_);
       train_cv_.wait_for(lock, std::chrono::seconds(1), [&] {
         return stopping_.load() || train_requested_ || crash_trainer_.load() ||
-               frames_since_training_.load() >= static_cast<std::uint64_t>(config_.learning.train_every_frames);
+               frames_since_training_.load() >= static_cast<std::uint64_t>(learning_.train_every_frames);
       });
       if (stopping_.load()) return;
       if (crash_trainer_.load()) throw std::runtime_error("injected fault: trainer crash");
       if (!train_requested_ &&
-          frames_since_training_.load() < static_cast<std::uint64_t>(config_.learning.train_every_frames)) {
+          frames_since_training_.load() < static_cast<std::uint64_t>(learning_.train_every_frames)) {
         continue;
       }
       train_requested_ = false;
+      learning = learning_;
     }
     frames_since_training_ = 0;
     training_ = true;
@@ -56,8 +58,8 @@ void Daemon::trainer_thread() {
       train_status_ = s;
     };
     set_status("loading the experience log");
-    auto loaded = load_dataset(log_directory(), training_filter(config_),
-                               static_cast<std::uint64_t>(config_.learning.max_frames));
+    auto loaded =
+        load_dataset(log_directory(), training_filter(config_), static_cast<std::uint64_t>(learning.max_frames));
     if (!loaded) {
       log_->error("training: {}", loaded.error());
       set_status("failed: " + loaded.error());
@@ -65,10 +67,10 @@ void Daemon::trainer_thread() {
       continue;
     }
     const Eigen::Index n = loaded->data.size();
-    const Eigen::Index verify = config_.learning.verify_pairs;
-    if (n < config_.learning.min_pairs + verify) {
+    const Eigen::Index verify = learning.verify_pairs;
+    if (n < learning.min_pairs + verify) {
       const std::string why = "not enough usable pairs yet (" + std::to_string(n) + ", need " +
-                              std::to_string(config_.learning.min_pairs + verify) + ")";
+                              std::to_string(learning.min_pairs + verify) + ")";
       log_->info("training postponed: {}", why);
       set_status("waiting: " + why);
       training_ = false;
@@ -80,9 +82,9 @@ void Daemon::trainer_thread() {
     for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
     const Dataset check = loaded->data.subset(newest);
     SelectionParams s;
-    s.hidden_sizes = config_.learning.hidden_sizes;
-    s.restarts = config_.learning.restarts;
-    s.train.max_iterations = config_.learning.max_iterations;
+    s.hidden_sizes = learning.hidden_sizes;
+    s.restarts = learning.restarts;
+    s.train.max_iterations = learning.max_iterations;
     s.seed = options_.seed + models_accepted_ + models_rejected_;
     TrainControl control;
     control.cancel = &cancel_training_;

@@ -62,7 +62,9 @@ struct SabertoothConfig {
   int write_timeout_ms = 50;
 };
 
-std::string validate(const SabertoothConfig& config);
+// Why `config` is unusable, or empty; `field`, when given, is pointed at
+// the member at fault.
+std::string validate(const SabertoothConfig& config, const void** field = nullptr);
 
 // Differential drive from the thesis's motor state: left = forward + turn,
 // right = forward - turn (positive turn turns right), each clamped.
@@ -86,6 +88,10 @@ class Sabertooth {
   SerialResult drive(MotorState motors);
   // Zero to both motors, then waits for the bytes to leave.
   SerialResult stop();
+
+  // A reload's deadband and maximum power, for the next command on; values
+  // outside validate()'s ranges are ignored (false).
+  bool set_power_limits(float deadband, float max_power);
 
   const TrackPower& last_power() const { return last_; }
   // The serial timeout as the driver applies it (whole 100 ms units); 0 in

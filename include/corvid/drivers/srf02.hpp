@@ -46,6 +46,8 @@ inline constexpr std::uint8_t kLastAddress = 0x7F;
 // 100 ms (PX4). Sound covers 6 m and back in 35 ms; the rest is the chip's
 // own listening window. 70 ms leaves two groups 160 ms of a 300 ms step.
 inline constexpr int kDefaultRangingMs = 70;
+// A shorter wait reads a ranging that has not finished.
+inline constexpr int kMinRangingWaitMs = 66;
 // Transducer ringing hides echoes nearer than about 15-16 cm.
 inline constexpr int kMinimumRangeCm = 16;
 inline constexpr int kMaximumRangeCm = 600;
@@ -90,8 +92,9 @@ struct Srf02ArrayConfig {
   int max_reopen_backoff_cycles = 64;
 };
 
-// Why `config` is unusable, or empty.
-std::string validate(const Srf02ArrayConfig& config);
+// Why `config` is unusable, or empty; `field`, when given, is pointed at
+// the member at fault.
+std::string validate(const Srf02ArrayConfig& config, const void** field = nullptr);
 
 struct SonarReading {
   float distance_m = 0.0F;
