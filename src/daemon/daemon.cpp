@@ -68,7 +68,11 @@ void Daemon::take_settings() {
   loop_settings_ = pending_settings_;
   step_->set_planner(loop_settings_.planner);
   tracks_->set_power_limits(loop_settings_.deadband, loop_settings_.max_power);
-  settings_in_force_ = loop_settings_;
+  // Status shows what the step and the driver now hold, read back from them.
+  settings_in_force_.planner = step_->planner().params();
+  settings_in_force_.curriculum = loop_settings_.curriculum;
+  settings_in_force_.deadband = tracks_->config().deadband;
+  settings_in_force_.max_power = tracks_->config().max_power;
   taken_generation_ = pending_generation_;
 }
 

@@ -93,6 +93,7 @@ class Sabertooth {
   // outside validate()'s ranges are ignored (false).
   bool set_power_limits(float deadband, float max_power);
 
+  const SabertoothConfig& config() const { return config_; }
   const TrackPower& last_power() const { return last_; }
   // The serial timeout as the driver applies it (whole 100 ms units); 0 in
   // simplified serial, which has none.
