@@ -22,3 +22,19 @@ install(TARGETS corvidd RUNTIME DESTINATION bin)
 add_executable(corvidctl corvidctl.cpp)
 target_link_libraries(corvidctl PRIVATE corvid_dashboard CLI11::CLI11 nlohmann_json::nlohmann_json corvid_warnings)
 install(TARGETS corvidctl RUNTIME DESTINATION bin)
+
+# corvid.toml(5), generated from the table of keys in config.cpp by the
+# corvidd being built, then scdoc (a host tool). The armhf build runs its
+# corvidd under the emulator, so the page in the robot's package comes from
+# the very binary it documents.
+find_program(CORVID_SCDOC scdoc REQUIRED)
+set(corvid_toml_man ${CMAKE_CURRENT_BINARY_DIR}/corvid.toml.5)
+add_custom_command(OUTPUT ${corvid_toml_man} ${corvid_toml_man}.gz
+                   COMMAND ${CMAKE_CROSSCOMPILING_EMULATOR} $<TARGET_FILE:corvidd> --config-reference > ${corvid_toml_man}.scd
+                   COMMAND ${CORVID_SCDOC} < ${corvid_toml_man}.scd > ${corvid_toml_man}
+                   # Debian wants man pages compressed, reproducibly (no name, no time).
+                   COMMAND gzip -9nc ${corvid_toml_man} > ${corvid_toml_man}.gz
+                   DEPENDS corvidd
+                   COMMENT "corvid.toml(5) from corvidd --config-reference")
+add_custom_target(corvid_toml_man ALL DEPENDS ${corvid_toml_man}.gz)
+install(FILES ${corvid_toml_man}.gz DESTINATION share/man/man5)
