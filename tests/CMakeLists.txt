@@ -30,6 +30,7 @@ set(corvid_test_sources
   test_curriculum.cpp
   test_config.cpp
   test_reload.cpp
+  test_file_formats.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

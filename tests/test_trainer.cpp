@@ -151,3 +151,70 @@ TEST_CASE("cancellation is polled every iteration") {
   CHECK(out.iterations == 50);
   CHECK(out.best_iteration == 50);
 }
+
+namespace {
+// The error the trainer's gradient is of, computed independently in double
+// from the model's weights: half the sum of squared errors of every output
+// of every pair, through tanh hidden and output layers.
+double reference_error(const ForwardModel& m, const Dataset& d) {
+  double error = 0.0;
+  const int h = m.hidden();
+  for (Eigen::Index j = 0; j < d.size(); ++j) {
+    std::vector<double> hidden(static_cast<std::size_t>(h));
+    for (int r = 0; r < h; ++r) {
+      double a = static_cast<double>(m.hidden_bias()(r));
+      for (int c = 0; c < kInputSize; ++c) {
+        a += static_cast<double>(m.input_weights()(r, c)) * static_cast<double>(d.inputs(c, j));
+      }
+      hidden[static_cast<std::size_t>(r)] = std::tanh(a);
+    }
+    for (int o = 0; o < kOutputSize; ++o) {
+      double a = static_cast<double>(m.output_bias()(o));
+      for (int r = 0; r < h; ++r)
+        a += static_cast<double>(m.output_weights()(o, r)) * hidden[static_cast<std::size_t>(r)];
+      const double e = std::tanh(a) - static_cast<double>(d.targets(o, j));
+      error += 0.5 * e * e;
+    }
+  }
+  return error;
+}
+}  // namespace
+
+TEST_CASE("the trainer's backpropagated gradient matches central differences") {
+  // A small network with random weights large enough to bend the tanh
+  // units, on random pairs; every one of its 4*22 + 4 + 8*4 + 8 weights.
+  const Dataset d = teacher_data(6, 21);
+  RpropRun run(d, 4, 77);
+  Rng rng(5);
+  Eigen::VectorXf theta = run.parameters();
+  for (Eigen::Index i = 0; i < theta.size(); ++i) theta(i) = rng.uniform(-0.9F, 0.9F);
+  run.set_parameters(theta);
+  Eigen::VectorXf gradient;
+  const double error = run.error_gradient(gradient);
+  CHECK(error == Approx(reference_error(run.model(), d)).epsilon(1e-5));
+  REQUIRE(gradient.size() == 4 * kInputSize + 4 + kOutputSize * 4 + kOutputSize);
+
+  // A step of 2^-10 leaves the float weights exactly representable enough;
+  // the divisor is the difference of the weights actually set.
+  const float step = 1.0F / 1024.0F;
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < theta.size(); ++i) {
+    Eigen::VectorXf plus = theta, minus = theta;
+    plus(i) += step;
+    minus(i) -= step;
+    run.set_parameters(plus);
+    const double up = reference_error(run.model(), d);
+    run.set_parameters(minus);
+    const double down = reference_error(run.model(), d);
+    const double numeric = (up - down) / (static_cast<double>(plus(i)) - static_cast<double>(minus(i)));
+    const double analytic = static_cast<double>(gradient(i));
+    // Relative, with a floor far below the gradients' typical 0.01-1 so a
+    // near-zero component cannot hide an error.
+    const double relative = std::abs(analytic - numeric) / std::max({std::abs(analytic), std::abs(numeric), 1e-3});
+    worst = std::max(worst, relative);
+    INFO("parameter " << i << ": backpropagation " << analytic << ", central difference " << numeric);
+    CHECK(relative < 1e-3);
+  }
+  INFO("largest relative error " << worst);
+  CHECK(worst < 1e-3);
+}

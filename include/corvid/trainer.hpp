@@ -83,6 +83,11 @@ class RpropRun {
 
   // One epoch; returns the training MSE at the weights it started from.
   double epoch();
+  // The gradient epoch() follows, at the current weights, into `gradient`
+  // (parameters() order); returns the error it is the gradient of: half
+  // the sum over pairs and outputs of the squared error (the MSE times
+  // half the number of target values). For the gradient check.
+  double error_gradient(Eigen::VectorXf& gradient);
   // The current weights as a model.
   ForwardModel model() const;
   // All weights as one vector (to remember the best seen) and back.

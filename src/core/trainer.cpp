@@ -165,6 +165,13 @@ double RpropRun::epoch() {
   return error;
 }
 
+double RpropRun::error_gradient(Eigen::VectorXf& gradient) {
+  State& s = *state_;
+  gradient.resize(s.layout.size());
+  const double mse = s.net.pass(s.theta, s.train.inputs, s.train.targets, &gradient);
+  return mse * static_cast<double>(s.train.targets.size()) / 2.0;
+}
+
 ForwardModel RpropRun::model() const {
   return to_model(state_->layout, state_->theta);
 }

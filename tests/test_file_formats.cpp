@@ -1,0 +1,251 @@
+// The model file and the experience log against bytes written by hand from
+// the layouts documented in model_file.hpp and experience_log.hpp, in both
+// directions: the reader parses the hand-made bytes, and the writer
+// produces exactly them. A round trip alone passes when writer and reader
+// share an offset error; these do not. The CRC-32 here is computed bit by
+// bit below, not by zlib as the library does.
+#include "corvid/experience_log.hpp"
+#include "corvid/model_file.hpp"
+
+#include "test_support.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
+using namespace corvid;
+using corvid::test::scratch_dir;
+namespace fs = std::filesystem;
+
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+// CRC-32 as in ISO-HDLC / zlib / PNG: reflected polynomial 0xEDB88320,
+// initial value and final xor 0xFFFFFFFF.
+std::uint32_t reference_crc32(const std::uint8_t* data, std::size_t size) {
+  std::uint32_t crc = 0xFFFFFFFFU;
+  for (std::size_t i = 0; i < size; ++i) {
+    crc ^= data[i];
+    for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1U) ^ ((crc & 1U) != 0U ? 0xEDB88320U : 0U);
+  }
+  return crc ^ 0xFFFFFFFFU;
+}
+
+void u32(Bytes& b, std::uint32_t v) {
+  for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+void u64(Bytes& b, std::uint64_t v) {
+  for (int i = 0; i < 8; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+}
+// IEEE 754 binary32, little-endian.
+void f32(Bytes& b, float v) {
+  std::uint32_t bits = 0;
+  std::memcpy(&bits, &v, 4);
+  u32(b, bits);
+}
+void text(Bytes& b, const char* s) {
+  for (; *s != '\0'; ++s) b.push_back(static_cast<std::uint8_t>(*s));
+}
+void crc_of_all(Bytes& b) {
+  u32(b, reference_crc32(b.data(), b.size()));
+}
+
+Bytes file_bytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return Bytes(std::istreambuf_iterator<char>(in), {});
+}
+
+// A two-unit model whose every weight says where it sits, so an order or
+// offset error shows as a wrong value.
+float w1(int r, int c) {
+  return static_cast<float>(r * 100 + c);
+}
+float b1(int r) {
+  return static_cast<float>(1000 + r);
+}
+float w2(int r, int c) {
+  return static_cast<float>(2000 + 10 * r + c);
+}
+float b2(int r) {
+  return static_cast<float>(3000 + r);
+}
+
+// Offsets in the comments are model_file.hpp's.
+Bytes hand_made_model() {
+  Bytes b;
+  text(b, "CVDMODEL");                                      // 0 magic
+  b.insert(b.end(), {1, 0, 0, 0});                          // 8 format version 1
+  b.insert(b.end(), {22, 0, 0, 0});                         // 12 input size
+  b.insert(b.end(), {8, 0, 0, 0});                          // 16 output size
+  b.insert(b.end(), {2, 0, 0, 0});                          // 20 hidden units
+  b.insert(b.end(), {0x88, 0x13, 0, 0, 0, 0, 0, 0});        // 24 sample count 5000
+  b.insert(b.end(), {0x00, 0x00, 0x20, 0x3f});              // 32 accuracy 0.625
+  b.insert(b.end(), {0x00, 0xfe, 0x3d, 0x69, 0, 0, 0, 0});  // 36 created 1765670400
+  b.insert(b.end(), {70, 0, 0, 0});                         // 44 weights: 2*22 + 2 + 8*2 + 8
+  REQUIRE(b.size() == 48);
+  for (int r = 0; r < 2; ++r)
+    for (int c = 0; c < 22; ++c) f32(b, w1(r, c));  // input weights, row by row
+  for (int r = 0; r < 2; ++r) f32(b, b1(r));
+  for (int r = 0; r < 8; ++r)
+    for (int c = 0; c < 2; ++c) f32(b, w2(r, c));  // output weights, row by row
+  for (int r = 0; r < 8; ++r) f32(b, b2(r));
+  REQUIRE(b.size() == 48 + 4 * 70);
+  // The first input weight after the header is w1(0, 0) = 0.0, the second
+  // w1(0, 1) = 1.0: bytes 00 00 80 3f.
+  CHECK(Bytes(b.begin() + 52, b.begin() + 56) == Bytes{0x00, 0x00, 0x80, 0x3f});
+  crc_of_all(b);
+  return b;
+}
+
+ForwardModel positional_model() {
+  ForwardModel m(2);
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 22; ++c) m.input_weights()(r, c) = w1(r, c);
+    m.hidden_bias()(r) = b1(r);
+  }
+  for (int r = 0; r < 8; ++r) {
+    for (int c = 0; c < 2; ++c) m.output_weights()(r, c) = w2(r, c);
+    m.output_bias()(r) = b2(r);
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST_CASE("the reference CRC-32 is the standard one") {
+  const char* check = "123456789";
+  CHECK(reference_crc32(reinterpret_cast<const std::uint8_t*>(check), 9) == 0xCBF43926U);
+}
+
+TEST_CASE("the model file reader parses hand-made bytes of the documented layout") {
+  const Bytes bytes = hand_made_model();
+  auto parsed = parse_model(bytes.data(), bytes.size(), "hand.bin");
+  REQUIRE(parsed.ok());
+  const ForwardModel& m = parsed->model;
+  REQUIRE(m.hidden() == 2);
+  CHECK(parsed->metadata.sample_count == 5000);
+  CHECK(parsed->metadata.validation_direction_accuracy == 0.625F);
+  CHECK(parsed->metadata.created_unix_s == 1765670400);
+  for (int r = 0; r < 2; ++r) {
+    for (int c = 0; c < 22; ++c) CHECK(m.input_weights()(r, c) == w1(r, c));
+    CHECK(m.hidden_bias()(r) == b1(r));
+  }
+  for (int r = 0; r < 8; ++r) {
+    for (int c = 0; c < 2; ++c) CHECK(m.output_weights()(r, c) == w2(r, c));
+    CHECK(m.output_bias()(r) == b2(r));
+  }
+}
+
+TEST_CASE("the model file writer produces exactly the hand-made bytes") {
+  const Bytes written = serialize_model(positional_model(), ModelMetadata{5000, 0.625F, 1765670400});
+  const Bytes expected = hand_made_model();
+  REQUIRE(written.size() == expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    INFO("byte " << i);
+    REQUIRE(written[i] == expected[i]);
+  }
+}
+
+namespace {
+
+// One record at the offsets of experience_log.hpp.
+Bytes hand_made_record() {
+  Bytes b;
+  b.insert(b.end(), {0x43, 0x56, 0x44, 0x52});                               // 0 sync 0x52445643, "CVDR"
+  b.insert(b.end(), {0x14, 0x1a, 0x99, 0xbe, 0x1c, 0, 0, 0});                // 4 timestamp 123456789012 ms
+  b.insert(b.end(), {0x00, 0x00, 0x00, 0xbf});                               // 12 forward -0.5
+  b.insert(b.end(), {0x00, 0x00, 0x80, 0x3e});                               // 16 turn 0.25
+  for (int i = 0; i < 8; ++i) f32(b, 0.5F + 0.25F * static_cast<float>(i));  // 20 distances 0.5 .. 2.25 m
+  b.insert(b.end(),
+           {0, 1, 0, 3, 4, 5, 6, 2});  // 52 status: ok, no_echo, ok, bus_error, stale, failed, stuck, below_minimum
+  b.insert(b.end(), {2, 3, 1, 4});     // 60 goal keep_forward_distance, action turn_left, explored, mode evaluate
+  REQUIRE(b.size() == 64);
+  crc_of_all(b);  // 64 CRC-32 of bytes 0..63
+  return b;
+}
+
+ExperienceRecord the_record() {
+  ExperienceRecord r;
+  r.frame.timestamp_ms = 123456789012LL;
+  r.frame.motors = {-0.5F, 0.25F};
+  for (int i = 0; i < 8; ++i) r.frame.distances_m(i) = 0.5F + 0.25F * static_cast<float>(i);
+  r.frame.status = {SensorStatus::ok,    SensorStatus::no_echo, SensorStatus::ok,    SensorStatus::bus_error,
+                    SensorStatus::stale, SensorStatus::failed,  SensorStatus::stuck, SensorStatus::below_minimum};
+  r.goal = Goal::keep_forward_distance;
+  r.action = Action::turn_left;
+  r.explored = true;
+  r.mode = ControlMode::evaluate;
+  return r;
+}
+
+Bytes hand_made_header(std::uint64_t sequence) {
+  Bytes b;
+  text(b, "CVDXPLOG");               // 0 magic
+  b.insert(b.end(), {1, 0, 0, 0});   // 8 format version 1
+  b.insert(b.end(), {68, 0, 0, 0});  // 12 record size
+  u64(b, sequence);                  // 16 sequence number
+  b.insert(b.end(), {0, 0, 0, 0});   // 24 reserved
+  REQUIRE(b.size() == 28);
+  crc_of_all(b);  // 28 CRC-32 of bytes 0..27
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("the experience log reader parses a hand-made segment of the documented layout") {
+  const auto dir = scratch_dir("format_log_read");
+  Bytes segment = hand_made_header(7);
+  const Bytes record = hand_made_record();
+  segment.insert(segment.end(), record.begin(), record.end());
+  {
+    std::ofstream out(dir / "experience-0000000007.log", std::ios::binary);
+    out.write(reinterpret_cast<const char*>(segment.data()), static_cast<std::streamsize>(segment.size()));
+  }
+  ExperienceRecord decoded;
+  REQUIRE(decode_record(record.data(), decoded));
+  auto reader = ExperienceLogReader::open(dir.string());
+  REQUIRE(reader.ok());
+  ExperienceRecord r;
+  REQUIRE(reader->next(r));
+  const ExperienceRecord want = the_record();
+  for (const ExperienceRecord* got : {&decoded, &r}) {
+    CHECK(got->frame.timestamp_ms == want.frame.timestamp_ms);
+    CHECK(got->frame.motors.forward == -0.5F);
+    CHECK(got->frame.motors.turn == 0.25F);
+    CHECK(got->frame.distances_m == want.frame.distances_m);
+    CHECK(got->frame.status == want.frame.status);
+    CHECK(got->goal == Goal::keep_forward_distance);
+    CHECK(got->action == Action::turn_left);
+    CHECK(got->explored);
+    CHECK(got->mode == ControlMode::evaluate);
+  }
+  CHECK_FALSE(reader->next(r));
+}
+
+TEST_CASE("the experience log writer produces exactly the hand-made bytes") {
+  std::uint8_t encoded[kLogRecordSize];
+  encode_record(the_record(), encoded);
+  CHECK(Bytes(encoded, encoded + kLogRecordSize) == hand_made_record());
+
+  const auto dir = scratch_dir("format_log_write");
+  {
+    auto writer = ExperienceLogWriter::open(dir.string(), {});
+    REQUIRE(writer.ok());
+    REQUIRE((*writer)->append(the_record()).ok());
+  }
+  std::vector<fs::path> files(fs::directory_iterator(dir), fs::directory_iterator{});
+  REQUIRE(files.size() == 1);
+  // The name carries the sequence number the header repeats.
+  const std::string name = files[0].filename().string();
+  REQUIRE(name.size() == std::string("experience-0000000000.log").size());
+  CHECK(name.rfind("experience-", 0) == 0);
+  const std::uint64_t sequence = std::stoull(name.substr(11, 10));
+  Bytes expected = hand_made_header(sequence);
+  const Bytes record = hand_made_record();
+  expected.insert(expected.end(), record.begin(), record.end());
+  CHECK(file_bytes(files[0]) == expected);
+}
