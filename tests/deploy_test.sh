@@ -46,7 +46,7 @@ if deploy --package "$deb" --root "$target" --config "$work/typo.toml" >"$work/o
   fail "an invalid configuration was accepted"
 fi
 grep -q "is not valid on 127.0.0.1, nothing changed" "$work/out" || { cat "$work/out"; fail "no clear message for a bad configuration"; }
-grep -q "controller.epsilon" "$work/out" || { cat "$work/out"; fail "the message does not say what is wrong"; }
+grep -q "controller.epsilom: unknown key" "$work/out" || { cat "$work/out"; fail "the message does not say what is wrong"; }
 [ "$before" = "$(sha256sum <"$target/etc/corvid/corvid.toml")" ] || fail "the old configuration was replaced"
 echo "deploy test: invalid configuration refused: ok"
 
