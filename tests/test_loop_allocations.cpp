@@ -117,3 +117,31 @@ TEST_CASE("the control step makes no heap call when healthy, nor when a fault st
   CHECK(serial_gone <= 2 * 10);
   CHECK(serial_back == 0);
 }
+
+TEST_CASE("taking a reload's settings at a step boundary makes no heap call") {
+  // What Daemon::take_settings does in the loop: the planner's and the
+  // Sabertooth's new values, then steps under them.
+  LoopRig rig;
+  PlannerParams next;
+  next.depth = 1;
+  next.safety.stop_margin_m = 0.4F;
+  next.safety.no_echo_hold_s = 1.0F;
+  next.actions.forward_acceleration = 0.5F;
+  std::size_t calls = 0;
+  {
+    test::AllocationCounter counter;
+    CHECK(rig.step.set_planner(next));
+    CHECK(rig.tracks.set_power_limits(0.05F, 0.3F));
+    calls = counter.count();
+  }
+  CHECK(calls == 0);
+  CHECK(rig.count_over(10) == 0);
+  CHECK(rig.step.planner().params().depth == 1);
+  CHECK(rig.tracks.config().max_power == 0.3F);
+  // Out-of-range values are refused and change nothing.
+  next.depth = kMaxPlanDepth + 1;
+  CHECK_FALSE(rig.step.set_planner(next));
+  CHECK(rig.step.planner().params().depth == 1);
+  CHECK_FALSE(rig.tracks.set_power_limits(0.05F, 1.5F));
+  CHECK(rig.tracks.config().max_power == 0.3F);
+}
