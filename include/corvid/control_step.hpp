@@ -13,6 +13,8 @@
 #include "corvid/clock.hpp"
 #include "corvid/drivers/devices.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/exploration.hpp"
+#include "corvid/fault_detection.hpp"
 #include "corvid/planner.hpp"
 
 #include <array>
@@ -60,6 +62,26 @@ class ModelPlanSource final : public PlanSource {
   const ForwardModel& model_;
 };
 
+// An ensemble as a source of plans (its mean, the spread penalty).
+class EnsemblePlanSource final : public PlanSource {
+ public:
+  explicit EnsemblePlanSource(const ForwardEnsemble& ensemble) : ensemble_(ensemble) {}
+  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+            float epsilon, Rng& rng) const override {
+    return planner.plan(ensemble_, previous, last, room, goal, epsilon, rng);
+  }
+
+ private:
+  const ForwardEnsemble& ensemble_;
+};
+
+// What the step does beyond planning: how it explores, and whether it
+// watches the model's residuals for sensor faults.
+struct StepOptions {
+  ExplorationParams exploration;
+  FaultDetectionParams fault_detection;
+};
+
 // Receives every step's result; must not block (the daemon queues it).
 class StepRecorder {
  public:
@@ -78,7 +100,8 @@ class ControlStep {
   // changed their reading: a robot that does not move is not evidence.
   static constexpr int kStuckWitnesses = 2;
 
-  ControlStep(SonarArray& sonars, MotorDriver& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed);
+  ControlStep(SonarArray& sonars, MotorDriver& tracks, Clock& clock, const PlannerParams& planner, std::uint64_t seed,
+              const StepOptions& options = {});
 
   // Runs one step with `model`; returns when the tracks have been commanded.
   const StepResult& run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder);
@@ -88,11 +111,15 @@ class ControlStep {
   // Forget the history (after the robot was moved, or a long pause), and
   // treat the tracks as stopped.
   void reset();
+  // A new model predicts differently: its residuals need a new baseline.
+  void model_changed() { monitor_.reset(); }
   // Stop the tracks now (shutdown, pause, error paths); false when the
   // command did not reach the driver.
   bool stop();
 
   const Planner& planner() const { return planner_; }
+  const ResidualMonitor& fault_monitor() const { return monitor_; }
+  const Explorer& explorer() const { return explorer_; }
   const StepResult& last() const { return result_; }
   std::uint64_t steps() const { return steps_; }
 
@@ -110,6 +137,12 @@ class ControlStep {
   MotorState commanded_;
   std::int64_t commanded_ns_ = 0;
   EchoHold echo_hold_;
+  Explorer explorer_;
+  ResidualMonitor monitor_;
+  // The last step's prediction of this step's frame, for the residuals.
+  bool have_prediction_ = false;
+  Distances predicted_m_ = Distances::Zero();
+  int predicted_region_ = -1;
   // Steps each sonar has repeated its reading while the tracks were driven.
   std::array<int, kSensorCount> unchanged_steps_{};
   StepResult result_;

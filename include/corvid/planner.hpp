@@ -2,10 +2,13 @@
 // forward model predicts the outcome of each of the five actions, then of
 // each action from each outcome, and so on to `depth`; a path scores
 // 1 x r(t+1) + 2 x r(t+2) + ... and the first action of the best path is
-// taken. At depth 2 that is 25 leaves and 30 forward passes.
+// taken. At depth 2 that is 25 leaves and 30 forward passes. The weights of
+// that sum (thesis equation 1) are parameters; so is a risk term for
+// ensembles: each level's reward less lambda x the members' spread.
 #pragma once
 
 #include "corvid/actions.hpp"
+#include "corvid/ensemble.hpp"
 #include "corvid/forward_model.hpp"
 #include "corvid/reward.hpp"
 #include "corvid/rng.hpp"
@@ -22,6 +25,13 @@ inline constexpr int kMaxPlanDepth = 4;
 
 struct PlannerParams {
   int depth = 2;
+  // Thesis equation 1: r(t+k) counts `level_weights[k-1]` times; the
+  // thesis's 1, 2, 3, ... favour the outcome further ahead.
+  std::array<float, kMaxPlanDepth> level_weights{1.0F, 2.0F, 3.0F, 4.0F};
+  // An ensemble's leaves score reward - spread_penalty x spread (metres of
+  // predicted distance, the members' standard deviation averaged over the
+  // eight sonars); 0 plans on the mean alone.
+  float spread_penalty = 0.0F;
   // Time step used to stamp predicted frames (they are never logged).
   int step_ms = 300;
   ActionParams actions;
@@ -40,6 +50,12 @@ struct Plan {
   bool forward_blocked = false;  // the governor allowed no forward motion at all
   int leaves = 0;
   std::array<float, kActionCount> action_totals{};
+  // Each candidate as governed, its predicted next distances, and the
+  // spread of an ensemble's members on it (0 for one model): what an
+  // exploration strategy chooses from.
+  std::array<MotorState, kActionCount> candidates{};
+  std::array<Distances, kActionCount> predicted_m{};
+  std::array<float, kActionCount> spread_m{};
 };
 
 class Planner {
@@ -57,6 +73,9 @@ class Planner {
             Rng& rng) const;
   Plan plan(const ForwardModel& model, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
             float epsilon, Rng& rng) const;
+  // On an ensemble's mean, with the spread penalty.
+  Plan plan(const ForwardEnsemble& ensemble, const Frame& previous, const Frame& last, const Clearance& room,
+            Goal goal, float epsilon, Rng& rng) const;
 
   // The same search over any inference engine: `predict` maps a ModelInput
   // to a ModelOutput. plan() uses the forward model; the benchmarks plug in

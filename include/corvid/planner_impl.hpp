@@ -58,6 +58,55 @@ struct ModelEngine {
   }
 };
 
+// An ensemble: each member's history activation once per parent, the
+// candidates' outputs averaged; the child's state carries the members'
+// spread, which the search charges as risk.
+struct SpreadState {
+  float spread_m = 0.0F;
+};
+
+struct EnsembleEngine {
+  const ForwardEnsemble& ensemble;
+  using State = SpreadState;
+  using Context = std::array<ForwardModel::HistoryActivation, kMaxEnsemble>;
+  State root() const { return {}; }
+  Context context(const Frame& previous, const Frame& last, const State&) const {
+    ModelInput input;
+    encode_input_into(previous, last, MotorState{}, input);
+    Context history;
+    for (int i = 0; i < ensemble.size(); ++i) {
+      history[static_cast<std::size_t>(i)] = ensemble.member(i).history_activation(input);
+    }
+    return history;
+  }
+  ModelOutput outcome(const Context& history, MotorState candidate, State& next) const {
+    const int n = ensemble.size();
+    ModelOutput sum = ModelOutput::Zero();
+    ModelOutput square = ModelOutput::Zero();
+    for (int i = 0; i < n; ++i) {
+      const ModelOutput y = ensemble.member(i).predict_from(history[static_cast<std::size_t>(i)], candidate);
+      sum += y;
+      square += y.cwiseProduct(y);
+    }
+    const float k = static_cast<float>(std::max(n, 1));
+    const ModelOutput mean = sum / k;
+    const ModelOutput variance = (square / k - mean.cwiseProduct(mean)).cwiseMax(0.0F);
+    next.spread_m = variance.cwiseSqrt().mean() * kOutputChangeScale_m;
+    return mean;
+  }
+};
+
+// The risk an engine's node carries: an ensemble's spread, nothing for
+// engines without one (a single model, the oracle).
+template <typename State>
+auto node_spread(const State& state, int) -> decltype(state.spread_m) {
+  return state.spread_m;
+}
+template <typename State>
+float node_spread(const State&, long) {
+  return 0.0F;
+}
+
 }  // namespace detail
 
 template <typename Predict>
@@ -97,7 +146,9 @@ float Planner::search(const Engine& engine, const Frame& previous, const Frame& 
     const MotorState candidate = govern(apply_action(last.motors, action, params_.actions), room, params_.safety);
     typename Engine::State next_state{};
     const Frame next = outcome(engine, context, last, candidate, next_state);
-    float value = static_cast<float>(level) * reward(goal, next.distances_m, params_.rewards);
+    float value = params_.level_weights[static_cast<std::size_t>(level - 1)] *
+                  (reward(goal, next.distances_m, params_.rewards) -
+                   params_.spread_penalty * detail::node_spread(next_state, 0));
     if (level < params_.depth) {
       value += search(engine, last, next, next_state, room, level + 1, goal, leaves);
     } else {
@@ -124,7 +175,12 @@ Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Fra
     const auto slot = static_cast<std::size_t>(i);
     candidates[slot] = govern(apply_action(last.motors, kAllActions[slot], params_.actions), room, params_.safety);
     outcomes[slot] = outcome(engine, context, last, candidates[slot], states[slot]);
-    float total = reward(goal, outcomes[slot].distances_m, params_.rewards);
+    const float spread = detail::node_spread(states[slot], 0);
+    result.candidates[slot] = candidates[slot];
+    result.predicted_m[slot] = outcomes[slot].distances_m;
+    result.spread_m[slot] = spread;
+    float total = params_.level_weights[0] *
+                  (reward(goal, outcomes[slot].distances_m, params_.rewards) - params_.spread_penalty * spread);
     if (params_.depth > 1) {
       total += search(engine, last, outcomes[slot], states[slot], room, 2, goal, result.leaves);
     } else {

@@ -36,8 +36,12 @@ enum class SensorStatus : std::uint8_t {
   stale = 4,   // no new reading this step
   failed = 5,  // too many consecutive failures, being re-probed
   stuck = 6,   // the same reading for many steps while the robot moved
+  // The forward model's residuals on this sonar stay far outside their
+  // usual size (fault_detection.hpp): an offset, a frozen value, swapped
+  // wires. Treated like failed.
+  suspect = 7,
 };
-inline constexpr SensorStatus kLastSensorStatus = SensorStatus::stuck;
+inline constexpr SensorStatus kLastSensorStatus = SensorStatus::suspect;
 
 const char* to_string(SensorStatus status);
 

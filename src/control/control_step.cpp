@@ -5,8 +5,14 @@
 namespace corvid {
 
 ControlStep::ControlStep(SonarArray& sonars, MotorDriver& tracks, Clock& clock, const PlannerParams& planner,
-                         std::uint64_t seed)
-    : sonars_(sonars), tracks_(tracks), clock_(clock), planner_(planner), rng_(seed) {}
+                         std::uint64_t seed, const StepOptions& options)
+    : sonars_(sonars),
+      tracks_(tracks),
+      clock_(clock),
+      planner_(planner),
+      rng_(seed),
+      explorer_(options.exploration),
+      monitor_(options.fault_detection) {}
 
 void ControlStep::mark_stuck_sonars(Frame& frame) {
   std::array<bool, kSensorCount> same{};
@@ -38,6 +44,7 @@ void ControlStep::reset() {
   have_previous_ = false;
   commanded_ = MotorState{};
   echo_hold_.reset();
+  have_prediction_ = false;
 }
 
 bool ControlStep::stop() {
@@ -70,6 +77,11 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   frame.motors = commanded_;
   sonars_.fill_frame(frame);
   mark_stuck_sonars(frame);
+  if (have_prediction_ && have_previous_) {
+    monitor_.observe(predicted_m_, previous_, frame);
+    explorer_.observe(predicted_region_, predicted_m_, frame);
+  }
+  monitor_.mark(frame);
   const SafetyParams& safety = planner_.params().safety;
   const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
   echo_hold_.update(frame, commanded_, dt_s, safety);
@@ -82,13 +94,16 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   for (SensorStatus s : frame.status) any_sonar = any_sonar || s == SensorStatus::ok || s == SensorStatus::no_echo;
   r.halted = sonars_.bus_down() || !any_sonar;
 
+  bool predicted = false;  // the plan's next distances predict the chosen motion
   if (r.halted || command.mode == ControlMode::paused) {
     // Blind or told to stay: stop, whatever the planner would say.
     r.plan = Plan{};
     r.plan.predicted_next_m = frame.distances_m;
   } else {
     const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
-    r.plan = source.plan(planner_, previous_, frame, echo_hold_.clearance(frame, safety), command.goal, epsilon, rng_);
+    const Clearance room = echo_hold_.clearance(frame, safety);
+    r.plan = source.plan(planner_, previous_, frame, room, command.goal, epsilon, rng_);
+    predicted = explorer_.choose(r.plan, frame, room, safety, rng_);
   }
   r.drive_ok = tracks_.drive(r.plan.motors);
   if (!r.drive_ok) {
@@ -98,7 +113,11 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     // ramp up again after the link comes back.
     r.halted = true;
     r.plan.motors = MotorState{};
+    predicted = false;
   }
+  have_prediction_ = predicted && !r.plan.model_failed;
+  predicted_m_ = r.plan.predicted_next_m;
+  predicted_region_ = Explorer::region(frame, r.plan.action);
 
   r.record.goal = command.goal;
   r.record.action = r.plan.action;

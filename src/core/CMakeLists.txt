@@ -13,6 +13,9 @@ add_library(corvid_core STATIC
   dataset.cpp
   metrics.cpp
   trainer.cpp
+  ensemble.cpp
+  exploration.cpp
+  fault_detection.cpp
   rng.cpp
 )
 target_include_directories(corvid_core PUBLIC ${PROJECT_SOURCE_DIR}/include)

@@ -68,7 +68,7 @@ void DatasetBuilder::add(const Frame& frame) {
   if (params_.drop_invalid) {
     for (SensorStatus s : frame.status) {
       if (s == SensorStatus::bus_error || s == SensorStatus::stale || s == SensorStatus::failed ||
-          s == SensorStatus::stuck) {
+          s == SensorStatus::stuck || s == SensorStatus::suspect) {
         ++report_.invalid;
         close_run();
         return;

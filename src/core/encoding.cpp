@@ -25,6 +25,7 @@ const char* to_string(SensorStatus status) {
     case SensorStatus::stale: return "stale";
     case SensorStatus::failed: return "failed";
     case SensorStatus::stuck: return "stuck";
+    case SensorStatus::suspect: return "suspect";
   }
   return "unknown";
 }

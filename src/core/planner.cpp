@@ -15,6 +15,12 @@ Planner::Planner(const PlannerParams& params) : params_(params) {
     throw std::invalid_argument("planner: depth " + std::to_string(params_.depth) + " is outside 1.." +
                                 std::to_string(kMaxPlanDepth));
   }
+  for (float w : params_.level_weights) {
+    if (!std::isfinite(w) || w < 0.0F) throw std::invalid_argument("planner: level weights must be finite and >= 0");
+  }
+  if (!std::isfinite(params_.spread_penalty) || params_.spread_penalty < 0.0F) {
+    throw std::invalid_argument("planner: the spread penalty must be finite and >= 0");
+  }
 }
 
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,
@@ -25,6 +31,13 @@ Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, const Clearance& room,
                    Goal goal, float epsilon, Rng& rng) const {
   return plan_engine(detail::ModelEngine{model}, previous, last, room, goal, epsilon, rng);
+}
+
+Plan Planner::plan(const ForwardEnsemble& ensemble, const Frame& previous, const Frame& last, const Clearance& room,
+                   Goal goal, float epsilon, Rng& rng) const {
+  // One member is the thesis's model: the cheaper engine, the same plan.
+  if (ensemble.size() == 1) return plan(ensemble.member(0), previous, last, room, goal, epsilon, rng);
+  return plan_engine(detail::EnsembleEngine{ensemble}, previous, last, room, goal, epsilon, rng);
 }
 
 }  // namespace corvid

@@ -3,6 +3,7 @@
 // results.json, summary.csv and each seed's experience log and paths;
 // `survey` measures what a world allows before anything is learnt.
 #include "corvid/file_io.hpp"
+#include "corvid/sim/compare.hpp"
 #include "corvid/sim/experiment.hpp"
 #include "corvid/sim/render.hpp"
 #include "corvid/sim/results_json.hpp"
@@ -38,6 +39,8 @@ struct Options {
   double specular_deg = SonarParams{}.specular_deg;
   int poses = SurveyConfig{}.poses;
   std::uint64_t survey_seed = 1;
+  std::string learner = "thesis";
+  std::vector<std::string> compare;
 };
 
 Status write_text(const std::string& path, const std::string& text) {
@@ -72,8 +75,10 @@ int survey(const Options& o) {
   return 0;
 }
 
-bool write_results(const std::string& out_dir, const RunDescription& run, const std::vector<SeedResult>& results) {
+bool write_results(const std::string& out_dir, const RunDescription& run, const std::vector<SeedResult>& results,
+                   json* written_json = nullptr) {
   const json out = results_json(run, results);
+  if (written_json != nullptr) *written_json = out;
   for (const auto& [name, text] : {std::pair<std::string, std::string>{"results.json", out.dump(2) + "\n"},
                                    std::pair<std::string, std::string>{"summary.csv", csv_summary(out)}}) {
     if (auto written = write_text(out_dir + "/" + name, text); !written) {
@@ -87,11 +92,13 @@ bool write_results(const std::string& out_dir, const RunDescription& run, const 
   return true;
 }
 
-int experiment(const Options& o) {
-  const std::string& out_dir = o.out;
+int experiment(const Options& o, const std::string& learner_name, const std::string& out_dir, bool oracle,
+               json* results_out) {
   const int seeds = o.seeds;
   auto world = load_world(o.world);
   if (!world) return fail(world.error());
+  auto learner = learner_from_name(learner_name);
+  if (!learner) return fail(learner.error());
   std::error_code ec;
   std::filesystem::create_directories(out_dir, ec);
   if (ec || ::access(out_dir.c_str(), W_OK) != 0) return fail("cannot write to " + out_dir);
@@ -101,8 +108,10 @@ int experiment(const Options& o) {
     if (o.restarts > 0) config.selection.restarts = o.restarts;
     if (o.max_iterations > 0) config.selection.train.max_iterations = o.max_iterations;
   }
-  config.oracle = !o.no_oracle;
+  config.oracle = oracle;
   config.sim.sonar.specular_deg = o.specular_deg;
+  config.learner = *learner;
+  std::cerr << "learner " << learner->name << " -> " << out_dir << "\n";
 
   std::vector<SeedResult> results(static_cast<std::size_t>(seeds));
   ExperimentProgress progress;
@@ -149,7 +158,30 @@ int experiment(const Options& o) {
       return fail(written.error());
     }
   }
-  return write_results(out_dir, run, results) ? 0 : 1;
+  return write_results(out_dir, run, results, results_out) ? 0 : 1;
+}
+
+// Each learner on the same seeds into OUT/<learner>/, then one table. The
+// oracle does not depend on the learner: only the first run evaluates it.
+int compare(const Options& o) {
+  std::vector<std::pair<std::string, json>> runs;
+  for (std::size_t i = 0; i < o.compare.size(); ++i) {
+    if (!learner_from_name(o.compare[i])) return fail(learner_from_name(o.compare[i]).error());
+  }
+  for (std::size_t i = 0; i < o.compare.size(); ++i) {
+    json r;
+    const int rc = experiment(o, o.compare[i], o.out + "/" + o.compare[i], !o.no_oracle && i == 0, &r);
+    if (rc != 0) return rc;
+    runs.emplace_back(o.compare[i], std::move(r));
+  }
+  const json table = compare_json(runs);
+  const std::string markdown = compare_markdown(table);
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{"compare.json", table.dump(2) + "\n"},
+                                   std::pair<std::string, std::string>{"compare.md", markdown}}) {
+    if (auto w = write_text(o.out + "/" + name, text); !w) return fail(w.error());
+  }
+  std::cout << "\n" << markdown << "wrote " << o.out << "/compare.json and compare.md\n";
+  return 0;
 }
 
 // Shards of one experiment (the same world, protocol and corvid, disjoint
@@ -233,6 +265,13 @@ int main(int argc, char** argv) {
   exp->add_flag("--quick", o.quick, "short evaluations and logs, small model selections (tests)");
   exp->add_option("--restarts", o.restarts, "model selection restarts per hidden size (default 3)");
   exp->add_option("--max-iterations", o.max_iterations, "RPROP iterations per training at most");
+  exp->add_option("--learner", o.learner, std::string("the learner: ") + learner_options_help())
+      ->capture_default_str();
+  exp->add_option("--compare", o.compare,
+                  "run these learners (comma-separated, the first the baseline) on the same seeds into OUT/<learner>/ "
+                  "and write OUT/compare.{json,md}")
+      ->delimiter(',')
+      ->excludes("--learner");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
   exp->add_option("--specular-deg", o.specular_deg,
                   "a flat surface further than this from a sonar's axis gives no echo")
@@ -268,7 +307,9 @@ int main(int argc, char** argv) {
   }
   if (sur->parsed() && sur->count("--out") == 0) o.out.clear();
   try {
-    return sur->parsed() ? survey(o) : experiment(o);
+    if (sur->parsed()) return survey(o);
+    if (!o.compare.empty()) return compare(o);
+    return experiment(o, o.learner, o.out, !o.no_oracle, nullptr);
   } catch (const std::exception& e) {
     return fail(e.what());
   }

@@ -6,6 +6,7 @@
 #include "experiment_rig.hpp"
 
 #include <chrono>
+#include <cmath>
 #include <memory>
 #include <unordered_map>
 
@@ -21,7 +22,8 @@ Rig::Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed)
                c.left_motor = config.sim.left_motor;
                return c;
              }()),
-      step(sonars, motors, sim.clock(), PlannerParams{}, seed * 7919U + 1U),
+      step(sonars, motors, sim.clock(), planner_params(config.learner), seed * 7919U + 1U,
+           step_options(config.learner)),
       rng(seed * 104729U + 3U) {
   sim.serial().open();
   tracks.start();
@@ -102,6 +104,25 @@ std::uint64_t stream_seed(std::uint64_t seed, Stream s) {
   return seed * 1'000'003U + static_cast<std::uint64_t>(s) * 7'777'777U + 11U;
 }
 
+// What one plan costs with the learner's model, measured here and now (the
+// figure the comparison lists; bench/ measures it properly).
+double time_plan_step(const Planner& planner, const PlanSource& source, const Frame& last) {
+  constexpr int kPlans = 2000;
+  Rng rng(1);
+  const Clearance room = clearance(last.distances_m, last.status, planner.params().safety);
+  float sink = 0.0F;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < kPlans; ++i) {
+    sink += source.plan(planner, last, last, room, kAllGoals[static_cast<std::size_t>(i % kGoalCount)], 0.0F, rng)
+                .predicted_total;
+  }
+  const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
+  // Kept, so the plans cannot be optimised away.
+  volatile float keep = sink;
+  static_cast<void>(keep);
+  return us / kPlans;
+}
+
 }  // namespace
 
 ExperimentConfig quick_experiment() {
@@ -142,7 +163,11 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
                                   ExperimentProgress* progress) {
   ExplorationLog log;
   if (pairs <= 0) return log;
-  Rig rig(world, config, seed);
+  // The test and generalisation logs are the same for every learner under
+  // comparison: the thesis's uniform exploration records them.
+  ExperimentConfig thesis = config;
+  thesis.learner = LearnerConfig{};
+  Rig rig(world, thesis, seed);
   const ForwardModel unused(1);  // exploration never consults the model
   const StepCommand explore{ControlMode::explore, Goal::hold_distance, 1.0F};
   Collector collector;
@@ -222,6 +247,13 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   };
   Rng model_rng(seed * 31U + 7U);
   ForwardModel model = ForwardModel::random(config.initial_hidden, model_rng);
+  // Before any training an ensemble is as many random networks: the first
+  // is the single model's, so one member is exactly the thesis's learner.
+  ForwardEnsemble ensemble(model);
+  while (ensemble.size() < config.learner.ensemble) {
+    ensemble.add(ForwardModel::random(config.initial_hidden, model_rng));
+  }
+  const EnsemblePlanSource learned(ensemble);
   Collector experience(log.get());
   int trained_steps = 0;
   int hidden = config.initial_hidden;
@@ -246,7 +278,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
             command.goal = kAllGoals[rig.rng.below(kGoalCount)];
           }
         }
-        rig.tick(model, command, experience);
+        rig.tick(learned, command, experience);
         ++trained_steps;
         if (progress != nullptr) ++progress->steps;
       }
@@ -257,6 +289,17 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       if (selected) {
         model = selected->model;
         hidden = model.hidden();
+        ensemble = ForwardEnsemble(model);
+        if (config.learner.ensemble > 1) {
+          const auto start = std::chrono::steady_clock::now();
+          EnsembleParams e;
+          e.members = config.learner.ensemble;
+          e.train = config.selection.train;
+          e.seed = selection.seed * 7U + 3U;
+          ensemble = train_ensemble(model, data, e);
+          training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        }
+        rig.step.model_changed();
       }
       pairs = static_cast<int>(data.size());
     }
@@ -266,6 +309,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     pr.training_steps = trained_steps;
     pr.training_pairs = pairs;
     pr.hidden = hidden;
+    pr.ensemble = ensemble.size();
     std::vector<ExperienceRecord> phase_frames;
     double collisions = 0.0, blocked = 0.0;
     for (int g = 0; g < kGoalCount; ++g) {
@@ -273,7 +317,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       const Goal goal = kAllGoals[slot];
       const Pose start = rig.sim.robot().random_free_pose(rig.rng);
       pr.goals[slot] =
-          rig.evaluate(ModelPlanSource(model), goal, start, config.evaluation_steps, &phase_frames, progress);
+          rig.evaluate(learned, goal, start, config.evaluation_steps, &phase_frames, progress);
       collisions += pr.goals[slot].collisions_per_1000_steps / kGoalCount;
       blocked += pr.goals[slot].forward_blocked_share / kGoalCount;
       if (oracle) {
@@ -288,8 +332,9 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     }
     pr.collisions_per_1000_steps = collisions;
     pr.forward_blocked_share = blocked;
-    pr.evaluation = evaluate_model(model, pairs_of(phase_frames, true));
-    pr.test_log = evaluate_model(model, test_log.data);
+    const Dataset evaluation_pairs = pairs_of(phase_frames, true);
+    pr.evaluation = evaluate_predictions(ensemble.predict_batch(evaluation_pairs.inputs), evaluation_pairs);
+    pr.test_log = evaluate_predictions(ensemble.predict_batch(test_log.data.inputs), test_log.data);
     result.phases.push_back(std::move(pr));
   }
 
@@ -312,6 +357,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     }
   }
   if (log) log->sync();
+  result.plan_step_us = time_plan_step(rig.step.planner(), learned, rig.step.last().record.frame);
   result.training_seconds = training_seconds;
   result.total_steps = rig.step.steps();
   result.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();

@@ -82,7 +82,15 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
                {{"hidden_sizes", c.generalization_selection.hidden_sizes},
                 {"restarts", c.generalization_selection.restarts},
                 {"max_iterations", c.generalization_selection.train.max_iterations}}},
-              {"sonar_specular_deg", c.sim.sonar.specular_deg}};
+              {"sonar_specular_deg", c.sim.sonar.specular_deg},
+              {"learner",
+               {{"name", c.learner.name},
+                {"exploration", to_string(c.learner.exploration.kind)},
+                {"ensemble", c.learner.ensemble},
+                {"spread_penalty", c.learner.spread_penalty},
+                {"depth", c.learner.depth},
+                {"level_weights", c.learner.level_weights},
+                {"fault_detection", c.learner.fault_detection}}}};
 }
 
 namespace {
@@ -196,6 +204,7 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
   out["generalization"] = generalization;
   out["wall_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.wall_seconds; });
   out["training_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.training_seconds; });
+  out["plan_step_us"] = across(results, [](const SeedResult& r) { return r.plan_step_us; });
   if (!run.survey.is_null()) out["survey"] = run.survey;
   return out;
 }

@@ -92,6 +92,7 @@ json seed_json(const SeedResult& r) {
               {"oracle_test_log", metrics_json(r.oracle_test_log)},
               {"wall_seconds", r.wall_seconds},
               {"training_seconds", r.training_seconds},
+              {"plan_step_us", r.plan_step_us},
               {"total_steps", r.total_steps}};
 }
 
@@ -120,6 +121,7 @@ Result<SeedResult> seed_from_json(const json& j) {
     r.oracle_test_log = metrics_from(j.at("oracle_test_log"));
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
+    r.plan_step_us = j.value("plan_step_us", 0.0);
     r.total_steps = j.at("total_steps");
     return r;
   } catch (const std::exception& e) {

@@ -5,6 +5,8 @@
 // predictor tests of 7.5 on a fixed test log of 10000 exploration pairs.
 #pragma once
 
+#include "corvid/control_step.hpp"
+#include "corvid/ensemble.hpp"
 #include "corvid/metrics.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/world.hpp"
@@ -18,7 +20,27 @@
 
 namespace corvid::sim {
 
+// The learner under test: the thesis's, or one with the options beyond it.
+// Written as a name: `thesis`, or options joined by '+', e.g.
+// `ensemble+risk=0.5+depth=3+disagreement` (learner_from_name).
+struct LearnerConfig {
+  std::string name = "thesis";
+  ExplorationParams exploration;  // how exploring steps choose
+  int ensemble = 1;               // members; 1 is the thesis's single model
+  float spread_penalty = 0.0F;    // lambda: reward - lambda x spread per leaf
+  int depth = 2;
+  std::array<float, kMaxPlanDepth> level_weights{1.0F, 2.0F, 3.0F, 4.0F};
+  bool fault_detection = false;
+};
+Result<LearnerConfig> learner_from_name(const std::string& name);
+// The names --compare knows, with what each means (for --help and docs).
+const char* learner_options_help();
+
+PlannerParams planner_params(const LearnerConfig& learner);
+StepOptions step_options(const LearnerConfig& learner);
+
 struct ExperimentConfig {
+  LearnerConfig learner;
   std::vector<int> phase_steps{0, 100, 1000, 5000};  // total training steps before each evaluation
   int evaluation_steps = 1000;                       // per goal
   int goal_every_steps = 100;                        // curriculum: a new goal every 30 s
@@ -63,6 +85,7 @@ struct PhaseResult {
   int training_steps = 0;
   int training_pairs = 0;
   int hidden = 0;
+  int ensemble = 1;  // members the phase's model has
   std::array<GoalResult, kGoalCount> goals;
   // From the same start poses: the oracle engine with exact predictions,
   // and with predictions clamped to the model's output range (+-10 cm).
@@ -89,6 +112,7 @@ struct SeedResult {
   PredictionMetrics oracle_test_log;
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
+  double plan_step_us = 0.0;      // the last phase's model: one plan, on this machine
   std::uint64_t total_steps = 0;
 };
 

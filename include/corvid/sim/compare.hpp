@@ -1,0 +1,22 @@
+// Several learners on the same seeds, world and start poses, in one table
+// (`corvid-sim experiment --compare A,B,...`): each goal's reward per
+// phase, the share of the achievable gain, the test log's direction
+// accuracy and RMSE, collisions, the forward-blocked share, the plan step.
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace corvid::sim {
+
+// `runs`: each learner's name and its results.json. The oracle (the same
+// for every learner: it does not learn) is taken from the first run that
+// has one. Each learner is marked against the first (the baseline): a
+// figure whose 95 % interval lies wholly above or below the baseline's.
+nlohmann::json compare_json(const std::vector<std::pair<std::string, nlohmann::json>>& runs);
+std::string compare_markdown(const nlohmann::json& comparison);
+
+}  // namespace corvid::sim

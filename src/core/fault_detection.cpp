@@ -1,0 +1,67 @@
+#include "corvid/fault_detection.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace corvid {
+
+void ResidualMonitor::reset() {
+  state_.fill(Sensor{});
+}
+
+void ResidualMonitor::observe(const Distances& predicted_m, const Frame& previous, const Frame& measured) {
+  if (!params_.enabled) return;
+  const float floor = params_.min_residual_sd_m * params_.min_residual_sd_m;
+  for (int i = 0; i < kSensorCount; ++i) {
+    // A suspect reading is still an ok reading underneath: keep judging it,
+    // or a sonar could never be cleared.
+    const auto prev = previous.status[slot(i)];
+    const auto now = measured.status[slot(i)];
+    const bool usable = (prev == SensorStatus::ok || prev == SensorStatus::suspect) &&
+                        (now == SensorStatus::ok || now == SensorStatus::suspect);
+    if (!usable) continue;
+    Sensor& s = state_[slot(i)];
+    const float r = measured.distances_m(i) - predicted_m(i);
+    if (!std::isfinite(r)) continue;
+    if (s.samples < params_.warmup_steps) {
+      // Welford's running mean and variance until the baseline is set.
+      ++s.samples;
+      const float delta = r - s.mean_m;
+      s.mean_m += delta / static_cast<float>(s.samples);
+      s.variance_m2 += (delta * (r - s.mean_m) - s.variance_m2) / static_cast<float>(s.samples);
+      continue;
+    }
+    const float z = std::clamp((r - s.mean_m) / std::sqrt(std::max(s.variance_m2, floor)), -params_.z_clip,
+                               params_.z_clip);
+    s.score += params_.score_rate * (z * z - s.score);
+    if (!s.suspect) {
+      // The usual error follows slow changes (a model that improves), but
+      // never a fault's.
+      const float delta = r - s.mean_m;
+      s.mean_m += params_.baseline_rate * delta;
+      s.variance_m2 += params_.baseline_rate * (delta * delta - s.variance_m2);
+      s.above = s.score > params_.suspect_above ? s.above + 1 : 0;
+      if (s.above >= params_.suspect_after_steps) {
+        s.suspect = true;
+        s.below = 0;
+        ++s.episodes;
+      }
+    } else {
+      s.below = s.score < params_.clear_below ? s.below + 1 : 0;
+      if (s.below >= params_.clear_after_steps) {
+        s.suspect = false;
+        s.above = 0;
+      }
+    }
+  }
+}
+
+void ResidualMonitor::mark(Frame& frame) const {
+  for (int i = 0; i < kSensorCount; ++i) {
+    if (state_[slot(i)].suspect && frame.status[slot(i)] == SensorStatus::ok) {
+      frame.status[slot(i)] = SensorStatus::suspect;
+    }
+  }
+}
+
+}  // namespace corvid

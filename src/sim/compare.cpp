@@ -1,0 +1,148 @@
+#include "corvid/sim/compare.hpp"
+
+#include "corvid/reward.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+namespace corvid::sim {
+
+using nlohmann::json;
+
+namespace {
+
+json figure(const json& aggregate) {
+  return json{{"mean", aggregate.value("mean", 0.0)}, {"ci95", aggregate.value("ci95", 0.0)}};
+}
+
+// +1 / -1 when the two intervals are separated (this above / below the
+// baseline), 0 when they overlap.
+int against(const json& value, const json& baseline) {
+  const double a = value["mean"], da = value["ci95"], b = baseline["mean"], db = baseline["ci95"];
+  if (a - da > b + db) return 1;
+  if (a + da < b - db) return -1;
+  return 0;
+}
+
+json oracle_of(const std::vector<std::pair<std::string, json>>& runs) {
+  for (const auto& [name, r] : runs) {
+    if (r.contains("oracle_level")) return r["oracle_level"];
+  }
+  return json();
+}
+
+}  // namespace
+
+json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
+  const json oracle = oracle_of(runs);
+  json learners = json::array();
+  for (const auto& [name, r] : runs) {
+    const json& phases = r["phases"];
+    const json& last = phases.back();
+    json l{{"learner", name}, {"protocol_learner", r["protocol"].value("learner", json())}};
+    json per_phase = json::array();
+    for (const auto& p : phases) {
+      json goals;
+      for (Goal g : kAllGoals) goals[to_string(g)] = figure(p["goals"][to_string(g)]);
+      per_phase.push_back({{"phase", p["phase"]}, {"goals", goals}});
+    }
+    l["phases"] = per_phase;
+    json share;
+    for (Goal g : kAllGoals) {
+      const std::string goal = to_string(g);
+      const double untrained = phases.front()["goals"][goal]["mean"];
+      const double learned = last["goals"][goal]["mean"];
+      const double best = oracle.is_null() ? std::nan("") : oracle[goal]["best"].get<double>();
+      share[goal] = !std::isfinite(best) || best - untrained <= 1e-9 ? json(nullptr)
+                                                                      : json((learned - untrained) / (best - untrained));
+    }
+    l["achievable_gain_share"] = share;
+    l["direction_accuracy"] = figure(last["test_log"]["direction_accuracy"]["all"]);
+    l["rmse_cm"] = figure(last["test_log"]["rmse_cm"]["model"]);
+    l["rmse_cm_naive"] = figure(last["test_log"]["rmse_cm"]["naive"]);
+    l["collisions_per_1000_steps"] = figure(last["collisions_per_1000_steps"]);
+    l["forward_blocked_share"] = figure(last["forward_blocked_share"]);
+    l["plan_step_us"] = figure(r.value("plan_step_us", json{{"mean", 0.0}, {"ci95", 0.0}}));
+    l["training_seconds_per_seed"] = figure(r["training_seconds_per_seed"]);
+    // The smallest generalisation size at which the model beats "no change".
+    json beats = nullptr;
+    for (const auto& g : r.value("generalization", json::array())) {
+      if (g["test_log"]["rmse_cm"]["model"]["mean"].get<double>() < g["test_log"]["rmse_cm"]["naive"]["mean"].get<double>()) {
+        beats = g["training_pairs"];
+        break;
+      }
+    }
+    l["beats_naive_from_pairs"] = beats;
+    learners.push_back(l);
+  }
+  // Against the baseline (the first learner), phase 4 and the test log.
+  for (auto& l : learners) {
+    const json& base = learners[0];
+    json vs;
+    for (Goal g : kAllGoals) {
+      const std::string goal = to_string(g);
+      vs[goal] = against(l["phases"].back()["goals"][goal], base["phases"].back()["goals"][goal]);
+    }
+    vs["direction_accuracy"] = against(l["direction_accuracy"], base["direction_accuracy"]);
+    l["vs_baseline"] = vs;
+  }
+  json out{{"world", runs.empty() ? json() : runs[0].second.value("world", json())},
+           {"seeds", runs.empty() ? json() : runs[0].second.value("seeds", json())},
+           {"baseline", runs.empty() ? json() : json(runs[0].first)},
+           {"oracle_level", oracle},
+           {"learners", learners}};
+  return out;
+}
+
+std::string compare_markdown(const json& c) {
+  std::ostringstream o;
+  o << std::fixed;
+  auto pm = [&](const json& f, int digits) {
+    std::ostringstream s;
+    s << std::fixed << std::setprecision(digits) << f["mean"].get<double>() << " ± " << f["ci95"].get<double>();
+    return s.str();
+  };
+  auto mark = [](int v) { return v > 0 ? " ▲" : (v < 0 ? " ▼" : ""); };
+  o << "World " << c["world"].get<std::string>() << ", " << c["seeds"].size() << " seeds, phase 4; ± is the 95 % "
+    << "interval over seeds; ▲/▼: interval separated from " << c["baseline"].get<std::string>() << "'s.\n\n";
+  o << "| learner | hold distance | maximize distances | keep forward distance | gain share h/m/k | direction % "
+       "| RMSE cm (naive) | beats naive from | collisions /1000 | fwd blocked | plan µs | training s |\n";
+  o << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& l : c["learners"]) {
+    const json& goals = l["phases"].back()["goals"];
+    o << "| " << l["learner"].get<std::string>();
+    for (Goal g : kAllGoals) {
+      o << " | " << pm(goals[to_string(g)], 3) << mark(l["vs_baseline"][to_string(g)].get<int>());
+    }
+    o << " | ";
+    bool first = true;
+    for (Goal g : kAllGoals) {
+      const json& s = l["achievable_gain_share"][to_string(g)];
+      o << (first ? "" : "/") << std::setprecision(2);
+      if (s.is_null()) {
+        o << "-";
+      } else {
+        o << s.get<double>();
+      }
+      first = false;
+    }
+    json da = l["direction_accuracy"];
+    da["mean"] = 100.0 * da["mean"].get<double>();
+    da["ci95"] = 100.0 * da["ci95"].get<double>();
+    o << " | " << pm(da, 1) << mark(l["vs_baseline"]["direction_accuracy"].get<int>());
+    o << " | " << pm(l["rmse_cm"], 2) << " (" << std::setprecision(2) << l["rmse_cm_naive"]["mean"].get<double>()
+      << ")";
+    o << " | " << (l["beats_naive_from_pairs"].is_null() ? std::string("-") : l["beats_naive_from_pairs"].dump());
+    o << " | " << pm(l["collisions_per_1000_steps"], 2) << " | " << pm(l["forward_blocked_share"], 3) << " | "
+      << pm(l["plan_step_us"], 2) << " | " << pm(l["training_seconds_per_seed"], 0) << " |\n";
+  }
+  if (!c["oracle_level"].is_null()) {
+    o << "| oracle (best of exact, clamped)";
+    for (Goal g : kAllGoals) o << " | " << std::setprecision(3) << c["oracle_level"][to_string(g)]["best"].get<double>();
+    o << " | 1/1/1 | | | | | | | |\n";
+  }
+  return o.str();
+}
+
+}  // namespace corvid::sim

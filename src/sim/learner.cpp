@@ -1,0 +1,111 @@
+// Learner configurations by name, for `corvid-sim experiment --learner`
+// and `--compare`.
+#include "corvid/sim/experiment.hpp"
+
+#include <cstdlib>
+#include <sstream>
+
+namespace corvid::sim {
+
+namespace {
+
+bool parse_float(const std::string& text, float& out) {
+  char* end = nullptr;
+  const float v = std::strtof(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+}  // namespace
+
+const char* learner_options_help() {
+  return "thesis (uniform exploration, one model, depth 2) or options joined by '+':\n"
+         "  babble | progress | disagreement   exploration strategy\n"
+         "  ensemble[=K]                       K members on bootstrap resamples (default 5)\n"
+         "  risk[=L]                           leaf reward - L x the members' spread (default 1)\n"
+         "  depth=D                            look-ahead depth 1..4 (default 2)\n"
+         "  weights=W1:W2:..                   equation 1's weights per level (default 1:2:3:4)\n"
+         "  faults                             residual sensor-fault detection\n"
+         "  default                            corvid's default learner";
+}
+
+Result<LearnerConfig> learner_from_name(const std::string& name) {
+  LearnerConfig c;
+  c.name = name;
+  std::stringstream in(name);
+  std::string token;
+  while (std::getline(in, token, '+')) {
+    const auto eq = token.find('=');
+    const std::string key = token.substr(0, eq);
+    const std::string value = eq == std::string::npos ? "" : token.substr(eq + 1);
+    auto bad = [&](const std::string& why) { return Error{"learner '" + name + "': " + token + ": " + why}; };
+    float v = 0.0F;
+    if (key == "thesis" && value.empty()) {
+      continue;
+    } else if (key == "default" && value.empty()) {
+      // The comparison's winner (bench/README.md, "Beyond the thesis").
+      c.ensemble = 5;
+      c.spread_penalty = 1.0F;
+    } else if (auto kind = exploration_from_string(key); kind && value.empty()) {
+      c.exploration.kind = *kind;
+    } else if (key == "ensemble") {
+      if (value.empty()) {
+        c.ensemble = 5;
+      } else if (!parse_float(value, v) || v < 1 || v > kMaxEnsemble || v != static_cast<float>(static_cast<int>(v))) {
+        return bad("members must be a whole number 1.." + std::to_string(kMaxEnsemble));
+      } else {
+        c.ensemble = static_cast<int>(v);
+      }
+    } else if (key == "risk") {
+      if (value.empty()) {
+        c.spread_penalty = 1.0F;
+      } else if (!parse_float(value, v) || v < 0.0F) {
+        return bad("lambda must be a number >= 0");
+      } else {
+        c.spread_penalty = v;
+      }
+      if (c.ensemble < 2) c.ensemble = 5;  // a spread needs members
+    } else if (key == "depth") {
+      if (!parse_float(value, v) || v < 1 || v > kMaxPlanDepth || v != static_cast<float>(static_cast<int>(v))) {
+        return bad("depth must be a whole number 1.." + std::to_string(kMaxPlanDepth));
+      }
+      c.depth = static_cast<int>(v);
+    } else if (key == "weights") {
+      std::stringstream ws(value);
+      std::string w;
+      std::size_t level = 0;
+      while (std::getline(ws, w, ':')) {
+        if (level >= c.level_weights.size() || !parse_float(w, v) || v < 0.0F) {
+          return bad("weights are up to " + std::to_string(kMaxPlanDepth) + " numbers >= 0 separated by ':'");
+        }
+        c.level_weights[level++] = v;
+      }
+      if (level == 0) return bad("no weights given");
+    } else if (key == "faults" && value.empty()) {
+      c.fault_detection = true;
+    } else {
+      return bad("unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
+                 "depth=D, weights=W1:W2:.., faults)");
+    }
+  }
+  if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;
+  return c;
+}
+
+PlannerParams planner_params(const LearnerConfig& learner) {
+  PlannerParams p;
+  p.depth = learner.depth;
+  p.level_weights = learner.level_weights;
+  p.spread_penalty = learner.spread_penalty;
+  return p;
+}
+
+StepOptions step_options(const LearnerConfig& learner) {
+  StepOptions o;
+  o.exploration = learner.exploration;
+  o.fault_detection.enabled = learner.fault_detection;
+  return o;
+}
+
+}  // namespace corvid::sim
