@@ -28,6 +28,10 @@ set(corvid_test_sources
   test_daemon_threads.cpp
   test_loop_allocations.cpp
   test_curriculum.cpp
+  test_ensemble.cpp
+  test_exploration.cpp
+  test_fault_detection.cpp
+  test_learner.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -10,7 +10,12 @@
 // frozen while it is suspect), z clipped so one echo from a passing edge
 // cannot decide; the short-term mean of z^2 must stay above a threshold
 // for a number of steps to raise the status, and below another for longer
-// to clear it. No heap, no throw.
+// to clear it. A second test watches the direction: on steps where the
+// model expects a clear change, a healthy sonar moves that way most of the
+// time (the thesis's direction accuracy, ~70 % for front and back); a
+// sonar wired to another's place moves the other way, a frozen one not at
+// all. Its running agreement falling far below half raises the status too.
+// No heap, no throw.
 #pragma once
 
 #include "corvid/types.hpp"
@@ -24,13 +29,21 @@ struct FaultDetectionParams {
   bool enabled = false;
   int warmup_steps = 300;             // residuals a sonar needs before it is judged
   float baseline_rate = 0.002F;       // the usual residual: ~500 steps
-  float score_rate = 0.1F;            // the short-term score: ~10 steps
-  float z_clip = 4.0F;                // |z| counted at most this
-  float suspect_above = 6.0F;         // mean z^2 (z ~ 2.4 on every step)
-  float clear_below = 2.0F;
+  // The short-term score: ~50 steps. Residuals are heavy-tailed (an edge
+  // passing through a cone, a dropout): shorter windows and looser limits
+  // raised 7-46 false alarms per hour on the fault-free simulated robot.
+  float score_rate = 0.02F;
+  float z_clip = 3.0F;                // |z| counted at most this
+  float suspect_above = 4.0F;         // mean z^2: twice the usual residual, sustained
+  float clear_below = 1.5F;
   int suspect_after_steps = 5;        // consecutive steps above
   int clear_after_steps = 30;         // consecutive steps below
   float min_residual_sd_m = 0.01F;    // the sonar's own resolution: 1 cm
+  float informative_change_m = 0.02F;  // predicted change that makes a step count for direction
+  float agreement_rate = 0.05F;        // running agreement: ~20 informative steps
+  int agreement_warmup = 50;           // informative steps before it is judged
+  float suspect_agreement_below = 0.25F;
+  float clear_agreement_above = 0.5F;
 };
 
 class ResidualMonitor {
@@ -48,6 +61,7 @@ class ResidualMonitor {
 
   bool suspect(int sensor) const { return state_[slot(sensor)].suspect; }
   float score(int sensor) const { return state_[slot(sensor)].score; }
+  float agreement(int sensor) const { return state_[slot(sensor)].agreement; }
   // How many times a sonar became suspect (each episode counted once).
   std::uint64_t episodes(int sensor) const { return state_[slot(sensor)].episodes; }
 
@@ -57,12 +71,15 @@ class ResidualMonitor {
     float mean_m = 0.0F;
     float variance_m2 = 0.0F;
     float score = 0.0F;
+    int informative = 0;
+    float agreement = 1.0F;
     int above = 0;
     int below = 0;
     bool suspect = false;
     std::uint64_t episodes = 0;
   };
   static std::size_t slot(int sensor) { return static_cast<std::size_t>(sensor); }
+  void judge_direction(Sensor& s, float predicted_change_m, float measured_change_m) const;
 
   FaultDetectionParams params_;
   std::array<Sensor, kSensorCount> state_{};

@@ -23,6 +23,7 @@ void ResidualMonitor::observe(const Distances& predicted_m, const Frame& previou
     Sensor& s = state_[slot(i)];
     const float r = measured.distances_m(i) - predicted_m(i);
     if (!std::isfinite(r)) continue;
+    judge_direction(s, predicted_m(i) - previous.distances_m(i), measured.distances_m(i) - previous.distances_m(i));
     if (s.samples < params_.warmup_steps) {
       // Welford's running mean and variance until the baseline is set.
       ++s.samples;
@@ -40,20 +41,33 @@ void ResidualMonitor::observe(const Distances& predicted_m, const Frame& previou
       const float delta = r - s.mean_m;
       s.mean_m += params_.baseline_rate * delta;
       s.variance_m2 += params_.baseline_rate * (delta * delta - s.variance_m2);
-      s.above = s.score > params_.suspect_above ? s.above + 1 : 0;
+      const bool wrong_way =
+          s.informative >= params_.agreement_warmup && s.agreement < params_.suspect_agreement_below;
+      s.above = s.score > params_.suspect_above || wrong_way ? s.above + 1 : 0;
       if (s.above >= params_.suspect_after_steps) {
         s.suspect = true;
         s.below = 0;
         ++s.episodes;
       }
     } else {
-      s.below = s.score < params_.clear_below ? s.below + 1 : 0;
+      s.below = s.score < params_.clear_below && s.agreement > params_.clear_agreement_above ? s.below + 1 : 0;
       if (s.below >= params_.clear_after_steps) {
         s.suspect = false;
         s.above = 0;
       }
     }
   }
+}
+
+void ResidualMonitor::judge_direction(Sensor& s, float predicted_change_m, float measured_change_m) const {
+  if (std::fabs(predicted_change_m) < params_.informative_change_m) return;
+  // Below the sonar's resolution the reading did not move: half right, as
+  // the thesis's direction accuracy counts a zero.
+  constexpr float kStill_m = 0.005F;
+  float agree = 0.5F;
+  if (std::fabs(measured_change_m) >= kStill_m) agree = (measured_change_m > 0.0F) == (predicted_change_m > 0.0F) ? 1.0F : 0.0F;
+  s.agreement += params_.agreement_rate * (agree - s.agreement);
+  s.informative = std::min(s.informative + 1, 1 << 30);
 }
 
 void ResidualMonitor::mark(Frame& frame) const {

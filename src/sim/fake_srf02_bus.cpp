@@ -114,6 +114,7 @@ I2cResult FakeSrf02Bus::command(Srf02Chip& c, std::uint8_t value) {
     case srf02::kFakeRangeMicroseconds: {
       std::optional<double> cm = range_source_ ? range_source_(c) : c.range_cm;
       if (c.no_echo) cm.reset();
+      if (cm) cm = *cm + c.offset_cm;
       if (cm && c.noise_cm > 0.0) cm = *cm + c.noise_cm * static_cast<double>(rng_.normal());
       std::uint16_t result = 0;  // 0: no echo within the window
       if (c.stuck_cm) {

@@ -104,6 +104,7 @@ PlannerParams planner_params(const LearnerConfig& learner) {
 StepOptions step_options(const LearnerConfig& learner) {
   StepOptions o;
   o.exploration = learner.exploration;
+  o.fault_detection = learner.detection;
   o.fault_detection.enabled = learner.fault_detection;
   return o;
 }

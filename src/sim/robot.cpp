@@ -183,7 +183,7 @@ SimulatedCorvid::SimulatedCorvid(const World& world, const SimConfig& config, st
   bus_.set_range_source([this](const Srf02Chip& chip) -> std::optional<double> {
     for (int p = 0; p < kSensorCount; ++p) {
       if (config_.addresses[static_cast<std::size_t>(p)] == chip.address) {
-        const auto m = robot_.sonar_range_m(p);
+        const auto m = robot_.sonar_range_m(wiring_[static_cast<std::size_t>(p)]);
         if (!m) return std::nullopt;
         return *m * 100.0;
       }

@@ -31,6 +31,7 @@ struct LearnerConfig {
   int depth = 2;
   std::array<float, kMaxPlanDepth> level_weights{1.0F, 2.0F, 3.0F, 4.0F};
   bool fault_detection = false;
+  FaultDetectionParams detection;  // its settings, when on
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).

@@ -34,6 +34,7 @@ struct Srf02Chip {
   bool no_echo = false;                   // every ranging finds nothing
   double noise_cm = 0.0;                  // Gaussian noise on each ranging
   std::optional<std::uint16_t> stuck_cm;  // reports this whatever it sees
+  double offset_cm = 0.0;                 // added to every echo (a transducer or timing fault)
 
   // State (read-only for users).
   std::int64_t busy_until_ns = 0;

@@ -16,6 +16,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <utility>
 
 namespace corvid::sim {
 
@@ -150,11 +151,17 @@ class SimulatedCorvid {
   FakeSrf02Bus& i2c() { return bus_; }
   SimSabertooth& serial() { return sabertooth_; }
   SimRobot& robot() { return robot_; }
+  // Which mounted sonar each address slot's chip hears: identity, unless
+  // wires were swapped (a fault to detect) or the wiring permuted.
+  void set_wiring(const std::array<int, kSensorCount>& mount_of_slot) { wiring_ = mount_of_slot; }
+  const std::array<int, kSensorCount>& wiring() const { return wiring_; }
+  void swap_wires(int a, int b) { std::swap(wiring_[static_cast<std::size_t>(a)], wiring_[static_cast<std::size_t>(b)]); }
 
  private:
   void advance(double dt_s);
 
   SimConfig config_;
+  std::array<int, kSensorCount> wiring_{0, 1, 2, 3, 4, 5, 6, 7};
   SimRobot robot_;
   SimClock clock_;
   FakeSrf02Bus bus_;

@@ -1,0 +1,162 @@
+#include "corvid/sim/compare.hpp"
+#include "corvid/sim/experiment.hpp"
+#include "corvid/sim/fault_experiment.hpp"
+
+#include "corvid/drivers/srf02.hpp"
+
+#include <catch2/catch.hpp>
+
+using namespace corvid;
+using namespace corvid::sim;
+using nlohmann::json;
+
+TEST_CASE("learner names: the thesis, each option, combinations, and clear errors") {
+  auto thesis = learner_from_name("thesis");
+  REQUIRE(thesis);
+  CHECK(thesis->ensemble == 1);
+  CHECK(thesis->depth == 2);
+  CHECK(thesis->exploration.kind == ExplorationKind::uniform);
+  CHECK(thesis->spread_penalty == 0.0F);
+  CHECK_FALSE(thesis->fault_detection);
+
+  auto combo = learner_from_name("ensemble=3+risk=0.5+depth=3+weights=1:1:2+progress+faults");
+  REQUIRE(combo);
+  CHECK(combo->ensemble == 3);
+  CHECK(combo->spread_penalty == 0.5F);
+  CHECK(combo->depth == 3);
+  CHECK(combo->level_weights[2] == 2.0F);
+  CHECK(combo->level_weights[3] == 4.0F);  // not given: the default
+  CHECK(combo->exploration.kind == ExplorationKind::progress);
+  CHECK(combo->fault_detection);
+  CHECK(planner_params(*combo).depth == 3);
+  CHECK(step_options(*combo).fault_detection.enabled);
+
+  // A spread needs members: risk and disagreement bring an ensemble.
+  CHECK(learner_from_name("risk")->ensemble == 5);
+  CHECK(learner_from_name("disagreement")->ensemble == 5);
+
+  for (const char* bad : {"depth=5", "depth=two", "ensemble=9", "ensemble=2.5", "risk=-1", "weights=1:x",
+                          "weights=1:1:1:1:1", "curious", "thesis=1"}) {
+    auto r = learner_from_name(bad);
+    REQUIRE_FALSE(r);
+    CHECK_THAT(r.error(), Catch::Contains(bad));
+  }
+}
+
+namespace {
+
+World room(double size) {
+  const std::string n = std::to_string(size);
+  auto w = parse_world("name = \"room\"\n[[walls]]\npoints = [[0,0],[" + n + ",0],[" + n + "," + n + "],[0," + n + "]]\n",
+                       "room.toml");
+  REQUIRE(w.ok());
+  return *w;
+}
+
+json figure(double mean, double ci) { return json{{"mean", mean}, {"ci95", ci}}; }
+
+json results(double hold, double maximize, double keep, double direction) {
+  auto phase = [&](int n, double h, double m, double k) {
+    return json{{"phase", n},
+                {"goals",
+                 {{"hold_distance", figure(h, 0.01)},
+                  {"maximize_distances", figure(m, 0.05)},
+                  {"keep_forward_distance", figure(k, 0.02)}}},
+                {"test_log",
+                 {{"direction_accuracy", {{"all", figure(direction, 0.005)}}},
+                  {"rmse_cm", {{"model", figure(3.0, 0.1)}, {"naive", figure(4.0, 0.1)}}}}},
+                {"collisions_per_1000_steps", figure(0.0, 0.0)},
+                {"forward_blocked_share", figure(0.01, 0.001)}};
+  };
+  return json{{"world", "w"},
+              {"seeds", {1, 2}},
+              {"protocol", {{"learner", {{"name", "x"}}}}},
+              {"phases", {phase(1, -0.8, 7.5, -1.0), phase(4, hold, maximize, keep)}},
+              {"training_seconds_per_seed", figure(10.0, 1.0)},
+              {"generalization",
+               {{{"training_pairs", 100},
+                 {"test_log", {{"rmse_cm", {{"model", figure(4.5, 0.1)}, {"naive", figure(4.0, 0.1)}}}}}},
+                {{"training_pairs", 200},
+                 {"test_log", {{"rmse_cm", {{"model", figure(3.9, 0.1)}, {"naive", figure(4.0, 0.1)}}}}}}}}};
+}
+
+}  // namespace
+
+TEST_CASE("the comparison: gain shares against the first run's oracle, marks where intervals separate") {
+  json base = results(-0.6, 8.0, -0.6, 0.63);
+  base["oracle_level"] = {{"hold_distance", {{"best", -0.4}}},
+                          {"maximize_distances", {{"best", 8.5}}},
+                          {"keep_forward_distance", {{"best", -0.2}}}};
+  const json better = results(-0.5, 8.02, -0.3, 0.66);
+  const json c = compare_json({{"thesis", base}, {"ensemble", better}});
+  const json& b = c["learners"][0];
+  const json& e = c["learners"][1];
+  // (learned - untrained) / (oracle - untrained)
+  CHECK(b["achievable_gain_share"]["hold_distance"].get<double>() == Approx((-0.6 + 0.8) / (-0.4 + 0.8)));
+  CHECK(e["achievable_gain_share"]["keep_forward_distance"].get<double>() == Approx((-0.3 + 1.0) / (-0.2 + 1.0)));
+  CHECK(e["vs_baseline"]["hold_distance"] == 1);        // -0.5 +- 0.01 vs -0.6 +- 0.01
+  CHECK(e["vs_baseline"]["maximize_distances"] == 0);   // 8.02 +- 0.05 overlaps 8.0 +- 0.05
+  CHECK(e["vs_baseline"]["direction_accuracy"] == 1);
+  CHECK(b["vs_baseline"]["hold_distance"] == 0);
+  CHECK(e["beats_naive_from_pairs"] == 200);
+  const std::string table = compare_markdown(c);
+  CHECK_THAT(table, Catch::Contains("| ensemble | -0.500 ± 0.010 ▲ | 8.020 ± 0.050 |"));
+  CHECK_THAT(table, Catch::Contains("66.0 ± 0.5 ▲"));
+  CHECK_THAT(table, Catch::Contains("| oracle"));
+}
+
+TEST_CASE("simulated sonar faults reach the real driver: +40 cm offset, swapped wires") {
+  World world = room(4.0);
+  SimConfig config;
+  config.sonar.noise_sd_m = 0.0;
+  config.sonar.dropout_probability = 0.0;
+  SimulatedCorvid sim(world, config, 1);
+  Srf02ArrayConfig sonars;
+  sonars.addresses = config.addresses;
+  Srf02Array array(sim.i2c(), sonars);
+  auto read = [&] {
+    Frame f;
+    for (std::size_t g = 0; g < array.group_count(); ++g) {
+      array.fire_group(g);
+      sim.clock().sleep_until_ns(sim.clock().now_ns() + static_cast<std::int64_t>(array.ranging_ms()) * 1'000'000);
+      array.collect_group(g);
+    }
+    array.end_cycle();
+    array.fill_frame(f);
+    return f;
+  };
+  REQUIRE(sim.robot().set_pose({0.8, 2.0, 0.0}));  // nearer the wall behind than the one ahead
+  const Frame healthy = read();
+  sim.i2c().chip(config.addresses[2])->offset_cm = 40.0;
+  const Frame offset = read();
+  CHECK(offset.distances_m(2) == Approx(healthy.distances_m(2) + 0.40F).margin(0.011));
+  CHECK(offset.distances_m(1) == Approx(healthy.distances_m(1)).margin(0.011));
+  sim.i2c().chip(config.addresses[2])->offset_cm = 0.0;
+  sim.swap_wires(0, 4);
+  const Frame swapped = read();
+  CHECK(swapped.distances_m(0) == Approx(healthy.distances_m(4)).margin(0.011));
+  CHECK(swapped.distances_m(4) == Approx(healthy.distances_m(0)).margin(0.011));
+  CHECK(healthy.distances_m(0) > healthy.distances_m(4) + 0.5F);
+}
+
+TEST_CASE("a quick comparison run: one member is the thesis exactly; other learners run the same protocol") {
+  World world = room(3.0);
+  ExperimentConfig c = quick_experiment();
+  c.phase_steps = {0, 300};
+  c.evaluation_steps = 60;
+  c.test_log_pairs = 200;
+  c.generalization_pairs.clear();
+  c.oracle = false;
+  const SeedResult thesis = run_seed(world, c, 7);
+  c.learner = *learner_from_name("ensemble=1");
+  const SeedResult one = run_seed(world, c, 7);
+  REQUIRE(one.phases.size() == thesis.phases.size());
+  CHECK(one.phases.back().goals[0].reward.mean == thesis.phases.back().goals[0].reward.mean);
+  CHECK(one.phases.back().test_log.direction_accuracy == thesis.phases.back().test_log.direction_accuracy);
+  c.learner = *learner_from_name("risk+depth=3+disagreement");
+  const SeedResult other = run_seed(world, c, 7);
+  CHECK(other.phases.back().ensemble == 5);
+  CHECK(other.phases.back().goals[0].path.size() == 60);
+  // The test log is recorded the thesis's way for every learner.
+  CHECK(other.phases.front().test_log.pairs == thesis.phases.front().test_log.pairs);
+}
