@@ -43,6 +43,38 @@ TEST_CASE("learner names: the thesis, each option, combinations, and clear error
   }
 }
 
+TEST_CASE("switched sensors: pairs in the learner's wiring, the network read back in the robot's order") {
+  auto l = learner_from_name("permute");
+  REQUIRE(l);
+  const auto w = l->sensor_wiring;
+  for (int i = 0; i < kSensorCount; ++i) CHECK(w[static_cast<std::size_t>(i)] != i);
+  CHECK(learner_from_name("permute=1:0:2:3:4:5:6:7")->sensor_wiring[0] == 1);
+  CHECK_FALSE(learner_from_name("permute=1:1:2:3:4:5:6:7"));
+  CHECK_FALSE(learner_from_name("permute=0:1:2"));
+
+  Dataset d;
+  d.inputs = Eigen::MatrixXf::Random(kInputSize, 3);
+  d.targets = Eigen::MatrixXf::Random(kOutputSize, 3);
+  d.changes_m = d.targets * 0.1F;
+  const Dataset p = wired(d, w);
+  // Slot 0 of the learner holds sonar w[0]: in both history frames and the target.
+  CHECK(p.inputs(2, 1) == d.inputs(2 + w[0], 1));
+  CHECK(p.inputs(kFrameInputs + 2, 1) == d.inputs(kFrameInputs + 2 + w[0], 1));
+  CHECK(p.inputs(0, 1) == d.inputs(0, 1));  // the motors are not sonars
+  CHECK(p.targets(0, 2) == d.targets(w[0], 2));
+
+  // A network on the wired order, read back, is the same function of the
+  // robot's order: unwired(m)(x) = m(wired x), in the robot's order.
+  Rng rng(4);
+  const ForwardModel m = ForwardModel::random(5, rng);
+  const ForwardModel back = unwired(m, w);
+  const Eigen::MatrixXf on_wired = m.predict_batch(p.inputs);
+  const Eigen::MatrixXf on_robot = back.predict_batch(d.inputs);
+  for (int i = 0; i < kSensorCount; ++i) {
+    CHECK((on_wired.row(i) - on_robot.row(w[static_cast<std::size_t>(i)])).norm() < 1e-5F);
+  }
+}
+
 namespace {
 
 World room(double size) {

@@ -239,9 +239,12 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     oracle_clamped = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), kPeriod_s, true);
   }
   double training_seconds = 0.0;
+  const auto& wiring = config.learner.sensor_wiring;
+  // The learner trains on pairs in its own wiring (identity: the thesis's).
   auto timed_selection = [&](const Dataset& data, const SelectionParams& params) {
     const auto start = std::chrono::steady_clock::now();
-    auto selected = select_model(data, params);
+    auto selected = select_model(wired(data, wiring), params);
+    if (selected) selected->model = unwired(selected->model, wiring);
     training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return selected;
   };
@@ -296,7 +299,9 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
           e.members = config.learner.ensemble;
           e.train = config.selection.train;
           e.seed = selection.seed * 7U + 3U;
-          ensemble = train_ensemble(model, data, e);
+          const ForwardEnsemble trained = train_ensemble(model, wired(data, wiring), e);
+          // Member 0 is `model` itself; the rest were trained in the wiring.
+          for (int m = 1; m < trained.size(); ++m) ensemble.add(unwired(trained.member(m), wiring));
           training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         }
         rig.step.model_changed();

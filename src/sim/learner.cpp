@@ -2,6 +2,7 @@
 // and `--compare`.
 #include "corvid/sim/experiment.hpp"
 
+#include <cmath>
 #include <cstdlib>
 #include <sstream>
 
@@ -27,6 +28,7 @@ const char* learner_options_help() {
          "  depth=D                            look-ahead depth 1..4 (default 2)\n"
          "  weights=W1:W2:..                   equation 1's weights per level (default 1:2:3:4)\n"
          "  faults                             residual sensor-fault detection\n"
+         "  permute[=P0:..:P7]                 the learner sees the sonars in another order (thesis 8.2)\n"
          "  default                            corvid's default learner";
 }
 
@@ -44,9 +46,10 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
     if (key == "thesis" && value.empty()) {
       continue;
     } else if (key == "default" && value.empty()) {
-      // The comparison's winner (bench/README.md, "Beyond the thesis").
-      c.ensemble = 5;
-      c.spread_penalty = 1.0F;
+      // corvid's default learner is the thesis's: on 10 seeds in two
+      // worlds no option beat it with separated intervals everywhere
+      // (bench/README.md, "Beyond the thesis").
+      continue;
     } else if (auto kind = exploration_from_string(key); kind && value.empty()) {
       c.exploration.kind = *kind;
     } else if (key == "ensemble") {
@@ -82,6 +85,26 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
         c.level_weights[level++] = v;
       }
       if (level == 0) return bad("no weights given");
+    } else if (key == "permute") {
+      // Default: a derangement that sends every sonar to the far side of
+      // the ring and mirrors it, so no slot keeps its neighbours.
+      std::array<int, kSensorCount> w{5, 2, 7, 4, 1, 6, 3, 0};
+      if (!value.empty()) {
+        std::stringstream ws(value);
+        std::string x;
+        std::size_t i = 0;
+        std::array<bool, kSensorCount> seen{};
+        while (std::getline(ws, x, ':')) {
+          if (i >= w.size() || !parse_float(x, v) || v < 0 || v >= kSensorCount ||
+              v != static_cast<float>(static_cast<int>(v)) || seen[static_cast<std::size_t>(v)]) {
+            return bad("a permutation of 0..7 separated by ':'");
+          }
+          seen[static_cast<std::size_t>(v)] = true;
+          w[i++] = static_cast<int>(v);
+        }
+        if (i != w.size()) return bad("a permutation of 0..7 separated by ':'");
+      }
+      c.sensor_wiring = w;
     } else if (key == "faults" && value.empty()) {
       c.fault_detection = true;
     } else {
@@ -99,6 +122,30 @@ PlannerParams planner_params(const LearnerConfig& learner) {
   p.level_weights = learner.level_weights;
   p.spread_penalty = learner.spread_penalty;
   return p;
+}
+
+Dataset wired(const Dataset& data, const std::array<int, kSensorCount>& wiring) {
+  Dataset out = data;
+  for (int i = 0; i < kSensorCount; ++i) {
+    const int from = wiring[static_cast<std::size_t>(i)];
+    for (int f = 0; f < 2; ++f) out.inputs.row(f * kFrameInputs + 2 + i) = data.inputs.row(f * kFrameInputs + 2 + from);
+    out.targets.row(i) = data.targets.row(from);
+    out.changes_m.row(i) = data.changes_m.row(from);
+  }
+  return out;
+}
+
+ForwardModel unwired(const ForwardModel& model, const std::array<int, kSensorCount>& wiring) {
+  ForwardModel out = model;
+  for (int i = 0; i < kSensorCount; ++i) {
+    const int to = wiring[static_cast<std::size_t>(i)];
+    for (int f = 0; f < 2; ++f) {
+      out.input_weights().col(f * kFrameInputs + 2 + to) = model.input_weights().col(f * kFrameInputs + 2 + i);
+    }
+    out.output_weights().row(to) = model.output_weights().row(i);
+    out.output_bias()(to) = model.output_bias()(i);
+  }
+  return out;
 }
 
 StepOptions step_options(const LearnerConfig& learner) {

@@ -90,7 +90,8 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
                 {"spread_penalty", c.learner.spread_penalty},
                 {"depth", c.learner.depth},
                 {"level_weights", c.learner.level_weights},
-                {"fault_detection", c.learner.fault_detection}}}};
+                {"fault_detection", c.learner.fault_detection},
+                {"sensor_wiring", c.learner.sensor_wiring}}}};
 }
 
 namespace {

@@ -32,12 +32,23 @@ struct LearnerConfig {
   std::array<float, kMaxPlanDepth> level_weights{1.0F, 2.0F, 3.0F, 4.0F};
   bool fault_detection = false;
   FaultDetectionParams detection;  // its settings, when on
+  // Thesis 8.2, "if the sensors would be switched around": the learner's
+  // slot i is wired to sonar sensor_wiring[i], and the configuration's
+  // positions are permuted to match, so safety and rewards still know
+  // where each sonar is. Only the learner sees the other order: it trains
+  // on pairs in that order, and plans through the same network with its
+  // weights read back in the robot's order (an identical function).
+  std::array<int, kSensorCount> sensor_wiring{0, 1, 2, 3, 4, 5, 6, 7};
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).
 const char* learner_options_help();
 
 PlannerParams planner_params(const LearnerConfig& learner);
+// The pairs in the learner's wiring, and a network trained on them read
+// back in the robot's order.
+Dataset wired(const Dataset& data, const std::array<int, kSensorCount>& wiring);
+ForwardModel unwired(const ForwardModel& model, const std::array<int, kSensorCount>& wiring);
 StepOptions step_options(const LearnerConfig& learner);
 
 struct ExperimentConfig {
