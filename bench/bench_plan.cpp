@@ -36,6 +36,39 @@ void BM_PlanStep_FixedEigen(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanStep_FixedEigen);
 
+// The learners beyond the thesis: five ensemble members with the spread
+// penalty, a look-ahead of three (125 leaves), and both.
+void plan_ensemble(benchmark::State& state, int members, int depth) {
+  const Scene scene;
+  Rng rng(3);
+  ForwardEnsemble ensemble(scene.model);
+  while (ensemble.size() < members) ensemble.add(ForwardModel::random(kHidden, rng));
+  PlannerParams p;
+  p.depth = depth;
+  p.spread_penalty = members > 1 ? 1.0F : 0.0F;
+  const Planner planner(p);
+  const Clearance room = clearance(scene.last.distances_m, scene.last.status, p.safety);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(planner.plan(ensemble, scene.previous, scene.last, room, Goal::hold_distance, 0.0F, rng));
+  }
+}
+void BM_PlanStep_Ensemble5(benchmark::State& state) {
+  plan_ensemble(state, 5, 2);
+}
+void BM_PlanStep_Ensemble3(benchmark::State& state) {
+  plan_ensemble(state, 3, 2);
+}
+void BM_PlanStep_Depth3(benchmark::State& state) {
+  plan_ensemble(state, 1, 3);
+}
+void BM_PlanStep_Ensemble5_Depth3(benchmark::State& state) {
+  plan_ensemble(state, 5, 3);
+}
+BENCHMARK(BM_PlanStep_Ensemble5);
+BENCHMARK(BM_PlanStep_Ensemble3);
+BENCHMARK(BM_PlanStep_Depth3);
+BENCHMARK(BM_PlanStep_Ensemble5_Depth3);
+
 void BM_PlanStep_DynamicEigen(benchmark::State& state) {
   const Scene scene;
   const int h = scene.model.hidden();

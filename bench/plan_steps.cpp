@@ -2,6 +2,8 @@
 // so that an instruction count of `plan_steps N` minus `plan_steps 0`,
 // divided by N, is the cost of one plan step. scripts/bench counts it for
 // armhf under qemu-arm, where timings mean nothing.
+// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] (default 1000 1 2: the
+// thesis's learner; MEMBERS > 1 plans on an ensemble with the spread penalty).
 #include "corvid/planner.hpp"
 
 #include <cstdio>
@@ -12,15 +14,23 @@ int main(int argc, char** argv) {
   const long steps = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 1000;
   Rng rng(17);
   const ForwardModel model = ForwardModel::random(8, rng);
+  const int members = argc > 2 ? static_cast<int>(std::strtol(argv[2], nullptr, 10)) : 1;
+  ForwardEnsemble ensemble(model);
+  while (ensemble.size() < members && ensemble.size() < kMaxEnsemble) ensemble.add(ForwardModel::random(8, rng));
   Frame previous, last;
   previous.distances_m << 1.2F, 0.9F, 1.4F, 2.0F, 2.1F, 0.7F, 0.8F, 1.1F;
   last = previous;
   last.distances_m.array() -= 0.02F;
   last.motors = {0.3F, 0.0F};
-  const Planner planner;
+  PlannerParams params;
+  params.depth = argc > 3 ? static_cast<int>(std::strtol(argv[3], nullptr, 10)) : 2;
+  params.spread_penalty = members > 1 ? 1.0F : 0.0F;
+  const Planner planner(params);
+  const Clearance room = clearance(last.distances_m, last.status, params.safety);
   float sum = 0.0F;
   for (long i = 0; i < steps; ++i) {
-    const Plan plan = planner.plan(model, previous, last, Goal::keep_forward_distance, 0.0F, rng);
+    const Plan plan = members > 1 ? planner.plan(ensemble, previous, last, room, Goal::keep_forward_distance, 0.0F, rng)
+                                  : planner.plan(model, previous, last, room, Goal::keep_forward_distance, 0.0F, rng);
     sum += plan.predicted_total;
   }
   // Printed so the loop cannot be optimised away.

@@ -30,8 +30,8 @@ const Clearance kOpen{5.0F, 5.0F};
 }  // namespace
 
 TEST_CASE("exploration strategies by name") {
-  for (auto k : {ExplorationKind::uniform, ExplorationKind::babble, ExplorationKind::progress,
-                 ExplorationKind::disagreement}) {
+  for (auto k :
+       {ExplorationKind::uniform, ExplorationKind::babble, ExplorationKind::progress, ExplorationKind::disagreement}) {
     CHECK(exploration_from_string(to_string(k)) == k);
   }
   CHECK_FALSE(exploration_from_string("curious").has_value());
@@ -94,7 +94,8 @@ TEST_CASE("learning progress: untried regions first, then where the error falls 
   // Every action tried once, at the same error: no progress anywhere but
   // accelerate, whose error then keeps falling.
   const Distances predicted = Distances::Constant(2.0F);
-  for (int a = 0; a < kActionCount; ++a) e.observe(Explorer::region(far, kAllActions[static_cast<std::size_t>(a)]), predicted, at(2.3F));
+  for (int a = 0; a < kActionCount; ++a)
+    e.observe(Explorer::region(far, kAllActions[static_cast<std::size_t>(a)]), predicted, at(2.3F));
   const int up = Explorer::region(far, Action::accelerate);
   for (float miss : {0.25F, 0.2F, 0.15F, 0.1F}) e.observe(up, predicted, at(2.0F + miss));
   CHECK(e.progress(up) > 0.0F);

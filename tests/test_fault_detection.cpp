@@ -24,8 +24,7 @@ struct Drive {
     Frame measured;
     measured.distances_m = Distances::Constant(2.0F);
     for (int i = 0; i < kSensorCount; ++i) measured.distances_m(i) = 2.0F + 0.05F * static_cast<float>(i) + noise();
-    measured.distances_m(0) =
-        reversed ? previous.distances_m(0) - change + noise() : true_m + bias_m + noise();
+    measured.distances_m(0) = reversed ? previous.distances_m(0) - change + noise() : true_m + bias_m + noise();
     Distances predicted = previous.distances_m;
     predicted(0) = previous.distances_m(0) + change;
     m.observe(predicted, previous, measured);
@@ -33,7 +32,10 @@ struct Drive {
     m.mark(measured);
     return measured;
   }
-  Drive() { previous.distances_m = Distances::Constant(2.0F); previous.distances_m(0) = true_m; }
+  Drive() {
+    previous.distances_m = Distances::Constant(2.0F);
+    previous.distances_m(0) = true_m;
+  }
 };
 
 FaultDetectionParams on() {
@@ -97,7 +99,7 @@ TEST_CASE("a sonar not ok in either frame is not judged, and reset forgets the b
   ResidualMonitor m(on());
   Frame a, b;  // every distance 6 m
   a.status[3] = SensorStatus::failed;
-  for (int s = 0; s < 400; ++s) m.observe(b.distances_m, a, b);           // exactly right
+  for (int s = 0; s < 400; ++s) m.observe(b.distances_m, a, b);              // exactly right
   for (int s = 0; s < 100; ++s) m.observe(Distances::Constant(5.0F), a, b);  // then 1 m off
   CHECK_FALSE(m.suspect(3));
   CHECK(m.suspect(0));

@@ -79,13 +79,15 @@ namespace {
 
 World room(double size) {
   const std::string n = std::to_string(size);
-  auto w = parse_world("name = \"room\"\n[[walls]]\npoints = [[0,0],[" + n + ",0],[" + n + "," + n + "],[0," + n + "]]\n",
-                       "room.toml");
+  auto w = parse_world(
+      "name = \"room\"\n[[walls]]\npoints = [[0,0],[" + n + ",0],[" + n + "," + n + "],[0," + n + "]]\n", "room.toml");
   REQUIRE(w.ok());
   return *w;
 }
 
-json figure(double mean, double ci) { return json{{"mean", mean}, {"ci95", ci}}; }
+json figure(double mean, double ci) {
+  return json{{"mean", mean}, {"ci95", ci}};
+}
 
 json results(double hold, double maximize, double keep, double direction) {
   auto phase = [&](int n, double h, double m, double k) {
@@ -126,8 +128,8 @@ TEST_CASE("the comparison: gain shares against the first run's oracle, marks whe
   // (learned - untrained) / (oracle - untrained)
   CHECK(b["achievable_gain_share"]["hold_distance"].get<double>() == Approx((-0.6 + 0.8) / (-0.4 + 0.8)));
   CHECK(e["achievable_gain_share"]["keep_forward_distance"].get<double>() == Approx((-0.3 + 1.0) / (-0.2 + 1.0)));
-  CHECK(e["vs_baseline"]["hold_distance"] == 1);        // -0.5 +- 0.01 vs -0.6 +- 0.01
-  CHECK(e["vs_baseline"]["maximize_distances"] == 0);   // 8.02 +- 0.05 overlaps 8.0 +- 0.05
+  CHECK(e["vs_baseline"]["hold_distance"] == 1);       // -0.5 +- 0.01 vs -0.6 +- 0.01
+  CHECK(e["vs_baseline"]["maximize_distances"] == 0);  // 8.02 +- 0.05 overlaps 8.0 +- 0.05
   CHECK(e["vs_baseline"]["direction_accuracy"] == 1);
   CHECK(b["vs_baseline"]["hold_distance"] == 0);
   CHECK(e["beats_naive_from_pairs"] == 200);

@@ -36,7 +36,7 @@ struct ExplorationParams {
   // reversing when something is nearer ahead than `reverse_below_m`,
   // turning on the spot away from it below `turn_away_below_m`.
   float babble_flip_probability = 0.01F;
-  float babble_speed = 0.6F;    // fraction of full forward speed
+  float babble_speed = 0.6F;     // fraction of full forward speed
   float babble_turn_sd = 0.25F;  // per step
   float babble_reverse_below_m = 0.25F;
   float babble_turn_away_below_m = 0.45F;

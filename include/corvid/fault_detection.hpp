@@ -27,18 +27,18 @@ namespace corvid {
 
 struct FaultDetectionParams {
   bool enabled = false;
-  int warmup_steps = 300;             // residuals a sonar needs before it is judged
-  float baseline_rate = 0.002F;       // the usual residual: ~500 steps
+  int warmup_steps = 300;        // residuals a sonar needs before it is judged
+  float baseline_rate = 0.002F;  // the usual residual: ~500 steps
   // The short-term score: ~50 steps. Residuals are heavy-tailed (an edge
   // passing through a cone, a dropout): shorter windows and looser limits
   // raised 7-46 false alarms per hour on the fault-free simulated robot.
   float score_rate = 0.02F;
-  float z_clip = 3.0F;                // |z| counted at most this
-  float suspect_above = 4.0F;         // mean z^2: twice the usual residual, sustained
+  float z_clip = 3.0F;         // |z| counted at most this
+  float suspect_above = 4.0F;  // mean z^2: twice the usual residual, sustained
   float clear_below = 1.5F;
-  int suspect_after_steps = 5;        // consecutive steps above
-  int clear_after_steps = 30;         // consecutive steps below
-  float min_residual_sd_m = 0.01F;    // the sonar's own resolution: 1 cm
+  int suspect_after_steps = 5;         // consecutive steps above
+  int clear_after_steps = 30;          // consecutive steps below
+  float min_residual_sd_m = 0.01F;     // the sonar's own resolution: 1 cm
   float informative_change_m = 0.02F;  // predicted change that makes a step count for direction
   float agreement_rate = 0.05F;        // running agreement: ~20 informative steps
   int agreement_warmup = 50;           // informative steps before it is judged

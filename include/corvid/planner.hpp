@@ -74,8 +74,8 @@ class Planner {
   Plan plan(const ForwardModel& model, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
             float epsilon, Rng& rng) const;
   // On an ensemble's mean, with the spread penalty.
-  Plan plan(const ForwardEnsemble& ensemble, const Frame& previous, const Frame& last, const Clearance& room,
-            Goal goal, float epsilon, Rng& rng) const;
+  Plan plan(const ForwardEnsemble& ensemble, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+            float epsilon, Rng& rng) const;
 
   // The same search over any inference engine: `predict` maps a ModelInput
   // to a ModelOutput. plan() uses the forward model; the benchmarks plug in

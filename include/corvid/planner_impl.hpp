@@ -146,9 +146,9 @@ float Planner::search(const Engine& engine, const Frame& previous, const Frame& 
     const MotorState candidate = govern(apply_action(last.motors, action, params_.actions), room, params_.safety);
     typename Engine::State next_state{};
     const Frame next = outcome(engine, context, last, candidate, next_state);
-    float value = params_.level_weights[static_cast<std::size_t>(level - 1)] *
-                  (reward(goal, next.distances_m, params_.rewards) -
-                   params_.spread_penalty * detail::node_spread(next_state, 0));
+    float value =
+        params_.level_weights[static_cast<std::size_t>(level - 1)] *
+        (reward(goal, next.distances_m, params_.rewards) - params_.spread_penalty * detail::node_spread(next_state, 0));
     if (level < params_.depth) {
       value += search(engine, last, next, next_state, room, level + 1, goal, leaves);
     } else {

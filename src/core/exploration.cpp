@@ -19,8 +19,8 @@ const char* to_string(ExplorationKind kind) {
 }
 
 std::optional<ExplorationKind> exploration_from_string(std::string_view name) {
-  for (ExplorationKind k : {ExplorationKind::uniform, ExplorationKind::babble, ExplorationKind::progress,
-                            ExplorationKind::disagreement}) {
+  for (ExplorationKind k :
+       {ExplorationKind::uniform, ExplorationKind::babble, ExplorationKind::progress, ExplorationKind::disagreement}) {
     if (name == to_string(k)) return k;
   }
   return std::nullopt;
@@ -121,7 +121,8 @@ bool Explorer::choose(Plan& plan, const Frame& last, const Clearance& room, cons
   std::array<float, kActionCount> score{};
   for (int a = 0; a < kActionCount; ++a) {
     const auto s = static_cast<std::size_t>(a);
-    score[s] = params_.kind == ExplorationKind::disagreement ? plan.spread_m[s] : progress(region(last, kAllActions[s]));
+    score[s] =
+        params_.kind == ExplorationKind::disagreement ? plan.spread_m[s] : progress(region(last, kAllActions[s]));
   }
   const float best = *std::max_element(score.begin(), score.end());
   int ties = 0;

@@ -32,8 +32,8 @@ void ResidualMonitor::observe(const Distances& predicted_m, const Frame& previou
       s.variance_m2 += (delta * (r - s.mean_m) - s.variance_m2) / static_cast<float>(s.samples);
       continue;
     }
-    const float z = std::clamp((r - s.mean_m) / std::sqrt(std::max(s.variance_m2, floor)), -params_.z_clip,
-                               params_.z_clip);
+    const float z =
+        std::clamp((r - s.mean_m) / std::sqrt(std::max(s.variance_m2, floor)), -params_.z_clip, params_.z_clip);
     s.score += params_.score_rate * (z * z - s.score);
     if (!s.suspect) {
       // The usual error follows slow changes (a model that improves), but
@@ -41,8 +41,7 @@ void ResidualMonitor::observe(const Distances& predicted_m, const Frame& previou
       const float delta = r - s.mean_m;
       s.mean_m += params_.baseline_rate * delta;
       s.variance_m2 += params_.baseline_rate * (delta * delta - s.variance_m2);
-      const bool wrong_way =
-          s.informative >= params_.agreement_warmup && s.agreement < params_.suspect_agreement_below;
+      const bool wrong_way = s.informative >= params_.agreement_warmup && s.agreement < params_.suspect_agreement_below;
       s.above = s.score > params_.suspect_above || wrong_way ? s.above + 1 : 0;
       if (s.above >= params_.suspect_after_steps) {
         s.suspect = true;
@@ -65,7 +64,8 @@ void ResidualMonitor::judge_direction(Sensor& s, float predicted_change_m, float
   // the thesis's direction accuracy counts a zero.
   constexpr float kStill_m = 0.005F;
   float agree = 0.5F;
-  if (std::fabs(measured_change_m) >= kStill_m) agree = (measured_change_m > 0.0F) == (predicted_change_m > 0.0F) ? 1.0F : 0.0F;
+  if (std::fabs(measured_change_m) >= kStill_m)
+    agree = (measured_change_m > 0.0F) == (predicted_change_m > 0.0F) ? 1.0F : 0.0F;
   s.agreement += params_.agreement_rate * (agree - s.agreement);
   s.informative = std::min(s.informative + 1, 1 << 30);
 }

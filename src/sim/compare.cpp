@@ -55,7 +55,7 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
       const double learned = last["goals"][goal]["mean"];
       const double best = oracle.is_null() ? std::nan("") : oracle[goal]["best"].get<double>();
       share[goal] = !std::isfinite(best) || best - untrained <= 1e-9 ? json(nullptr)
-                                                                      : json((learned - untrained) / (best - untrained));
+                                                                     : json((learned - untrained) / (best - untrained));
     }
     l["achievable_gain_share"] = share;
     l["direction_accuracy"] = figure(last["test_log"]["direction_accuracy"]["all"]);
@@ -68,7 +68,8 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
     // The smallest generalisation size at which the model beats "no change".
     json beats = nullptr;
     for (const auto& g : r.value("generalization", json::array())) {
-      if (g["test_log"]["rmse_cm"]["model"]["mean"].get<double>() < g["test_log"]["rmse_cm"]["naive"]["mean"].get<double>()) {
+      if (g["test_log"]["rmse_cm"]["model"]["mean"].get<double>() <
+          g["test_log"]["rmse_cm"]["naive"]["mean"].get<double>()) {
         beats = g["training_pairs"];
         break;
       }
@@ -139,7 +140,8 @@ std::string compare_markdown(const json& c) {
   }
   if (!c["oracle_level"].is_null()) {
     o << "| oracle (best of exact, clamped)";
-    for (Goal g : kAllGoals) o << " | " << std::setprecision(3) << c["oracle_level"][to_string(g)]["best"].get<double>();
+    for (Goal g : kAllGoals)
+      o << " | " << std::setprecision(3) << c["oracle_level"][to_string(g)]["best"].get<double>();
     o << " | 1/1/1 | | | | | | | |\n";
   }
   return o.str();

@@ -15,13 +15,13 @@
 #include <nlohmann/json.hpp>
 
 #include <unistd.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
-#include <algorithm>
 #include <map>
 #include <mutex>
 #include <thread>
@@ -222,11 +222,11 @@ int faults(const Options& o, const FaultExperimentConfig& base) {
     std::sort(delays.begin(), delays.end());
     const double median = delays.empty() ? -1.0 : delays[delays.size() / 2];
     const double worst = delays.empty() ? -1.0 : delays.back();
-    summary[kind] = {{"trials", list.size()}, {"detected", delays.size()},   {"median_delay_steps", median},
-                     {"max_delay_steps", worst}, {"by_stuck_rule", stuck}, {"cleared_after", cleared}};
+    summary[kind] = {{"trials", list.size()},    {"detected", delays.size()}, {"median_delay_steps", median},
+                     {"max_delay_steps", worst}, {"by_stuck_rule", stuck},    {"cleared_after", cleared}};
     std::cout << "  " << kind << ": detected " << delays.size() << " / " << list.size() << ", delay median " << median
-              << " steps, max " << worst << " (" << stuck << " by the stuck rule), cleared after the fault: "
-              << cleared << "\n";
+              << " steps, max " << worst << " (" << stuck << " by the stuck rule), cleared after the fault: " << cleared
+              << "\n";
   }
   const json out{{"world", world->name},
                  {"seed", r.seed},
@@ -326,8 +326,7 @@ int main(int argc, char** argv) {
   exp->add_flag("--quick", o.quick, "short evaluations and logs, small model selections (tests)");
   exp->add_option("--restarts", o.restarts, "model selection restarts per hidden size (default 3)");
   exp->add_option("--max-iterations", o.max_iterations, "RPROP iterations per training at most");
-  exp->add_option("--learner", o.learner, std::string("the learner: ") + learner_options_help())
-      ->capture_default_str();
+  exp->add_option("--learner", o.learner, std::string("the learner: ") + learner_options_help())->capture_default_str();
   exp->add_option("--compare", o.compare,
                   "run these learners (comma-separated, the first the baseline) on the same seeds into OUT/<learner>/ "
                   "and write OUT/compare.{json,md}")

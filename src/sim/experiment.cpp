@@ -321,8 +321,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       const auto slot = static_cast<std::size_t>(g);
       const Goal goal = kAllGoals[slot];
       const Pose start = rig.sim.robot().random_free_pose(rig.rng);
-      pr.goals[slot] =
-          rig.evaluate(learned, goal, start, config.evaluation_steps, &phase_frames, progress);
+      pr.goals[slot] = rig.evaluate(learned, goal, start, config.evaluation_steps, &phase_frames, progress);
       collisions += pr.goals[slot].collisions_per_1000_steps / kGoalCount;
       blocked += pr.goals[slot].forward_blocked_share / kGoalCount;
       if (oracle) {

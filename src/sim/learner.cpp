@@ -108,8 +108,9 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
     } else if (key == "faults" && value.empty()) {
       c.fault_detection = true;
     } else {
-      return bad("unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
-                 "depth=D, weights=W1:W2:.., faults)");
+      return bad(
+          "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
+          "depth=D, weights=W1:W2:.., faults)");
     }
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;

@@ -28,11 +28,11 @@ struct FaultExperimentConfig {
 
 struct FaultTrial {
   SonarFault fault = SonarFault::offset;
-  int sonar = 0;          // the faulty one (for swapped: the first of the pair)
-  int other = -1;         // swapped: the second
-  int delay_steps = -1;   // to the first suspect (or stuck) status on a faulty sonar; -1: not detected
+  int sonar = 0;               // the faulty one (for swapped: the first of the pair)
+  int other = -1;              // swapped: the second
+  int delay_steps = -1;        // to the first suspect (or stuck) status on a faulty sonar; -1: not detected
   bool by_stuck_rule = false;  // the control step's exact-repeat rule saw it first
-  bool cleared = false;   // suspect status gone by the end of the recovery
+  bool cleared = false;        // suspect status gone by the end of the recovery
 };
 
 struct FaultExperimentResult {
@@ -40,11 +40,10 @@ struct FaultExperimentResult {
   int fault_free_steps = 0;
   int false_alarm_episodes = 0;  // suspect episodes on the fault-free run
   double false_alarms_per_hour = 0.0;
-  int suspect_steps = 0;          // sonar-steps spent suspect on the fault-free run
+  int suspect_steps = 0;  // sonar-steps spent suspect on the fault-free run
   std::vector<FaultTrial> trials;
 };
 
-FaultExperimentResult run_fault_experiment(const World& world, const FaultExperimentConfig& config,
-                                           std::uint64_t seed);
+FaultExperimentResult run_fault_experiment(const World& world, const FaultExperimentConfig& config, std::uint64_t seed);
 
 }  // namespace corvid::sim

@@ -155,7 +155,9 @@ class SimulatedCorvid {
   // wires were swapped (a fault to detect) or the wiring permuted.
   void set_wiring(const std::array<int, kSensorCount>& mount_of_slot) { wiring_ = mount_of_slot; }
   const std::array<int, kSensorCount>& wiring() const { return wiring_; }
-  void swap_wires(int a, int b) { std::swap(wiring_[static_cast<std::size_t>(a)], wiring_[static_cast<std::size_t>(b)]); }
+  void swap_wires(int a, int b) {
+    std::swap(wiring_[static_cast<std::size_t>(a)], wiring_[static_cast<std::size_t>(b)]);
+  }
 
  private:
   void advance(double dt_s);

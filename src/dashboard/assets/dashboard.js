@@ -5,7 +5,7 @@
 const STATUS_CLASS = {ok: "status-ok", no_echo: "status-warn", below_minimum: "status-warn", stale: "status-warn"};
 const STATUS_COLOUR = {ok: "#2e7d32", no_echo: "#9e9e9e", below_minimum: "#e0a000", stale: "#e0a000"};
 const STATUS_TEXT = {ok: "ok", no_echo: "no echo", below_minimum: "too close", bus_error: "bus error",
-                     stale: "stale", failed: "failed", stuck: "stuck"};
+                     stale: "stale", failed: "failed", stuck: "stuck", suspect: "suspect"};
 const RING_RANGE_M = 3.0;        // the ring's edge; farther readings are drawn there
 const REWARD_WINDOW_S = 300;     // "the last minutes" of reward
 const MAX_REWARD_POINTS = 2000;  // 10 minutes of 0.3 s steps
