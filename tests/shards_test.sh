@@ -24,7 +24,7 @@ values() {
   python3 - "$1" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))
-for k in ("wall_seconds_per_seed", "training_seconds_per_seed"):
+for k in ("wall_seconds_per_seed", "training_seconds_per_seed", "plan_step_us"):
     r.pop(k)
 print(json.dumps(r, sort_keys=True, indent=1))
 PY
