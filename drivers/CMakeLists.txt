@@ -9,6 +9,7 @@ add_library(corvid_drivers STATIC
   monotonic_clock.cpp
   srf02.cpp
   sabertooth.cpp
+  sabertooth_link.cpp
   serial_port.cpp
   socket_serial_port.cpp
 )

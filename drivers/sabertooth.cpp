@@ -1,6 +1,7 @@
 #include "corvid/drivers/sabertooth.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -66,35 +67,28 @@ std::int64_t Sabertooth::command_timeout_ms() const {
 }
 
 SerialResult Sabertooth::start() {
-  if (config_.autobaud && config_.protocol == SabertoothProtocol::packetized) {
+  if (config_.autobaud && config_.protocol == SabertoothProtocol::packetized && !autobauded_) {
     // v1 units take the first byte after power-up as the baud reference;
-    // Dimension's library then waits 0.5 s before the first command. Only
-    // done here, at start-up, never from the loop.
+    // Dimension's library then waits 0.5 s before the first command. A
+    // reconnected port (USB-serial replugged) still talks to a Sabertooth
+    // that kept power and baud rate, so it is done once. Never from the
+    // control loop: drive() does not start.
     const std::uint8_t baud = sabertooth::kAutobaud;
     if (auto r = send(&baud, 1); !r.ok()) return r;
     port_.drain(config_.write_timeout_ms);
     std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    autobauded_ = true;
   }
-  started_ = true;
+  if (config_.protocol == SabertoothProtocol::packetized) {
+    if (auto r = packet(sabertooth::kSerialTimeout, timeout_units()); !r.ok()) return r;
+  }
   started_connection_ = port_.connection();
-  if (config_.protocol == SabertoothProtocol::simplified) return {};
-  return packet(sabertooth::kSerialTimeout, timeout_units());
+  started_ = true;
+  return {};
 }
 
-SerialResult Sabertooth::ensure_started() {
-  if (!port_.is_open()) {
-    // A reconnecting port decides itself whether it is time to try again.
-    SerialResult r = port_.open();
-    if (!r.ok()) return link_failed(r);
-  }
-  if (!started_) return start();
-  // A reconnected port (USB-serial replugged) still talks to a Sabertooth
-  // that kept power and baud rate; only the timeout is sent again.
-  if (port_.connection() != started_connection_ && config_.protocol == SabertoothProtocol::packetized) {
-    started_connection_ = port_.connection();
-    return packet(sabertooth::kSerialTimeout, timeout_units());
-  }
-  return {};
+bool Sabertooth::started() const {
+  return started_ && port_.connection() == started_connection_;
 }
 
 SerialResult Sabertooth::packet(std::uint8_t command, std::uint8_t data) {
@@ -111,7 +105,9 @@ std::uint8_t Sabertooth::scale(float power) const {
 
 SerialResult Sabertooth::drive(MotorState motors) {
   if (!std::isfinite(motors.forward) || !std::isfinite(motors.turn)) motors = MotorState{};
-  if (auto r = ensure_started(); !r.ok()) return r;
+  // Not started on this connection: the serial timeout the tracks rely on
+  // is not set. start() belongs to whoever opened the port.
+  if (!started()) return link_failed(SerialResult::failed(ENOTCONN));
   TrackPower power = track_power(motors);
   if (config_.invert_left) power.left = -power.left;
   if (config_.invert_right) power.right = -power.right;

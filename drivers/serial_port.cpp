@@ -14,12 +14,12 @@
 namespace corvid {
 namespace {
 
-SerialResult failure(const std::string& path, const std::string& what) {
+SerialResult failure(const std::string& what) {
   // libserialport keeps errno for SP_ERR_FAIL; sp_last_error_message() has
   // the OS text.
   const int err = errno != 0 ? errno : EIO;
   char* text = sp_last_error_message();
-  std::string message = path + ": " + what + ": " + (text != nullptr ? text : std::strerror(err));
+  std::string message = what + ": " + (text != nullptr ? text : std::strerror(err));
   if (text != nullptr) sp_free_error_message(text);
   return {err, message};
 }
@@ -39,20 +39,19 @@ SerialResult LibSerialPort::open() {
   struct stat st {};
   if (::stat(config_.path.c_str(), &st) != 0) {
     const int err = errno;
-    return {err, config_.path + ": " + std::strerror(err) +
+    return {err, std::string(std::strerror(err)) +
                      (err == ENOENT ? " (no such serial port: check the wiring and the device name)" : "")};
   }
-  if (!S_ISCHR(st.st_mode)) return {ENOTTY, config_.path + ": not a serial device (not a character device)"};
+  if (!S_ISCHR(st.st_mode)) return {ENOTTY, "not a serial device (not a character device)"};
   if (::access(config_.path.c_str(), R_OK | W_OK) != 0) {
     const int err = errno;
-    return {err, config_.path + ": " + std::strerror(err) +
-                     " (add the user to the group that owns the port, usually dialout)"};
+    return {err, std::string(std::strerror(err)) + " (add the user to the group that owns the port, usually dialout)"};
   }
   sp_port* port = nullptr;
   errno = 0;
-  if (sp_get_port_by_name(config_.path.c_str(), &port) != SP_OK) return failure(config_.path, "cannot look up port");
+  if (sp_get_port_by_name(config_.path.c_str(), &port) != SP_OK) return failure("cannot look up port");
   if (sp_open(port, SP_MODE_WRITE) != SP_OK) {
-    SerialResult r = failure(config_.path, "cannot open");
+    SerialResult r = failure("cannot open");
     sp_free_port(port);
     return r;
   }
@@ -60,7 +59,7 @@ SerialResult LibSerialPort::open() {
                           sp_set_parity(port, SP_PARITY_NONE) == SP_OK && sp_set_stopbits(port, 1) == SP_OK &&
                           sp_set_flowcontrol(port, SP_FLOWCONTROL_NONE) == SP_OK;
   if (!configured) {
-    SerialResult r = failure(config_.path, "cannot configure 8N1 at " + std::to_string(config_.baud) + " baud");
+    SerialResult r = failure("cannot configure 8N1 at " + std::to_string(config_.baud) + " baud");
     sp_close(port);
     sp_free_port(port);
     return r;
@@ -94,47 +93,6 @@ SerialResult LibSerialPort::drain(int /*timeout_ms*/) {
   // sp_drain has no timeout; the writes before it were already bounded.
   if (sp_drain(port_) != SP_OK) return SerialResult::failed(errno != 0 ? errno : EIO);
   return {};
-}
-
-ReconnectingSerialPort::ReconnectingSerialPort(SerialPort& inner, std::function<std::int64_t()> now_ms, Backoff backoff)
-    : inner_(inner), now_ms_(std::move(now_ms)), backoff_(backoff), delay_ms_(backoff.initial_ms) {}
-
-SerialResult ReconnectingSerialPort::try_open() {
-  const std::int64_t now = now_ms_();
-  // Most steps while the port is gone end here: no look-up, no message.
-  if (now < next_attempt_ms_) return SerialResult::failed(EAGAIN);
-  ++attempts_;
-  SerialResult r = inner_.open();
-  if (r.ok()) {
-    delay_ms_ = backoff_.initial_ms;
-    next_attempt_ms_ = 0;
-  } else {
-    next_attempt_ms_ = now + delay_ms_;
-    delay_ms_ = std::min(delay_ms_ * 2, backoff_.max_ms);
-  }
-  return r;
-}
-
-SerialResult ReconnectingSerialPort::open() {
-  return try_open();
-}
-
-SerialResult ReconnectingSerialPort::write(const std::uint8_t* data, std::size_t size, int timeout_ms) {
-  if (!inner_.is_open()) {
-    if (auto r = try_open(); !r.ok()) return r;
-  }
-  SerialResult r = inner_.write(data, size, timeout_ms);
-  if (!r.ok()) {
-    // The port is likely gone; the next write tries to reopen it, backed off.
-    inner_.close();
-    next_attempt_ms_ = now_ms_() + delay_ms_;
-  }
-  return r;
-}
-
-SerialResult ReconnectingSerialPort::drain(int timeout_ms) {
-  if (!inner_.is_open()) return SerialResult::failed(EBADF);
-  return inner_.drain(timeout_ms);
 }
 
 }  // namespace corvid

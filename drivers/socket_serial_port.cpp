@@ -22,15 +22,15 @@ SerialResult SocketSerialPort::open() {
   sockaddr_un addr{};
   addr.sun_family = AF_UNIX;
   if (socket_path.empty() || socket_path.size() >= sizeof addr.sun_path) {
-    return {EINVAL, path_ + ": not a usable socket path"};
+    return {EINVAL, "not a usable socket path"};
   }
   std::memcpy(addr.sun_path, socket_path.c_str(), socket_path.size());
   const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
-  if (fd < 0) return {errno, path_ + ": " + std::strerror(errno)};
+  if (fd < 0) return {errno, std::strerror(errno)};
   if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
     ::close(fd);
-    return {e, path_ + ": cannot connect: " + std::strerror(e)};
+    return {e, std::string("cannot connect: ") + std::strerror(e)};
   }
   fd_ = fd;
   ++connection_;

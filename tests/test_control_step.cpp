@@ -3,13 +3,7 @@
 #include "corvid/control_step.hpp"
 
 #include "corvid/actions.hpp"
-#include "corvid/drivers/sabertooth.hpp"
-#include "corvid/drivers/srf02.hpp"
-
-#include "corvid/sim/fake_srf02_bus.hpp"
-#include "corvid/sim/sim_sabertooth.hpp"
-
-#include "alloc_counter.hpp"
+#include "step_rig.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -19,44 +13,7 @@
 
 using namespace corvid;
 
-namespace {
-
-struct Rig {
-  ManualClock clock;
-  sim::FakeSrf02Bus bus{clock};
-  sim::SimSabertooth serial{clock};
-  Srf02Array sonars;
-  Sabertooth tracks;
-  SabertoothMotorDriver motors{tracks};
-  ControlStep step;
-  Rng rng{3};
-  ForwardModel model = ForwardModel::random(8, rng);
-
-  Rig()
-      : sonars(
-            [&]() -> I2cBus& {
-              // Open space all round: every action is allowed.
-              for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 250.0 + 10.0 * i);
-              return bus;
-            }(),
-            Srf02ArrayConfig{}),
-        tracks(serial, SabertoothConfig{}),
-        step(sonars, motors, clock, PlannerParams{}, 7) {
-    serial.keep_bytes(false);
-    bus.keep_transfers(false);
-    REQUIRE(serial.open().ok());
-    REQUIRE(tracks.start().ok());
-  }
-  const StepResult& run(ControlMode mode = ControlMode::explore) {
-    StepCommand c;
-    c.mode = mode;
-    const StepResult& r = step.run(model, c, nullptr);
-    clock.advance_ms(160);
-    return r;
-  }
-};
-
-}  // namespace
+using Rig = corvid::test::StepRig;
 
 TEST_CASE("a reading that does not change while the robot is driven is marked stuck, and clears when it moves") {
   Rig rig;
@@ -125,27 +82,6 @@ TEST_CASE("a dead bus halts the step that first reads it and stops the tracks") 
   CHECK(resumed);
 }
 
-TEST_CASE("a control step makes no heap allocation") {
-  Rig rig;
-  for (int i = 0; i < 5; ++i) rig.run();
-  std::size_t allocations = 0, sanity = 0;
-  {
-    corvid::test::AllocationCounter counter;
-    for (int i = 0; i < 50; ++i) rig.run(i % 10 == 9 ? ControlMode::paused : ControlMode::explore);
-    allocations = counter.count();
-  }
-  {
-    // The counter does see allocations (whichever runtime owns operator new).
-    corvid::test::AllocationCounter counter;
-    volatile std::size_t n = 100;
-    std::vector<int> v(n);
-    CHECK(v.data() != nullptr);
-    sanity = counter.count();
-  }
-  CHECK(allocations == 0);
-  CHECK(sanity >= 1);
-}
-
 TEST_CASE("a sonar that goes silent keeps blocking for no_echo_hold_s, then counts as far") {
   Rig rig;
   bool silent = false;
@@ -203,7 +139,9 @@ TEST_CASE("a command that never reached the tracks is recorded as stopped tracks
     if (i > 0) CHECK_FALSE(moving(r.record.frame.motors));
   }
   rig.serial.set_unplugged(false);
-  const StepResult& first = rig.run();
+  // Back at the supervisor's next attempt (backed off); stopped until then.
+  for (int i = 0; i < 40 && !rig.run().drive_ok; ++i) CHECK_FALSE(moving(rig.step.last().record.frame.motors));
+  const StepResult& first = rig.step.last();
   REQUIRE(first.drive_ok);
   CHECK_FALSE(first.halted);
   CHECK_FALSE(moving(first.record.frame.motors));

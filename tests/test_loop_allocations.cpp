@@ -1,16 +1,12 @@
 // The loop's heap budget is zero: over healthy steps and over the start and
 // the end of each fault, with the drivers' reports going through the
-// daemon's report queue. The counter sees every malloc, calloc, realloc and
-// free of this thread, whichever library makes it.
-#include "report_queue.hpp"
-
-#include "corvid/control_step.hpp"
-#include "corvid/drivers/sabertooth.hpp"
-#include "corvid/drivers/srf02.hpp"
-#include "corvid/sim/fake_srf02_bus.hpp"
-#include "corvid/sim/sim_sabertooth.hpp"
-
+// daemon's report queue and the motor link brought back by a supervisor on
+// another thread, as in corvidd. The counter sees every malloc, calloc,
+// realloc and free of this thread, whichever library makes it.
 #include "alloc_counter.hpp"
+#include "step_rig.hpp"
+
+#include "corvid/drivers/i2c_bus.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -21,57 +17,29 @@ using namespace corvid;
 
 namespace {
 
-struct LoopRig {
-  ManualClock clock;
-  sim::FakeSrf02Bus bus{clock};
-  sim::SimSabertooth serial{clock};
-  ReconnectingSerialPort port{serial, [this] { return clock.now_ns() / 1'000'000; }, ReconnectingSerialPort::Backoff{}};
-  ReportQueue reports;
-  Srf02Array sonars;
-  Sabertooth tracks;
-  SabertoothMotorDriver motors{tracks};
-  ControlStep step;
-  Rng rng{3};
-  ForwardModel model = ForwardModel::random(8, rng);
-
-  LoopRig()
-      : sonars(
-            [&]() -> I2cBus& {
-              for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 250.0 + 10.0 * i);
-              return bus;
-            }(),
-            Srf02ArrayConfig{}, reports.sink()),
-        tracks(port, SabertoothConfig{}, reports.sink()),
-        step(sonars, motors, clock, PlannerParams{}, 7) {
-    serial.keep_bytes(false);
-    bus.keep_transfers(false);
-    REQUIRE(port.open().ok());
-    REQUIRE(tracks.start().ok());
+struct LoopRig : test::StepRig {
+  LoopRig() {
+    supervise_before_steps = false;
     for (int i = 0; i < 5; ++i) run();
     taken();
   }
-  const StepResult& run() {
-    StepCommand c;
-    c.mode = ControlMode::explore;
-    const StepResult& r = step.run(model, c, nullptr);
-    clock.advance_ms(160);
-    return r;
-  }
-  // Heap calls over `steps` steps.
+  // Heap calls of this thread over `steps` steps.
   std::size_t count_over(int steps) {
     test::AllocationCounter counter;
     for (int i = 0; i < steps; ++i) run();
     return counter.count();
   }
-  // The reports so far, one line each.
-  std::string taken() {
-    std::string all;
-    reports.drain([&](const ReportQueue::Item& item) { all += std::string(item.text) + "\n"; });
-    return all;
-  }
 };
 
 }  // namespace
+
+TEST_CASE("the allocation counter sees this thread's heap calls") {
+  test::AllocationCounter counter;
+  volatile std::size_t n = 100;
+  std::vector<int> v(n);
+  CHECK(v.data() != nullptr);
+  CHECK(counter.count() >= 1);
+}
 
 TEST_CASE("the control step makes no heap call when healthy, nor when a fault starts or ends") {
   LoopRig rig;
@@ -94,26 +62,49 @@ TEST_CASE("the control step makes no heap call when healthy, nor when a fault st
   CHECK_FALSE(rig.step.last().halted);
   CHECK_THAT(rig.taken(), Catch::Contains("sonars answering again"));
 
+  // Unplugged: the first write fails and hands the link to the supervisor;
+  // the loop then neither writes nor reopens.
   rig.serial.set_unplugged(true);
   const std::size_t serial_gone = rig.count_over(10);
   CHECK_FALSE(rig.step.last().drive_ok);
-  CHECK_THAT(rig.taken(), Catch::Contains("motor driver:"));
+  CHECK_FALSE(rig.link.up());
+  CHECK(rig.link.write_errors() == 1);
+  CHECK_THAT(rig.taken(), Catch::Contains("motor driver on sim-sabertooth: write failed"));
+  // The supervisor's attempts while it is gone, on their own thread.
+  CHECK_FALSE(rig.supervise_elsewhere());
+  const std::size_t serial_still_gone = rig.count_over(10);
+  CHECK_FALSE(rig.step.last().drive_ok);
   rig.serial.set_unplugged(false);
+  for (int i = 0; i < 100 && !rig.supervise_elsewhere(); ++i) rig.clock.advance_ms(100);
+  REQUIRE(rig.link.up());
   const std::size_t serial_back = rig.count_over(40);
   CHECK(rig.step.last().drive_ok);
-  CHECK_THAT(rig.taken(), Catch::Contains("reachable again"));
+  CHECK(rig.link.connections() == 2);
 
   // The figures of the report: heap calls per phase.
   WARN("heap calls: healthy 50 steps " << healthy << "; sonar NACK start " << nack_start << ", end " << nack_end
                                        << "; bus down " << bus_down << ", back " << bus_back << "; serial unplugged "
-                                       << serial_gone << ", replugged " << serial_back);
+                                       << serial_gone << ", still gone " << serial_still_gone << ", replugged "
+                                       << serial_back);
   CHECK(nack_start == 0);
   CHECK(nack_end == 0);
   CHECK(bus_down == 0);
   CHECK(bus_back == 0);
-  // Not yet zero: each backed-off reopen of a vanished port runs in the
-  // loop and allocates (the port's error message; on hardware
-  // libserialport's look-up). The steps between attempts make none.
-  CHECK(serial_gone <= 2 * 10);
+  CHECK(serial_gone == 0);
+  CHECK(serial_still_gone == 0);
   CHECK(serial_back == 0);
+}
+
+TEST_CASE("reopening a Linux I2C bus, which the loop does when no sonar answers, makes no heap call") {
+  // Both failure paths a loop can meet: the device node gone (open fails),
+  // and a node that is no I2C adapter (I2C_FUNCS fails).
+  for (const char* path : {"/dev/i2c-corvid-does-not-exist", "/dev/null"}) {
+    INFO(path);
+    LinuxI2cBus bus(path);
+    test::AllocationCounter counter;
+    const I2cResult r = bus.reopen();
+    const std::size_t calls = counter.count();
+    CHECK_FALSE(r.ok());
+    CHECK(calls == 0);
+  }
 }

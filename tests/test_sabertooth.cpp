@@ -1,9 +1,11 @@
 #include "corvid/drivers/sabertooth.hpp"
+#include "corvid/drivers/sabertooth_link.hpp"
 
 #include "corvid/sim/sim_sabertooth.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -220,58 +222,113 @@ TEST_CASE("the simulated Sabertooth ignores bad checksums and stops after its se
   CHECK(sim.motor1() > 0.0F);
 }
 
-TEST_CASE("a vanished port is reconnected with backoff, and the timeout re-sent") {
+TEST_CASE("drive() never opens or starts the driver: without start() it fails and sends nothing") {
   ManualClock clock;
   SimSabertooth sim(clock);
-  ReconnectingSerialPort port(sim, [&] { return clock.now_ms(); }, {100, 800});
-  std::vector<std::string> messages;
-  REQUIRE(port.open().ok());
-  Sabertooth tracks(port, SabertoothConfig{}, [&](Severity, const std::string& m) { messages.push_back(m); });
-  tracks.start();
-  tracks.drive({0.3F, 0.0F});
+  REQUIRE(sim.open().ok());
+  Sabertooth tracks(sim, SabertoothConfig{});
+  CHECK(tracks.drive({0.5F, 0.0F}).error == ENOTCONN);
+  CHECK(sim.bytes().empty());
+  REQUIRE(tracks.start().ok());
+  CHECK(tracks.drive({0.5F, 0.0F}).ok());
+  // A new connection of the port needs a new start().
+  sim.close();
+  REQUIRE(sim.open().ok());
+  CHECK(tracks.drive({0.5F, 0.0F}).error == ENOTCONN);
+}
 
-  sim.set_unplugged(true);
-  CHECK_FALSE(tracks.drive({0.3F, 0.0F}).ok());
-  REQUIRE(messages.size() == 1);
-  CHECK_THAT(messages[0], Catch::Contains("serial timeout stops the tracks"));
-  const auto attempts = port.reconnect_attempts();
-  // Inside the backoff window nothing is tried; afterwards one attempt each
-  // time the window opens, doubling up to 800 ms.
-  for (int ms = 0; ms < 90; ms += 30) {
-    clock.advance_ms(30);
-    tracks.drive({0.3F, 0.0F});
-  }
-  CHECK(port.reconnect_attempts() == attempts);
+namespace {
+
+struct LinkRig {
+  ManualClock clock;
+  SimSabertooth sim{clock};
+  std::vector<std::string> loop_messages, supervisor_messages;
+  SabertoothLink link;
+  explicit LinkRig(SabertoothConfig config = {})
+      : link(
+            sim, config, [&](Severity, const char* m) { loop_messages.emplace_back(m); },
+            [&](Severity, const char* m) { supervisor_messages.emplace_back(m); }, {100, 800}) {}
+};
+
+}  // namespace
+
+TEST_CASE("a vanished port: the loop stops writing, the supervisor reopens it with backoff and resends the timeout") {
+  LinkRig rig;
+  CHECK_FALSE(rig.link.drive({0.3F, 0.0F}));  // not up before the supervisor brought it up
+  REQUIRE(rig.link.supervise(rig.clock.now_ms()));
+  CHECK(rig.sim.serial_timeout_units() == 10);
+  REQUIRE(rig.link.drive({0.3F, 0.0F}));
+
+  rig.sim.set_unplugged(true);
+  CHECK_FALSE(rig.link.drive({0.3F, 0.0F}));
+  CHECK_FALSE(rig.link.up());
+  REQUIRE(rig.loop_messages.size() == 1);
+  CHECK(rig.loop_messages[0] ==
+        "motor driver on sim-sabertooth: write failed: Input/output error (errno 5); the Sabertooth's serial timeout "
+        "stops the tracks");
+  // The loop writes nothing more until the supervisor hands the link back.
+  for (int i = 0; i < 10; ++i) CHECK_FALSE(rig.link.drive({0.3F, 0.0F}));
+  CHECK(rig.link.write_errors() == 1);
+
+  // One attempt each time the window opens, the window doubling up to 800 ms.
   std::vector<std::int64_t> tries;
-  for (int step = 0; step < 100; ++step) {
-    clock.advance_ms(30);
-    const auto before = port.reconnect_attempts();
-    tracks.drive({0.3F, 0.0F});
-    if (port.reconnect_attempts() != before) tries.push_back(clock.now_ms());
+  for (int step = 0; step < 150; ++step) {
+    const auto before = rig.link.reconnect_attempts();
+    CHECK_FALSE(rig.link.supervise(rig.clock.now_ms()));
+    if (rig.link.reconnect_attempts() != before) tries.push_back(rig.clock.now_ms());
+    rig.clock.advance_ms(30);
   }
-  REQUIRE(tries.size() >= 4);
-  CHECK(tries[1] - tries[0] >= 200);
-  CHECK(tries[2] - tries[1] >= 400);
-  CHECK(tries[3] - tries[2] >= 800);
-  CHECK(messages.size() == 1);  // reported once
-  // The tracks are stopped by the driver's own timeout meanwhile.
-  CHECK(sim.motor1() == 0.0F);
+  REQUIRE(tries.size() >= 6);
+  const std::int64_t windows[] = {100, 200, 400, 800, 800};
+  for (std::size_t i = 0; i < 5; ++i) {
+    INFO("attempt " << i + 1);
+    CHECK(tries[i + 1] - tries[i] >= windows[i]);
+    CHECK(tries[i + 1] - tries[i] < windows[i] + 30);
+  }
+  // Reported once, naming the port once.
+  REQUIRE(rig.supervisor_messages.size() == 1);
+  CHECK(rig.supervisor_messages[0] ==
+        "motor driver on sim-sabertooth: No such file or directory (unplugged); retrying every 800 ms at most");
+  CHECK(rig.sim.motor1() == 0.0F);  // stopped by the driver's own timeout meanwhile
 
-  sim.set_unplugged(false);
-  clock.advance_ms(1000);
-  const std::size_t packets_before = sim.packets().size();
-  REQUIRE(tracks.drive({0.3F, 0.0F}).ok());
-  REQUIRE(sim.packets().size() == packets_before + 3);
-  CHECK(sim.packets()[packets_before].command == sabertooth::kSerialTimeout);
-  CHECK(sim.motor1() > 0.0F);
-  CHECK_THAT(messages.back(), Catch::Contains("reachable again"));
+  rig.sim.set_unplugged(false);
+  rig.clock.advance_ms(1000);
+  const std::size_t packets_before = rig.sim.packets().size();
+  REQUIRE(rig.link.supervise(rig.clock.now_ms()));
+  REQUIRE(rig.sim.packets().size() == packets_before + 1);
+  CHECK(rig.sim.packets()[packets_before].command == sabertooth::kSerialTimeout);
+  REQUIRE(rig.link.drive({0.3F, 0.0F}));
+  CHECK(rig.sim.motor1() > 0.0F);
+  CHECK(rig.link.connections() == 2);
+  REQUIRE(rig.supervisor_messages.size() == 2);
+  CHECK(rig.supervisor_messages[1] ==
+        "motor driver on sim-sabertooth: connected again (after " + std::to_string(tries.size()) + " occurrences)");
+}
+
+TEST_CASE("autobaud is sent once per power-up, by the supervisor, not again after a reconnect") {
+  SabertoothConfig config;
+  config.autobaud = true;
+  LinkRig rig(config);
+  REQUIRE(rig.link.supervise(rig.clock.now_ms()));
+  REQUIRE(!rig.sim.bytes().empty());
+  CHECK(rig.sim.bytes()[0] == sabertooth::kAutobaud);
+  CHECK(rig.sim.autobauded());
+  rig.sim.set_unplugged(true);
+  CHECK_FALSE(rig.link.drive({0.3F, 0.0F}));
+  rig.sim.set_unplugged(false);
+  const std::size_t bytes_before = rig.sim.bytes().size();
+  REQUIRE(rig.link.supervise(rig.clock.now_ms()));
+  // The serial timeout packet only.
+  CHECK(rig.sim.bytes().size() == bytes_before + 4);
+  CHECK(std::count(rig.sim.bytes().begin() + static_cast<std::ptrdiff_t>(bytes_before), rig.sim.bytes().end(),
+                   sabertooth::kAutobaud) == 0);
 }
 
 TEST_CASE("LibSerialPort gives clear errors on real paths") {
   LibSerialPort missing(SerialConfig{"/dev/ttyDoesNotExist", 9600});
   SerialResult r = missing.open();
   CHECK(r.error == ENOENT);
-  CHECK_THAT(r.message, Catch::Contains("/dev/ttyDoesNotExist") && Catch::Contains("no such serial port"));
+  CHECK(r.message == "No such file or directory (no such serial port: check the wiring and the device name)");
   LibSerialPort regular(SerialConfig{CORVID_TEST_DATA_DIR "/sabertooth_packets.txt", 9600});
   r = regular.open();
   CHECK_FALSE(r.ok());
@@ -279,8 +336,21 @@ TEST_CASE("LibSerialPort gives clear errors on real paths") {
   LibSerialPort null_device(SerialConfig{"/dev/null", 9600});
   r = null_device.open();
   CHECK_FALSE(r.ok());
-  CHECK_THAT(r.message, Catch::Contains("/dev/null"));
+  CHECK_FALSE(r.message.empty());
   CHECK_FALSE(null_device.is_open());
   const std::uint8_t byte = 0;
   CHECK(null_device.write(&byte, 1, 10).error == EBADF);
+}
+
+TEST_CASE("a missing motor driver port is reported once, naming the port once and the cause") {
+  LibSerialPort missing(SerialConfig{"/dev/ttyDoesNotExist", 9600});
+  std::vector<std::string> messages;
+  SabertoothLink link(
+      missing, SabertoothConfig{}, [](Severity, const char*) {},
+      [&](Severity, const char* m) { messages.emplace_back(m); });
+  for (std::int64_t ms = 0; ms < 20000; ms += 300) CHECK_FALSE(link.supervise(ms));
+  REQUIRE(messages.size() == 1);
+  CHECK(messages[0] ==
+        "motor driver on /dev/ttyDoesNotExist: No such file or directory (no such serial port: check the wiring and "
+        "the device name); retrying every 5000 ms at most");
 }

@@ -56,52 +56,6 @@ std::string Daemon::model_json() {
       .dump();
 }
 
-json Daemon::devices_json() {
-  DeviceSnapshot d;
-  {
-    std::lock_guard<std::mutex> lock(devices_mutex_);
-    d = devices_;
-  }
-  std::array<FaultKind, kSensorCount> sonar_faults{};
-  FaultKind bus_fault = FaultKind::none, motor_driver_fault = FaultKind::none;
-  {
-    std::lock_guard<std::mutex> lock(faults_mutex_);
-    sonar_faults = sonar_faults_;
-    bus_fault = bus_fault_;
-    motor_driver_fault = motor_driver_fault_;
-  }
-  json sonars = json::array();
-  for (int i = 0; i < kSensorCount; ++i) {
-    const SonarReading& s = d.sonars[static_cast<std::size_t>(i)];
-    json one{{"position", i},
-             {"address", config_.sonars.addresses[static_cast<std::size_t>(i)]},
-             {"status", to_string(s.status)},
-             {"distance_m", std::round(static_cast<double>(s.distance_m) * 1000.0) / 1000.0},
-             {"consecutive_failures", s.consecutive_failures},
-             {"readings", s.readings},
-             {"errors", s.errors}};
-    if (sim_) one["fault"] = to_string(sonar_faults[static_cast<std::size_t>(i)]);
-    sonars.push_back(one);
-  }
-  json j{{"sonars", sonars},
-         {"bus", {{"name", config_.i2c_bus}, {"down", d.bus_down}, {"reopens", d.bus_reopens}}},
-         {"motor_driver",
-          {{"port", serial_ ? serial_->name() : config_.serial.path},
-           {"open", d.motor_driver_open},
-           {"connection", d.motor_driver_connection},
-           {"reconnect_attempts", d.motor_driver_reconnects},
-           {"write_errors", d.motor_driver_write_errors}}}};
-  if (sim_) {
-    j["bus"]["fault"] = to_string(bus_fault);
-    j["motor_driver"]["fault"] = to_string(motor_driver_fault);
-    j["simulated_robot"] = {{"pose", {d.x_m, d.y_m, d.heading_rad}},
-                            {"motor_outputs", {d.sim_motor1, d.sim_motor2}},
-                            {"serial_timed_out", d.sim_timed_out},
-                            {"collisions", d.sim_collisions}};
-  }
-  return j;
-}
-
 std::string Daemon::status_json() {
   json j;
   j["ok"] = true;
@@ -123,7 +77,7 @@ std::string Daemon::status_json() {
                          {"errors", log_errors_.load()},
                          {"degraded", log_degraded_.load()},
                          {"queue_dropped", queue_.dropped()}};
-  j["devices"] = devices_json();
+  j["devices"] = robot_->devices_json();
   j["control"] = {{"clients_cut_off", clients_cut_off_.load(std::memory_order_relaxed)}};
   {
     std::lock_guard<std::mutex> lock(train_status_mutex_);
@@ -173,14 +127,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     }
     case RequestKind::subscribe: subscribe = true; return ok.dump();
     case RequestKind::fault: {
-      if (!sim_ || options_.real_motor_driver) {
-        return error_reply("faults can only be injected into a fully simulated robot (corvidd --sim)");
-      }
-      std::lock_guard<std::mutex> lock(faults_mutex_);
-      if (pending_faults_.size() >= 64) return error_reply("too many faults pending");
-      pending_faults_.push_back(r.fault);
-      log_->warn("injecting fault: {} {}{}", to_string(r.fault.device), to_string(r.fault.kind),
-                 r.fault.device == FaultDevice::sonar ? " at position " + std::to_string(r.fault.position) : "");
+      if (const std::string refused = robot_->inject(r.fault); !refused.empty()) return error_reply(refused);
       return ok.dump();
     }
   }

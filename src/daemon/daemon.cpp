@@ -3,9 +3,6 @@
 #include "curriculum.hpp"
 #include "realtime.hpp"
 
-#include "corvid/sim/robot.hpp"
-#include "corvid/sim/world.hpp"
-
 #include <systemd/sd-daemon.h>
 
 #include <grp.h>
@@ -52,8 +49,9 @@ StepCommand Daemon::command_for_step() {
 }
 
 void Daemon::loop() {
+  Clock& clock = robot_->clock();
   const std::int64_t period = static_cast<std::int64_t>(config_.period_ms) * 1'000'000;
-  std::int64_t deadline = clock_->now_ns() + period;
+  std::int64_t deadline = clock.now_ns() + period;
   // systemd's watchdog runs on the wall clock, whatever the simulation's
   // time scale; feeding it at half the interval (sd_watchdog_enabled(3))
   // and only from here means a hung step starves it.
@@ -70,22 +68,15 @@ void Daemon::loop() {
   } recorder(queue_);
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
-    if (sim_) {
-      apply_faults();
-      // Simulated time is free: at full speed the loop waits for the writer
-      // rather than outrun it. Never on the robot, whose loop never waits.
-      while (options_.time_scale == 0.0 && queue_.size() > 192 && g_stop_signal.load() == 0) {
-        std::this_thread::sleep_for(std::chrono::microseconds(200));
-      }
-    }
-    const std::int64_t start = clock_->now_ns();
-    if (jitter_of_) jitter_.record(jitter_of_(deadline - period));
+    robot_->before_step();
+    const std::int64_t start = clock.now_ns();
+    if (const auto late = robot_->lateness_ns(deadline - period)) jitter_.record(*late);
     const StepResult& r = step_->run(models_.loop_acquire(), command_for_step(), &recorder);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
-    const std::int64_t end = clock_->now_ns();
+    const std::int64_t end = clock.now_ns();
     duration_.record(end - start);
     const std::uint64_t n = steps_.fetch_add(1, std::memory_order_relaxed) + 1;
-    publish_devices();
+    robot_->after_step(r);
     if (watchdog_ns > 0 && wall.now_ns() - last_watchdog >= watchdog_ns) {
       sd_notify(0, "WATCHDOG=1");
       last_watchdog = wall.now_ns();
@@ -97,7 +88,7 @@ void Daemon::loop() {
       overruns_.fetch_add(1, std::memory_order_relaxed);
       deadline = end + period;
     } else {
-      clock_->sleep_until_ns(deadline);
+      clock.sleep_until_ns(deadline);
       deadline += period;
     }
   }
@@ -113,7 +104,24 @@ int Daemon::run() {
   log_options_.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
   open_experience_log();
   models_.load_initial(options_.seed, *log_);
-  if (!start_devices()) return 1;
+  if (options_.sim_world.empty()) {
+    robot_ = make_hardware_backend(config_, reports_.sink(), log_);
+  } else {
+    SimulatedRobotOptions sim;
+    sim.world_path = options_.sim_world;
+    sim.time_scale = options_.time_scale;
+    sim.seed = options_.seed;
+    sim.real_motor_driver = options_.real_motor_driver;
+    sim.writer_behind = [this] { return queue_.size() > 192 && g_stop_signal.load() == 0; };
+    sim.crash_trainer = [this] {
+      crash_trainer_ = true;
+      train_cv_.notify_one();
+    };
+    robot_ = make_simulated_backend(config_, std::move(sim), reports_.sink(), log_);
+  }
+  if (!robot_) return 1;
+  step_ = std::make_unique<ControlStep>(robot_->sonars(), robot_->motors(), robot_->clock(), config_.planner,
+                                        options_.seed * 2654435761ULL);
 
   // The control socket.
   fs::create_directories(fs::path(config_.socket).parent_path(), ec);
@@ -146,6 +154,7 @@ int Daemon::run() {
   writer_ = guarded("log writer", [this] { writer_thread(); });
   trainer_ = guarded("training", [this] { trainer_thread(); });
   socket_ = guarded("control socket", [this] { socket_thread(); });
+  supervisor_ = guarded("device supervisor", [this] { robot_->supervise(stopping_); });
 
   // Real-time: lock memory and ask for SCHED_FIFO, once, and run anyway.
   const RealtimeSetup rt = enter_realtime(config_.lock_memory, config_.priority);
@@ -154,7 +163,7 @@ int Daemon::run() {
   if (!rt.ok) log_->warn("{}", rt.note);
 
   if (std::uint64_t usec = 0; sd_watchdog_enabled(0, &usec) > 0) watchdog_usec_ = usec;
-  notify("READY=1\nSTATUS=running " + std::string(to_string(config_.mode)) + (sim_ ? " (simulated robot)" : ""));
+  notify("READY=1\nSTATUS=running " + std::string(to_string(config_.mode)) + robot_->description());
   log_->info("corvidd running: period {} ms, mode {}, goal {}", config_.period_ms, to_string(config_.mode),
              to_string(config_.goal));
 
@@ -176,16 +185,12 @@ int Daemon::run() {
   stopping_ = true;
   cancel_training_ = true;
   train_cv_.notify_all();
+  robot_->wake_supervisor();
   socket_.join();
   writer_.join();
   trainer_.join();
-  if (sim_) {
-    if (sim_->serial().packet_count() > 0) {
-      const auto& p = sim_->serial().last_packet();
-      log_->info("simulated Sabertooth: last packet address {} command {} data {}; motors {:.2f} {:.2f}", p.address,
-                 p.command, p.data, sim_->serial().motor1(), sim_->serial().motor2());
-    }
-  }
+  supervisor_.join();
+  robot_->log_shutdown();
   log_->info("corvidd stopped after {} steps ({} overruns, {} frames logged)", steps_.load(), overruns_.load(),
              logged_.load());
   return failed_.load() ? 1 : 0;
@@ -201,6 +206,7 @@ void Daemon::fatal(const char* thread, const char* what) {
   stopping_ = true;
   cancel_training_ = true;
   train_cv_.notify_all();
+  if (robot_) robot_->wake_supervisor();
 }
 
 }  // namespace corvid

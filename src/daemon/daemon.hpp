@@ -9,6 +9,7 @@
 #include "histogram.hpp"
 #include "model_store.hpp"
 #include "report_queue.hpp"
+#include "robot_backend.hpp"
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
@@ -31,11 +32,6 @@
 #include <vector>
 
 namespace corvid {
-
-namespace sim {
-class SimulatedCorvid;
-struct World;
-}  // namespace sim
 
 struct DaemonOptions {
   std::string config_path;
@@ -75,7 +71,6 @@ class Daemon {
   int run();
 
  private:
-  bool start_devices();
   void loop();
   StepCommand command_for_step();
   void writer_thread();
@@ -85,11 +80,8 @@ class Daemon {
   std::string handle(const Request& request, bool& subscribe);
   std::string status_json();
   std::string model_json();
-  nlohmann::json devices_json();
   void reload();
   void notify(const std::string& message);
-  void apply_faults();
-  void publish_devices();
   void open_experience_log();
   std::string log_directory() const { return config_.state_directory + "/experience"; }
   // An exception escaping any thread ends the daemon, tracks stopped first.
@@ -111,45 +103,10 @@ class Daemon {
   DaemonOptions options_;
   std::shared_ptr<spdlog::logger> log_;
 
-  // Devices: either the hardware or the simulated robot behind the same
-  // interfaces.
-  std::unique_ptr<sim::World> world_;
-  std::unique_ptr<sim::SimulatedCorvid> sim_;
-  std::unique_ptr<Clock> clock_;
-  std::unique_ptr<I2cBus> bus_;
-  std::unique_ptr<SerialPort> raw_serial_;
-  std::unique_ptr<ReconnectingSerialPort> serial_;
-  std::unique_ptr<Srf02Array> sonars_;
-  std::unique_ptr<Sabertooth> tracks_;
-  std::unique_ptr<SabertoothMotorDriver> motors_;
+  // The hardware or the simulated robot; the loop does not ask which.
+  std::unique_ptr<RobotBackend> robot_;
   std::unique_ptr<ControlStep> step_;
   std::unique_ptr<ExperienceLogWriter> log_writer_;  // the writer thread's once running
-
-  // The devices as the loop last saw them, for status. The loop only
-  // try-locks: a status request can make a snapshot one step stale, never
-  // make the loop wait.
-  struct DeviceSnapshot {
-    std::array<SonarReading, kSensorCount> sonars{};
-    bool bus_down = false;
-    std::uint64_t bus_reopens = 0;
-    bool motor_driver_open = false;
-    std::uint64_t motor_driver_connection = 0;
-    std::uint64_t motor_driver_reconnects = 0;
-    std::uint64_t motor_driver_write_errors = 0;
-    // The simulated robot only.
-    double x_m = 0.0, y_m = 0.0, heading_rad = 0.0;
-    float sim_motor1 = 0.0F, sim_motor2 = 0.0F;
-    bool sim_timed_out = false;
-    std::uint64_t sim_collisions = 0;
-  };
-  std::mutex devices_mutex_;
-  DeviceSnapshot devices_;
-  // Faults for the simulated robot, applied by the loop at a step boundary.
-  std::mutex faults_mutex_;
-  std::vector<FaultSpec> pending_faults_;
-  std::array<FaultKind, kSensorCount> sonar_faults_{};
-  FaultKind bus_fault_ = FaultKind::none;
-  FaultKind motor_driver_fault_ = FaultKind::none;
 
   // Loop <-> others.
   ModelStore models_;
@@ -188,14 +145,12 @@ class Daemon {
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
 
-  // Lateness of a step start against its deadline, on the wall clock.
-  std::function<std::int64_t(std::int64_t expected_ns)> jitter_of_;
   std::uint64_t watchdog_usec_ = 0;  // 0: systemd does not watch us
   // Written once by the loop's thread after the others have started;
   // readers look only once the flag says it is there.
   std::string realtime_note_;
   std::atomic<bool> realtime_noted_{false};
-  std::thread writer_, trainer_, socket_;
+  std::thread writer_, trainer_, socket_, supervisor_;
   int listen_fd_ = -1;
   std::atomic<std::uint64_t> clients_cut_off_{0};  // too far behind on their replies
 };

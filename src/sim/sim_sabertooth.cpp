@@ -10,7 +10,7 @@ SimSabertooth::SimSabertooth(const Clock& clock, std::uint8_t address, Mode mode
     : clock_(clock), address_(address), mode_(mode), name_(std::move(name)) {}
 
 SerialResult SimSabertooth::open() {
-  if (unplugged_) return {ENOENT, name_ + ": No such file or directory"};
+  if (unplugged_) return {ENOENT, "No such file or directory (unplugged)"};
   open_ = true;
   ++connection_;
   return {};

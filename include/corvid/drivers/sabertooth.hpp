@@ -80,9 +80,13 @@ class Sabertooth {
   Sabertooth(const Sabertooth&) = delete;
   Sabertooth& operator=(const Sabertooth&) = delete;
 
-  // Autobaud (when configured) and the serial timeout. Also redone by
-  // drive() after the port reconnects.
+  // Autobaud (when configured, once per power-up) and the serial timeout;
+  // after every (re)open of the port. Blocks for 0.5 s after an autobaud.
   SerialResult start();
+  // start() succeeded on the port's current connection (which may have
+  // failed since: the next write says so).
+  bool started() const;
+  // Fails at once (ENOTCONN) unless started(): it never opens or starts.
   SerialResult drive(MotorState motors);
   // Zero to both motors, then waits for the bytes to leave.
   SerialResult stop();
@@ -100,13 +104,13 @@ class Sabertooth {
   SerialResult motor(int output, float power);
   std::uint8_t scale(float power) const;
   std::uint8_t timeout_units() const;
-  SerialResult ensure_started();
 
   SerialPort& port_;
   SabertoothConfig config_;
   ReportSink sink_;
   std::uint64_t started_connection_ = 0;
   bool started_ = false;
+  bool autobauded_ = false;
   TrackPower last_;
   std::uint64_t write_errors_ = 0;
   Condition link_down_;

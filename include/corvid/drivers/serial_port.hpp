@@ -6,7 +6,6 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <functional>
 #include <memory>
 #include <string>
 
@@ -16,7 +15,8 @@ namespace corvid {
 
 struct SerialResult {
   int error = 0;  // errno-style, 0 on success
-  // Filled by the start-up paths (open) on failure. Writes leave it empty:
+  // Filled by open() on failure: the cause, without the port's name (whoever
+  // reports it names the port once). Writes leave it empty:
   // they run in the control loop, which must not allocate; `error` says it.
   std::string message;
   bool ok() const { return error == 0; }
@@ -93,40 +93,6 @@ class SocketSerialPort final : public SerialPort {
   std::string path_;
   int fd_ = -1;
   std::uint64_t connection_ = 0;
-};
-
-// Wraps a port so that a vanished port (USB-serial unplugged) or a failed
-// write closes it and later attempts reopen it with exponential backoff,
-// without ever blocking the caller beyond one write timeout.
-class ReconnectingSerialPort final : public SerialPort {
- public:
-  struct Backoff {
-    std::int64_t initial_ms = 100;
-    std::int64_t max_ms = 5000;
-  };
-  // `now_ms` is the caller's clock (monotonic in the daemon, virtual in tests).
-  ReconnectingSerialPort(SerialPort& inner, std::function<std::int64_t()> now_ms, Backoff backoff);
-
-  SerialResult open() override;
-  void close() override { inner_.close(); }
-  bool is_open() const override { return inner_.is_open(); }
-  SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) override;
-  SerialResult drain(int timeout_ms) override;
-  std::uint64_t connection() const override { return inner_.connection(); }
-  const std::string& name() const override { return inner_.name(); }
-
-  std::uint64_t reconnect_attempts() const { return attempts_; }
-  std::int64_t next_attempt_ms() const { return next_attempt_ms_; }
-
- private:
-  SerialResult try_open();
-
-  SerialPort& inner_;
-  std::function<std::int64_t()> now_ms_;
-  Backoff backoff_;
-  std::int64_t delay_ms_;
-  std::int64_t next_attempt_ms_ = 0;
-  std::uint64_t attempts_ = 0;
 };
 
 }  // namespace corvid

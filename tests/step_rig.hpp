@@ -1,0 +1,74 @@
+// The control step on the register-level fakes, wired as corvidd wires it:
+// eight SRF02s on a fake bus, the simulated Sabertooth behind a supervised
+// link, the loop's reports through the daemon's queue, a virtual clock.
+#pragma once
+
+#include "report_queue.hpp"
+
+#include "corvid/control_step.hpp"
+#include "corvid/drivers/sabertooth_link.hpp"
+#include "corvid/drivers/srf02.hpp"
+#include "corvid/sim/fake_srf02_bus.hpp"
+#include "corvid/sim/sim_sabertooth.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace corvid::test {
+
+struct StepRig {
+  ManualClock clock;
+  sim::FakeSrf02Bus bus{clock};
+  sim::SimSabertooth serial{clock};
+  ReportQueue reports;                          // the loop's
+  std::vector<std::string> supervisor_reports;  // the link supervisor's
+  Srf02Array sonars;
+  SabertoothLink link;
+  ControlStep step;
+  Rng rng{3};
+  ForwardModel model = ForwardModel::random(8, rng);
+  // Bring a lost link back before each step, on this thread, as the
+  // simulated robot does; off when a test runs the supervisor elsewhere.
+  bool supervise_before_steps = true;
+
+  StepRig()
+      : sonars(
+            [&]() -> I2cBus& {
+              // Open space all round: every action is allowed.
+              for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 250.0 + 10.0 * i);
+              return bus;
+            }(),
+            Srf02ArrayConfig{}, reports.sink()),
+        link(serial, SabertoothConfig{}, reports.sink(),
+             [this](Severity, const char* text) { supervisor_reports.emplace_back(text); }),
+        step(sonars, link, clock, PlannerParams{}, 7) {
+    serial.keep_bytes(false);
+    bus.keep_transfers(false);
+    REQUIRE(link.supervise(clock.now_ms()));
+  }
+  const StepResult& run(ControlMode mode = ControlMode::explore) {
+    if (supervise_before_steps) link.supervise(clock.now_ms());
+    StepCommand c;
+    c.mode = mode;
+    const StepResult& r = step.run(model, c, nullptr);
+    clock.advance_ms(160);
+    return r;
+  }
+  // One supervisor attempt on a thread of its own, as corvidd runs it.
+  bool supervise_elsewhere() {
+    bool up = false;
+    std::thread([&] { up = link.supervise(clock.now_ms()); }).join();
+    return up;
+  }
+  // The loop's reports so far, one line each.
+  std::string taken() {
+    std::string all;
+    reports.drain([&](const ReportQueue::Item& item) { all += std::string(item.text) + "\n"; });
+    return all;
+  }
+};
+
+}  // namespace corvid::test
