@@ -34,12 +34,16 @@ struct Bench {
   std::istringstream answers;
   int code = 0;
   std::string out, err;
+  std::vector<std::string> opened;  // the bus paths the tool asked for
 
   void run(std::vector<std::string> args, const std::string& typed = "") {
     answers.str(typed);
     answers.clear();
     Srf02ToolIo io;
-    io.open_bus = [this](const std::string&, std::string&) { return std::make_unique<BorrowedBus>(bus); };
+    io.open_bus = [this](const std::string& path, std::string&) {
+      opened.push_back(path);
+      return std::make_unique<BorrowedBus>(bus);
+    };
     io.sleep_ms = [this](int ms) { clock.advance_ms(ms); };
     io.in = &answers;
     args.insert(args.begin(), "srf02-tool");
@@ -127,4 +131,42 @@ TEST_CASE("srf02-tool reports a bus it cannot open") {
   std::ostringstream out, err;
   CHECK(srf02_tool_main(4, argv, out, err, io) == 1);
   CHECK_THAT(err.str(), Catch::Contains("/dev/i2c-99") && Catch::Contains("no such bus"));
+}
+
+TEST_CASE("srf02-tool --bus takes a bus number as i2c-tools do, or a path") {
+  Bench b;
+  b.bus.add(0x70, 50.0);
+  b.run({"--bus", "3", "scan"});
+  CHECK(b.code == 0);
+  b.run({"--bus", "/dev/i2c-7", "scan"});
+  CHECK(b.code == 0);
+  b.run({"scan"});
+  CHECK(b.opened == std::vector<std::string>{"/dev/i2c-3", "/dev/i2c-7", "/dev/i2c-3"});
+}
+
+TEST_CASE("srf02-tool checks its arguments before it opens the bus, and exits 2 on a usage error") {
+  Bench b;
+  b.bus.add(0x70);
+  const std::vector<std::vector<std::string>> usage_errors{
+      {"read", "0x42"},                  // not an SRF02 address
+      {"read"},                          // no address
+      {"read", "0x70", "--count", "0"},  // out of range
+      {"set-address", "0x70", "0x70"},   // nothing to change
+      {"set-address", "0x70", "0x12"},   // not an SRF02 address
+      {"frobnicate"},                    // no such command
+      {"--bus"},                         // no value
+  };
+  for (const auto& args : usage_errors) {
+    std::string line;
+    for (const auto& a : args) line += a + " ";
+    INFO(line);
+    b.run(args);
+    CHECK(b.code == 2);
+    CHECK_FALSE(b.err.empty());
+  }
+  CHECK(b.opened.empty());
+  b.run({"--help"});
+  CHECK(b.code == 0);
+  CHECK_THAT(b.out, Catch::Contains("Exit status: 0 done; 1 the bus or a sonar said no"));
+  CHECK(b.opened.empty());
 }

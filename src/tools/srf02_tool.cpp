@@ -72,15 +72,27 @@ std::optional<std::uint8_t> address_argument(const std::string& text, const std:
   return address;
 }
 
+// "3" is /dev/i2c-3, as i2c-tools read a bus number; anything else is a path.
+std::string bus_device(const std::string& text) {
+  const bool number = !text.empty() && text.size() <= 3 && text.find_first_not_of("0123456789") == std::string::npos;
+  return number ? "/dev/i2c-" + text : text;
+}
+
+// The exit codes, documented in --help.
+constexpr int kOk = 0;
+constexpr int kRefused = 1;  // the bus or a sonar said no, or the change was not confirmed
+constexpr int kUsage = 2;
+
 }  // namespace
 
 int srf02_tool_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err, const Srf02ToolIo& io) {
   CLI::App app{"srf02-tool: find, read and address Devantech SRF02 sonars on an I2C bus"};
   app.name("srf02-tool");
   app.require_subcommand(1);
-  std::string bus_path = "/dev/i2c-3";
+  std::string bus_text = "3";
   bool json = false;
-  app.add_option("--bus", bus_path, "I2C bus device (the Overo's expansion header is bus 3)")->capture_default_str();
+  app.add_option("--bus", bus_text, "I2C bus: a number (3 = /dev/i2c-3, the Overo's expansion header) or a device path")
+      ->capture_default_str();
   app.add_flag("--json", json, "machine-readable output");
 
   CLI::App* scan_cmd = app.add_subcommand("scan", "probe 0x70..0x7f: address, software revision, one reading");
@@ -102,19 +114,38 @@ int srf02_tool_main(int argc, const char* const* argv, std::ostream& out, std::o
   set_cmd->add_flag("--yes,-y", yes, "do not ask for confirmation");
   app.footer(
       "Addresses: Linux uses 7-bit addresses (factory default 0x70); the SRF02 datasheet uses 8-bit (0xE0).\n"
-      "Both are accepted. Set addresses one sonar at a time: only one may be on the bus for set-address.\n");
+      "Both are accepted. Set addresses one sonar at a time: only one may be on the bus for set-address.\n"
+      "Exit status: 0 done; 1 the bus or a sonar said no (or a change was not confirmed); 2 usage error.\n");
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e, out, err);
+    const int code = app.exit(e, out, err);
+    return code == 0 ? kOk : kUsage;  // --help is not an error
   }
 
+  // Every argument is checked before the bus is opened.
+  std::optional<std::uint8_t> address, old_address, new_address;
+  if (read_cmd->parsed()) {
+    address = address_argument(address_text, "address", out, err, true);
+    if (!address) return kUsage;
+  }
+  if (set_cmd->parsed()) {
+    old_address = address_argument(old_text, "OLD", out, err, json);
+    new_address = address_argument(new_text, "NEW", out, err, json);
+    if (!old_address || !new_address) return kUsage;
+    if (*old_address == *new_address) {
+      err << "srf02-tool: the sonar already has address " << hex(*old_address) << "\n";
+      return kUsage;
+    }
+  }
+
+  const std::string bus_path = bus_device(bus_text);
   std::string open_error;
   std::unique_ptr<I2cBus> bus = io.open_bus(bus_path, open_error);
   if (!bus) {
     err << "srf02-tool: " << open_error << "\n";
-    return 1;
+    return kRefused;
   }
 
   if (scan_cmd->parsed()) {
@@ -130,18 +161,16 @@ int srf02_tool_main(int argc, const char* const* argv, std::ostream& out, std::o
             << static_cast<int>(s.revision) << "  " << describe_range(s.range_cm) << "\n";
       }
     }
-    return 0;
+    return kOk;
   }
 
   if (read_cmd->parsed()) {
-    const auto address = address_argument(address_text, "address", out, err, true);
-    if (!address) return 2;
     Srf02 sonar(*bus, *address);
     I2cResult probe_error;
     if (!sonar.revision(&probe_error)) {
       err << "srf02-tool: no SRF02 answers at " << hex(*address) << " on " << bus_path << " ("
           << describe_i2c_error(bus_path, *address, probe_error.error ? probe_error.error : ENXIO) << ")\n";
-      return 1;
+      return kRefused;
     }
     for (int i = 0; i < count; ++i) {
       if (i > 0) io.sleep_ms(interval_ms - srf02::kDefaultRangingMs);
@@ -153,46 +182,39 @@ int srf02_tool_main(int argc, const char* const* argv, std::ostream& out, std::o
         out << hex(*address) << ": " << describe_range(cm) << "\n";
       }
     }
-    return 0;
+    return kOk;
   }
 
   // set-address
-  const auto old_address = address_argument(old_text, "OLD", out, err, json);
-  const auto new_address = address_argument(new_text, "NEW", out, err, json);
-  if (!old_address || !new_address) return 2;
-  if (*old_address == *new_address) {
-    err << "srf02-tool: the sonar already has address " << hex(*old_address) << "\n";
-    return 2;
-  }
   const auto found = scan(*bus, io, false);
   if (found.size() != 1) {
     err << "srf02-tool: refusing to change an address with " << found.size() << " sonars answering on " << bus_path
         << ": the change sequence would reach every sonar at that address; connect exactly one\n";
-    return 1;
+    return kRefused;
   }
   if (found[0].address != *old_address) {
     err << "srf02-tool: no SRF02 answers at " << hex(*old_address) << "; the only sonar on " << bus_path << " is at "
         << hex(found[0].address) << "\n";
-    return 1;
+    return kRefused;
   }
   if (!yes) {
     out << "Change the sonar at " << hex(*old_address) << " to " << hex(*new_address) << "? [y/N] " << std::flush;
     std::string answer;
     if (io.in == nullptr || !std::getline(*io.in, answer) || (answer != "y" && answer != "Y" && answer != "yes")) {
       err << "srf02-tool: not confirmed; nothing changed\n";
-      return 1;
+      return kRefused;
     }
   }
   Srf02 sonar(*bus, *old_address);
   if (const I2cResult r = sonar.change_address(*new_address); !r.ok()) {
     err << "srf02-tool: address change failed: " << describe_i2c_error(bus_path, *old_address, r.error) << "\n";
-    return 1;
+    return kRefused;
   }
   Srf02 moved(*bus, *new_address);
   if (!moved.revision()) {
     err << "srf02-tool: the sonar does not answer at " << hex(*new_address)
         << " after the change; power-cycle it and run scan\n";
-    return 1;
+    return kRefused;
   }
   if (json) {
     out << nlohmann::json{{"old", hex(*old_address)}, {"new", hex(*new_address)}, {"ok", true}}.dump() << "\n";
@@ -200,7 +222,7 @@ int srf02_tool_main(int argc, const char* const* argv, std::ostream& out, std::o
     out << "sonar now at " << hex(*new_address) << " (8-bit " << hex(*new_address * 2U)
         << "); at power-up its LED flashes " << (*new_address * 2 - 0xE0) / 2 << " short times after the long one\n";
   }
-  return 0;
+  return kOk;
 }
 
 }  // namespace corvid
