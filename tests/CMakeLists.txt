@@ -28,6 +28,7 @@ set(corvid_test_sources
   test_daemon_threads.cpp
   test_loop_allocations.cpp
   test_curriculum.cpp
+  test_histogram.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -3,6 +3,7 @@
 // the loop records, the socket thread reads a copy.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstdint>
@@ -23,17 +24,20 @@ class LatencyHistogram {
   }
   std::uint64_t count() const { return total_.load(std::memory_order_relaxed); }
   std::int64_t max_us() const { return max_us_.load(std::memory_order_relaxed); }
-  // The upper edge of the bucket holding quantile q (0..1), in microseconds.
+  // The upper edge of the bucket holding quantile q (0..1), in
+  // microseconds, but never above the largest value recorded: a bucket's
+  // edge is only a bound, and a p50 above the max reads as nonsense.
   std::int64_t quantile_us(double q) const {
     const std::uint64_t n = count();
     if (n == 0) return 0;
+    const std::int64_t max = max_us();
     const auto target = static_cast<std::uint64_t>(q * static_cast<double>(n - 1)) + 1;
     std::uint64_t seen = 0;
     for (int b = 0; b < kBuckets; ++b) {
       seen += counts_[static_cast<std::size_t>(b)].load(std::memory_order_relaxed);
-      if (seen >= target) return upper(b);
+      if (seen >= target) return b == kBuckets - 1 ? max : std::min(upper(b), max);
     }
-    return max_us();
+    return max;
   }
 
  private:
