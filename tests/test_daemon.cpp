@@ -31,6 +31,30 @@ using namespace corvid::test;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+namespace {
+
+// A program's standard output (through the emulator of a cross build).
+std::string output_of(const std::vector<std::string>& args) {
+  std::string command;
+  if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
+    std::stringstream words(emulator);
+    for (std::string w; std::getline(words, w, ';');) {
+      if (!w.empty() && w.back() == '\\') w.pop_back();
+      if (!w.empty()) command += "'" + w + "' ";
+    }
+  }
+  for (const auto& a : args) command += "'" + a + "' ";
+  std::string out;
+  if (std::FILE* p = ::popen(command.c_str(), "r"); p != nullptr) {
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
+    ::pclose(p);
+  }
+  return out;
+}
+
+}  // namespace
+
 TEST_CASE("the shipped configuration is valid and complete") {
   auto c = parse_config(shipped_config(), "corvid.toml");
   REQUIRE(c.ok());
@@ -156,6 +180,24 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   {
     Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "--json", "status"}, {}, dir / "ctl.err");
     CHECK(ctl.wait(std::chrono::seconds(20)) == 0);
+    const std::string socket = (dir / "control.sock").string();
+    const json as_json =
+        json::parse(output_of({CORVIDCTL_PATH, "--socket", socket, "--json", "status"}), nullptr, false);
+    REQUIRE(as_json.is_object());
+    CHECK(as_json["ok"] == true);
+    CHECK(as_json["loop"]["period_ms"] == 300);
+    // For a person, as systemctl status: a headline, one labelled line per concern.
+    const std::string summary = output_of({CORVIDCTL_PATH, "--socket", socket, "status"});
+    CHECK_THAT(summary, Catch::StartsWith("* corvidd: running on the simulated robot\n"));
+    CHECK_THAT(summary, Catch::Contains("       Mode: curriculum, goal "));
+    CHECK_THAT(summary, Catch::Contains("       Loop: ") && Catch::Contains(" steps of 300 ms, "));
+    CHECK_THAT(summary, Catch::Contains("     Jitter: p50 ") && Catch::Contains("  Step time: p50 "));
+    CHECK_THAT(summary, Catch::Contains("     Sonars: 0 at 0x70: ok"));
+    CHECK_THAT(summary, Catch::Contains("             7 at 0x77: "));
+    CHECK_THAT(summary, Catch::Contains("    I2C bus: sim-i2c: up, 0 reopens"));
+    CHECK_THAT(summary, Catch::Contains("     Motors: sim-sabertooth: connected, 1 connections"));
+    CHECK_THAT(summary, Catch::Contains("   Training: "));
+    CHECK_THAT(summary, Catch::Contains("     Faults: none\n"));
     Child unreachable({CORVIDCTL_PATH, "--socket", (dir / "nowhere.sock").string(), "status"}, {}, dir / "ctl-bad.err");
     CHECK(unreachable.wait(std::chrono::seconds(20)) == 1);
     CHECK_THAT(slurp(dir / "ctl-bad.err"), Catch::Contains("cannot connect") && Catch::Contains("is corvidd running?"));

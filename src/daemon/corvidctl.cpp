@@ -10,7 +10,10 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <initializer_list>
 #include <iostream>
+#include <type_traits>
+#include <vector>
 
 namespace {
 
@@ -103,6 +106,109 @@ void draw(const json& s, const json& status) {
   std::fflush(stdout);
 }
 
+// A value at `path` inside `j`, or `fallback` when any part is missing (a
+// daemon of another version): the summary never throws on its input.
+template <typename T>
+T at(const json& j, std::initializer_list<const char*> path, T fallback) {
+  const json* node = &j;
+  for (const char* key : path) {
+    if (!node->is_object() || !node->contains(key)) return fallback;
+    node = &(*node)[key];
+  }
+  if constexpr (std::is_same_v<T, std::string>) {
+    return node->is_string() ? node->get<std::string>() : fallback;
+  } else if constexpr (std::is_same_v<T, bool>) {
+    return node->is_boolean() ? node->get<bool>() : fallback;
+  } else {
+    return node->is_number() ? node->get<T>() : fallback;
+  }
+}
+
+std::string us_text(long long us) {
+  char text[32];
+  if (us >= 10000) {
+    std::snprintf(text, sizeof text, "%.1f ms", static_cast<double>(us) / 1000.0);
+  } else {
+    std::snprintf(text, sizeof text, "%lld us", us);
+  }
+  return text;
+}
+
+std::string quantiles(const json& q) {
+  return "p50 " + us_text(at<long long>(q, {"p50"}, 0)) + ", p99 " + us_text(at<long long>(q, {"p99"}, 0)) + ", max " +
+         us_text(at<long long>(q, {"max"}, 0));
+}
+
+// `corvidctl status` for a person, in the manner of `systemctl status`: one
+// headline, then one labelled line per concern, faults last.
+void print_status(const json& s, std::ostream& out) {
+  const json& devices = s.contains("devices") ? s["devices"] : json::object();
+  std::vector<std::string> faults;
+  const bool halted = at<bool>(s, {"last_step", "halted"}, false);
+  out << (halted ? "x" : "*") << " corvidd: " << (halted ? "halted (tracks stopped)" : "running")
+      << (at<bool>(s, {"simulated"}, false) ? " on the simulated robot" : "") << "\n";
+  auto line = [&](const char* label, const std::string& text) {
+    char head[16];
+    std::snprintf(head, sizeof head, *label != '\0' ? "%11s: " : "%11s  ", label);
+    out << head << text << "\n";
+  };
+  char text[160];
+  std::snprintf(text, sizeof text, "%s, goal %s, epsilon %.2f", at<std::string>(s, {"mode"}, "?").c_str(),
+                at<std::string>(s, {"goal"}, "?").c_str(), at<double>(s, {"epsilon"}, 0.0));
+  line("Mode", text);
+  line("Model", std::to_string(at<int>(s, {"model", "hidden"}, 0)) + " hidden units (" +
+                    at<std::string>(s, {"model", "origin"}, "?") + ")");
+  std::snprintf(text, sizeof text, "%llu steps of %d ms, %llu halted, %llu overruns",
+                at<unsigned long long>(s, {"steps"}, 0), at<int>(s, {"loop", "period_ms"}, 0),
+                at<unsigned long long>(s, {"halted_steps"}, 0), at<unsigned long long>(s, {"loop", "overruns"}, 0));
+  line("Loop", text);
+  line("Jitter", quantiles(s.value("loop", json::object()).value("jitter_us", json::object())));
+  line("Step time", quantiles(s.value("loop", json::object()).value("duration_us", json::object())));
+  line("Real-time", at<std::string>(s, {"loop", "realtime"}, "?"));
+  const json sonars = devices.value("sonars", json::array());
+  for (const auto& sonar : sonars) {
+    const std::string status = at<std::string>(sonar, {"status"}, "?");
+    const std::string fault = at<std::string>(sonar, {"fault"}, "none");
+    std::snprintf(text, sizeof text, "%d at 0x%02x: %-13s %5.2f m  %llu readings, %llu errors%s",
+                  at<int>(sonar, {"position"}, 0), at<unsigned>(sonar, {"address"}, 0), status.c_str(),
+                  at<double>(sonar, {"distance_m"}, 0.0), at<unsigned long long>(sonar, {"readings"}, 0),
+                  at<unsigned long long>(sonar, {"errors"}, 0),
+                  fault == "none" ? "" : ("  [injected: " + fault + "]").c_str());
+    line(&sonar == &sonars.front() ? "Sonars" : "", text);
+    if (status != "ok" && status != "no_echo") {
+      faults.push_back("sonar " + std::to_string(at<int>(sonar, {"position"}, 0)) + " " + status);
+    }
+  }
+  const bool bus_down = at<bool>(devices, {"bus", "down"}, false);
+  line("I2C bus", at<std::string>(devices, {"bus", "name"}, "?") + (bus_down ? ": DOWN" : ": up") + ", " +
+                      std::to_string(at<unsigned long long>(devices, {"bus", "reopens"}, 0)) + " reopens");
+  if (bus_down) faults.push_back("I2C bus down");
+  const bool motor_up = at<bool>(devices, {"motor_driver", "open"}, false);
+  std::snprintf(text, sizeof text, "%s: %s, %llu connections, %llu reconnect attempts, %llu write errors",
+                at<std::string>(devices, {"motor_driver", "port"}, "?").c_str(),
+                motor_up ? "connected" : "NOT CONNECTED",
+                at<unsigned long long>(devices, {"motor_driver", "connection"}, 0),
+                at<unsigned long long>(devices, {"motor_driver", "reconnect_attempts"}, 0),
+                at<unsigned long long>(devices, {"motor_driver", "write_errors"}, 0));
+  line("Motors", text);
+  if (!motor_up) faults.push_back("motor driver not connected");
+  line("Training", at<std::string>(s, {"training", "state"}, "?") + "; " +
+                       std::to_string(at<unsigned long long>(s, {"training", "accepted"}, 0)) + " models accepted, " +
+                       std::to_string(at<unsigned long long>(s, {"training", "rejected"}, 0)) + " rejected");
+  const bool degraded = at<bool>(s, {"experience_log", "degraded"}, false);
+  line("Log", std::to_string(at<unsigned long long>(s, {"experience_log", "frames"}, 0)) + " frames, " +
+                  std::to_string(at<unsigned long long>(s, {"experience_log", "errors"}, 0)) + " errors" +
+                  (degraded ? ", DEGRADED" : ""));
+  if (degraded) faults.push_back("experience log degraded");
+  for (const char* device : {"bus", "motor_driver"}) {
+    const std::string fault = at<std::string>(devices, {device, "fault"}, "none");
+    if (fault != "none") faults.push_back(std::string("injected: ") + device + " " + fault);
+  }
+  std::string all;
+  for (const auto& f : faults) all += (all.empty() ? "" : "; ") + f;
+  line("Faults", all.empty() ? "none" : all);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -112,7 +218,7 @@ int main(int argc, char** argv) {
   std::string socket = "/run/corvid/control.sock";
   bool as_json = false;
   app.add_option("--socket,-s", socket, "control socket")->capture_default_str();
-  app.add_flag("--json", as_json, "print the daemon's JSON replies");
+  app.add_flag("--json", as_json, "print the daemon's JSON replies (status: the whole status object)");
   std::string name, which = "info";
   double epsilon = 0.0;
   auto* status = app.add_subcommand("status", "mode, goal, loop timing, training and the last step");
@@ -193,7 +299,9 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
-  if (as_json || status->parsed() || model->parsed()) {
+  if (status->parsed() && !as_json) {
+    print_status(reply, std::cout);
+  } else if (as_json || model->parsed()) {
     std::cout << (as_json ? reply.dump() : reply.dump(2)) << "\n";
   } else {
     std::cout << "ok\n";

@@ -7,8 +7,6 @@
 
 namespace corvid {
 
-namespace {
-
 ReportSink logger_sink(std::shared_ptr<spdlog::logger> log) {
   // The supervisor's thread may block on the log; the loop's never does.
   return [log = std::move(log)](Severity severity, const char* text) {
@@ -20,13 +18,15 @@ ReportSink logger_sink(std::shared_ptr<spdlog::logger> log) {
   };
 }
 
+namespace {
+
 class HardwareBackend final : public RobotBackend {
  public:
   HardwareBackend(const DaemonConfig& config, std::unique_ptr<LinuxI2cBus> bus, ReportSink loop_reports,
                   std::shared_ptr<spdlog::logger> log)
       : bus_(std::move(bus)),
         port_(make_serial_port(config.serial)),
-        devices_(*bus_, *port_, config, std::move(loop_reports), std::move(log)) {
+        devices_(*bus_, *port_, config, std::move(loop_reports), logger_sink(log), log) {
     devices_.start(clock_.now_ms());
   }
 
@@ -61,9 +61,9 @@ std::unique_ptr<SerialPort> make_serial_port(const SerialConfig& config) {
 }
 
 DeviceStack::DeviceStack(I2cBus& bus, SerialPort& port, const DaemonConfig& config, ReportSink loop_reports,
-                         std::shared_ptr<spdlog::logger> log)
+                         ReportSink supervisor_reports, std::shared_ptr<spdlog::logger> log)
     : sonars(bus, config.sonars, loop_reports),
-      link(port, config.sabertooth, loop_reports, logger_sink(log)),
+      link(port, config.sabertooth, loop_reports, std::move(supervisor_reports)),
       bus_(bus),
       log_(std::move(log)) {}
 

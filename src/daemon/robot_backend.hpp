@@ -81,8 +81,9 @@ struct SimulatedRobotOptions {
 // on a supervised serial link, and their state for status.
 class DeviceStack {
  public:
+  // `supervisor_reports` is called on the thread that runs link.supervise().
   DeviceStack(I2cBus& bus, SerialPort& port, const DaemonConfig& config, ReportSink loop_reports,
-              std::shared_ptr<spdlog::logger> log);
+              ReportSink supervisor_reports, std::shared_ptr<spdlog::logger> log);
   // Start-up, on the main thread: probe the sonars (logged) and bring the
   // link up once (the supervisor retries later if that fails).
   void start(std::int64_t now_ms);
@@ -109,6 +110,8 @@ std::unique_ptr<RobotBackend> make_hardware_backend(const DaemonConfig& config, 
                                                     std::shared_ptr<spdlog::logger> log);
 std::unique_ptr<RobotBackend> make_simulated_backend(const DaemonConfig& config, SimulatedRobotOptions options,
                                                      ReportSink loop_reports, std::shared_ptr<spdlog::logger> log);
+// Reports straight into the log: for threads that may block on it.
+ReportSink logger_sink(std::shared_ptr<spdlog::logger> log);
 // The serial port [devices.serial] names: a socket ("unix:...") or a tty.
 std::unique_ptr<SerialPort> make_serial_port(const SerialConfig& config);
 

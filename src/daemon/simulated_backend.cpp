@@ -59,7 +59,10 @@ class SimulatedBackend final : public RobotBackend {
         robot_(world_, sim_config(config), options_.seed),
         clock_(robot_.clock(), options_.time_scale),
         real_port_(options_.real_motor_driver ? make_serial_port(config.serial) : nullptr),
-        devices_(robot_.i2c(), real_port_ ? *real_port_ : robot_.serial(), config, std::move(loop_reports), log) {
+        // The simulated port's link is supervised on the loop's thread
+        // (before_step()), so its reports take the loop's queue too.
+        devices_(robot_.i2c(), real_port_ ? *real_port_ : robot_.serial(), config, loop_reports,
+                 real_port_ ? logger_sink(log) : loop_reports, log) {
     Rng rng(options_.seed);
     robot_.robot().set_pose(world_.starts.empty() ? robot_.robot().random_free_pose(rng)
                                                   : world_.starts.begin()->second);
