@@ -70,6 +70,12 @@ if(NOT CMAKE_CROSSCOMPILING)
                        ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node/node_modules")
 endif()
 
+# The systemd unit, verified against the corvidd just built; 77 (no
+# systemd-analyze) is a skip.
+add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_unit_test.sh $<TARGET_FILE:corvidd>
+                                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/systemd_unit)
+set_tests_properties(systemd_unit PROPERTIES SKIP_RETURN_CODE 77)
+
 # scripts/plot-experiment's evaluation paths, from a hand-made paths.json.
 add_test(NAME plot_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_paths_test.py ${PROJECT_SOURCE_DIR}
                                  ${CMAKE_CURRENT_BINARY_DIR}/plot_paths)

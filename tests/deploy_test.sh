@@ -28,6 +28,13 @@ opts=(--ssh-option "Port=$port" --ssh-option "IdentityFile=$work/user_key" --ssh
 deploy() { "$src/scripts/deploy" 127.0.0.1 "${opts[@]}" "$@"; }
 target=$work/target
 
+# What the host's own /etc/corvid holds (files and their hashes, or absent):
+# an install into a target root must leave it exactly as it was.
+etc_state() {
+  if [ -e /etc/corvid ]; then find /etc/corvid -exec stat -c '%n %F %s %Y' {} + | sort; else echo absent; fi
+}
+etc_before=$(etc_state)
+
 # 1. A real install into the target root, with a checked configuration.
 deploy --package "$deb" --root "$target" --config "$src/config/corvid.toml" >"$work/out" 2>&1 ||
   { cat "$work/out"; fail "deploy did not succeed"; }
@@ -36,7 +43,7 @@ deploy --package "$deb" --root "$target" --config "$src/config/corvid.toml" >"$w
   fail "unit not installed"
 cmp -s "$src/config/corvid.toml" "$target/etc/corvid/corvid.toml" || fail "configuration not installed"
 grep -q "configuration checked and installed" "$work/out" || fail "no word of the configuration check"
-[ ! -e /etc/corvid/corvid.toml ] || [ "$(readlink -f /etc/corvid)" != "$target/etc/corvid" ] || fail "touched /etc"
+[ "$(etc_state)" = "$etc_before" ] || fail "the host's /etc/corvid changed"
 echo "deploy test: install into a target root: ok"
 
 # 2. An invalid configuration: refused on the robot, nothing replaced or installed.
@@ -75,4 +82,5 @@ deploy --package "$deb" --root "$work/dry" --dry-run >"$work/out" 2>&1 || { cat 
 grep -q "would run on 127.0.0.1:" "$work/out" || fail "dry run printed no plan"
 [ ! -e "$work/dry" ] || fail "dry run changed the target"
 echo "deploy test: dry run: ok"
+[ "$(etc_state)" = "$etc_before" ] || fail "the host's /etc/corvid changed"
 echo "deploy test: all passed"

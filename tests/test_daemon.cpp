@@ -205,8 +205,8 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   REQUIRE(client.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
   REQUIRE(client.ask(R"({"request":"set_goal","goal":"maximize_distances"})")["ok"] == true);
   // Steps after the change pursue the new goal.
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  status = client.ask(R"({"request":"status"})");
+  status = d.status_when(
+      [](const json& j) { return j["last_step"]["goal"] == "maximize_distances" && j["last_step"]["mode"] == "goal"; });
   CHECK(status["goal"] == "maximize_distances");
   CHECK(status["last_step"]["goal"] == "maximize_distances");
   CHECK(status["last_step"]["mode"] == "goal");
@@ -216,11 +216,15 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   // A broken file on SIGHUP: refused, the running configuration kept.
   { std::ofstream(config) << replace(shipped_config(), "epsilon = 0.0\n", "epsilon = \"lots\"\n"); }
   daemon.signal(SIGHUP);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto refused_until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (slurp(out).find("reload refused, running configuration kept") == std::string::npos &&
+         std::chrono::steady_clock::now() < refused_until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK_THAT(slurp(out), Catch::Contains("reload refused, running configuration kept"));
   status = client.ask(R"({"request":"status"})");
   REQUIRE(status.value("ok", false));
   CHECK(status["goal"] == "maximize_distances");
-  CHECK_THAT(slurp(out), Catch::Contains("reload refused, running configuration kept"));
 
   const auto before = std::chrono::steady_clock::now();
   daemon.signal(SIGTERM);
@@ -250,23 +254,6 @@ TEST_CASE("corvidd --check-config reports errors with file and line") {
   Child check({CORVIDD_PATH, "--check-config", config.string()}, {}, dir / "out.log");
   CHECK(check.wait(std::chrono::seconds(20)) == 2);
   CHECK_THAT(slurp(dir / "out.log"), Catch::Contains("bad.toml:") && Catch::Contains("devices.serial.baud"));
-}
-
-TEST_CASE("systemd-analyze verify accepts the unit") {
-  if (::access("/usr/bin/systemd-analyze", X_OK) != 0) {
-    WARN("systemd-analyze not installed; unit not verified");
-    return;
-  }
-  const auto dir = scratch_dir("daemon_unit");
-  // The unit names /usr/bin/corvidd; point it at the binary just built.
-  std::string unit = slurp(std::string(CORVID_SOURCE_DIR) + "/systemd/corvid.service");
-  unit = replace(unit, "ExecStart=/usr/bin/corvidd", std::string("ExecStart=") + CORVIDD_PATH);
-  { std::ofstream(dir / "corvid.service") << unit; }
-  const std::string command =
-      "systemd-analyze verify " + (dir / "corvid.service").string() + " > " + (dir / "verify.log").string() + " 2>&1";
-  const int rc = std::system(command.c_str());
-  INFO(slurp(dir / "verify.log"));
-  CHECK(rc == 0);
 }
 
 TEST_CASE("the verification gate rejects a worse or broken candidate and accepts a better one") {
@@ -330,8 +317,8 @@ TEST_CASE("corvidd trains on request and swaps the model in without a missed ste
       CHECK(status["loop"]["jitter_us"]["p99"].get<int>() < 20000);
     }
     const auto steps_before = status["steps"].get<int>();
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    CHECK(daemon.status()["steps"].get<int>() > steps_before);
+    CHECK(daemon.status_when([&](const json& j) { return j["steps"].get<int>() > steps_before; })["steps"].get<int>() >
+          steps_before);
     daemon.child->signal(SIGTERM);
     CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
   }

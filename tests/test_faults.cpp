@@ -40,12 +40,15 @@ std::int64_t steps_of(const json& status) {
   return status.value("steps", std::int64_t{0});
 }
 
-// Several status polls, about one step apart, each checked by `check`.
+// The status after each of the next `steps` steps, each checked by `check`.
 template <typename Check>
-void over_steps(SimDaemon& d, int polls, Check check) {
-  for (int i = 0; i < polls; ++i) {
-    check(d.status());
-    std::this_thread::sleep_for(std::chrono::milliseconds(30));
+void over_steps(SimDaemon& d, int steps, Check check) {
+  std::int64_t seen = steps_of(d.status());
+  for (int i = 0; i < steps; ++i) {
+    const json s = d.status_when([&](const json& j) { return steps_of(j) > seen; });
+    REQUIRE(steps_of(s) > seen);
+    seen = steps_of(s);
+    check(s);
   }
 }
 
@@ -95,8 +98,9 @@ TEST_CASE(
     CHECK(s["devices"]["sonars"][0]["fault"] != "none");
     // Sonar 0 looks ahead: whatever the exploration picks, the governor
     // does not let the robot drive forward into what it cannot see.
+    // The fault stays until cleared, and so does the sonar's status.
     over_steps(d, 10, [&](const json& j) {
-      if (j["last_step"]["status"][0] == "ok") return;
+      CHECK(j["last_step"]["status"][0] == c.status);
       if (c.blocks_forward) CHECK(j["last_step"]["motors"][0].get<double>() <= 0.0);
       CHECK(j["last_step"]["halted"] == false);
     });
@@ -121,13 +125,14 @@ TEST_CASE(
   SimDaemon d(dir, explore_config());
   // Let the robot get going first.
   d.status_when([](const json& j) { return j["devices"]["simulated_robot"]["motor_outputs"][0] != 0.0; });
-  const std::int64_t before = steps_of(d.status());
   REQUIRE(d.ask(R"({"request":"fault","device":"bus","fault":"stuck"})")["ok"] == true);
   json s = d.status_when([](const json& j) { return j["last_step"]["halted"] == true; });
   REQUIRE(s["last_step"]["halted"] == true);
-  // The fault lands at the next step boundary; the step that reads the
-  // dead bus is the one that stops (status may lag by one step).
-  CHECK(s["last_step"]["step"].get<std::int64_t>() <= before + 3);
+  // The fault lands at a step boundary, after step N; step N + 1, the
+  // first to read the dead bus, is the one that stops.
+  const auto after = s["devices"]["bus"]["fault_after_step"].get<std::int64_t>();
+  CHECK(after > 0);
+  CHECK(s["devices"]["bus"]["first_halted_step"].get<std::int64_t>() == after + 1);
   CHECK(s["last_step"]["motors"][0] == 0.0);
   CHECK(s["last_step"]["motors"][1] == 0.0);
   s = d.status_when([](const json& j) { return j["devices"]["simulated_robot"]["motor_outputs"][0] == 0.0; });
@@ -149,7 +154,10 @@ TEST_CASE(
   CHECK(s["last_step"]["halted"] == false);
   for (int i = 0; i < 8; ++i) CHECK(s["last_step"]["status"][i] != "failed");
   check_kept_period(s);
-  CHECK_THAT(d.log(), Catch::Contains("i2c") || Catch::Contains("bus"));
+  // The driver's own reports, once each: not corvidd's "injecting fault" line.
+  const std::string log = d.log();
+  CHECK_THAT(log, Catch::Contains("sim-i2c: no sonar has answered for 3 cycles; reopening the bus with backoff"));
+  CHECK_THAT(log, Catch::Contains("sim-i2c: sonars answering again (after "));
   CHECK(d.stop() == 0);
 }
 

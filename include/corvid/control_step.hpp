@@ -36,6 +36,7 @@ struct StepResult {
   bool drive_ok = true;  // the motor driver got this step's command
   std::int64_t started_ns = 0;
   std::int64_t finished_ns = 0;
+  std::uint64_t step = 0;  // 1 for the step's first run, counting on
 };
 
 // Chooses a step's plan: the forward model on the robot; in experiments

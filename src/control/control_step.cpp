@@ -106,7 +106,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   r.record.mode = command.mode;
   r.reward = reward(command.goal, frame.distances_m, planner_.params().rewards);
   r.finished_ns = clock_.now_ns();
-  ++steps_;
+  r.step = ++steps_;
   if (recorder != nullptr) recorder->record(r);
 
   previous_ = frame;

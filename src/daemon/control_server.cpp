@@ -22,11 +22,11 @@ json distances_json(const Distances& d) {
   return a;
 }
 
-json step_json(const StepResult& r, std::uint64_t step) {
+json step_json(const StepResult& r) {
   json status = json::array();
   for (SensorStatus s : r.record.frame.status) status.push_back(to_string(s));
   return json{{"event", "step"},
-              {"step", step},
+              {"step", r.step},
               {"timestamp_ms", r.record.frame.timestamp_ms},
               {"mode", to_string(r.record.mode)},
               {"goal", to_string(r.record.goal)},
@@ -90,7 +90,7 @@ std::string Daemon::status_json() {
   j["model"] = {{"hidden", m.model->hidden()}, {"origin", m.origin}};
   if (latest_seq_.load() > 0) {
     std::lock_guard<std::mutex> lock(latest_mutex_);
-    j["last_step"] = step_json(latest_, steps_.load());
+    j["last_step"] = step_json(latest_);
   }
   return j.dump();
 }
@@ -267,7 +267,7 @@ void Daemon::socket_thread() {
         if (c.fd < 0 || !c.subscribed) continue;
         if (line.empty()) {
           std::lock_guard<std::mutex> lock(latest_mutex_);
-          line = step_json(latest_, steps_.load()).dump();
+          line = step_json(latest_).dump();
         }
         send_line(c, line);
       }

@@ -94,6 +94,10 @@ class SimulatedBackend final : public RobotBackend {
 
   void after_step(const StepResult& last) override {
     devices_.publish(last);
+    last_step_ = last.step;
+    if (last.halted && bus_stuck_ && bus_first_halted_.load(std::memory_order_relaxed) == 0) {
+      bus_first_halted_.store(last.step, std::memory_order_relaxed);
+    }
     std::unique_lock<std::mutex> lock(sim_mutex_, std::try_to_lock);
     if (!lock.owns_lock()) return;
     const sim::Pose& p = robot_.robot().pose();
@@ -129,6 +133,9 @@ class SimulatedBackend final : public RobotBackend {
     }
     for (int i = 0; i < kSensorCount; ++i) j["sonars"][i]["fault"] = to_string(f.sonars[static_cast<std::size_t>(i)]);
     j["bus"]["fault"] = to_string(f.bus);
+    // Which step the bus fault came after, and the first step it halted.
+    j["bus"]["fault_after_step"] = bus_after_step_.load(std::memory_order_relaxed);
+    j["bus"]["first_halted_step"] = bus_first_halted_.load(std::memory_order_relaxed);
     j["motor_driver"]["fault"] = to_string(f.motor_driver);
     j["simulated_robot"] = {{"pose", {s.pose.x, s.pose.y, s.pose.heading}},
                             {"motor_outputs", {s.motor1, s.motor2}},
@@ -193,6 +200,9 @@ class SimulatedBackend final : public RobotBackend {
         case FaultDevice::bus:
           robot_.i2c().set_stuck(f.kind == FaultKind::stuck);
           faults_.bus = f.kind;
+          bus_stuck_ = f.kind == FaultKind::stuck;
+          bus_after_step_.store(last_step_, std::memory_order_relaxed);
+          bus_first_halted_.store(0, std::memory_order_relaxed);
           break;
         case FaultDevice::motor_driver:
           robot_.serial().set_unplugged(f.kind == FaultKind::unplugged);
@@ -223,6 +233,10 @@ class SimulatedBackend final : public RobotBackend {
   std::mutex faults_mutex_;
   std::vector<FaultSpec> pending_;
   Faults faults_;
+  std::uint64_t last_step_ = 0;  // the loop's
+  bool bus_stuck_ = false;       // the loop's
+  std::atomic<std::uint64_t> bus_after_step_{0};
+  std::atomic<std::uint64_t> bus_first_halted_{0};
 };
 
 }  // namespace
