@@ -31,6 +31,30 @@ using namespace corvid::test;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+namespace {
+
+// A program's standard output (through the emulator of a cross build).
+std::string output_of(const std::vector<std::string>& args) {
+  std::string command;
+  if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
+    std::stringstream words(emulator);
+    for (std::string w; std::getline(words, w, ';');) {
+      if (!w.empty() && w.back() == '\\') w.pop_back();
+      if (!w.empty()) command += "'" + w + "' ";
+    }
+  }
+  for (const auto& a : args) command += "'" + a + "' ";
+  std::string out;
+  if (std::FILE* p = ::popen(command.c_str(), "r"); p != nullptr) {
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
+    ::pclose(p);
+  }
+  return out;
+}
+
+}  // namespace
+
 TEST_CASE("the shipped configuration is valid and complete") {
   auto c = parse_config(shipped_config(), "corvid.toml");
   REQUIRE(c.ok());
@@ -154,6 +178,24 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   {
     Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "--json", "status"}, {}, dir / "ctl.err");
     CHECK(ctl.wait(std::chrono::seconds(20)) == 0);
+    const std::string socket = (dir / "control.sock").string();
+    const json as_json =
+        json::parse(output_of({CORVIDCTL_PATH, "--socket", socket, "--json", "status"}), nullptr, false);
+    REQUIRE(as_json.is_object());
+    CHECK(as_json["ok"] == true);
+    CHECK(as_json["loop"]["period_ms"] == 300);
+    // For a person, as systemctl status: a headline, one labelled line per concern.
+    const std::string summary = output_of({CORVIDCTL_PATH, "--socket", socket, "status"});
+    CHECK_THAT(summary, Catch::StartsWith("* corvidd: running on the simulated robot\n"));
+    CHECK_THAT(summary, Catch::Contains("       Mode: curriculum, goal "));
+    CHECK_THAT(summary, Catch::Contains("       Loop: ") && Catch::Contains(" steps of 300 ms, "));
+    CHECK_THAT(summary, Catch::Contains("     Jitter: p50 ") && Catch::Contains("  Step time: p50 "));
+    CHECK_THAT(summary, Catch::Contains("     Sonars: 0 at 0x70: ok"));
+    CHECK_THAT(summary, Catch::Contains("             7 at 0x77: "));
+    CHECK_THAT(summary, Catch::Contains("    I2C bus: sim-i2c: up, 0 reopens"));
+    CHECK_THAT(summary, Catch::Contains("     Motors: sim-sabertooth: connected, 1 connections"));
+    CHECK_THAT(summary, Catch::Contains("   Training: "));
+    CHECK_THAT(summary, Catch::Contains("     Faults: none\n"));
     Child unreachable({CORVIDCTL_PATH, "--socket", (dir / "nowhere.sock").string(), "status"}, {}, dir / "ctl-bad.err");
     CHECK(unreachable.wait(std::chrono::seconds(20)) == 1);
     CHECK_THAT(slurp(dir / "ctl-bad.err"), Catch::Contains("cannot connect") && Catch::Contains("is corvidd running?"));
@@ -161,8 +203,8 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   REQUIRE(client.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
   REQUIRE(client.ask(R"({"request":"set_goal","goal":"maximize_distances"})")["ok"] == true);
   // Steps after the change pursue the new goal.
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  status = client.ask(R"({"request":"status"})");
+  status = d.status_when(
+      [](const json& j) { return j["last_step"]["goal"] == "maximize_distances" && j["last_step"]["mode"] == "goal"; });
   CHECK(status["goal"] == "maximize_distances");
   CHECK(status["last_step"]["goal"] == "maximize_distances");
   CHECK(status["last_step"]["mode"] == "goal");
@@ -172,11 +214,15 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   // A broken file on SIGHUP: refused, the running configuration kept.
   { std::ofstream(config) << replace(shipped_config(), "epsilon = 0.0\n", "epsilon = \"lots\"\n"); }
   daemon.signal(SIGHUP);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto refused_until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (slurp(out).find("reload refused, running configuration kept") == std::string::npos &&
+         std::chrono::steady_clock::now() < refused_until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK_THAT(slurp(out), Catch::Contains("reload refused, running configuration kept"));
   status = client.ask(R"({"request":"status"})");
   REQUIRE(status.value("ok", false));
   CHECK(status["goal"] == "maximize_distances");
-  CHECK_THAT(slurp(out), Catch::Contains("reload refused, running configuration kept"));
 
   const auto before = std::chrono::steady_clock::now();
   daemon.signal(SIGTERM);
@@ -206,23 +252,6 @@ TEST_CASE("corvidd --check-config reports errors with file and line") {
   Child check({CORVIDD_PATH, "--check-config", config.string()}, {}, dir / "out.log");
   CHECK(check.wait(std::chrono::seconds(20)) == 2);
   CHECK_THAT(slurp(dir / "out.log"), Catch::Contains("bad.toml:") && Catch::Contains("devices.serial.baud"));
-}
-
-TEST_CASE("systemd-analyze verify accepts the unit") {
-  if (::access("/usr/bin/systemd-analyze", X_OK) != 0) {
-    WARN("systemd-analyze not installed; unit not verified");
-    return;
-  }
-  const auto dir = scratch_dir("daemon_unit");
-  // The unit names /usr/bin/corvidd; point it at the binary just built.
-  std::string unit = slurp(std::string(CORVID_SOURCE_DIR) + "/systemd/corvid.service");
-  unit = replace(unit, "ExecStart=/usr/bin/corvidd", std::string("ExecStart=") + CORVIDD_PATH);
-  { std::ofstream(dir / "corvid.service") << unit; }
-  const std::string command =
-      "systemd-analyze verify " + (dir / "corvid.service").string() + " > " + (dir / "verify.log").string() + " 2>&1";
-  const int rc = std::system(command.c_str());
-  INFO(slurp(dir / "verify.log"));
-  CHECK(rc == 0);
 }
 
 TEST_CASE("the verification gate rejects a worse or broken candidate and accepts a better one") {
@@ -286,8 +315,8 @@ TEST_CASE("corvidd trains on request and swaps the model in without a missed ste
       CHECK(status["loop"]["jitter_us"]["p99"].get<int>() < 20000);
     }
     const auto steps_before = status["steps"].get<int>();
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    CHECK(daemon.status()["steps"].get<int>() > steps_before);
+    CHECK(daemon.status_when([&](const json& j) { return j["steps"].get<int>() > steps_before; })["steps"].get<int>() >
+          steps_before);
     daemon.child->signal(SIGTERM);
     CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
   }

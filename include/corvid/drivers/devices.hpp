@@ -38,6 +38,15 @@ class MotorDriver {
   // How long after the last command the driver stops the tracks by itself
   // (the Sabertooth's serial timeout); 0 when it never does.
   virtual std::int64_t command_timeout_ms() const = 0;
+
+  // Power below `deadband` is sent as zero, a command of 1 as `max_power`
+  // (fractions of full power): a reload changes them at a step boundary.
+  // False (nothing changes) for values the driver refuses. The loop's
+  // thread only; no heap.
+  virtual bool set_power_limits(float deadband, float max_power) = 0;
+  // What drive() applies now (or from the next command on).
+  virtual float deadband() const = 0;
+  virtual float max_power() const = 0;
 };
 
 }  // namespace corvid
