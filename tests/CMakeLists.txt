@@ -28,10 +28,11 @@ set(corvid_test_sources
   test_daemon_threads.cpp
   test_loop_allocations.cpp
   test_curriculum.cpp
+  test_corvid_log.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)
-target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_srf02_tool corvid_dashboard corvid_render ZLIB::ZLIB Catch2::Catch2 Threads::Threads corvid_warnings)
+target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_log_cli corvid_srf02_tool corvid_dashboard corvid_render ZLIB::ZLIB Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                                CORVIDD_PATH="$<TARGET_FILE:corvidd>"
@@ -69,6 +70,21 @@ if(NOT CMAKE_CROSSCOMPILING)
                        ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node/node_modules")
 endif()
 
+# corvid-log's MCAP read back by @mcap/core (scripts/bootstrap installs it
+# under build/node-mcap); 77 (no node or no @mcap/core) is a skip.
+if(NOT CMAKE_CROSSCOMPILING)
+  if(CORVID_NODE)
+    set(mcap_command ${CORVID_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/mcap/read_test.cjs)
+  else()
+    set(mcap_command sh -c "echo 'mcap test: SKIPPED: node is not installed'; exit 77")
+  endif()
+  add_test(NAME mcap_export
+           COMMAND ${mcap_command} $<TARGET_FILE:corvidd> $<TARGET_FILE:corvid-train> $<TARGET_FILE:corvid-log>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mcap_export)
+  set_tests_properties(mcap_export PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+                       ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node-mcap/node_modules")
+endif()
+
 # scripts/plot-experiment's evaluation paths, from a hand-made paths.json.
 add_test(NAME plot_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_paths_test.py ${PROJECT_SOURCE_DIR}
                                  ${CMAKE_CURRENT_BINARY_DIR}/plot_paths)
@@ -77,6 +93,10 @@ set_tests_properties(plot_paths PROPERTIES TIMEOUT 120)
 # scripts/deploy end to end against a real sshd on loopback (host only: it
 # installs the amd64 package).
 if(NOT CMAKE_CROSSCOMPILING)
+  # The workstation round trip: pull-log, corvid-train, deploy --model, the gate.
+  add_test(NAME workstation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/workstation_test.sh ${PROJECT_BINARY_DIR}
+                                    ${PROJECT_SOURCE_DIR})
+  set_tests_properties(workstation PROPERTIES TIMEOUT 300)
   add_test(NAME deploy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(deploy PROPERTIES TIMEOUT 300)
   # Experiment shards with GNU parallel, locally and over SSH to loopback.

@@ -1,5 +1,7 @@
 #include "train_cli.hpp"
 
+#include "config.hpp"
+
 #include "corvid/model_file.hpp"
 #include "test_support.hpp"
 
@@ -37,15 +39,16 @@ TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export
   corvid::test::write_corridor_log(dir / "log", 400, 3);
   const std::string model = (dir / "model.bin").string();
   const Run fit = run({"fit", "--log", (dir / "log").string(), "--out", model, "--restarts", "1", "--max-iterations",
-                       "300", "--seed", "5"});
+                       "300", "--seed", "5", "--hold-out-newest", "98"});
   INFO(fit.out << fit.err);
   REQUIRE(fit.code == 0);
   CHECK_THAT(fit.out, Catch::Contains("filter: 400 frames -> 400 kept in 1 runs -> 398 pairs"));
+  CHECK_THAT(fit.out, Catch::Contains("held out the newest 98 pairs (the robot's gate verifies on them): 300 pairs"));
   CHECK_THAT(fit.out, Catch::Contains("<- chosen"));
   CHECK_THAT(fit.out, Catch::Contains("direction accuracy"));
   const auto saved = load_model(model);
   REQUIRE(saved.ok());
-  CHECK(saved->metadata.sample_count == 199);
+  CHECK(saved->metadata.sample_count == 150);
   // The corridor is learnable: better than chance and than standing still.
   CHECK(saved->metadata.validation_direction_accuracy > 0.6F);
 
@@ -56,7 +59,7 @@ TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export
   const Run exported = run({"export", "--log", (dir / "log").string(), "--csv", (dir / "frames.csv").string()});
   REQUIRE(exported.code == 0);
   const std::string csv = slurp(dir / "frames.csv");
-  CHECK(csv.rfind("timestamp_ms,forward,turn,d0_m,", 0) == 0);
+  CHECK(csv.rfind("time_s,timestamp_ms,step,mode,goal,action,explored,forward,turn,d0_m,status0,", 0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 401);
 }
 
@@ -76,6 +79,9 @@ TEST_CASE("corvid-train error paths give one clear message and overwrite nothing
 
   corvid::test::write_corridor_log(dir / "tiny", 15, 1);
   r = run({"fit", "--log", (dir / "tiny").string(), "--out", out});
+  CHECK(r.code == 1);
+  CHECK_THAT(r.err, Catch::Contains("has 13 usable pairs, not more than the 300 newest held out (--hold-out-newest)"));
+  r = run({"fit", "--log", (dir / "tiny").string(), "--out", out, "--hold-out-newest", "0"});
   CHECK(r.code == 1);
   CHECK_THAT(r.err, Catch::Contains("too few usable training pairs: 13, need at least 20"));
 
@@ -99,4 +105,10 @@ TEST_CASE("corvid-train error paths give one clear message and overwrite nothing
   CHECK(r.code != 0);
 
   CHECK(slurp(out) == "precious");
+}
+
+TEST_CASE("fit holds out as many newest pairs as the shipped configuration's gate verifies on") {
+  auto shipped = load_config(std::string(CORVID_SOURCE_DIR) + "/config/corvid.toml");
+  REQUIRE(shipped.ok());
+  CHECK(shipped->learning.verify_pairs == kDefaultHoldOutNewest);
 }

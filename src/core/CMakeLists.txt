@@ -14,6 +14,7 @@ add_library(corvid_core STATIC
   metrics.cpp
   trainer.cpp
   rng.cpp
+  base64.cpp
 )
 target_include_directories(corvid_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(corvid_core PUBLIC Eigen3::Eigen PRIVATE ZLIB::ZLIB corvid_warnings)

@@ -62,10 +62,21 @@ Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const
     return fail("format version " + std::to_string(version) + ", this build reads version " +
                 std::to_string(kModelFormatVersion));
   }
+  // The shape before the layout that depends on it: a model trained for
+  // other sensors or a bigger network is refused for what it is (a model
+  // sent from a workstation), not as a corrupt file.
+  if (get_u32(data + 12) != static_cast<std::uint32_t>(kInputSize) ||
+      get_u32(data + 16) != static_cast<std::uint32_t>(kOutputSize)) {
+    return fail("network shape " + std::to_string(get_u32(data + 12)) + "->" + std::to_string(get_u32(data + 16)) +
+                " does not match this build's " + std::to_string(kInputSize) + "->" + std::to_string(kOutputSize));
+  }
   const std::uint32_t hidden = get_u32(data + 20);
+  if (hidden < static_cast<std::uint32_t>(kMinHidden) || hidden > static_cast<std::uint32_t>(kMaxHidden)) {
+    return fail(std::to_string(hidden) + " hidden units, this build runs " + std::to_string(kMinHidden) + " to " +
+                std::to_string(kMaxHidden));
+  }
   const std::uint32_t count = get_u32(data + 44);
-  if (hidden < static_cast<std::uint32_t>(kMinHidden) || hidden > static_cast<std::uint32_t>(kMaxHidden) ||
-      count != weight_count(hidden)) {
+  if (count != weight_count(hidden)) {
     // Checked before the size so that a flipped bit here cannot make us
     // compute an absurd expected length.
     return fail("corrupt header (hidden units " + std::to_string(hidden) + ", weights " + std::to_string(count) + ")");
@@ -78,11 +89,6 @@ Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const
   const std::uint32_t stored_crc = get_u32(data + expected - 4);
   if (crc32_of(data, expected - 4) != stored_crc) {
     return fail("checksum mismatch: the file is corrupt");
-  }
-  if (get_u32(data + 12) != static_cast<std::uint32_t>(kInputSize) ||
-      get_u32(data + 16) != static_cast<std::uint32_t>(kOutputSize)) {
-    return fail("network shape " + std::to_string(get_u32(data + 12)) + "->" + std::to_string(get_u32(data + 16)) +
-                " does not match this build's " + std::to_string(kInputSize) + "->" + std::to_string(kOutputSize));
   }
 
   SavedModel saved{ForwardModel(static_cast<int>(hidden)), ModelMetadata{}};

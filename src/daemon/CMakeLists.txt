@@ -8,7 +8,8 @@ find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
 add_library(corvid_daemon STATIC config.cpp control_protocol.cpp daemon.cpp model_store.cpp robot_devices.cpp log_writer.cpp
-                                  training_worker.cpp control_server.cpp realtime.cpp)
+                                  training_worker.cpp control_server.cpp realtime.cpp
+                                  model_load.cpp)
 target_include_directories(corvid_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(corvid_daemon
   PUBLIC corvid_control corvid_sim spdlog::spdlog nlohmann_json::nlohmann_json

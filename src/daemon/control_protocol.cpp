@@ -2,6 +2,8 @@
 
 #include "config.hpp"
 
+#include "corvid/base64.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -150,6 +152,16 @@ Result<Request> parse_request(std::string_view line) {
     auto fault = parse_fault(j);
     if (!fault) return Error{fault.error()};
     r.fault = *fault;
+  } else if (name == "model_load") {
+    r.kind = RequestKind::model_load;
+    auto bytes = base64_decode(string_field(j, "model"));
+    if (!bytes || bytes->empty()) {
+      return Error{"model_load needs \"model\": the model file in base64" +
+                   (bytes ? std::string() : " (" + bytes.error() + ")")};
+    }
+    r.model_file = std::move(*bytes);
+    r.model_name = string_field(j, "name").substr(0, 200);
+    if (r.model_name.empty()) r.model_name = "the loaded model";
   } else {
     return Error{"unknown request \"" + name + "\""};
   }

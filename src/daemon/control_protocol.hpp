@@ -5,6 +5,8 @@
 //   -> {"request": "set_epsilon", "epsilon": 0.1}
 //   -> {"request": "pause"} / "resume" / "train_now" / "model_info" / "model_rollback" / "subscribe"
 //   -> {"request": "fault", "device": "sonar", "position": 3, "fault": "nack"}   (simulated robot only)
+//   -> {"request": "model_load", "name": "model.bin", "model": "<the file, base64>"}
+//      <- {"ok": true|false, "accepted": ..., "reason": ..., "error": reason when refused, figures}
 // Errors: {"ok": false, "error": "..."}.
 #pragma once
 
@@ -16,6 +18,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace corvid {
 
@@ -32,7 +35,8 @@ enum class RequestKind {
   model_info,
   model_rollback,
   subscribe,
-  fault
+  fault,
+  model_load
 };
 
 // Faults the simulated robot can be given, to try the daemon's failure
@@ -64,6 +68,9 @@ struct Request {
   ControlMode mode = ControlMode::paused;
   float epsilon = 0.0F;
   FaultSpec fault;
+  // model_load: the model file's bytes and the name it is reported under.
+  std::vector<std::uint8_t> model_file;
+  std::string model_name;
 };
 
 // Never throws; every malformed line gets a message for the error reply.

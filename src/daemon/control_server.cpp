@@ -171,6 +171,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
       log_->info("rolled back to the previous model");
       return ok.dump();
     }
+    case RequestKind::model_load: return load_model(r);
     case RequestKind::subscribe: subscribe = true; return ok.dump();
     case RequestKind::fault: {
       if (!sim_ || options_.real_motor_driver) {

@@ -1,6 +1,10 @@
 // corvidctl: operate a running corvidd over its control socket.
 #include "dashboard.hpp"
 
+#include "corvid/base64.hpp"
+#include "corvid/file_io.hpp"
+#include "corvid/model_file.hpp"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -103,6 +107,21 @@ void draw(const json& s, const json& status) {
   std::fflush(stdout);
 }
 
+// The request that hands a model file to the daemon. The file is checked
+// here with the daemon's own parser, so a model this build cannot run is
+// refused with the reason before it is sent; the daemon checks again.
+corvid::Result<json> model_load_request(const std::string& path) {
+  auto bytes = corvid::read_whole_file(path, 1U << 20U);
+  if (!bytes) return corvid::Error{bytes.error()};
+  if (auto parsed = corvid::parse_model(bytes->data(), bytes->size(), path); !parsed) {
+    return corvid::Error{"model refused: " + parsed.error()};
+  }
+  // The base name keeps the request inside the protocol's line limit.
+  const std::string name = path.substr(path.find_last_of('/') + 1);
+  return json{
+      {"request", "model_load"}, {"name", name}, {"model", corvid::base64_encode(bytes->data(), bytes->size())}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -125,8 +144,11 @@ int main(int argc, char** argv) {
   auto* pause = app.add_subcommand("pause", "stop the tracks (sonars keep reading)");
   auto* resume = app.add_subcommand("resume", "leave pause");
   auto* train = app.add_subcommand("train", "train now instead of waiting for enough new frames");
-  auto* model = app.add_subcommand("model", "the forward model in use, or roll back to the previous one");
-  model->add_option("WHAT", which, "info or rollback")->check(CLI::IsMember({"info", "rollback"}));
+  std::string model_file;
+  auto* model = app.add_subcommand("model", "the forward model in use, roll back to the previous one, or offer one");
+  model->add_option("WHAT", which, "info, rollback or load")->check(CLI::IsMember({"info", "rollback", "load"}));
+  model->add_option("FILE", model_file, "load: the model file the daemon verifies and takes only if it passes")
+      ->check(CLI::ExistingFile);
   auto* watch = app.add_subcommand("watch", "live view of the robot (Ctrl-C to leave)");
   std::string device, fault_kind;
   int position = 0, amount = 0;
@@ -152,7 +174,20 @@ int main(int argc, char** argv) {
   if (pause->parsed()) request = {{"request", "pause"}};
   if (resume->parsed()) request = {{"request", "resume"}};
   if (train->parsed()) request = {{"request", "train_now"}};
-  if (model->parsed()) request = {{"request", which == "rollback" ? "model_rollback" : "model_info"}};
+  if (model->parsed() && which == "load") {
+    auto offered = model_load_request(model_file);
+    if (!offered) {
+      std::cerr << "corvidctl: " << offered.error() << "\n";
+      return 1;
+    }
+    request = *offered;
+  } else if (model->parsed()) {
+    if (!model_file.empty()) {
+      std::cerr << "corvidctl: model " << which << " takes no FILE\n";
+      return 2;
+    }
+    request = {{"request", which == "rollback" ? "model_rollback" : "model_info"}};
+  }
   if (watch->parsed()) request = {{"request", "subscribe"}};
   if (fault->parsed()) {
     request = {{"request", "fault"}, {"device", device}, {"fault", fault_kind}, {"position", position}};
@@ -170,6 +205,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   const json reply = json::parse(line, nullptr, false);
+  if (model->parsed() && which == "load" && !as_json && !reply.is_discarded() && reply.contains("accepted")) {
+    // The verdict and its figures, accepted or not; refused exits 1.
+    const bool accepted = reply.value("accepted", false);
+    (accepted ? std::cout : std::cerr) << model_file << ": " << (accepted ? "accepted: " : "refused: ")
+                                       << reply.value("reason", "") << "\n";
+    return accepted ? 0 : 1;
+  }
   if (reply.is_discarded() || !reply.value("ok", false)) {
     std::cerr << "corvidctl: " << (reply.is_discarded() ? line : reply.value("error", line)) << "\n";
     return 1;

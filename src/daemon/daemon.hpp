@@ -59,6 +59,13 @@ struct GateDecision {
   std::string reason;  // why it was rejected
 };
 GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest);
+// The split every candidate is judged by: the newest `verify` pairs verify,
+// the ones before them may train. Needs at least `verify` pairs.
+struct GateSplit {
+  Dataset train;
+  Dataset newest;
+};
+GateSplit split_for_gate(const Dataset& all, Eigen::Index verify);
 
 // Signals only set these; the threads read them.
 extern std::atomic<int> g_stop_signal;
@@ -83,6 +90,7 @@ class Daemon {
   void trainer_thread();
   void socket_thread();
   std::string handle(const Request& request, bool& subscribe);
+  std::string load_model(const Request& request);  // model_load.cpp
   std::string status_json();
   std::string model_json();
   nlohmann::json devices_json();
@@ -187,6 +195,9 @@ class Daemon {
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
+  // One gate decision at a time: a trained and a loaded candidate are each
+  // compared with the model in force when they are published.
+  std::mutex gate_mutex_;
 
   // Lateness of a step start against its deadline, on the wall clock.
   std::function<std::int64_t(std::int64_t expected_ns)> jitter_of_;

@@ -30,6 +30,13 @@ GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel*
   return d;
 }
 
+GateSplit split_for_gate(const Dataset& all, Eigen::Index verify) {
+  const Eigen::Index n = all.size();
+  std::vector<Eigen::Index> newest(static_cast<std::size_t>(verify));
+  for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
+  return {all.head(n - verify), all.subset(newest)};
+}
+
 void Daemon::trainer_thread() {
   // The robot's learning happens when nothing else wants the CPU.
   sched_param idle{};
@@ -75,10 +82,9 @@ void Daemon::trainer_thread() {
       continue;
     }
     // The newest pairs verify; the candidate never sees them.
-    const Dataset train = loaded->data.head(n - verify);
-    std::vector<Eigen::Index> newest(static_cast<std::size_t>(verify));
-    for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
-    const Dataset check = loaded->data.subset(newest);
+    const GateSplit split = split_for_gate(loaded->data, verify);
+    const Dataset& train = split.train;
+    const Dataset& check = split.newest;
     SelectionParams s;
     s.hidden_sizes = config_.learning.hidden_sizes;
     s.restarts = config_.learning.restarts;
@@ -97,6 +103,7 @@ void Daemon::trainer_thread() {
       training_ = false;
       continue;
     }
+    std::unique_lock<std::mutex> gate_lock(gate_mutex_);
     const ModelStore::Entry in_force = models_.current();
     const GateDecision gate = verify_candidate(selected->model, in_force.model.get(), check);
     const double candidate_accuracy = gate.candidate_accuracy;

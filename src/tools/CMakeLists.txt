@@ -2,7 +2,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(corvid_train_cli STATIC train_cli.cpp)
 target_include_directories(corvid_train_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(corvid_train_cli PUBLIC corvid_core PRIVATE CLI11::CLI11 corvid_warnings)
+target_link_libraries(corvid_train_cli PUBLIC corvid_core PRIVATE corvid_log_cli CLI11::CLI11 corvid_warnings)
 
 add_executable(corvid-train corvid_train.cpp)
 target_link_libraries(corvid-train PRIVATE corvid_train_cli corvid_warnings)
@@ -17,3 +17,13 @@ target_link_libraries(corvid_srf02_tool PUBLIC corvid_drivers PRIVATE CLI11::CLI
 add_executable(srf02-tool srf02_tool_main.cpp)
 target_link_libraries(srf02-tool PRIVATE corvid_srf02_tool corvid_warnings)
 install(TARGETS srf02-tool RUNTIME DESTINATION bin)
+
+# corvid-log: the log on the workstation (CSV, MCAP, summary, plots).
+add_library(corvid_log_cli STATIC log_cli.cpp log_frames.cpp mcap_writer.cpp)
+target_include_directories(corvid_log_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(corvid_log_cli PUBLIC corvid_core PRIVATE corvid_sim CLI11::CLI11 nlohmann_json::nlohmann_json
+                      ZLIB::ZLIB corvid_warnings)
+add_executable(corvid-log corvid_log.cpp)
+target_link_libraries(corvid-log PRIVATE corvid_log_cli corvid_warnings)
+install(TARGETS corvid-log RUNTIME DESTINATION bin)
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot-log DESTINATION share/corvid)

@@ -1,5 +1,7 @@
 #include "train_cli.hpp"
 
+#include "log_frames.hpp"
+
 #include "corvid/dataset.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/model_file.hpp"
@@ -94,7 +96,7 @@ Status check_writable(const std::string& path) {
 
 int fit(const std::string& log_dir, const std::string& out_path, const std::string& hidden, int restarts,
         std::uint64_t seed, int max_iterations, const std::string& criterion, double validation_fraction,
-        const FilterOptions& filter, std::ostream& out, std::ostream& err) {
+        Eigen::Index hold_out_newest, const FilterOptions& filter, std::ostream& out, std::ostream& err) {
   SelectionParams s;
   s.restarts = restarts;
   s.seed = seed;
@@ -121,6 +123,18 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
     return fail(err, data.error());
   }
   print_filter(out, log_dir, *data);
+  if (hold_out_newest > 0) {
+    // The robot's gate judges a model sent back on its newest pairs; leaving
+    // them out here keeps that judgement on data the model never saw.
+    if (data->data.size() <= hold_out_newest) {
+      return fail(err, "experience log " + log_dir + " has " + std::to_string(data->data.size()) +
+                           " usable pairs, not more than the " + std::to_string(hold_out_newest) +
+                           " newest held out (--hold-out-newest)");
+    }
+    data->data = data->data.head(data->data.size() - hold_out_newest);
+    out << "held out the newest " << hold_out_newest
+        << " pairs (the robot's gate verifies on them): " << data->data.size() << " pairs left for training\n";
+  }
 
   const bool tty = ::isatty(STDOUT_FILENO) == 1 && &out == &std::cout;
   TrainControl control;
@@ -188,37 +202,26 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
   return 0;
 }
 
+// The same CSV as `corvid-log export --csv` (its one writer), kept here
+// for the scripts written against 0.1.
 int export_csv(const std::string& log_dir, const std::string& csv_path, std::ostream& out, std::ostream& err) {
   if (auto writable = check_writable(csv_path); !writable) {
     return fail(err, writable.error());
   }
-  auto reader = ExperienceLogReader::open(log_dir);
-  if (!reader) {
-    return fail(err, reader.error());
+  auto rows = FrameRows::open(log_dir, nullptr);
+  if (!rows) {
+    return fail(err, rows.error());
   }
   // Into a temporary file, renamed into place only when complete.
   const std::string temp = csv_path + ".tmp." + std::to_string(::getpid());
-  std::uint64_t rows = 0;
+  std::uint64_t written = 0;
   {
     std::ofstream csv(temp);
     if (!csv) {
       err << "corvid-train: cannot write " << temp << ": " << std::strerror(errno) << "\n";
       return 1;
     }
-    csv << "timestamp_ms,forward,turn";
-    for (int i = 0; i < kSensorCount; ++i) csv << ",d" << i << "_m";
-    for (int i = 0; i < kSensorCount; ++i) csv << ",status" << i;
-    csv << ",goal,action,explored,mode\n";
-    csv << std::setprecision(6);
-    ExperienceRecord r;
-    while (reader->next(r)) {
-      csv << r.frame.timestamp_ms << ',' << r.frame.motors.forward << ',' << r.frame.motors.turn;
-      for (int i = 0; i < kSensorCount; ++i) csv << ',' << r.frame.distances_m(i);
-      for (SensorStatus st : r.frame.status) csv << ',' << to_string(st);
-      csv << ',' << to_string(r.goal) << ',' << to_string(r.action) << ',' << (r.explored ? 1 : 0) << ','
-          << to_string(r.mode) << '\n';
-      ++rows;
-    }
+    written = *write_frames_csv(*rows, csv);
     csv.flush();
     if (!csv) {
       err << "corvid-train: writing " << temp << " failed: " << std::strerror(errno) << "\n";
@@ -226,7 +229,7 @@ int export_csv(const std::string& log_dir, const std::string& csv_path, std::ost
       return 1;
     }
   }
-  if (rows == 0) {
+  if (written == 0) {
     std::remove(temp.c_str());
     err << "corvid-train: experience log " << log_dir << " holds no frames\n";
     return 1;
@@ -236,7 +239,7 @@ int export_csv(const std::string& log_dir, const std::string& csv_path, std::ost
     std::remove(temp.c_str());
     return 1;
   }
-  out << "wrote " << rows << " frames to " << csv_path << "\n";
+  out << "wrote " << written << " frames to " << csv_path << "\n";
   return 0;
 }
 
@@ -252,6 +255,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   int max_iterations = 5000;
   std::uint64_t seed = 1;
   double validation_fraction = 0.5;
+  int hold_out_newest = kDefaultHoldOutNewest;
   FilterOptions filter;
 
   CLI::App* fit_cmd = app.add_subcommand("fit", "filter a log, train with model selection, write the best model");
@@ -272,6 +276,11 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   fit_cmd->add_option("--validation-fraction", validation_fraction, "share of pairs held out for validation")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 0.99));
+  fit_cmd
+      ->add_option("--hold-out-newest", hold_out_newest,
+                   "newest pairs never trained on: at least the robot's learning.verify_pairs, for its gate")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000000));
   filter.add_to(*fit_cmd);
 
   CLI::App* eval_cmd = app.add_subcommand("eval", "metrics of a model on a log");
@@ -279,7 +288,8 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   eval_cmd->add_option("--log", log_dir, "experience log directory")->required();
   filter.add_to(*eval_cmd);
 
-  CLI::App* export_cmd = app.add_subcommand("export", "frames of a log as CSV, one frame a line");
+  CLI::App* export_cmd =
+      app.add_subcommand("export", "frames of a log as CSV, one frame a line (as corvid-log export --csv)");
   export_cmd->add_option("--log", log_dir, "experience log directory")->required();
   export_cmd->add_option("--csv", csv_path, "CSV file to write")->required();
 
@@ -290,8 +300,8 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   }
   try {
     if (fit_cmd->parsed()) {
-      return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction, filter, out,
-                 err);
+      return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction,
+                 hold_out_newest, filter, out, err);
     }
     if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
     return export_csv(log_dir, csv_path, out, err);
