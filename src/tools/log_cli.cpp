@@ -299,7 +299,7 @@ std::string plot_script() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
   for (const fs::path& candidate :
-       {exe.parent_path() / "../share/corvid/plot-log", exe.parent_path() / "../../../scripts/plot-log"}) {
+       {exe.parent_path() / "../share/corvid/plot-log", exe.parent_path() / "../../../../scripts/plot-log"}) {
     if (fs::exists(candidate, ec)) return fs::weakly_canonical(candidate, ec).string();
   }
   return {};
@@ -317,8 +317,9 @@ int plot_cmd(const std::string& dir, const std::string& out_dir, const std::stri
   out.flush();
   const pid_t pid = ::fork();
   if (pid == 0) {
-    ::execlp("python3", "python3", script.c_str(), csv.c_str(), out_dir.c_str(), static_cast<char*>(nullptr));
-    std::fprintf(stderr, "corvid-log: cannot run python3: %s\n", std::strerror(errno));
+    // Its own #! line names Debian's python3, where python3-matplotlib is.
+    ::execl(script.c_str(), script.c_str(), csv.c_str(), out_dir.c_str(), static_cast<char*>(nullptr));
+    std::fprintf(stderr, "corvid-log: cannot run %s: %s\n", script.c_str(), std::strerror(errno));
     ::_exit(127);
   }
   int status = 0;
