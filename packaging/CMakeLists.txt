@@ -22,8 +22,19 @@ set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
-set(CPACK_STRIP_FILES ON)
+# The debug symbols go to a separate corvid-dbgsym package: CPack splits
+# each binary (built RelWithDebInfo, -g) with objcopy --only-keep-debug
+# into usr/lib/debug/.build-id/NN/REST.debug and strips the one in the
+# main package itself, so CPACK_STRIP_FILES must stay off (stripped first,
+# there would be nothing to split). The toolchain's own objcopy and
+# readelf, for the armhf binaries.
 set(CPACK_DEBIAN_DEBUGINFO_PACKAGE ON)
+if(CMAKE_OBJCOPY)
+  set(CPACK_OBJCOPY_EXECUTABLE ${CMAKE_OBJCOPY})
+endif()
+if(CMAKE_READELF)
+  set(CPACK_READELF_EXECUTABLE ${CMAKE_READELF})
+endif()
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 if(NOT CORVID_PACKAGE_VERSION)
   set(CORVID_PACKAGE_VERSION ${PROJECT_VERSION})
@@ -38,6 +49,8 @@ endif()
 # scripts/package with readelf): dpkg-shlibdeps cannot see the armhf sysroot.
 set(CPACK_DEBIAN_PACKAGE_DEPENDS
     "adduser, init-system-helpers (>= 1.50), libc6 (>= 2.34), libgcc-s1, libstdc++6 (>= 12), libi2c0, libserialport0, libspdlog1.10, libfmt9, libsystemd0, libtomlplusplus3, libcpp-httplib0.11, zlib1g")
+# corvid-log plot draws with matplotlib; the robot itself never needs it.
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "python3, python3-matplotlib")
 set(CPACK_DEBIAN_PACKAGE_CONTROL_EXTRA
     ${CMAKE_CURRENT_SOURCE_DIR}/postinst ${CMAKE_CURRENT_SOURCE_DIR}/prerm ${CMAKE_CURRENT_SOURCE_DIR}/postrm
     ${CMAKE_CURRENT_SOURCE_DIR}/conffiles)

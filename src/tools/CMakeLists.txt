@@ -26,4 +26,6 @@ target_link_libraries(corvid_log_cli PUBLIC corvid_core PRIVATE corvid_sim CLI11
 add_executable(corvid-log corvid_log.cpp)
 target_link_libraries(corvid-log PRIVATE corvid_log_cli corvid_warnings)
 install(TARGETS corvid-log RUNTIME DESTINATION bin)
-install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot-log DESTINATION share/corvid)
+# Run by corvid-log with /usr/bin/python3: a data file, so that the
+# package needs python3 only where plots are drawn (Recommends).
+install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot-log DESTINATION share/corvid)

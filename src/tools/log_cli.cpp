@@ -293,8 +293,8 @@ int verify_cmd(const std::string& dir, std::ostream& out, std::ostream& err) {
   return 0;
 }
 
-// The plotting is matplotlib's (scripts/plot-log, installed as
-// share/corvid/plot-log): found next to this program, installed or built.
+// The plotting is matplotlib's (scripts/plot-log, installed as the data
+// file share/corvid/plot-log): found next to this program, installed or built.
 std::string plot_script() {
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
@@ -317,8 +317,9 @@ int plot_cmd(const std::string& dir, const std::string& out_dir, const std::stri
   out.flush();
   const pid_t pid = ::fork();
   if (pid == 0) {
-    // Its own #! line names Debian's python3, where python3-matplotlib is.
-    ::execl(script.c_str(), script.c_str(), csv.c_str(), out_dir.c_str(), static_cast<char*>(nullptr));
+    // Debian's python3, where python3-matplotlib is (not a virtualenv's
+    // that PATH may name first); the package does not need python3 itself.
+    ::execl("/usr/bin/python3", "python3", script.c_str(), csv.c_str(), out_dir.c_str(), static_cast<char*>(nullptr));
     std::fprintf(stderr, "corvid-log: cannot run %s: %s\n", script.c_str(), std::strerror(errno));
     ::_exit(127);
   }

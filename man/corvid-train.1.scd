@@ -1,0 +1,55 @@
+corvid-train(1)
+
+# NAME
+
+corvid-train - train and evaluate corvid forward models from experience logs
+
+# SYNOPSIS
+
+*corvid-train fit* *--log* _DIR_ *--out* _FILE_ [_OPTIONS_]
+
+*corvid-train eval* *--model* _FILE_ *--log* _DIR_
+
+*corvid-train export* *--log* _DIR_ *--csv* _FILE_
+
+# DESCRIPTION
+
+*fit* filters a log as the thesis did (runs split where a step is outside
+250-350 ms, duplicates, failed sonars, evaluation frames, short runs),
+trains with model selection (2, 4, ..., 16 hidden units, three restarts,
+iRPROP+) and writes the best model atomically. The newest
+*--hold-out-newest* pairs are never trained on, so that the robot's gate,
+which judges a model sent back with *corvidctl model load* on its newest
+pairs, judges it on pairs it never saw.
+
+*eval* prints a model's direction accuracy and RMSE on a log. *export*
+writes the same CSV as *corvid-log export --csv*.
+
+# OPTIONS
+
+*--hidden* auto|_N_
+	Hidden units, or auto for the selection.
+
+*--restarts* _N_, *--seed* _N_, *--max-iterations* _N_
+	Trainings per size, the seed, the RPROP iterations per training.
+
+*--criterion* direction|mse
+	The validation criterion.
+
+*--validation-fraction* _X_
+	Share of the pairs held out for validation (0.5).
+
+*--hold-out-newest* _N_
+	Newest pairs left out of training (300, the shipped learning.verify_pairs).
+
+*--min-step-ms*, *--max-step-ms*, *--min-run*
+	The filter's limits.
+
+# EXIT STATUS
+
+0 on success, 1 with one message on any error (nothing is overwritten), 2
+for a bad command line.
+
+# SEE ALSO
+
+*corvid-log*(1), *corvidctl*(1), *corvidd*(8)

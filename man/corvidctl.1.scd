@@ -1,0 +1,68 @@
+corvidctl(1)
+
+# NAME
+
+corvidctl - operate a running corvidd
+
+# SYNOPSIS
+
+*corvidctl* [*--socket* _PATH_] [*--json*] _COMMAND_ [_ARGS_]
+
+# DESCRIPTION
+
+*corvidctl* talks to *corvidd*(8) over its control socket, one JSON object
+per line each way. Errors from the daemon are printed and exit 1.
+
+# COMMANDS
+
+*status*
+	Mode, goal, loop timing, experience log, training, model, devices, the
+	last step.
+
+*goal* _NAME_
+	hold_distance, maximize_distances or keep_forward_distance.
+
+*mode* _NAME_
+	explore, goal, curriculum or paused.
+
+*epsilon* _X_
+	The exploration probability, 0 to 1.
+
+*pause*, *resume*
+	Stop the tracks (the sonars keep reading), and leave pause.
+
+*train*
+	Train now instead of waiting for enough new frames.
+
+*model* [*info*|*rollback*]
+	The model in use, or swap back to the previous one.
+
+*model load* _FILE_
+	Hand a model file (from *corvid-train fit*) to the daemon. It is checked
+	here and again by the daemon: a file of another format version, network
+	shape or hidden size is refused for that reason. The daemon then judges
+	it on the newest pairs of its log with the gate its own candidates pass
+	through and takes it only if it beats the current model. Prints
+	"accepted:" or "refused:" with the direction accuracies; exit 1 when
+	refused.
+
+*watch*
+	A live view of the robot in the terminal.
+
+*dashboard* [*--listen* _ADDR:PORT_] [*--read-only*] [*--world* _FILE_]
+	Serve the browser dashboard (loopback only unless *--listen-any*).
+
+*fault* _DEVICE_ _FAULT_ [*--position* _N_] [*--cm* _N_] [*--ms* _N_]
+	Simulated robot only: inject a fault (none clears it).
+
+# OPTIONS
+
+*-s*, *--socket* _PATH_
+	The control socket (default /run/corvid/control.sock).
+
+*--json*
+	Print the daemon's JSON replies as they are.
+
+# SEE ALSO
+
+*corvidd*(8), *corvid-train*(1)
