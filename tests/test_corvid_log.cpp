@@ -15,17 +15,9 @@ using corvid::test::scratch_dir;
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-  int code;
-  std::string out, err;
-};
+using Run = corvid::test::CliRun;
 Run run(std::vector<std::string> args) {
-  args.insert(args.begin(), "corvid-log");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int code = corvid_log_main(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
+  return corvid::test::run_cli(corvid_log_main, "corvid-log", std::move(args));
 }
 std::vector<std::uint8_t> bytes_of(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -43,6 +35,7 @@ TEST_CASE("the MCAP writer's bytes, record by record, as the MCAP specification 
   w->add_message(1, 7, 0x0102030405060708ULL, 9, "{}");
   REQUIRE(w->finish().ok());
   // Written by hand from the specification: opcode, u64 length, content.
+  // clang-format off
   std::vector<std::uint8_t> want = {
       0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n',                 // magic
       0x01, 9, 0, 0, 0, 0, 0, 0, 0,                               // Header, 9 bytes:
@@ -64,10 +57,11 @@ TEST_CASE("the MCAP writer's bytes, record by record, as the MCAP specification 
       9, 0, 0, 0, 0, 0, 0, 0,                                     //   publish time
       '{', '}',                                                   //   data, to the end of the record
   };
+  // clang-format on
   // DataEnd: the CRC-32 of all of the above (Python: zlib.crc32(bytes)).
   const std::vector<std::uint8_t> data_end = {0x0F, 4, 0, 0, 0, 0, 0, 0, 0};
-  const std::vector<std::uint8_t> footer = {0x02, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
-                                            0,    0,  0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  const std::vector<std::uint8_t> footer = {0x02, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+                                            0,    0,  0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   const auto got = bytes_of(path);
   REQUIRE(got.size() == want.size() + data_end.size() + 4 + footer.size() + 8);
   CHECK(std::vector<std::uint8_t>(got.begin(), got.begin() + static_cast<std::ptrdiff_t>(want.size())) == want);

@@ -16,17 +16,9 @@ using corvid::test::scratch_dir;
 namespace fs = std::filesystem;
 
 namespace {
-struct Run {
-  int code;
-  std::string out, err;
-};
+using Run = corvid::test::CliRun;
 Run run(std::vector<std::string> args) {
-  args.insert(args.begin(), "corvid-train");
-  std::vector<const char*> argv;
-  for (const auto& a : args) argv.push_back(a.c_str());
-  std::ostringstream out, err;
-  const int code = corvid_train_main(static_cast<int>(argv.size()), argv.data(), out, err);
-  return {code, out.str(), err.str()};
+  return corvid::test::run_cli(corvid_train_main, "corvid-train", std::move(args));
 }
 std::string slurp(const fs::path& p) {
   std::ifstream in(p);

@@ -72,3 +72,26 @@ inline void write_corridor_log(const std::filesystem::path& dir, int frames, std
 }
 
 }  // namespace corvid::test
+
+#include <ostream>
+#include <sstream>
+#include <vector>
+
+namespace corvid::test {
+
+// A command-line tool's main, run in-process with its output captured.
+struct CliRun {
+  int code;
+  std::string out, err;
+};
+using CliMain = int (*)(int, const char* const*, std::ostream&, std::ostream&);
+inline CliRun run_cli(CliMain main, const char* program, std::vector<std::string> args) {
+  args.insert(args.begin(), program);
+  std::vector<const char*> argv;
+  for (const auto& a : args) argv.push_back(a.c_str());
+  std::ostringstream out, err;
+  const int code = main(static_cast<int>(argv.size()), argv.data(), out, err);
+  return {code, out.str(), err.str()};
+}
+
+}  // namespace corvid::test
