@@ -56,6 +56,13 @@ struct GateDecision {
   std::string reason;  // why it was rejected
 };
 GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest);
+// The split every candidate is judged by: the newest `verify` pairs verify,
+// the ones before them may train. Needs at least `verify` pairs.
+struct GateSplit {
+  Dataset train;
+  Dataset newest;
+};
+GateSplit split_for_gate(const Dataset& all, Eigen::Index verify);
 
 // What the loop takes from a reload at a step boundary: plain values, so
 // that taking them neither allocates nor frees.
@@ -98,6 +105,7 @@ class Daemon {
   void trainer_thread();
   void socket_thread();
   std::string handle(const Request& request, bool& subscribe);
+  std::string load_model(const Request& request);  // model_load.cpp
   std::string status_json();
   std::string model_json();
   ReloadOutcome reload();
@@ -187,6 +195,9 @@ class Daemon {
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
+  // One gate decision at a time: a trained and a loaded candidate are each
+  // compared with the model in force when they are published.
+  std::mutex gate_mutex_;
 
   std::uint64_t watchdog_usec_ = 0;  // 0: systemd does not watch us
   // Written once by the loop's thread after the others have started;
