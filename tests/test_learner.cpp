@@ -1,6 +1,7 @@
 #include "corvid/sim/compare.hpp"
 #include "corvid/sim/experiment.hpp"
 #include "corvid/sim/fault_experiment.hpp"
+#include "corvid/sim/results_json.hpp"
 
 #include "corvid/drivers/srf02.hpp"
 
@@ -73,6 +74,15 @@ TEST_CASE("switched sensors: pairs in the learner's wiring, the network read bac
   for (int i = 0; i < kSensorCount; ++i) {
     CHECK((on_wired.row(i) - on_robot.row(w[static_cast<std::size_t>(i)])).norm() < 1e-5F);
   }
+
+  // The robot's own wiring trains on the pairs themselves, not on a copy.
+  std::optional<Dataset> storage;
+  CHECK(&in_wiring(d, learner_from_name("thesis")->sensor_wiring, storage) == &d);
+  CHECK_FALSE(storage);
+  const Dataset& rewired = in_wiring(d, w, storage);
+  REQUIRE(storage);
+  CHECK(&rewired == &*storage);
+  CHECK(rewired.inputs == p.inputs);
 }
 
 namespace {
@@ -137,6 +147,21 @@ TEST_CASE("the comparison: gain shares against the first run's oracle, marks whe
   CHECK_THAT(table, Catch::Contains("| ensemble | -0.500 ± 0.010 ▲ | 8.020 ± 0.050 |"));
   CHECK_THAT(table, Catch::Contains("66.0 ± 0.5 ▲"));
   CHECK_THAT(table, Catch::Contains("| oracle"));
+}
+
+TEST_CASE("the comparison marks the learner whose settings are the default's, whatever its name") {
+  json thesis = results(-0.6, 8.0, -0.6, 0.63);
+  thesis["protocol"]["learner"] = learner_json(*learner_from_name("thesis"));
+  json ensemble = results(-0.5, 8.02, -0.3, 0.66);
+  ensemble["protocol"]["learner"] = learner_json(*learner_from_name("ensemble=3+risk"));
+  const json unnamed = results(-0.5, 8.02, -0.3, 0.66);  // no settings recorded
+  const json c = compare_json({{"thesis", thesis}, {"risk", ensemble}, {"old", unnamed}});
+  CHECK(c["learners"][0]["default"] == true);
+  CHECK(c["learners"][1]["default"] == false);
+  CHECK(c["learners"][2]["default"] == false);
+  const std::string table = compare_markdown(c);
+  CHECK_THAT(table, Catch::Contains("| thesis (default) | "));
+  CHECK_THAT(table, Catch::Contains("| risk | "));
 }
 
 TEST_CASE("simulated sonar faults reach the real driver: +40 cm offset, swapped wires") {

@@ -1,6 +1,7 @@
 #include "corvid/sim/compare.hpp"
 
 #include "corvid/reward.hpp"
+#include "corvid/sim/results_json.hpp"
 
 #include <cmath>
 #include <iomanip>
@@ -32,6 +33,20 @@ json oracle_of(const std::vector<std::pair<std::string, json>>& runs) {
   return json();
 }
 
+// Whether a run's learner is corvid's default one, whatever it was called:
+// the settings decide, so "thesis" is marked while the default is the
+// thesis's learner and stops being marked the day the default changes.
+bool is_default_learner(json protocol_learner) {
+  static const json settings = [] {
+    json s = learner_json(*learner_from_name("default"));
+    s.erase("name");
+    return s;
+  }();
+  if (!protocol_learner.is_object()) return false;
+  protocol_learner.erase("name");
+  return protocol_learner == settings;
+}
+
 }  // namespace
 
 json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
@@ -40,7 +55,9 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
   for (const auto& [name, r] : runs) {
     const json& phases = r["phases"];
     const json& last = phases.back();
-    json l{{"learner", name}, {"protocol_learner", r["protocol"].value("learner", json())}};
+    const json protocol_learner = r["protocol"].value("learner", json());
+    json l{
+        {"learner", name}, {"protocol_learner", protocol_learner}, {"default", is_default_learner(protocol_learner)}};
     json per_phase = json::array();
     for (const auto& p : phases) {
       json goals;
@@ -112,7 +129,7 @@ std::string compare_markdown(const json& c) {
   o << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& l : c["learners"]) {
     const json& goals = l["phases"].back()["goals"];
-    o << "| " << l["learner"].get<std::string>();
+    o << "| " << l["learner"].get<std::string>() << (l.value("default", false) ? " (default)" : "");
     for (Goal g : kAllGoals) {
       o << " | " << pm(goals[to_string(g)], 3) << mark(l["vs_baseline"][to_string(g)].get<int>());
     }

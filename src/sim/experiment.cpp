@@ -243,7 +243,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   // The learner trains on pairs in its own wiring (identity: the thesis's).
   auto timed_selection = [&](const Dataset& data, const SelectionParams& params) {
     const auto start = std::chrono::steady_clock::now();
-    auto selected = select_model(wired(data, wiring), params);
+    std::optional<Dataset> rewired;
+    auto selected = select_model(in_wiring(data, wiring, rewired), params);
     if (selected) selected->model = unwired(selected->model, wiring);
     training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return selected;
@@ -299,7 +300,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
           e.members = config.learner.ensemble;
           e.train = config.selection.train;
           e.seed = selection.seed * 7U + 3U;
-          const ForwardEnsemble trained = train_ensemble(model, wired(data, wiring), e);
+          std::optional<Dataset> rewired;
+          const ForwardEnsemble trained = train_ensemble(model, in_wiring(data, wiring, rewired), e);
           // Member 0 is `model` itself; the rest were trained in the wiring.
           for (int m = 1; m < trained.size(); ++m) ensemble.add(unwired(trained.member(m), wiring));
           training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -136,6 +136,12 @@ Dataset wired(const Dataset& data, const std::array<int, kSensorCount>& wiring) 
   return out;
 }
 
+const Dataset& in_wiring(const Dataset& data, const std::array<int, kSensorCount>& wiring,
+                         std::optional<Dataset>& storage) {
+  if (wiring == LearnerConfig{}.sensor_wiring) return data;
+  return storage.emplace(wired(data, wiring));
+}
+
 ForwardModel unwired(const ForwardModel& model, const std::array<int, kSensorCount>& wiring) {
   ForwardModel out = model;
   for (int i = 0; i < kSensorCount; ++i) {

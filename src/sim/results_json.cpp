@@ -63,6 +63,17 @@ const char* corvid_version() {
   return CORVID_VERSION;
 }
 
+json learner_json(const LearnerConfig& learner) {
+  return json{{"name", learner.name},
+              {"exploration", to_string(learner.exploration.kind)},
+              {"ensemble", learner.ensemble},
+              {"spread_penalty", learner.spread_penalty},
+              {"depth", learner.depth},
+              {"level_weights", learner.level_weights},
+              {"fault_detection", learner.fault_detection},
+              {"sensor_wiring", learner.sensor_wiring}};
+}
+
 json protocol_json(const ExperimentConfig& c, const std::string& name) {
   return json{{"name", name},
               {"phase_steps", c.phase_steps},
@@ -83,15 +94,7 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
                 {"restarts", c.generalization_selection.restarts},
                 {"max_iterations", c.generalization_selection.train.max_iterations}}},
               {"sonar_specular_deg", c.sim.sonar.specular_deg},
-              {"learner",
-               {{"name", c.learner.name},
-                {"exploration", to_string(c.learner.exploration.kind)},
-                {"ensemble", c.learner.ensemble},
-                {"spread_penalty", c.learner.spread_penalty},
-                {"depth", c.learner.depth},
-                {"level_weights", c.learner.level_weights},
-                {"fault_detection", c.learner.fault_detection},
-                {"sensor_wiring", c.learner.sensor_wiring}}}};
+              {"learner", learner_json(c.learner)}};
 }
 
 namespace {

@@ -15,6 +15,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -48,6 +49,10 @@ PlannerParams planner_params(const LearnerConfig& learner);
 // The pairs in the learner's wiring, and a network trained on them read
 // back in the robot's order.
 Dataset wired(const Dataset& data, const std::array<int, kSensorCount>& wiring);
+// `data` itself in the robot's own wiring (the thesis's), else its rewired
+// copy kept in `storage`: most runs need no copy of the pairs.
+const Dataset& in_wiring(const Dataset& data, const std::array<int, kSensorCount>& wiring,
+                         std::optional<Dataset>& storage);
 ForwardModel unwired(const ForwardModel& model, const std::array<int, kSensorCount>& wiring);
 StepOptions step_options(const LearnerConfig& learner);
 

@@ -22,6 +22,8 @@ struct RunDescription {
   nlohmann::json survey;    // survey_json() of the world, or null
 };
 nlohmann::json protocol_json(const ExperimentConfig& config, const std::string& name);
+// What a learner is, by its settings (its "name" is how it was asked for).
+nlohmann::json learner_json(const LearnerConfig& learner);
 // The version of corvid that wrote a result.
 const char* corvid_version();
 
