@@ -7,6 +7,10 @@
 
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+#include <filesystem>
+#include <fstream>
+
 using namespace corvid;
 using namespace corvid::sim;
 using nlohmann::json;
@@ -162,6 +166,51 @@ TEST_CASE("the comparison marks the learner whose settings are the default's, wh
   const std::string table = compare_markdown(c);
   CHECK_THAT(table, Catch::Contains("| thesis (default) | "));
   CHECK_THAT(table, Catch::Contains("| risk | "));
+}
+
+TEST_CASE("corvid-sim compare: earlier runs named by their learner, refused unless world and seeds agree") {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("corvid-compare-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  auto put = [&](const std::string& name, const json& r) {
+    fs::create_directories(dir / name);
+    std::ofstream(dir / name / "results.json") << r.dump();
+    return (dir / name).string();
+  };
+  json base = results(-0.6, 8.0, -0.6, 0.63);
+  base["protocol"]["learner"]["name"] = "thesis";
+  json other = results(-0.5, 8.02, -0.3, 0.66);
+  other["protocol"]["learner"]["name"] = "ensemble=3+risk";
+  const std::string a = put("a", base), b = put("b", other);
+  auto runs = read_runs({a, b});
+  REQUIRE(runs);
+  REQUIRE(runs->size() == 2);
+  CHECK((*runs)[0].first == "thesis");
+  CHECK((*runs)[1].first == "ensemble=3+risk");
+  const auto table = write_comparison(dir.string(), *runs);
+  REQUIRE(table);
+  CHECK_THAT(*table, Catch::Contains("| ensemble=3+risk | -0.500 ± 0.010 ▲"));
+  CHECK(fs::exists(dir / "compare.json"));
+  CHECK(fs::exists(dir / "compare.md"));
+
+  json elsewhere = other;
+  elsewhere["world"] = "corridor";
+  auto refused = read_runs({a, put("c", elsewhere)});
+  REQUIRE_FALSE(refused);
+  CHECK_THAT(refused.error(), Catch::Contains("world corridor, not w"));
+  json luckier = other;
+  luckier["seeds"] = {3, 4};
+  refused = read_runs({a, put("d", luckier)});
+  REQUIRE_FALSE(refused);
+  CHECK_THAT(refused.error(), Catch::Contains("other seeds"));
+  refused = read_runs({a, (dir / "missing").string()});
+  REQUIRE_FALSE(refused);
+  CHECK_THAT(refused.error(), Catch::Contains("missing/results.json"));
+  std::ofstream(dir / "a" / "results.json") << "{\"phases\": []}";
+  refused = read_runs({a});
+  REQUIRE_FALSE(refused);
+  CHECK_THAT(refused.error(), Catch::Contains("not an experiment's results"));
+  fs::remove_all(dir);
 }
 
 TEST_CASE("simulated sonar faults reach the real driver: +40 cm offset, swapped wires") {

@@ -1,5 +1,6 @@
 #include "corvid/sim/compare.hpp"
 
+#include "corvid/file_io.hpp"
 #include "corvid/reward.hpp"
 #include "corvid/sim/results_json.hpp"
 
@@ -162,6 +163,47 @@ std::string compare_markdown(const json& c) {
     o << " | 1/1/1 | | | | | | | |\n";
   }
   return o.str();
+}
+
+Result<std::string> write_comparison(const std::string& out_dir,
+                                     const std::vector<std::pair<std::string, json>>& runs) {
+  const json table = compare_json(runs);
+  std::string markdown = compare_markdown(table);
+  for (const auto& [name, text] : {std::pair<std::string, std::string>{"compare.json", table.dump(2) + "\n"},
+                                   std::pair<std::string, std::string>{"compare.md", markdown}}) {
+    if (auto w = atomic_write_file(out_dir + "/" + name, std::vector<std::uint8_t>(text.begin(), text.end())); !w) {
+      return Error{w.error()};
+    }
+  }
+  return markdown;
+}
+
+Result<std::vector<std::pair<std::string, json>>> read_runs(const std::vector<std::string>& dirs) {
+  constexpr std::size_t kMaxResultsBytes = 64U << 20U;
+  std::vector<std::pair<std::string, json>> runs;
+  for (const std::string& dir : dirs) {
+    const std::string path = dir + "/results.json";
+    auto bytes = read_whole_file(path, kMaxResultsBytes);
+    if (!bytes) return Error{bytes.error()};
+    json r = json::parse(bytes->begin(), bytes->end(), nullptr, false);
+    if (r.is_discarded() || !r.is_object()) return Error{path + ": not JSON"};
+    const json* phases = r.contains("phases") ? &r["phases"] : nullptr;
+    if (phases == nullptr || !phases->is_array() || phases->empty() || !r.contains("seeds")) {
+      return Error{path + ": not an experiment's results (no \"phases\" or \"seeds\")"};
+    }
+    const json learner = r.value("protocol", json::object()).value("learner", json::object());
+    const std::string name = learner.is_object() ? learner.value("name", dir) : dir;
+    if (!runs.empty()) {
+      const json& first = runs.front().second;
+      if (r.value("world", "") != first.value("world", "")) {
+        return Error{path + ": world " + r.value("world", "?") + ", not " + first.value("world", "?") + " as in " +
+                     dirs.front()};
+      }
+      if (r["seeds"] != first["seeds"]) return Error{path + ": other seeds than " + dirs.front() + "'s"};
+    }
+    runs.emplace_back(name, std::move(r));
+  }
+  return runs;
 }
 
 }  // namespace corvid::sim

@@ -177,13 +177,23 @@ int compare(const Options& o) {
     if (rc != 0) return rc;
     runs.emplace_back(o.compare[i], std::move(r));
   }
-  const json table = compare_json(runs);
-  const std::string markdown = compare_markdown(table);
-  for (const auto& [name, text] : {std::pair<std::string, std::string>{"compare.json", table.dump(2) + "\n"},
-                                   std::pair<std::string, std::string>{"compare.md", markdown}}) {
-    if (auto w = write_text(o.out + "/" + name, text); !w) return fail(w.error());
-  }
-  std::cout << "\n" << markdown << "wrote " << o.out << "/compare.json and compare.md\n";
+  const auto markdown = write_comparison(o.out, runs);
+  if (!markdown) return fail(markdown.error());
+  std::cout << "\n" << *markdown << "wrote " << o.out << "/compare.json and compare.md\n";
+  return 0;
+}
+
+// The table again from earlier runs: learners run apart (other machines,
+// `merge`d shards) or a table written by an older corvid.
+int compare_earlier(const std::string& out, const std::vector<std::string>& dirs) {
+  const auto runs = read_runs(dirs);
+  if (!runs) return fail("compare: " + runs.error());
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) return fail("compare: cannot create " + out + ": " + ec.message());
+  const auto markdown = write_comparison(out, *runs);
+  if (!markdown) return fail("compare: " + markdown.error());
+  std::cout << *markdown << "wrote " << out << "/compare.json and compare.md\n";
   return 0;
 }
 
@@ -356,6 +366,14 @@ int main(int argc, char** argv) {
   CLI::App* mer = app.add_subcommand("merge", "merge experiment outputs over disjoint seeds into one");
   mer->add_option("OUT", merged, "output directory")->required();
   mer->add_option("DIR", shards, "shard output directories")->required()->expected(1, 10000);
+  std::string compared;
+  std::vector<std::string> earlier;
+  CLI::App* cmp =
+      app.add_subcommand("compare", "one table of learners from earlier experiments' outputs (the first the baseline)");
+  cmp->add_option("OUT", compared, "where compare.{json,md} go")->required();
+  cmp->add_option("DIR", earlier, "experiment output directories, each with results.json")
+      ->required()
+      ->expected(1, 100);
   FaultExperimentConfig fault_config;
   CLI::App* fau = app.add_subcommand(
       "faults", "sensor-fault detection from the model's residuals: false alarms and detection delays");
@@ -390,6 +408,7 @@ int main(int argc, char** argv) {
       return fail(std::string("merge: ") + e.what());
     }
   }
+  if (cmp->parsed()) return compare_earlier(compared, earlier);
   if ((sur->parsed() && sur->count("--out") == 0) || (fau->parsed() && fau->count("--out") == 0)) o.out.clear();
   try {
     if (sur->parsed()) return survey(o);

@@ -4,6 +4,8 @@
 // accuracy and RMSE, collisions, the forward-blocked share, the plan step.
 #pragma once
 
+#include "corvid/result.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <string>
@@ -18,5 +20,13 @@ namespace corvid::sim {
 // figure whose 95 % interval lies wholly above or below the baseline's.
 nlohmann::json compare_json(const std::vector<std::pair<std::string, nlohmann::json>>& runs);
 std::string compare_markdown(const nlohmann::json& comparison);
+
+// Writes OUT/compare.json and OUT/compare.md; gives the table.
+Result<std::string> write_comparison(const std::string& out_dir,
+                                     const std::vector<std::pair<std::string, nlohmann::json>>& runs);
+// Earlier experiments (`corvid-sim compare`), each DIR's results.json named
+// by the learner it ran. They must share the world and the seeds, or the
+// table would compare different rooms or luck.
+Result<std::vector<std::pair<std::string, nlohmann::json>>> read_runs(const std::vector<std::string>& dirs);
 
 }  // namespace corvid::sim
