@@ -6,9 +6,13 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 
 # SYNOPSIS
 
-*corvid-sim experiment* [*--world* _FILE_] [*--seeds* _N_] [*--first-seed* _N_] [*--jobs* _N_] [*--quick*|*--full*] *--out* _DIR_
+*corvid-sim experiment* [*--world* _FILE_] [*--seeds* _N_] [*--first-seed* _N_] [*--jobs* _N_] [*--quick*] [*--restarts* _N_] [*--no-generalization*] [*--learner* _NAME_|*--compare* _A_,_B_,...] *--out* _DIR_
 
 *corvid-sim merge* _OUT_ _DIR_...
+
+*corvid-sim compare* _OUT_ _DIR_...
+
+*corvid-sim faults* _WORLD_ [*--steps* _N_] [*--trials* _N_] [*--seed* _S_] [*--out* _FILE_]
 
 *corvid-sim survey* _WORLD_ [*--poses* _N_] [*--seed* _S_] [*--out* _FILE_]
 
@@ -19,6 +23,21 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 *experiment* runs the thesis's protocol on the simulated robot: learning
 phases, evaluations of each goal, the oracle, and writes results.json,
 summary.csv and each seed's log and paths to _DIR_.
+
+*--learner* _NAME_ runs another learner than the thesis's: options joined
+by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,
+*depth=3*, *weights=1:2:3:4*, *faults*, *permute* (*corvid-sim experiment
+--help* lists them). *--compare* _A_,_B_,... runs several on the same seeds
+into _DIR_/_learner_/ and writes one table, _DIR_/compare.md and
+compare.json, marking every figure whose 95 % interval is separated from
+the first learner's.
+
+*compare* makes that table again from earlier experiments' directories,
+each named by the learner it ran; they must share the world and the seeds.
+
+*faults* measures the residual sensor-fault detection: false alarms on a
+long fault-free run and the detection delay of a frozen reading, swapped
+wires and an offset.
 
 *merge* recomputes every aggregate from shards over disjoint seed ranges,
 refusing shards that disagree on the world, protocol, survey or version.
