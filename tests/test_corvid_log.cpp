@@ -19,10 +19,6 @@ using Run = corvid::test::CliRun;
 Run run(std::vector<std::string> args) {
   return corvid::test::run_cli(corvid_log_main, "corvid-log", std::move(args));
 }
-std::vector<std::uint8_t> bytes_of(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
 }  // namespace
 
 TEST_CASE("the MCAP writer's bytes, record by record, as the MCAP specification lays them out") {
@@ -62,7 +58,7 @@ TEST_CASE("the MCAP writer's bytes, record by record, as the MCAP specification 
   const std::vector<std::uint8_t> data_end = {0x0F, 4, 0, 0, 0, 0, 0, 0, 0};
   const std::vector<std::uint8_t> footer = {0x02, 20, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
                                             0,    0,  0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-  const auto got = bytes_of(path);
+  const auto got = corvid::test::file_bytes(path);
   REQUIRE(got.size() == want.size() + data_end.size() + 4 + footer.size() + 8);
   CHECK(std::vector<std::uint8_t>(got.begin(), got.begin() + static_cast<std::ptrdiff_t>(want.size())) == want);
   const std::size_t at = want.size();

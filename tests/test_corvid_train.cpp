@@ -20,10 +20,6 @@ using Run = corvid::test::CliRun;
 Run run(std::vector<std::string> args) {
   return corvid::test::run_cli(corvid_train_main, "corvid-train", std::move(args));
 }
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
 }  // namespace
 
 TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export read the log") {
@@ -50,7 +46,7 @@ TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export
 
   const Run exported = run({"export", "--log", (dir / "log").string(), "--csv", (dir / "frames.csv").string()});
   REQUIRE(exported.code == 0);
-  const std::string csv = slurp(dir / "frames.csv");
+  const std::string csv = corvid::test::file_text(dir / "frames.csv");
   CHECK(csv.rfind("time_s,timestamp_ms,step,mode,goal,action,explored,forward,turn,d0_m,status0,", 0) == 0);
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 401);
 }
@@ -96,7 +92,7 @@ TEST_CASE("corvid-train error paths give one clear message and overwrite nothing
   r = run({"frobnicate"});
   CHECK(r.code != 0);
 
-  CHECK(slurp(out) == "precious");
+  CHECK(corvid::test::file_text(out) == "precious");
 }
 
 TEST_CASE("fit holds out as many newest pairs as the shipped configuration's gate verifies on") {

@@ -4,19 +4,16 @@
 
 #include "alloc_counter.hpp"
 
+#include "test_support.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
 
 using namespace corvid;
+using corvid::test::frame_at_rest;
 
 namespace {
-
-Frame at_rest(float distance_m) {
-  Frame f;
-  f.distances_m = Distances::Constant(distance_m);
-  return f;
-}
 
 // No hidden weights: every input predicts tanh(bias) (the output units
 // are tanh too, as Encog's are).
@@ -30,7 +27,7 @@ ForwardModel constant_change(float bias) {
 
 TEST_CASE("equation 1's weights are parameters: 1:1 scores r1 + r2") {
   Rng rng(1);
-  const Frame last = at_rest(1.5F);
+  const Frame last = frame_at_rest(1.5F);
   PlannerParams p;
   p.level_weights = {1.0F, 1.0F, 0.0F, 0.0F};
   const Plan plan = Planner(p).plan(ForwardModel(2), last, last, Goal::hold_distance, 0.0F, rng);
@@ -45,7 +42,7 @@ TEST_CASE("equation 1's weights are parameters: 1:1 scores r1 + r2") {
 
 TEST_CASE("an ensemble plans on its members' mean and charges their spread") {
   Rng rng(1);
-  const Frame last = at_rest(1.5F);
+  const Frame last = frame_at_rest(1.5F);
   ForwardEnsemble e(constant_change(0.2F));
   REQUIRE(e.add(constant_change(-0.2F)));
   CHECK(e.size() == 2);
@@ -78,7 +75,7 @@ TEST_CASE("a one-member ensemble is exactly the single model, and plans without 
   Rng init(9);
   const ForwardModel m = ForwardModel::random(6, init);
   const ForwardEnsemble one(m);
-  Frame last = at_rest(1.2F);
+  Frame last = frame_at_rest(1.2F);
   last.distances_m(2) = 0.7F;
   const Planner planner;
   const Clearance room = clearance(last.distances_m, last.status, planner.params().safety);

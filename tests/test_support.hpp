@@ -4,10 +4,14 @@
 #include "corvid/dataset.hpp"
 #include "corvid/experience_log.hpp"
 
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace corvid::test {
 
@@ -18,6 +22,23 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// A robot standing still with every sonar at the same distance.
+inline Frame frame_at_rest(float distance_m) {
+  Frame f;
+  f.distances_m = Distances::Constant(distance_m);
+  return f;
+}
+
+// A file's contents, empty when it cannot be read.
+inline std::vector<std::uint8_t> file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+inline std::string file_text(const std::filesystem::path& path) {
+  const auto bytes = file_bytes(path);
+  return {bytes.begin(), bytes.end()};
 }
 
 // A record with distances that differ from step to step.
