@@ -5,11 +5,12 @@
 #include "corvid/file_io.hpp"
 #include "corvid/sim/compare.hpp"
 #include "corvid/sim/experiment.hpp"
-#include "corvid/sim/fault_experiment.hpp"
 #include "corvid/sim/render.hpp"
 #include "corvid/sim/results_json.hpp"
 #include "corvid/sim/seed_json.hpp"
 #include "corvid/sim/survey.hpp"
+
+#include "faults_main.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -197,64 +198,6 @@ int compare_earlier(const std::string& out, const std::vector<std::string>& dirs
   return 0;
 }
 
-// Sensor-fault detection from the model's residuals: false alarms on a
-// long fault-free run, detection delay of each injected fault.
-int faults(const Options& o, const FaultExperimentConfig& base) {
-  auto world = load_world(o.world);
-  if (!world) return fail(world.error());
-  FaultExperimentConfig config = base;
-  config.experiment = thesis_experiment(o.restarts, o.max_iterations);
-  config.experiment.sim.sonar.specular_deg = o.specular_deg;
-  const FaultExperimentResult r = run_fault_experiment(*world, config, o.survey_seed);
-  json trials = json::array();
-  std::map<std::string, std::vector<const FaultTrial*>> by_kind;
-  for (const auto& t : r.trials) {
-    trials.push_back({{"fault", to_string(t.fault)},
-                      {"sonar", t.sonar},
-                      {"other", t.other},
-                      {"delay_steps", t.delay_steps},
-                      {"by_stuck_rule", t.by_stuck_rule},
-                      {"cleared", t.cleared}});
-    by_kind[to_string(t.fault)].push_back(&t);
-  }
-  json summary;
-  std::cout << "world " << world->name << ", seed " << r.seed << ": " << r.fault_free_steps << " fault-free steps ("
-            << r.fault_free_steps * 0.3 / 3600.0 << " h): " << r.false_alarm_episodes << " false alarms ("
-            << r.false_alarms_per_hour << " per hour), " << r.suspect_steps << " sonar-steps suspect\n";
-  for (const auto& [kind, list] : by_kind) {
-    std::vector<double> delays;
-    int stuck = 0, cleared = 0;
-    for (const FaultTrial* t : list) {
-      if (t->delay_steps >= 0) delays.push_back(t->delay_steps);
-      stuck += t->by_stuck_rule ? 1 : 0;
-      cleared += t->cleared ? 1 : 0;
-    }
-    std::sort(delays.begin(), delays.end());
-    const double median = delays.empty() ? -1.0 : delays[delays.size() / 2];
-    const double worst = delays.empty() ? -1.0 : delays.back();
-    summary[kind] = {{"trials", list.size()},    {"detected", delays.size()}, {"median_delay_steps", median},
-                     {"max_delay_steps", worst}, {"by_stuck_rule", stuck},    {"cleared_after", cleared}};
-    std::cout << "  " << kind << ": detected " << delays.size() << " / " << list.size() << ", delay median " << median
-              << " steps, max " << worst << " (" << stuck << " by the stuck rule), cleared after the fault: " << cleared
-              << "\n";
-  }
-  const json out{{"world", world->name},
-                 {"seed", r.seed},
-                 {"fault_free_steps", r.fault_free_steps},
-                 {"false_alarm_episodes", r.false_alarm_episodes},
-                 {"false_alarms_per_hour", r.false_alarms_per_hour},
-                 {"suspect_sonar_steps", r.suspect_steps},
-                 {"observe_steps", config.observe_steps},
-                 {"offset_cm", config.offset_cm},
-                 {"summary", summary},
-                 {"trials", trials}};
-  if (!o.out.empty()) {
-    if (auto w = write_text(o.out, out.dump(2) + "\n"); !w) return fail(w.error());
-    std::cout << "wrote " << o.out << "\n";
-  }
-  return 0;
-}
-
 // Shards of one experiment (the same world, protocol and corvid, disjoint
 // seeds) into the result of one run over all their seeds.
 int merge(const std::string& out_dir, const std::vector<std::string>& shards) {
@@ -374,29 +317,8 @@ int main(int argc, char** argv) {
   cmp->add_option("DIR", earlier, "experiment output directories, each with results.json")
       ->required()
       ->expected(1, 100);
-  FaultExperimentConfig fault_config;
-  CLI::App* fau = app.add_subcommand(
-      "faults", "sensor-fault detection from the model's residuals: false alarms and detection delays");
-  fau->add_option("WORLD", o.world, "world file")->required();
-  fau->add_option("--steps", fault_config.fault_free_steps, "fault-free steps (false alarms)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 10000000));
-  fau->add_option("--trials", fault_config.trials_per_fault, "trials of each fault")
-      ->capture_default_str()
-      ->check(CLI::Range(0, 10000));
-  fau->add_option("--seed", o.survey_seed, "seed")->capture_default_str();
-  FaultDetectionParams& d = fault_config.detection;
-  fau->add_option("--score-rate", d.score_rate, "rate of the short-term mean of z^2")->capture_default_str();
-  fau->add_option("--suspect-above", d.suspect_above, "suspect when that mean stays above this")->capture_default_str();
-  fau->add_option("--clear-below", d.clear_below, "clear when it stays below this")->capture_default_str();
-  fau->add_option("--z-clip", d.z_clip, "|z| counted at most this")->capture_default_str();
-  fau->add_option("--suspect-after", d.suspect_after_steps, "consecutive steps above")->capture_default_str();
-  fau->add_option("--agreement-below", d.suspect_agreement_below, "suspect when the direction agreement falls below")
-      ->capture_default_str();
-  fau->add_option("--agreement-rate", d.agreement_rate, "rate of the running direction agreement")
-      ->capture_default_str();
-  fau->add_option("--restarts", o.restarts, "model selection restarts per hidden size (default 3)");
-  fau->add_option("--out", o.out, "also write the figures as JSON to this file");
+  FaultsOptions faults_options;
+  CLI::App* fau = add_faults_subcommand(app, faults_options);
   RenderOptions render_options;
   CLI::App* render = add_render_subcommand(app, render_options);
   CLI11_PARSE(app, argc, argv);
@@ -409,10 +331,10 @@ int main(int argc, char** argv) {
     }
   }
   if (cmp->parsed()) return compare_earlier(compared, earlier);
-  if ((sur->parsed() && sur->count("--out") == 0) || (fau->parsed() && fau->count("--out") == 0)) o.out.clear();
+  if (sur->parsed() && sur->count("--out") == 0) o.out.clear();
   try {
+    if (fau->parsed()) return run_faults(faults_options);
     if (sur->parsed()) return survey(o);
-    if (fau->parsed()) return faults(o, fault_config);
     if (!o.compare.empty()) return compare(o);
     return experiment(o, o.learner, o.out, !o.no_oracle, nullptr);
   } catch (const std::exception& e) {
