@@ -30,6 +30,8 @@ struct StepRig {
   ControlStep step;
   Rng rng{3};
   ForwardModel model = ForwardModel::random(8, rng);
+  // Members set: the step runs on this ensemble, as corvidd's loop does.
+  ForwardEnsemble ensemble;
   // Bring a lost link back before each step, on this thread, as the
   // simulated robot does; off when a test runs the supervisor elsewhere.
   bool supervise_before_steps = true;
@@ -53,7 +55,7 @@ struct StepRig {
     if (supervise_before_steps) link.supervise(clock.now_ms());
     StepCommand c;
     c.mode = mode;
-    const StepResult& r = step.run(model, c, nullptr);
+    const StepResult& r = ensemble.empty() ? step.run(model, c, nullptr) : step.run(ensemble, c, nullptr);
     clock.advance_ms(160);
     return r;
   }

@@ -84,12 +84,15 @@ TEST_CASE("the shipped file marks exactly the keys a reload applies [runtime]") 
 
 TEST_CASE("the previous release's file loads, the keys added since taking their defaults") {
   const std::string previous = data_file("corvid-previous.toml");
-  CHECK_THAT(previous, !Catch::Contains("max_frames") && !Catch::Contains("timeout_ms"));
+  CHECK_THAT(previous, !Catch::Contains("max_frames") && !Catch::Contains("timeout_ms") &&
+                           !Catch::Contains("ensemble_members") && !Catch::Contains("spread_penalty"));
   auto c = parse_config(previous, "corvid-previous.toml");
   REQUIRE(c.ok());
   CHECK(c->learning.max_frames == 20000);
   CHECK(c->i2c_timeout_ms == 10);
   CHECK(c->planner.safety.no_echo_hold_s == 1.5F);
+  CHECK(c->learning.ensemble_members == 1);
+  CHECK(c->planner.spread_penalty == 0.0F);
 
   // corvidd --check-config says which values were not in the file.
   const auto dir = scratch_dir("config_previous");
@@ -100,7 +103,9 @@ TEST_CASE("the previous release's file loads, the keys added since taking their 
   CHECK_THAT(out, Catch::Contains("\ntimeout_ms = 10  # default\n"));
   CHECK_THAT(out, Catch::Contains("\nmax_frames = 20000  # default\n"));
   CHECK_THAT(out, Catch::Contains("\n[safety]\nno_echo_hold_s = 1.5  # default\n"));
-  CHECK(std::count(out.begin(), out.end(), '#') == 4);  // the three and the heading
+  CHECK_THAT(out, Catch::Contains("\nensemble_members = 1  # default\n"));
+  CHECK_THAT(out, Catch::Contains("\n[planner]\nspread_penalty = 0.0  # default\n"));
+  CHECK(std::count(out.begin(), out.end(), '#') == 6);  // the five and the heading
   CHECK_THAT(out, Catch::Contains("\naddresses = [0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77]\n"));
   // What it prints loads again to the same values.
   auto again = parse_config(out, "out.toml");

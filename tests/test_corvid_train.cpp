@@ -55,6 +55,29 @@ TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export
   CHECK(std::count(csv.begin(), csv.end(), '\n') == 401);
 }
 
+TEST_CASE("corvid-train fit --members 3 writes an ensemble file that eval names") {
+  const auto dir = scratch_dir("train_members");
+  corvid::test::write_corridor_log(dir / "log", 300, 3);
+  const std::string model = (dir / "ensemble.bin").string();
+  const Run fit = run({"fit", "--log", (dir / "log").string(), "--out", model, "--hidden", "4", "--restarts", "1",
+                       "--max-iterations", "200", "--hold-out-newest", "50", "--members", "3"});
+  INFO(fit.out << fit.err);
+  REQUIRE(fit.code == 0);
+  CHECK_THAT(fit.out,
+             Catch::Contains("training 2 more ensemble members (hidden 4") && Catch::Contains("(hidden 4, 3 members)"));
+  const auto saved = load_model(model);
+  REQUIRE(saved.ok());
+  REQUIRE(saved->ensemble.size() == 3);
+  CHECK_FALSE(saved->ensemble.member(1) == saved->ensemble.member(0));
+  const Run eval = run({"eval", "--model", model, "--log", (dir / "log").string()});
+  REQUIRE(eval.code == 0);
+  CHECK_THAT(eval.out, Catch::Contains("(hidden 4, 3 members, trained on"));
+
+  const Run nine = run({"fit", "--log", (dir / "log").string(), "--out", model, "--members", "9"});
+  CHECK(nine.code != 0);
+  CHECK_THAT(nine.err, Catch::Contains("--members"));
+}
+
 TEST_CASE("corvid-train error paths give one clear message and overwrite nothing") {
   const auto dir = scratch_dir("train_errors");
   const std::string out = (dir / "keep.bin").string();

@@ -2,6 +2,8 @@
 #include "control_protocol.hpp"
 #include "daemon.hpp"
 
+#include "corvid/ensemble.hpp"
+#include "corvid/metrics.hpp"
 #include "corvid/trainer.hpp"
 
 #include "daemon_harness.hpp"
@@ -188,6 +190,7 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
     const std::string summary = output_of({CORVIDCTL_PATH, "--socket", socket, "status"});
     CHECK_THAT(summary, Catch::StartsWith("* corvidd: running on the simulated robot\n"));
     CHECK_THAT(summary, Catch::Contains("       Mode: curriculum, goal "));
+    CHECK_THAT(summary, Catch::Contains("      Model: 8 hidden units, 1 member (random)"));
     CHECK_THAT(summary, Catch::Contains("       Loop: ") && Catch::Contains(" steps of 300 ms, "));
     CHECK_THAT(summary, Catch::Contains("     Jitter: p50 ") && Catch::Contains("  Step time: p50 "));
     CHECK_THAT(summary, Catch::Contains("     Sonars: 0 at 0x70: ok"));
@@ -270,17 +273,44 @@ TEST_CASE("the verification gate rejects a worse or broken candidate and accepts
   Rng rng(3);
   const ForwardModel random = ForwardModel::random(4, rng);
 
-  const GateDecision better = verify_candidate(trained, &random, check);
+  const ForwardEnsemble trained_one(trained), random_one(random);
+
+  const GateDecision better = verify_candidate(trained_one, &random_one, check);
   CHECK(better.accept);
   CHECK(better.candidate_accuracy > better.current_accuracy);
-  const GateDecision worse = verify_candidate(random, &trained, check);
+  const GateDecision worse = verify_candidate(random_one, &trained_one, check);
   CHECK_FALSE(worse.accept);
   CHECK_THAT(worse.reason, Catch::Contains("does not beat the current model's"));
   ForwardModel broken = trained;
   broken.output_bias()(0) = std::numeric_limits<float>::quiet_NaN();
-  const GateDecision nan = verify_candidate(broken, &random, check);
+  const GateDecision nan = verify_candidate(ForwardEnsemble(broken), &random_one, check);
   CHECK_FALSE(nan.accept);
   CHECK(nan.reason == "non-finite weights");
+
+  // Ensembles are judged on their members' mean, against the current one's
+  // on the same pairs: three trained members against three random ones.
+  EnsembleParams e;
+  e.members = 3;
+  e.train = p;
+  const ForwardEnsemble trained_three = train_ensemble(trained, train, e);
+  REQUIRE(trained_three.size() == 3);
+  ForwardEnsemble random_three(random);
+  random_three.add(ForwardModel::random(4, rng));
+  random_three.add(ForwardModel::random(4, rng));
+  const GateDecision ensemble_better = verify_candidate(trained_three, &random_three, check);
+  CHECK(ensemble_better.accept);
+  const GateDecision ensemble_worse = verify_candidate(random_three, &trained_three, check);
+  CHECK_FALSE(ensemble_worse.accept);
+  CHECK_THAT(ensemble_worse.reason, Catch::Contains("does not beat the current model's"));
+  // The figure is the mean's, not a member's; one non-finite member
+  // refuses the whole ensemble.
+  const double mean_accuracy =
+      evaluate_predictions(trained_three.predict_batch(check.inputs), check).direction_accuracy;
+  CHECK(ensemble_better.candidate_accuracy == mean_accuracy);
+  ForwardEnsemble one_broken(trained);
+  one_broken.add(trained_three.member(1));
+  one_broken.add(broken);
+  CHECK(verify_candidate(one_broken, &random_three, check).reason == "non-finite weights");
 }
 
 TEST_CASE("corvidd trains on request and swaps the model in without a missed step") {
@@ -340,6 +370,50 @@ TEST_CASE("corvidd trains on request and swaps the model in without a missed ste
   const std::string second_log = second.log();
   CHECK_THAT(second_log, Catch::Contains("resuming with model"));
   CHECK_THAT(second_log, Catch::Contains("candidate model rejected"));
+}
+
+TEST_CASE("corvidd configured for three ensemble members trains, saves and plans with three") {
+  const auto dir = scratch_dir("daemon_ensemble");
+  // A log already there (the corridor, learnable in 200 iterations), so
+  // training can start at once.
+  corvid::test::write_corridor_log(dir / "state" / "experience", 400, 7);
+  std::string text = shipped_config();
+  text = replace(text, "hidden_sizes = [2, 4, 6, 8, 10, 12, 14, 16]", "hidden_sizes = [4]");
+  text = replace(text, "restarts = 3", "restarts = 1");
+  text = replace(text, "max_iterations = 2000", "max_iterations = 200");
+  text = replace(text, "verify_pairs = 300", "verify_pairs = 100");
+  text = replace(text, "min_pairs = 100", "min_pairs = 40");
+  text = replace(text, "ensemble_members = 1", "ensemble_members = 3");
+  text = replace(text, "spread_penalty = 0.0", "spread_penalty = 0.5");
+  SimDaemon daemon(dir, text, {}, {}, "20");
+  // One random model until trained: no spread.
+  const json first = daemon.status_when([](const json& j) { return j.contains("last_step"); });
+  REQUIRE(first["model"]["members"] == 1);
+  CHECK(first["last_step"]["predicted_spread_m"] == 0.0);
+  REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);
+  const json status = daemon.status_when(
+      [](const json& j) { return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() > 0; },
+      std::chrono::seconds(30));
+  INFO(daemon.log());
+  REQUIRE(status["training"]["accepted"].get<int>() == 1);
+  CHECK(status["model"]["members"] == 3);
+  CHECK(status["configuration"]["values"]["planner.spread_penalty"] == 0.5);
+  const auto saved = load_model((dir / "state" / "model.bin").string());
+  REQUIRE(saved.ok());
+  CHECK(saved->ensemble.size() == 3);
+  CHECK(saved->ensemble.hidden() == 4);
+  const std::string summary = output_of({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "status"});
+  CHECK_THAT(summary, Catch::Contains("      Model: 4 hidden units, 3 members ("));
+  // The loop plans on it: the members disagree, and the spread of the
+  // action taken is theirs (one model has none; it was 0 before).
+  const auto steps = status["steps"].get<int>();
+  const json later = daemon.status_when([&](const json& j) {
+    return j["steps"].get<int>() > steps + 3 && j["last_step"]["predicted_spread_m"].get<double>() > 0.0;
+  });
+  CHECK(later["last_step"]["predicted_spread_m"].get<double>() > 0.0);
+  daemon.child->signal(SIGTERM);
+  CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
+  CHECK_THAT(daemon.log(), Catch::Contains("new model in use: hidden 4, 3 members"));
 }
 
 TEST_CASE("addresses are checked before they are narrowed to a byte") {

@@ -386,7 +386,7 @@ TEST_CASE("killed at random points while saving models and appending frames, not
       REQUIRE(loaded.ok());
       const std::uint64_t which = loaded->metadata.sample_count;
       REQUIRE((which == 1 || which == 2));
-      CHECK(loaded->model.hidden() == (which == 1 ? 8 : 12));
+      CHECK(loaded->ensemble.hidden() == (which == 1 ? 8 : 12));
       saw_new += which == 2 ? 1 : 0;
     }
     // Both outcomes happen: the kills really landed during saves.

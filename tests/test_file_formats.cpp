@@ -125,7 +125,8 @@ TEST_CASE("the model file reader parses hand-made bytes of the documented layout
   const Bytes bytes = hand_made_model();
   auto parsed = parse_model(bytes.data(), bytes.size(), "hand.bin");
   REQUIRE(parsed.ok());
-  const ForwardModel& m = parsed->model;
+  REQUIRE(parsed->ensemble.size() == 1);
+  const ForwardModel& m = parsed->ensemble.member(0);
   REQUIRE(m.hidden() == 2);
   CHECK(parsed->metadata.sample_count == 5000);
   CHECK(parsed->metadata.validation_direction_accuracy == 0.625F);
@@ -148,6 +149,120 @@ TEST_CASE("the model file writer produces exactly the hand-made bytes") {
     INFO("byte " << i);
     REQUIRE(written[i] == expected[i]);
   }
+}
+
+namespace {
+
+// Version 2: two members of two units. The second member's weights are the
+// first's negated and less 0.5, so a member swapped or offset shows.
+constexpr float kSecond = -0.5F;
+Bytes hand_made_ensemble(std::uint32_t members = 2, std::uint32_t second_hidden = 2) {
+  Bytes b;
+  text(b, "CVDMODEL");                                      // 0 magic
+  b.insert(b.end(), {2, 0, 0, 0});                          // 8 format version 2
+  b.insert(b.end(), {22, 0, 0, 0});                         // 12 input size
+  b.insert(b.end(), {8, 0, 0, 0});                          // 16 output size
+  b.insert(b.end(), {2, 0, 0, 0});                          // 20 hidden units of every member
+  b.insert(b.end(), {0x88, 0x13, 0, 0, 0, 0, 0, 0});        // 24 sample count 5000
+  b.insert(b.end(), {0x00, 0x00, 0x20, 0x3f});              // 32 accuracy 0.625
+  b.insert(b.end(), {0x00, 0xfe, 0x3d, 0x69, 0, 0, 0, 0});  // 36 created 1765670400
+  u32(b, members);                                          // 44 member count
+  REQUIRE(b.size() == 48);
+  for (std::uint32_t k = 0; k < members; ++k) {
+    const std::uint32_t h = k == 1 ? second_hidden : 2;
+    const float sign = k == 0 ? 1.0F : -1.0F;
+    const float shift = k == 0 ? 0.0F : kSecond;
+    u32(b, h);                       // member hidden units
+    u32(b, h * 22 + h + 8 * h + 8);  // its weight count
+    for (std::uint32_t r = 0; r < h; ++r)
+      for (int c = 0; c < 22; ++c) f32(b, sign * w1(static_cast<int>(r), c) + shift);
+    for (std::uint32_t r = 0; r < h; ++r) f32(b, sign * b1(static_cast<int>(r)) + shift);
+    for (int r = 0; r < 8; ++r)
+      for (std::uint32_t c = 0; c < h; ++c) f32(b, sign * w2(r, static_cast<int>(c)) + shift);
+    for (int r = 0; r < 8; ++r) f32(b, sign * b2(r) + shift);
+  }
+  if (members == 2 && second_hidden == 2) {
+    REQUIRE(b.size() == 48 + 2 * (8 + 4 * 70));
+    // Member 2 starts at 48 + 8 + 280 = 336 with its hidden units, 2, and
+    // its first weight -w1(0, 0) - 0.5 = -0.5 (bf000000) at 344.
+    CHECK(Bytes(b.begin() + 336, b.begin() + 340) == Bytes{2, 0, 0, 0});
+    CHECK(Bytes(b.begin() + 344, b.begin() + 348) == Bytes{0x00, 0x00, 0x00, 0xbf});
+  }
+  crc_of_all(b);
+  return b;
+}
+
+ForwardEnsemble positional_ensemble() {
+  ForwardEnsemble e(positional_model());
+  ForwardModel second = positional_model();
+  second.input_weights() = -second.input_weights().array() + kSecond;
+  second.hidden_bias() = -second.hidden_bias().array() + kSecond;
+  second.output_weights() = -second.output_weights().array() + kSecond;
+  second.output_bias() = -second.output_bias().array() + kSecond;
+  e.add(second);
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("the model file reader parses hand-made bytes of the ensemble layout (version 2)") {
+  const Bytes bytes = hand_made_ensemble();
+  auto parsed = parse_model(bytes.data(), bytes.size(), "hand2.bin");
+  REQUIRE(parsed.ok());
+  REQUIRE(parsed->ensemble.size() == 2);
+  CHECK(parsed->metadata.sample_count == 5000);
+  CHECK(parsed->metadata.validation_direction_accuracy == 0.625F);
+  CHECK(parsed->metadata.created_unix_s == 1765670400);
+  for (int k = 0; k < 2; ++k) {
+    INFO("member " << k + 1);
+    const ForwardModel& m = parsed->ensemble.member(k);
+    REQUIRE(m.hidden() == 2);
+    const float sign = k == 0 ? 1.0F : -1.0F;
+    const float shift = k == 0 ? 0.0F : kSecond;
+    for (int r = 0; r < 2; ++r) {
+      for (int c = 0; c < 22; ++c) CHECK(m.input_weights()(r, c) == sign * w1(r, c) + shift);
+      CHECK(m.hidden_bias()(r) == sign * b1(r) + shift);
+    }
+    for (int r = 0; r < 8; ++r) {
+      for (int c = 0; c < 2; ++c) CHECK(m.output_weights()(r, c) == sign * w2(r, c) + shift);
+      CHECK(m.output_bias()(r) == sign * b2(r) + shift);
+    }
+  }
+}
+
+TEST_CASE("the model file writer produces exactly the hand-made ensemble bytes, and version 1 for one member") {
+  const ModelMetadata meta{5000, 0.625F, 1765670400};
+  const Bytes written = serialize_model(positional_ensemble(), meta);
+  const Bytes expected = hand_made_ensemble();
+  REQUIRE(written.size() == expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    INFO("byte " << i);
+    REQUIRE(written[i] == expected[i]);
+  }
+  // One member is the thesis's file, byte for byte: an older corvidd reads it.
+  CHECK(serialize_model(ForwardEnsemble(positional_model()), meta) == hand_made_model());
+}
+
+TEST_CASE("a hand-made ensemble file of 0 or 9 members, mixed sizes, truncated or corrupt is refused whole") {
+  auto error_of = [](const Bytes& b) {
+    auto r = parse_model(b.data(), b.size(), "hand2.bin");
+    return r.ok() ? std::string("accepted") : r.error();
+  };
+  CHECK_THAT(error_of(hand_made_ensemble(0)), Catch::Contains("0 ensemble members, this build runs 1 to 8"));
+  CHECK_THAT(error_of(hand_made_ensemble(9)), Catch::Contains("9 ensemble members, this build runs 1 to 8"));
+  CHECK_THAT(error_of(hand_made_ensemble(2, 3)), Catch::Contains("member 2: 3 hidden units where the header says 2") &&
+                                                     Catch::Contains("share one hidden size"));
+  const Bytes good = hand_made_ensemble();
+  CHECK_THAT(error_of(Bytes(good.begin(), good.end() - 5)), Catch::Contains("truncated"));
+  CHECK_THAT(error_of(Bytes(good.begin(), good.begin() + 340)), Catch::Contains("truncated"));
+  Bytes longer = good;
+  longer.push_back(0);
+  CHECK_THAT(error_of(longer), Catch::Contains("trailing data"));
+  Bytes flipped = good;
+  flipped[400] ^= 0x01U;  // a weight of member 2
+  CHECK_THAT(error_of(flipped), Catch::Contains("checksum mismatch"));
+  // One member in version 2 is unusual but valid.
+  CHECK(error_of(hand_made_ensemble(1)) == "accepted");
 }
 
 namespace {

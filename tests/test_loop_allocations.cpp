@@ -10,6 +10,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,24 @@ TEST_CASE("the control step makes no heap call when healthy, nor when a fault st
   CHECK(serial_back == 0);
 }
 
+TEST_CASE("the control step with a three-member ensemble and a spread penalty makes no heap call") {
+  LoopRig rig;
+  Rng init(21);
+  rig.ensemble = ForwardEnsemble(rig.model);
+  rig.ensemble.add(ForwardModel::random(8, init));
+  rig.ensemble.add(ForwardModel::random(8, init));
+  PlannerParams risk;
+  risk.spread_penalty = 1.0F;
+  REQUIRE(rig.step.set_planner(risk));
+  for (int i = 0; i < 3; ++i) rig.run();  // the first steps on it build no history
+  const std::size_t calls = rig.count_over(50);
+  CHECK(calls == 0);
+  // It planned on the ensemble: three members disagree, one model does not.
+  const Plan& plan = rig.step.last().plan;
+  CHECK(plan.spread_m[0] > 0.0F);
+  CHECK_FALSE(plan.model_failed);
+}
+
 TEST_CASE("taking a reload's settings at a step boundary makes no heap call") {
   // What Daemon::take_settings does in the loop: the planner's and the
   // Sabertooth's new values, then steps under them.
@@ -115,10 +134,26 @@ TEST_CASE("taking a reload's settings at a step boundary makes no heap call") {
   CHECK(rig.count_over(10) == 0);
   CHECK(rig.step.planner().params().depth == 1);
   CHECK(rig.link.max_power() == 0.3F);
-  // Out-of-range values are refused and change nothing.
+  // Out-of-range values are refused and change nothing, without the
+  // Planner's constructor (which throws) ever seeing them.
   next.depth = kMaxPlanDepth + 1;
   CHECK_FALSE(rig.step.set_planner(next));
   CHECK(rig.step.planner().params().depth == 1);
+  next.depth = 2;
+  for (float bad : {-0.5F, std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::infinity()}) {
+    next.spread_penalty = bad;
+    std::size_t refused_calls = 0;
+    {
+      test::AllocationCounter counter;
+      CHECK_FALSE(rig.step.set_planner(next));
+      refused_calls = counter.count();
+    }
+    CHECK(refused_calls == 0);
+    CHECK(rig.step.planner().params().depth == 1);
+  }
+  next.spread_penalty = 0.0F;
+  next.level_weights[1] = -1.0F;
+  CHECK_FALSE(rig.step.set_planner(next));
   CHECK_FALSE(rig.link.set_power_limits(0.05F, 1.5F));
   CHECK(rig.link.max_power() == 0.3F);
 }

@@ -38,20 +38,21 @@ TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks 
   ModelStore store(dir.string());
   auto log = std::make_shared<spdlog::logger>("null", std::make_shared<spdlog::sinks::null_sink_mt>());
   store.load_initial(1, *log);
-  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(1.0F)), {}, {}}));
-  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(2.0F)), {}, {}}));
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardEnsemble>(filled(1.0F)), {}, {}}));
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardEnsemble>(filled(2.0F)), {}, {}}));
 
   std::atomic<bool> stop{false};
   std::atomic<std::uint64_t> loop_steps{0}, bad_reads{0};
   std::thread loop([&] {
     while (!stop.load()) {
-      const ForwardModel& m = store.loop_acquire();
+      const ForwardEnsemble& e = store.loop_acquire();
       // Hold it as a step does, across other threads' publishes; every
-      // weight of one model is the same value, so a torn or freed model
+      // weight of every member is the same value, so a torn or freed model
       // shows as a mixture.
-      const float first = m.input_weights()(0, 0);
+      const float first = e.member(0).input_weights()(0, 0);
       std::this_thread::yield();
       for (int k = 0; k < 50; ++k) {
+        const ForwardModel& m = e.member(k % e.size());
         if (m.output_bias()(k % 8) != first || m.input_weights()(k % 4, k % 22) != first) bad_reads.fetch_add(1);
       }
       loop_steps.fetch_add(1);
@@ -63,13 +64,16 @@ TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks 
     clients.emplace_back([&, c] {
       for (int i = 0; i < 300; ++i) {
         if (c == 0) {
-          store.save_and_publish({std::make_shared<ForwardModel>(filled(static_cast<float>(10 + i))), {}, {}});
+          // One to three members: the single model and ensembles alike.
+          auto models = std::make_shared<ForwardEnsemble>(filled(static_cast<float>(10 + i)));
+          for (int k = 0; k < i % 3; ++k) models->add(filled(static_cast<float>(10 + i)));
+          store.save_and_publish({models, {}, {}});
         } else if (store.rollback()) {
           rollbacks.fetch_add(1);
         }
         // The gate's owned snapshot. (Catch's assertions are not thread-safe:
         // count here, check after the join.)
-        if (store.current().model == nullptr) empty_snapshots.fetch_add(1);
+        if (store.current().models == nullptr) empty_snapshots.fetch_add(1);
       }
     });
   }
@@ -92,15 +96,15 @@ TEST_CASE("a rollback swaps the model file with the previous one, and refuses wh
   REQUIRE_FALSE(none);
   CHECK_THAT(none.error(), Catch::Contains("no previous model") && Catch::Contains("No such file"));
 
-  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(1.0F)), {}, {}}));
-  REQUIRE(store.save_and_publish({std::make_shared<ForwardModel>(filled(2.0F)), {}, {}}));
-  CHECK(store.loop_acquire().output_bias()(0) == 2.0F);
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardEnsemble>(filled(1.0F)), {}, {}}));
+  REQUIRE(store.save_and_publish({std::make_shared<ForwardEnsemble>(filled(2.0F)), {}, {}}));
+  CHECK(store.loop_acquire().member(0).output_bias()(0) == 2.0F);
   REQUIRE(store.rollback());
-  CHECK(store.loop_acquire().output_bias()(0) == 1.0F);
-  CHECK(store.current().model->output_bias()(0) == 1.0F);
-  CHECK(load_model(store.model_path())->model.output_bias()(0) == 1.0F);
-  CHECK(load_model(store.previous_path())->model.output_bias()(0) == 2.0F);
+  CHECK(store.loop_acquire().member(0).output_bias()(0) == 1.0F);
+  CHECK(store.current().models->member(0).output_bias()(0) == 1.0F);
+  CHECK(load_model(store.model_path())->ensemble.member(0).output_bias()(0) == 1.0F);
+  CHECK(load_model(store.previous_path())->ensemble.member(0).output_bias()(0) == 2.0F);
   REQUIRE(store.rollback());
-  CHECK(store.loop_acquire().output_bias()(0) == 2.0F);
-  CHECK(load_model(store.model_path())->model.output_bias()(0) == 2.0F);
+  CHECK(store.loop_acquire().member(0).output_bias()(0) == 2.0F);
+  CHECK(load_model(store.model_path())->ensemble.member(0).output_bias()(0) == 2.0F);
 }

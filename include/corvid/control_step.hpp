@@ -50,31 +50,23 @@ class PlanSource {
                     float epsilon, Rng& rng) const = 0;
 };
 
-// The forward model as a source of plans.
-class ModelPlanSource final : public PlanSource {
+// A learned model as a source of plans: one forward model (the thesis's)
+// or an ensemble (its mean, the spread penalty), through the Planner's
+// overload for it. Holds a reference: the model outlives the step's run.
+template <typename Model>
+class LearnedPlanSource final : public PlanSource {
  public:
-  explicit ModelPlanSource(const ForwardModel& model) : model_(model) {}
+  explicit LearnedPlanSource(const Model& model) : model_(model) {}
   Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
             float epsilon, Rng& rng) const override {
     return planner.plan(model_, previous, last, room, goal, epsilon, rng);
   }
 
  private:
-  const ForwardModel& model_;
+  const Model& model_;
 };
-
-// An ensemble as a source of plans (its mean, the spread penalty).
-class EnsemblePlanSource final : public PlanSource {
- public:
-  explicit EnsemblePlanSource(const ForwardEnsemble& ensemble) : ensemble_(ensemble) {}
-  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-            float epsilon, Rng& rng) const override {
-    return planner.plan(ensemble_, previous, last, room, goal, epsilon, rng);
-  }
-
- private:
-  const ForwardEnsemble& ensemble_;
-};
+using ModelPlanSource = LearnedPlanSource<ForwardModel>;
+using EnsemblePlanSource = LearnedPlanSource<ForwardEnsemble>;
 
 // What the step does beyond planning: how it explores, and whether it
 // watches the model's residuals for sensor faults.
@@ -106,6 +98,9 @@ class ControlStep {
 
   // Runs one step with `model`; returns when the tracks have been commanded.
   const StepResult& run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder);
+  // With an ensemble: one member plans as `model` does, more on their mean
+  // less the planner's spread penalty.
+  const StepResult& run(const ForwardEnsemble& models, const StepCommand& command, StepRecorder* recorder);
   // The same with any source of plans.
   const StepResult& run(const PlanSource& source, const StepCommand& command, StepRecorder* recorder);
 
@@ -119,7 +114,8 @@ class ControlStep {
   bool stop();
 
   // New planner settings (a reload), from the next step on; false and
-  // ignored when the depth is outside 1..kMaxPlanDepth. Allocation-free.
+  // ignored when the Planner would refuse them (Planner::invalid: depth,
+  // level weights, spread penalty). Allocation-free, never throws.
   bool set_planner(const PlannerParams& params);
 
   const Planner& planner() const { return planner_; }

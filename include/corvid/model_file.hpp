@@ -2,9 +2,9 @@
 // CRC-32 over everything before it. A file that is truncated, bit-flipped,
 // of another format or version is refused whole, never half-loaded.
 //
-// Layout (version 1), all little-endian:
+// Layout (version 1: one model), all little-endian:
 //   0  char[8] magic "CVDMODEL"
-//   8  u32     format version
+//   8  u32     format version (1)
 //  12  u32     input size (22)     16  u32 output size (8)
 //  20  u32     hidden units H      24  u64 training sample count
 //  32  f32     validation direction accuracy (0..1; NaN = not measured)
@@ -13,8 +13,24 @@
 //  48  f32[W]  input weights (row by row), hidden biases, output weights
 //              (row by row), output biases
 //  48+4W u32   CRC-32 of bytes [0, 48+4W)
+//
+// Layout (version 2: an ensemble of K members, beyond the thesis). The
+// header is version 1's but for the version and offset 44; the metadata
+// describes the ensemble as a whole:
+//   0..43      as version 1, version 2, H the hidden units of every member
+//  44  u32     member count K, 1..8 (kMaxEnsemble)
+//  48  K times, one member after the other, member k at 48 + k*(8+4W):
+//        u32     hidden units (must equal H: members share one size)
+//        u32     number of weights W, as version 1
+//        f32[W]  weights in version 1's order
+//  48+K(8+4W) u32  CRC-32 of every byte before it (one CRC over all)
+//
+// The writer writes one model as version 1, byte for byte what corvid
+// 0.1 wrote, so that an older corvidd and every tool still read it; only
+// K >= 2 gets version 2. The reader takes both.
 #pragma once
 
+#include "corvid/ensemble.hpp"
 #include "corvid/forward_model.hpp"
 #include "corvid/result.hpp"
 
@@ -24,7 +40,8 @@
 
 namespace corvid {
 
-inline constexpr std::uint32_t kModelFormatVersion = 1;
+inline constexpr std::uint32_t kModelFormatVersion = 1;          // one model
+inline constexpr std::uint32_t kEnsembleModelFormatVersion = 2;  // K >= 2 members
 inline constexpr std::size_t kModelHeaderSize = 48;
 
 struct ModelMetadata {
@@ -34,14 +51,18 @@ struct ModelMetadata {
 };
 
 struct SavedModel {
-  ForwardModel model;
+  ForwardEnsemble ensemble;  // one member from a version 1 file
   ModelMetadata metadata;
 };
 
+// Version 1 for one member, version 2 for more. An empty ensemble is the
+// caller's error (std::invalid_argument).
+std::vector<std::uint8_t> serialize_model(const ForwardEnsemble& ensemble, const ModelMetadata& metadata);
 std::vector<std::uint8_t> serialize_model(const ForwardModel& model, const ModelMetadata& metadata);
 // `name` (usually the path) is put in front of every error message.
 Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const std::string& name);
 
+Status save_model(const std::string& path, const ForwardEnsemble& ensemble, const ModelMetadata& metadata);
 Status save_model(const std::string& path, const ForwardModel& model, const ModelMetadata& metadata);
 Result<SavedModel> load_model(const std::string& path);
 

@@ -60,7 +60,11 @@ struct Plan {
 
 class Planner {
  public:
+  // Throws std::invalid_argument for what invalid() names.
   explicit Planner(const PlannerParams& params = {});
+  // Why `params` cannot plan (a static text), or nullptr: what a caller
+  // that must not throw or allocate checks before constructing one.
+  static const char* invalid(const PlannerParams& params);
 
   const PlannerParams& params() const { return params_; }
 

@@ -41,7 +41,7 @@ void ControlStep::mark_stuck_sonars(Frame& frame) {
 
 bool ControlStep::set_planner(const PlannerParams& params) {
   // Checked here so that the Planner's constructor cannot throw in the loop.
-  if (params.depth < 1 || params.depth > kMaxPlanDepth) return false;
+  if (Planner::invalid(params) != nullptr) return false;
   planner_ = Planner(params);
   return true;
 }
@@ -61,6 +61,12 @@ bool ControlStep::stop() {
 
 const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder) {
   return run(ModelPlanSource(model), command, recorder);
+}
+
+const StepResult& ControlStep::run(const ForwardEnsemble& models, const StepCommand& command, StepRecorder* recorder) {
+  // One member is the thesis's model: its own, cheaper path.
+  if (models.size() == 1) return run(ModelPlanSource(models.member(0)), command, recorder);
+  return run(EnsemblePlanSource(models), command, recorder);
 }
 
 const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& command, StepRecorder* recorder) {

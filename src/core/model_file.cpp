@@ -2,7 +2,9 @@
 
 #include "corvid/file_io.hpp"
 
+#include <array>
 #include <cstring>
+#include <stdexcept>
 
 namespace corvid {
 namespace {
@@ -27,24 +29,40 @@ void for_each_weight(Model& model, Visit&& visit) {
 
 }  // namespace
 
-std::vector<std::uint8_t> serialize_model(const ForwardModel& model, const ModelMetadata& metadata) {
-  const auto hidden = static_cast<std::uint32_t>(model.hidden());
+std::vector<std::uint8_t> serialize_model(const ForwardEnsemble& ensemble, const ModelMetadata& metadata) {
+  if (ensemble.empty()) throw std::invalid_argument("serialize_model: an ensemble without members");
+  const auto hidden = static_cast<std::uint32_t>(ensemble.hidden());
+  const auto members = static_cast<std::uint32_t>(ensemble.size());
+  const bool single = members == 1;
   std::vector<std::uint8_t> out;
-  out.reserve(kModelHeaderSize + 4U * weight_count(hidden) + 4U);
+  out.reserve(kModelHeaderSize + members * (8U + 4U * weight_count(hidden)) + 4U);
   // push_back rather than insert: GCC 12's -Wstringop-overflow misfires on
   // inserting into a freshly reserved vector.
   for (char c : kMagic) out.push_back(static_cast<std::uint8_t>(c));
-  put_u32(out, kModelFormatVersion);
+  put_u32(out, single ? kModelFormatVersion : kEnsembleModelFormatVersion);
   put_u32(out, kInputSize);
   put_u32(out, kOutputSize);
   put_u32(out, hidden);
   put_u64(out, metadata.sample_count);
   put_f32(out, metadata.validation_direction_accuracy);
   put_u64(out, static_cast<std::uint64_t>(metadata.created_unix_s));
-  put_u32(out, weight_count(hidden));
-  for_each_weight(model, [&](float w) { put_f32(out, w); });
+  if (single) {
+    put_u32(out, weight_count(hidden));
+    for_each_weight(ensemble.member(0), [&](float w) { put_f32(out, w); });
+  } else {
+    put_u32(out, members);
+    for (int k = 0; k < ensemble.size(); ++k) {
+      put_u32(out, hidden);
+      put_u32(out, weight_count(hidden));
+      for_each_weight(ensemble.member(k), [&](float w) { put_f32(out, w); });
+    }
+  }
   put_u32(out, crc32_of(out.data(), out.size()));
   return out;
+}
+
+std::vector<std::uint8_t> serialize_model(const ForwardModel& model, const ModelMetadata& metadata) {
+  return serialize_model(ForwardEnsemble(model), metadata);
 }
 
 Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const std::string& name) {
@@ -58,9 +76,9 @@ Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const
                 std::to_string(kModelHeaderSize) + ")");
   }
   const std::uint32_t version = get_u32(data + 8);
-  if (version != kModelFormatVersion) {
-    return fail("format version " + std::to_string(version) + ", this build reads version " +
-                std::to_string(kModelFormatVersion));
+  if (version != kModelFormatVersion && version != kEnsembleModelFormatVersion) {
+    return fail("format version " + std::to_string(version) + ", this build reads versions " +
+                std::to_string(kModelFormatVersion) + " and " + std::to_string(kEnsembleModelFormatVersion));
   }
   // The shape before the layout that depends on it: a model trained for
   // other sensors or a bigger network is refused for what it is (a model
@@ -75,13 +93,46 @@ Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const
     return fail(std::to_string(hidden) + " hidden units, this build runs " + std::to_string(kMinHidden) + " to " +
                 std::to_string(kMaxHidden));
   }
-  const std::uint32_t count = get_u32(data + 44);
-  if (count != weight_count(hidden)) {
+  const std::uint32_t weights = weight_count(hidden);
+  // Version 1 is one member without a member header; version 2 counts them.
+  const bool single = version == kModelFormatVersion;
+  const std::uint32_t members = single ? 1U : get_u32(data + 44);
+  if (single && get_u32(data + 44) != weights) {
     // Checked before the size so that a flipped bit here cannot make us
     // compute an absurd expected length.
-    return fail("corrupt header (hidden units " + std::to_string(hidden) + ", weights " + std::to_string(count) + ")");
+    return fail("corrupt header (hidden units " + std::to_string(hidden) + ", weights " +
+                std::to_string(get_u32(data + 44)) + ")");
   }
-  const std::size_t expected = kModelHeaderSize + 4U * count + 4U;
+  if (members < 1 || members > static_cast<std::uint32_t>(kMaxEnsemble)) {
+    return fail(std::to_string(members) + " ensemble members, this build runs 1 to " + std::to_string(kMaxEnsemble));
+  }
+  auto member_name = [&](std::uint32_t k) { return "member " + std::to_string(k + 1) + ": "; };
+  // The length follows each member's own header, so that a file whose
+  // members differ in size is named for that below, not as a wrong length.
+  std::array<std::uint32_t, kMaxEnsemble> member_hidden{};
+  std::size_t expected = kModelHeaderSize + 4U;
+  if (single) {
+    member_hidden[0] = hidden;
+    expected += 4U * std::size_t{weights};
+  } else {
+    for (std::uint32_t k = 0; k < members; ++k) {
+      const std::size_t at = expected - 4U;
+      if (size < at + 8U + 4U) {
+        return fail("truncated (" + std::to_string(size) + " bytes, " + member_name(k) + "its header is missing)");
+      }
+      const std::uint32_t h = get_u32(data + at);
+      if (h < static_cast<std::uint32_t>(kMinHidden) || h > static_cast<std::uint32_t>(kMaxHidden)) {
+        return fail(member_name(k) + std::to_string(h) + " hidden units, this build runs " +
+                    std::to_string(kMinHidden) + " to " + std::to_string(kMaxHidden));
+      }
+      if (get_u32(data + at + 4) != weight_count(h)) {
+        return fail(member_name(k) + "corrupt member header (hidden units " + std::to_string(h) + ", weights " +
+                    std::to_string(get_u32(data + at + 4)) + ")");
+      }
+      member_hidden[k] = h;
+      expected += 8U + 4U * std::size_t{weight_count(h)};
+    }
+  }
   if (size != expected) {
     return fail((size < expected ? "truncated (" : "trailing data (") + std::to_string(size) + " bytes, expected " +
                 std::to_string(expected) + ")");
@@ -90,33 +141,53 @@ Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const
   if (crc32_of(data, expected - 4) != stored_crc) {
     return fail("checksum mismatch: the file is corrupt");
   }
+  // The CRC held, so this is what its writer meant: another program's
+  // ensemble of several sizes, which the planner's split pass cannot run.
+  for (std::uint32_t k = 0; k < members; ++k) {
+    if (member_hidden[k] != hidden) {
+      return fail(member_name(k) + std::to_string(member_hidden[k]) + " hidden units where the header says " +
+                  std::to_string(hidden) + ": an ensemble's members share one hidden size");
+    }
+  }
 
-  SavedModel saved{ForwardModel(static_cast<int>(hidden)), ModelMetadata{}};
+  SavedModel saved;
   saved.metadata.sample_count = get_u64(data + 24);
   saved.metadata.validation_direction_accuracy = get_f32(data + 32);
   saved.metadata.created_unix_s = static_cast<std::int64_t>(get_u64(data + 36));
   const std::uint8_t* p = data + kModelHeaderSize;
-  for_each_weight(saved.model, [&](float& w) {
-    w = get_f32(p);
-    p += 4;
-  });
-  if (!saved.model.finite()) {
-    return fail("weights are not finite (NaN or infinity)");
+  for (std::uint32_t k = 0; k < members; ++k) {
+    if (!single) p += 8;  // the member header, checked above
+    ForwardModel model(static_cast<int>(hidden));
+    for_each_weight(model, [&](float& w) {
+      w = get_f32(p);
+      p += 4;
+    });
+    if (!model.finite())
+      return fail((single ? std::string() : member_name(k)) + "weights are not finite (NaN or infinity)");
+    saved.ensemble.add(model);
   }
   return saved;
 }
 
-Status save_model(const std::string& path, const ForwardModel& model, const ModelMetadata& metadata) {
-  if (!model.finite()) {
-    return Error{"model file " + path + ": refusing to save a model with non-finite weights"};
+Status save_model(const std::string& path, const ForwardEnsemble& ensemble, const ModelMetadata& metadata) {
+  if (ensemble.empty()) return Error{"model file " + path + ": refusing to save an ensemble without members"};
+  for (int k = 0; k < ensemble.size(); ++k) {
+    if (!ensemble.member(k).finite()) {
+      return Error{"model file " + path + ": refusing to save a model with non-finite weights"};
+    }
   }
-  auto written = atomic_write_file(path, serialize_model(model, metadata));
+  auto written = atomic_write_file(path, serialize_model(ensemble, metadata));
   if (!written) return Error{"model file " + path + ": " + written.error()};
   return success();
 }
 
+Status save_model(const std::string& path, const ForwardModel& model, const ModelMetadata& metadata) {
+  return save_model(path, ForwardEnsemble(model), metadata);
+}
+
 Result<SavedModel> load_model(const std::string& path) {
-  // Generous bound: a 16-unit model is 2 KB; anything huge is not ours.
+  // Generous bound: a 16-unit model is 2 KB, eight of them 16 KB; anything
+  // huge is not ours.
   auto bytes = read_whole_file(path, 1U << 20U);
   if (!bytes) return Error{"model file " + path + ": " + bytes.error()};
   return parse_model(bytes->data(), bytes->size(), path);

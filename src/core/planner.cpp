@@ -10,17 +10,23 @@
 
 namespace corvid {
 
+const char* Planner::invalid(const PlannerParams& params) {
+  if (params.depth < 1 || params.depth > kMaxPlanDepth) return "the depth is outside 1..kMaxPlanDepth";
+  for (float w : params.level_weights) {
+    if (!std::isfinite(w) || w < 0.0F) return "level weights must be finite and >= 0";
+  }
+  if (!std::isfinite(params.spread_penalty) || params.spread_penalty < 0.0F) {
+    return "the spread penalty must be finite and >= 0";
+  }
+  return nullptr;
+}
+
 Planner::Planner(const PlannerParams& params) : params_(params) {
   if (params_.depth < 1 || params_.depth > kMaxPlanDepth) {
     throw std::invalid_argument("planner: depth " + std::to_string(params_.depth) + " is outside 1.." +
                                 std::to_string(kMaxPlanDepth));
   }
-  for (float w : params_.level_weights) {
-    if (!std::isfinite(w) || w < 0.0F) throw std::invalid_argument("planner: level weights must be finite and >= 0");
-  }
-  if (!std::isfinite(params_.spread_penalty) || params_.spread_penalty < 0.0F) {
-    throw std::invalid_argument("planner: the spread penalty must be finite and >= 0");
-  }
+  if (const char* why = invalid(params_)) throw std::invalid_argument(std::string("planner: ") + why);
 }
 
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,

@@ -1,5 +1,7 @@
 #include "config.hpp"
 
+#include "corvid/ensemble.hpp"
+
 #include <toml++/toml.h>
 
 #include <fcntl.h>
@@ -424,6 +426,14 @@ const std::vector<Row>& rows() {
                        "counts as far.",
                        step));
 
+    t.push_back(number("planner.spread_penalty", CORVID_AT(planner.spread_penalty), {0.0}, {100.0},
+                       "reward per metre of spread",
+                       "With an ensemble (learning.ensemble_members > 1), each leaf of the search scores its "
+                       "reward less this times the members' spread (their standard deviation of the predicted "
+                       "distances, averaged over the sonars): the robot avoids what its model does not know. 0 "
+                       "plans on the members' mean alone; one model has no spread.",
+                       step));
+
     t.push_back(integer("curriculum.explore_steps", CORVID_AT(curriculum.explore_steps), 0, kNoLimit, "steps",
                         "The thesis's schedule: random exploration for the first this many steps.", step));
     t.push_back(number("curriculum.epsilon", CORVID_AT(curriculum.epsilon), {0.0}, {1.0}, "probability",
@@ -449,6 +459,12 @@ const std::vector<Row>& rows() {
                         "Train on about the newest this many frames of the log: bounds the trainer's memory "
                         "(about 120 bytes a pair) whatever the log has grown to. At least min_pairs + "
                         "verify_pairs.",
+                        training));
+    t.push_back(integer("learning.ensemble_members", CORVID_AT(learning.ensemble_members), 1, kMaxEnsemble, "",
+                        "Beyond the thesis: after model selection, train this many networks of the chosen size "
+                        "(the chosen one and the rest on bootstrap resamples) and plan on their mean. 1 is the "
+                        "thesis's one model. Each extra member costs one training of the chosen size and one "
+                        "more forward pass per node of the search.",
                         training));
 
     t.push_back(

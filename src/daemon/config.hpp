@@ -34,6 +34,7 @@ struct LearningConfig {
   int verify_pairs = 300;
   int min_pairs = 100;
   int max_frames = 20000;
+  int ensemble_members = 1;  // 1: the thesis's one model
 };
 
 // Where the value of a key came from.

@@ -23,6 +23,12 @@ json distances_json(const Distances& d) {
 }
 
 json step_json(const StepResult& r) {
+  // An ensemble's members' spread on the action taken (0 for one model).
+  float spread_m = 0.0F;
+  for (int i = 0; i < kActionCount; ++i) {
+    if (kAllActions[static_cast<std::size_t>(i)] == r.plan.action)
+      spread_m = r.plan.spread_m[static_cast<std::size_t>(i)];
+  }
   json status = json::array();
   for (SensorStatus s : r.record.frame.status) status.push_back(to_string(s));
   return json{{"event", "step"},
@@ -38,6 +44,7 @@ json step_json(const StepResult& r) {
               {"status", status},
               {"predicted_next_m", distances_json(r.plan.predicted_next_m)},
               {"predicted_reward", r.plan.predicted_reward},
+              {"predicted_spread_m", spread_m},
               {"reward", r.reward}};
 }
 
@@ -46,7 +53,8 @@ json step_json(const StepResult& r) {
 std::string Daemon::model_json() {
   const ModelStore::Entry m = models_.current();
   return json{{"ok", true},
-              {"hidden", m.model->hidden()},
+              {"hidden", m.models->hidden()},
+              {"members", m.models->size()},
               {"origin", m.origin},
               {"sample_count", m.metadata.sample_count},
               {"validation_direction_accuracy", m.metadata.validation_direction_accuracy},
@@ -88,7 +96,7 @@ std::string Daemon::status_json() {
                      {"rejected", models_rejected_.load()}};
   }
   const ModelStore::Entry m = models_.current();
-  j["model"] = {{"hidden", m.model->hidden()}, {"origin", m.origin}};
+  j["model"] = {{"hidden", m.models->hidden()}, {"members", m.models->size()}, {"origin", m.origin}};
   if (latest_seq_.load() > 0) {
     std::lock_guard<std::mutex> lock(latest_mutex_);
     j["last_step"] = step_json(latest_);

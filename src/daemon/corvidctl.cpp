@@ -103,8 +103,8 @@ void draw(const json& s, const json& status) {
     std::printf("loop: jitter p50 %lld us p99 %lld us max %lld us, overruns %llu\n",
                 loop["jitter_us"]["p50"].get<long long>(), loop["jitter_us"]["p99"].get<long long>(),
                 loop["jitter_us"]["max"].get<long long>(), loop["overruns"].get<unsigned long long>());
-    std::printf("model: hidden %d (%s)   training: %s\n", status["model"]["hidden"].get<int>(),
-                status["model"]["origin"].get<std::string>().c_str(),
+    std::printf("model: hidden %d x %d (%s)   training: %s\n", status["model"]["hidden"].get<int>(),
+                status["model"].value("members", 1), status["model"]["origin"].get<std::string>().c_str(),
                 status["training"]["state"].get<std::string>().c_str());
   }
   std::fflush(stdout);
@@ -160,8 +160,10 @@ void print_status(const json& s, std::ostream& out) {
   std::snprintf(text, sizeof text, "%s, goal %s, epsilon %.2f", at<std::string>(s, {"mode"}, "?").c_str(),
                 at<std::string>(s, {"goal"}, "?").c_str(), at<double>(s, {"epsilon"}, 0.0));
   line("Mode", text);
-  line("Model", std::to_string(at<int>(s, {"model", "hidden"}, 0)) + " hidden units (" +
-                    at<std::string>(s, {"model", "origin"}, "?") + ")");
+  // A daemon before ensembles has no member count: it ran one model.
+  const int members = at<int>(s, {"model", "members"}, 1);
+  line("Model", std::to_string(at<int>(s, {"model", "hidden"}, 0)) + " hidden units, " + std::to_string(members) +
+                    (members == 1 ? " member (" : " members (") + at<std::string>(s, {"model", "origin"}, "?") + ")");
   std::snprintf(text, sizeof text, "%llu steps of %d ms, %llu halted, %llu overruns",
                 at<unsigned long long>(s, {"steps"}, 0), at<int>(s, {"loop", "period_ms"}, 0),
                 at<unsigned long long>(s, {"halted_steps"}, 0), at<unsigned long long>(s, {"loop", "overruns"}, 0));

@@ -48,14 +48,17 @@ struct DaemonOptions {
 
 // The verification gate (beyond the thesis): a candidate takes over only if
 // its direction accuracy on the newest pairs, which it was not trained on,
-// beats the current model's, and its weights are finite.
+// beats the current model's, and its weights are finite. An ensemble's
+// accuracy is its members' mean's, as the planner plans on the mean; each
+// side is evaluated once per member, so the gate costs K + K' passes over
+// the verify pairs (milliseconds for 300 pairs).
 struct GateDecision {
   bool accept = false;
   double candidate_accuracy = 0.0;
   double current_accuracy = 0.0;
   std::string reason;  // why it was rejected
 };
-GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest);
+GateDecision verify_candidate(const ForwardEnsemble& candidate, const ForwardEnsemble* current, const Dataset& newest);
 // The split every candidate is judged by: the newest `verify` pairs verify,
 // the ones before them may train. Needs at least `verify` pairs.
 struct GateSplit {

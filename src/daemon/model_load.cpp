@@ -3,7 +3,8 @@
 // daemon's own candidates go through, on the same newest pairs of the
 // experience log, and takes over only if it passes. A file that is not a
 // model this build can run (version, network shape, hidden units, checksum)
-// is refused for that reason before any pair is read.
+// is refused for that reason before any pair is read. An ensemble file
+// (version 2) is judged on its members' mean, as the planner would use it.
 //
 // Runs on the socket thread: reading the newest frames and evaluating takes
 // a fraction of a second there; the loop never waits for it.
@@ -37,7 +38,8 @@ std::string Daemon::load_model(const Request& r) {
   };
   auto offered = parse_model(r.model_file.data(), r.model_file.size(), r.model_name);
   if (!offered) return refuse(offered.error());
-  reply["hidden"] = offered->model.hidden();
+  reply["hidden"] = offered->ensemble.hidden();
+  reply["members"] = offered->ensemble.size();
 
   // The pairs it is judged on: the same filter and the same newest pairs as
   // a trained candidate. A model trained on a pulled log with `corvid-train
@@ -55,7 +57,7 @@ std::string Daemon::load_model(const Request& r) {
 
   std::lock_guard<std::mutex> gate_lock(gate_mutex_);
   const ModelStore::Entry in_force = models_.current();
-  const GateDecision gate = verify_candidate(offered->model, in_force.model.get(), split.newest);
+  const GateDecision gate = verify_candidate(offered->ensemble, in_force.models.get(), split.newest);
   reply["verified_on_pairs"] = verify;
   reply["direction_accuracy"] = gate.candidate_accuracy;
   reply["current_direction_accuracy"] = gate.current_accuracy;
@@ -66,11 +68,12 @@ std::string Daemon::load_model(const Request& r) {
 
   ModelMetadata meta = offered->metadata;
   meta.validation_direction_accuracy = static_cast<float>(gate.candidate_accuracy);
-  if (auto saved = models_.save_and_publish({std::make_shared<ForwardModel>(offered->model), meta, {}}); !saved) {
+  if (auto saved = models_.save_and_publish({std::make_shared<ForwardEnsemble>(offered->ensemble), meta, {}}); !saved) {
     log_->error("{}", saved.error());
     reply["warning"] = saved.error();
   }
-  log_->info("model {} accepted and in use: hidden {}, {}", r.model_name, offered->model.hidden(), figures);
+  log_->info("model {} accepted and in use: hidden {}, {} member{}, {}", r.model_name, offered->ensemble.hidden(),
+             offered->ensemble.size(), offered->ensemble.size() == 1 ? "" : "s", figures);
   reply["ok"] = true;
   reply["accepted"] = true;
   reply["reason"] = figures;

@@ -30,17 +30,20 @@ void ModelStore::load_initial(std::uint64_t seed, spdlog::logger& log) {
     if (!fs::exists(path)) continue;
     auto loaded = load_model(path);
     if (loaded) {
-      log.info("resuming with model {} (hidden {}, {} training pairs, validation direction accuracy {:.1f} %)", path,
-               loaded->model.hidden(), loaded->metadata.sample_count,
-               100.0F * loaded->metadata.validation_direction_accuracy);
-      publish({std::make_shared<ForwardModel>(loaded->model), loaded->metadata, path});
+      log.info(
+          "resuming with model {} (hidden {}, {} member{}, {} training pairs, validation direction accuracy {:.1f} %)",
+          path, loaded->ensemble.hidden(), loaded->ensemble.size(), loaded->ensemble.size() == 1 ? "" : "s",
+          loaded->metadata.sample_count, 100.0F * loaded->metadata.validation_direction_accuracy);
+      publish({std::make_shared<ForwardEnsemble>(loaded->ensemble), loaded->metadata, path});
       return;
     }
     log.error("{}; not used", loaded.error());
   }
   Rng rng(seed);
   log.info("no saved model: starting with a random forward model (learning phase 1)");
-  publish({std::make_shared<ForwardModel>(ForwardModel::random(8, rng)), ModelMetadata{}, "random"});
+  // One member until the first training: how many the configuration asks
+  // for is the trainer's business (learning.ensemble_members).
+  publish({std::make_shared<ForwardEnsemble>(ForwardModel::random(8, rng)), ModelMetadata{}, "random"});
 }
 
 ModelStore::Entry ModelStore::current() const {
@@ -52,9 +55,9 @@ void ModelStore::reclaim_locked(std::deque<Entry>& freed) {
   // Hazard-pointer reclamation with one hazard: latest_ has already moved
   // on, so a loop that has not yet announced an old model will see the new
   // one when it re-checks latest_ (seq_cst on both sides).
-  const ForwardModel* in_use = loop_hazard_.load();
+  const ForwardEnsemble* in_use = loop_hazard_.load();
   for (auto it = retained_.begin(); it + 1 < retained_.end();) {
-    if (it->model.get() == in_use) {
+    if (it->models.get() == in_use) {
       ++it;
     } else {
       freed.push_back(std::move(*it));
@@ -67,15 +70,15 @@ void ModelStore::publish(Entry entry) {
   std::deque<Entry> freed;  // destroyed after the lock is released
   std::lock_guard<std::mutex> lock(mutex_);
   retained_.push_back(std::move(entry));
-  latest_.store(retained_.back().model.get());
+  latest_.store(retained_.back().models.get());
   reclaim_locked(freed);
 }
 
-const ForwardModel& ModelStore::loop_acquire() {
-  const ForwardModel* p = latest_.load();
+const ForwardEnsemble& ModelStore::loop_acquire() {
+  const ForwardEnsemble* p = latest_.load();
   for (;;) {
     loop_hazard_.store(p);
-    const ForwardModel* again = latest_.load();
+    const ForwardEnsemble* again = latest_.load();
     if (again == p) return *p;
     p = again;
   }
@@ -85,7 +88,7 @@ Status ModelStore::save_and_publish(Entry entry) {
   std::lock_guard<std::mutex> files(files_mutex_);
   Status status = success();
   if (fs::exists(model_path())) status = checked_rename(model_path(), previous_path());
-  if (status) status = save_model(model_path(), *entry.model, entry.metadata);
+  if (status) status = save_model(model_path(), *entry.models, entry.metadata);
   entry.origin = model_path();
   publish(std::move(entry));
   return status;
@@ -105,13 +108,13 @@ Status ModelStore::rollback() {
     }
     if (auto s = checked_rename(swap, prev); !s) {
       // model.bin already holds the previous model: run what it holds.
-      publish({std::make_shared<ForwardModel>(previous->model), previous->metadata, current});
+      publish({std::make_shared<ForwardEnsemble>(previous->ensemble), previous->metadata, current});
       return s;
     }
   } else if (auto s = checked_rename(prev, current); !s) {
     return s;
   }
-  publish({std::make_shared<ForwardModel>(previous->model), previous->metadata, current});
+  publish({std::make_shared<ForwardEnsemble>(previous->ensemble), previous->metadata, current});
   return success();
 }
 

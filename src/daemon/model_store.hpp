@@ -1,5 +1,6 @@
 // The forward models the daemon knows: the one in force, its file, the
-// previous one kept for a rollback. Three kinds of user, three guarantees:
+// previous one kept for a rollback. Each is an ensemble of 1..8 members
+// (one: the thesis's single model). Three kinds of user, three guarantees:
 //   - the loop plans with a model nobody can free under it (one hazard
 //     pointer, so acquiring costs two atomic loads and frees nothing);
 //   - the training gate and status requests get an owned snapshot;
@@ -7,7 +8,7 @@
 //     each rename is checked.
 #pragma once
 
-#include "corvid/forward_model.hpp"
+#include "corvid/ensemble.hpp"
 #include "corvid/model_file.hpp"
 #include "corvid/result.hpp"
 
@@ -25,7 +26,7 @@ namespace corvid {
 class ModelStore {
  public:
   struct Entry {
-    std::shared_ptr<const ForwardModel> model;
+    std::shared_ptr<const ForwardEnsemble> models;  // never empty
     ModelMetadata metadata;
     std::string origin;  // the file it came from, or "random"
   };
@@ -51,7 +52,7 @@ class ModelStore {
 
   // The loop's side, called by one thread only: the model in force, valid
   // until that thread's next call. Never allocates, frees or waits.
-  const ForwardModel& loop_acquire();
+  const ForwardEnsemble& loop_acquire();
 
  private:
   void reclaim_locked(std::deque<Entry>& freed);
@@ -60,8 +61,8 @@ class ModelStore {
   mutable std::mutex mutex_;  // never taken by the loop
   // Every model the loop may still hold; back() is the one in force.
   std::deque<Entry> retained_;
-  std::atomic<const ForwardModel*> latest_{nullptr};
-  std::atomic<const ForwardModel*> loop_hazard_{nullptr};
+  std::atomic<const ForwardEnsemble*> latest_{nullptr};
+  std::atomic<const ForwardEnsemble*> loop_hazard_{nullptr};
   std::mutex files_mutex_;  // one save or rollback at a time
 };
 

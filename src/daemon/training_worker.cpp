@@ -1,6 +1,7 @@
 #include "daemon.hpp"
 
 #include "corvid/dataset.hpp"
+#include "corvid/ensemble.hpp"
 #include "corvid/metrics.hpp"
 #include "corvid/trainer.hpp"
 
@@ -13,14 +14,26 @@
 
 namespace corvid {
 
-GateDecision verify_candidate(const ForwardModel& candidate, const ForwardModel* current, const Dataset& newest) {
+namespace {
+
+// An ensemble is judged by what the planner plans on: its members' mean.
+double direction_accuracy_on(const ForwardEnsemble& models, const Dataset& pairs) {
+  if (pairs.size() == 0) return 0.0;
+  return evaluate_predictions(models.predict_batch(pairs.inputs), pairs).direction_accuracy;
+}
+
+}  // namespace
+
+GateDecision verify_candidate(const ForwardEnsemble& candidate, const ForwardEnsemble* current, const Dataset& newest) {
   GateDecision d;
-  if (!candidate.finite()) {
+  bool finite = !candidate.empty();
+  for (int k = 0; k < candidate.size(); ++k) finite = finite && candidate.member(k).finite();
+  if (!finite) {
     d.reason = "non-finite weights";
     return d;
   }
-  d.candidate_accuracy = evaluate_model(candidate, newest).direction_accuracy;
-  d.current_accuracy = current != nullptr ? evaluate_model(*current, newest).direction_accuracy : 0.0;
+  d.candidate_accuracy = direction_accuracy_on(candidate, newest);
+  d.current_accuracy = current != nullptr ? direction_accuracy_on(*current, newest) : 0.0;
   if (!std::isfinite(d.candidate_accuracy) || !(d.candidate_accuracy > d.current_accuracy)) {
     d.reason = "direction accuracy " + std::to_string(d.candidate_accuracy) +
                " on the newest pairs does not beat the current model's " + std::to_string(d.current_accuracy);
@@ -105,9 +118,29 @@ void Daemon::trainer_thread() {
       training_ = false;
       continue;
     }
+    // Beyond the thesis: the selected model is the first member, the rest
+    // are trained at its hidden size on bootstrap resamples of the same
+    // training pairs (never the verify pairs).
+    ForwardEnsemble candidate(selected->model);
+    if (learning.ensemble_members > 1) {
+      EnsembleParams e;
+      e.members = learning.ensemble_members;
+      e.train = s.train;
+      e.seed = s.seed;
+      control.progress = [&](const TrainProgress& p) {
+        set_status("training ensemble members 2-" + std::to_string(e.members) + " (hidden " + std::to_string(p.hidden) +
+                   ", iteration " + std::to_string(p.iteration) + ")");
+      };
+      candidate = train_ensemble(selected->model, train, e, control);
+      if (cancel_training_.load()) {
+        set_status("cancelled");
+        training_ = false;
+        continue;
+      }
+    }
     std::unique_lock<std::mutex> gate_lock(gate_mutex_);
     const ModelStore::Entry in_force = models_.current();
-    const GateDecision gate = verify_candidate(selected->model, in_force.model.get(), check);
+    const GateDecision gate = verify_candidate(candidate, in_force.models.get(), check);
     const double candidate_accuracy = gate.candidate_accuracy;
     const double current_accuracy = gate.current_accuracy;
     if (!gate.accept) {
@@ -121,12 +154,13 @@ void Daemon::trainer_thread() {
     meta.sample_count = static_cast<std::uint64_t>(train.size());
     meta.validation_direction_accuracy = static_cast<float>(candidate_accuracy);
     meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
-    if (auto saved = models_.save_and_publish({std::make_shared<ForwardModel>(selected->model), meta, {}}); !saved) {
+    if (auto saved = models_.save_and_publish({std::make_shared<ForwardEnsemble>(candidate), meta, {}}); !saved) {
       log_->error("{}", saved.error());
     }
     ++models_accepted_;
-    log_->info("new model in use: hidden {}, direction accuracy {:.1f} % vs {:.1f} % for the previous one",
-               selected->model.hidden(), 100.0 * candidate_accuracy, 100.0 * current_accuracy);
+    log_->info("new model in use: hidden {}, {} member{}, direction accuracy {:.1f} % vs {:.1f} % for the previous one",
+               candidate.hidden(), candidate.size(), candidate.size() == 1 ? "" : "s", 100.0 * candidate_accuracy,
+               100.0 * current_accuracy);
     set_status("idle; last candidate accepted");
     training_ = false;
   }

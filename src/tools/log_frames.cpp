@@ -11,10 +11,10 @@
 
 namespace corvid {
 
-FrameRows::FrameRows(ExperienceLogReader reader, std::shared_ptr<const ForwardModel> model)
+FrameRows::FrameRows(ExperienceLogReader reader, std::shared_ptr<const ForwardEnsemble> model)
     : reader_(std::move(reader)), model_(std::move(model)) {}
 
-Result<FrameRows> FrameRows::open(const std::string& log_directory, std::shared_ptr<const ForwardModel> model) {
+Result<FrameRows> FrameRows::open(const std::string& log_directory, std::shared_ptr<const ForwardEnsemble> model) {
   auto reader = ExperienceLogReader::open(log_directory);
   if (!reader) return Error{reader.error()};
   return FrameRows(std::move(*reader), std::move(model));
@@ -45,17 +45,17 @@ bool FrameRows::next(FrameRow& row) {
   return true;
 }
 
-Result<std::shared_ptr<const ForwardModel>> model_for_log(const std::string& log_directory,
-                                                          const std::string& model_path) {
+Result<std::shared_ptr<const ForwardEnsemble>> model_for_log(const std::string& log_directory,
+                                                             const std::string& model_path) {
   std::string path = model_path;
   if (path.empty()) {
     const std::string pulled = log_directory + "/model.bin";
-    if (!std::filesystem::exists(pulled)) return std::shared_ptr<const ForwardModel>();
+    if (!std::filesystem::exists(pulled)) return std::shared_ptr<const ForwardEnsemble>();
     path = pulled;
   }
   auto loaded = load_model(path);
   if (!loaded) return Error{loaded.error()};
-  return std::shared_ptr<const ForwardModel>(std::make_shared<ForwardModel>(loaded->model));
+  return std::shared_ptr<const ForwardEnsemble>(std::make_shared<ForwardEnsemble>(loaded->ensemble));
 }
 
 Result<std::uint64_t> write_frames_csv(FrameRows& rows, std::ostream& csv) {

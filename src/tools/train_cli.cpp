@@ -3,6 +3,7 @@
 #include "log_frames.hpp"
 
 #include "corvid/dataset.hpp"
+#include "corvid/ensemble.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/model_file.hpp"
 #include "corvid/trainer.hpp"
@@ -70,6 +71,13 @@ void print_metrics(std::ostream& out, const PredictionMetrics& m) {
   out.unsetf(std::ios::floatfield);
 }
 
+// "hidden 8" for the thesis's one model, "hidden 8, 5 members" for an
+// ensemble, whose metrics are its members' mean's.
+std::string describe_members(const ForwardEnsemble& e) {
+  return "hidden " + std::to_string(e.hidden()) +
+         (e.size() == 1 ? std::string() : ", " + std::to_string(e.size()) + " members");
+}
+
 // One clear message and a non-zero exit.
 int fail(std::ostream& err, const std::string& message) {
   err << "corvid-train: " << message << "\n";
@@ -96,7 +104,7 @@ Status check_writable(const std::string& path) {
 
 int fit(const std::string& log_dir, const std::string& out_path, const std::string& hidden, int restarts,
         std::uint64_t seed, int max_iterations, const std::string& criterion, double validation_fraction,
-        Eigen::Index hold_out_newest, const FilterOptions& filter, std::ostream& out, std::ostream& err) {
+        Eigen::Index hold_out_newest, int members, const FilterOptions& filter, std::ostream& out, std::ostream& err) {
   SelectionParams s;
   s.restarts = restarts;
   s.seed = seed;
@@ -170,14 +178,32 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
   out << "chosen model on the validation set (hidden " << result->model.hidden() << "):\n";
   print_metrics(out, result->validation);
 
+  // Beyond the thesis: the chosen model and members - 1 more of its size,
+  // each on a bootstrap resample of all the pairs (as corvidd's trainer).
+  ForwardEnsemble ensemble(result->model);
+  if (members > 1) {
+    EnsembleParams e;
+    e.members = members;
+    e.train = s.train;
+    e.seed = seed;
+    out << "training " << (members - 1) << " more ensemble members (hidden " << result->model.hidden()
+        << ", bootstrap resamples of " << data->data.size() << " pairs)\n";
+    control.progress = nullptr;
+    ensemble = train_ensemble(result->model, data->data, e, control);
+    if (ensemble.size() != members) {
+      return fail(err, "only " + std::to_string(ensemble.size()) + " of " + std::to_string(members) +
+                           " ensemble members trained (too few pairs, or a member diverged)");
+    }
+  }
+
   ModelMetadata meta;
   meta.sample_count = static_cast<std::uint64_t>(result->train_pairs);
   meta.validation_direction_accuracy = static_cast<float>(result->validation.direction_accuracy);
   meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
-  if (auto saved = save_model(out_path, result->model, meta); !saved) {
+  if (auto saved = save_model(out_path, ensemble, meta); !saved) {
     return fail(err, saved.error());
   }
-  out << "wrote " << out_path << "\n";
+  out << "wrote " << out_path << " (" << describe_members(ensemble) << ")\n";
   return 0;
 }
 
@@ -196,9 +222,9 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
     err << "corvid-train: no usable pairs in " << log_dir << " to evaluate on\n";
     return 1;
   }
-  out << "model " << model_path << " (hidden " << model->model.hidden() << ", trained on "
+  out << "model " << model_path << " (" << describe_members(model->ensemble) << ", trained on "
       << model->metadata.sample_count << " pairs):\n";
-  print_metrics(out, evaluate_model(model->model, data->data));
+  print_metrics(out, evaluate_predictions(model->ensemble.predict_batch(data->data.inputs), data->data));
   return 0;
 }
 
@@ -256,6 +282,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   std::uint64_t seed = 1;
   double validation_fraction = 0.5;
   int hold_out_newest = kDefaultHoldOutNewest;
+  int members = 1;
   FilterOptions filter;
 
   CLI::App* fit_cmd = app.add_subcommand("fit", "filter a log, train with model selection, write the best model");
@@ -281,6 +308,12 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
                    "newest pairs never trained on: at least the robot's learning.verify_pairs, for its gate")
       ->capture_default_str()
       ->check(CLI::Range(0, 1000000));
+  fit_cmd
+      ->add_option("--members", members,
+                   "ensemble members: 1 is the thesis's one model; more are trained at the chosen hidden size on "
+                   "bootstrap resamples (a version 2 model file)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, kMaxEnsemble));
   filter.add_to(*fit_cmd);
 
   CLI::App* eval_cmd = app.add_subcommand("eval", "metrics of a model on a log");
@@ -301,7 +334,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   try {
     if (fit_cmd->parsed()) {
       return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction,
-                 hold_out_newest, filter, out, err);
+                 hold_out_newest, members, filter, out, err);
     }
     if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
     return export_csv(log_dir, csv_path, out, err);
