@@ -15,19 +15,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts"))
-from corvidd_probe import ask, proc_kib  # noqa: E402
-
-
-def wait_for_socket(path, timeout=30):
-    until = time.monotonic() + timeout
-    while time.monotonic() < until:
-        try:
-            if ask(path, {"request": "status"}).get("ok"):
-                return True
-        except OSError:
-            pass
-        time.sleep(0.1)
-    return False
+from corvidd_probe import ask, proc_kib, wait_for_socket  # noqa: E402
 
 
 def run(corvidd, config_text, world, work, seconds, hogs, priority):

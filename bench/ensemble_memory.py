@@ -21,7 +21,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "scripts"))
-from corvidd_probe import ask, proc_kib  # noqa: E402
+from corvidd_probe import ask, proc_kib, wait_for_socket  # noqa: E402
 
 
 def set_key(text, key, value):
@@ -34,18 +34,6 @@ def set_key(text, key, value):
     sys.exit(f"ensemble_memory: no key {key} in the configuration")
 
 
-def wait_for_socket(path, timeout=30):
-    until = time.monotonic() + timeout
-    while time.monotonic() < until:
-        try:
-            if ask(path, {"request": "status"}).get("ok"):
-                return True
-        except OSError:
-            pass
-        time.sleep(0.1)
-    return False
-
-
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("build_dir")
@@ -55,6 +43,7 @@ def main():
     p.add_argument("--idle-seconds", type=int, default=20)
     p.add_argument("--training-timeout", type=int, default=1800)
     p.add_argument("--work", default="/tmp/corvid-ensemble-memory")
+    p.add_argument("--no-fit", action="store_true", help="skip the corvid-train timings")
     a = p.parse_args()
     corvidd = os.path.join(a.build_dir, "src/daemon/corvidd")
     train = os.path.join(a.build_dir, "src/tools/corvid-train")
@@ -119,7 +108,7 @@ def main():
         daemon.wait(timeout=20)
 
     # 3. Training time of 1 and K members on the same log, the same selection.
-    for members in (1, a.members):
+    for members in [] if a.no_fit else sorted({1, a.members}):
         started = time.monotonic()
         subprocess.run([train, "fit", "--log", os.path.join(state, "experience"), "--out",
                         os.path.join(a.work, f"fit-{members}.bin"), "--max-iterations", "2000", "--members",

@@ -1,8 +1,9 @@
 """Talking to a running corvidd from the scripts: one control-socket request,
-and the daemon's memory from /proc. Used by scripts/soak and
-bench/daemon_load.py."""
+and the daemon's memory from /proc. Used by scripts/soak,
+bench/daemon_load.py and bench/ensemble_memory.py."""
 import json
 import socket
+import time
 
 
 def ask(path, request, timeout=5.0):
@@ -30,3 +31,16 @@ def proc_kib(pid, key="VmRSS"):
     except OSError:
         pass
     return None
+
+
+def wait_for_socket(path, timeout=30):
+    """True once the daemon answers a status request, False after `timeout` s."""
+    until = time.monotonic() + timeout
+    while time.monotonic() < until:
+        try:
+            if ask(path, {"request": "status"}).get("ok"):
+                return True
+        except OSError:
+            pass
+        time.sleep(0.1)
+    return False

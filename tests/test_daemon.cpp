@@ -2,6 +2,7 @@
 #include "control_protocol.hpp"
 #include "daemon.hpp"
 
+#include "corvid/base64.hpp"
 #include "corvid/ensemble.hpp"
 #include "corvid/metrics.hpp"
 #include "corvid/trainer.hpp"
@@ -257,6 +258,19 @@ TEST_CASE("corvidd --check-config reports errors with file and line") {
   CHECK_THAT(slurp(dir / "out.log"), Catch::Contains("bad.toml:") && Catch::Contains("devices.serial.baud"));
 }
 
+namespace {
+// The shipped configuration with a training of seconds: one hidden size,
+// one restart, `iterations` RPROP iterations, a small gate.
+std::string small_training(int iterations) {
+  std::string text = shipped_config();
+  text = replace(text, "hidden_sizes = [2, 4, 6, 8, 10, 12, 14, 16]", "hidden_sizes = [4]");
+  text = replace(text, "restarts = 3", "restarts = 1");
+  text = replace(text, "max_iterations = 2000", "max_iterations = " + std::to_string(iterations));
+  text = replace(text, "verify_pairs = 300", "verify_pairs = 100");
+  return replace(text, "min_pairs = 100", "min_pairs = 40");
+}
+}  // namespace
+
 TEST_CASE("the verification gate rejects a worse or broken candidate and accepts a better one") {
   const auto dir = scratch_dir("daemon_gate");
   corvid::test::write_corridor_log(dir / "log", 600, 5);
@@ -315,12 +329,7 @@ TEST_CASE("the verification gate rejects a worse or broken candidate and accepts
 
 TEST_CASE("corvidd trains on request and swaps the model in without a missed step") {
   const auto dir = scratch_dir("daemon_train");
-  std::string text = shipped_config();
-  text = replace(text, "hidden_sizes = [2, 4, 6, 8, 10, 12, 14, 16]", "hidden_sizes = [4]");
-  text = replace(text, "restarts = 3", "restarts = 1");
-  text = replace(text, "max_iterations = 2000", "max_iterations = 300");
-  text = replace(text, "verify_pairs = 300", "verify_pairs = 100");
-  text = replace(text, "min_pairs = 100", "min_pairs = 40");
+  const std::string text = small_training(300);
   auto decided = [](const json& j) {
     return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() > 0;
   };
@@ -377,13 +386,7 @@ TEST_CASE("corvidd configured for three ensemble members trains, saves and plans
   // A log already there (the corridor, learnable in 200 iterations), so
   // training can start at once.
   corvid::test::write_corridor_log(dir / "state" / "experience", 400, 7);
-  std::string text = shipped_config();
-  text = replace(text, "hidden_sizes = [2, 4, 6, 8, 10, 12, 14, 16]", "hidden_sizes = [4]");
-  text = replace(text, "restarts = 3", "restarts = 1");
-  text = replace(text, "max_iterations = 2000", "max_iterations = 200");
-  text = replace(text, "verify_pairs = 300", "verify_pairs = 100");
-  text = replace(text, "min_pairs = 100", "min_pairs = 40");
-  text = replace(text, "ensemble_members = 1", "ensemble_members = 3");
+  std::string text = replace(small_training(200), "ensemble_members = 1", "ensemble_members = 3");
   text = replace(text, "spread_penalty = 0.0", "spread_penalty = 0.5");
   SimDaemon daemon(dir, text, {}, {}, "20");
   // One random model until trained: no spread.
@@ -411,6 +414,24 @@ TEST_CASE("corvidd configured for three ensemble members trains, saves and plans
     return j["steps"].get<int>() > steps + 3 && j["last_step"]["predicted_spread_m"].get<double>() > 0.0;
   });
   CHECK(later["last_step"]["predicted_spread_m"].get<double>() > 0.0);
+
+  // An ensemble file offered as `corvidctl model load` offers it goes
+  // through the same gate: three random members do not beat the trained
+  // three, and model.bin stays as it was.
+  Rng rng(5);
+  ForwardEnsemble worse;
+  for (int k = 0; k < 3; ++k) worse.add(ForwardModel::random(4, rng));
+  const auto offered_bytes = serialize_model(worse, {});
+  const json offered = daemon.ask(json{{"request", "model_load"},
+                                       {"name", "worse.bin"},
+                                       {"model", base64_encode(offered_bytes.data(), offered_bytes.size())}}
+                                      .dump());
+  CHECK(offered["accepted"] == false);
+  CHECK(offered["members"] == 3);
+  CHECK_THAT(offered["reason"].get<std::string>(), Catch::Contains("does not beat the current model's"));
+  const auto kept = load_model((dir / "state" / "model.bin").string());
+  REQUIRE(kept.ok());
+  CHECK(kept->ensemble.member(2) == saved->ensemble.member(2));
   daemon.child->signal(SIGTERM);
   CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
   CHECK_THAT(daemon.log(), Catch::Contains("new model in use: hidden 4, 3 members"));

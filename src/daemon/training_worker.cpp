@@ -5,6 +5,7 @@
 #include "corvid/metrics.hpp"
 #include "corvid/trainer.hpp"
 
+#include <malloc.h>
 #include <pthread.h>
 #include <sched.h>
 #include <sys/resource.h>
@@ -55,6 +56,10 @@ void Daemon::trainer_thread() {
   sched_param idle{};
   if (pthread_setschedparam(pthread_self(), SCHED_IDLE, &idle) != 0) ::setpriority(PRIO_PROCESS, 0, 19);
   while (true) {
+    // The last training's pairs and work buffers are freed by now; give
+    // the heap's free top back (mlockall pins every page the heap keeps,
+    // so what a training of 20000 pairs grew would otherwise stay locked).
+    malloc_trim(0);
     LearningConfig learning;  // this training's, as the last reload left them
     {
       std::unique_lock<std::mutex> lock(train_mutex_);
@@ -98,6 +103,9 @@ void Daemon::trainer_thread() {
     }
     // The newest pairs verify; the candidate never sees them.
     const GateSplit split = split_for_gate(loaded->data, verify);
+    // The split holds copies; the whole set is not needed again, and its
+    // megabytes are better reused by the selection and the members' resamples.
+    loaded->data = Dataset();
     const Dataset& train = split.train;
     const Dataset& check = split.newest;
     SelectionParams s;
