@@ -23,6 +23,14 @@ void small_thread_stacks() {
   pthread_setattr_default_np(&attributes);
   pthread_attr_destroy(&attributes);
   mallopt(M_ARENA_MAX, 1);
+  // A training's pair matrices (megabytes each for learning.max_frames =
+  // 20000) are mapped on their own and unmapped when freed. glibc's
+  // default threshold moves up to the size of what was freed, after which
+  // they come from the heap, which fragments and, locked, keeps every page
+  // it ever grew: 18 MiB resident after a training of 20000 pairs instead
+  // of the 14 MiB before it (bench/README.md). A fixed value keeps it put
+  // (the loop never allocates).
+  mallopt(M_MMAP_THRESHOLD, 128 * 1024);
 }
 
 RealtimeSetup enter_realtime(bool lock_memory, int priority) {
