@@ -7,7 +7,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
-add_library(corvid_daemon STATIC config.cpp control_protocol.cpp daemon.cpp model_store.cpp hardware_backend.cpp simulated_backend.cpp log_writer.cpp
+add_library(corvid_daemon STATIC config.cpp config_keys.cpp config_text.cpp control_protocol.cpp daemon.cpp model_store.cpp hardware_backend.cpp simulated_backend.cpp log_writer.cpp
                                   training_worker.cpp control_server.cpp realtime.cpp
                                   model_load.cpp)
 target_include_directories(corvid_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -24,7 +24,7 @@ add_executable(corvidctl corvidctl.cpp)
 target_link_libraries(corvidctl PRIVATE corvid_dashboard CLI11::CLI11 nlohmann_json::nlohmann_json corvid_warnings)
 install(TARGETS corvidctl RUNTIME DESTINATION bin)
 
-# corvid.toml(5), generated from the table of keys in config.cpp by the
+# corvid.toml(5), generated from the table of keys in config_keys.cpp by the
 # corvidd being built, then scdoc (a host tool). The armhf build runs its
 # corvidd under the emulator, so the page in the robot's package comes from
 # the very binary it documents.

@@ -1,5 +1,5 @@
 // corvidd's configuration: TOML (toml++), read through one table of keys
-// (config.cpp) that drives parsing, defaults, validation, printing, the
+// (config_keys.cpp) that drives parsing, defaults, validation, printing, the
 // reload classification and the corvid.toml(5) man page. A key absent from
 // the file takes its default (the value of a default-constructed
 // DaemonConfig, whose members mostly come from the core's own parameter

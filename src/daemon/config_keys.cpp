@@ -1,0 +1,214 @@
+// corvid.toml's table of keys: every key's name, type and range, units, doc
+// sentence and reload class, in the order --check-config prints them.
+#include "config_rows.hpp"
+
+namespace corvid::config_table {
+
+namespace {
+
+Row firing_groups() {
+  Row r = base("devices.i2c.firing_groups", CORVID_AT(sonars.groups), "",
+               "Sonars fired together, as arrays of positions: cones within a group must not overlap, every "
+               "position is in exactly one group, and the groups fire one after another.",
+               Reload::restart);
+  r.type = "array of arrays of positions 0 to 7";
+  r.read = [](const toml::node& n, DaemonConfig& c, std::uint32_t& line) -> std::string {
+    const char* expected = "expected an array of arrays of sensor positions 0 to 7";
+    const toml::array* a = n.as_array();
+    if (a == nullptr) return expected;
+    std::vector<std::vector<int>> groups;
+    for (const auto& g : *a) {
+      line = g.source().begin.line;
+      const toml::array* positions = g.as_array();
+      if (positions == nullptr) return expected;
+      std::vector<int> group;
+      for (const auto& p : *positions) {
+        if (!p.is_integer() || p.as_integer()->get() < 0 || p.as_integer()->get() >= kSensorCount) return expected;
+        group.push_back(static_cast<int>(p.as_integer()->get()));
+      }
+      groups.push_back(group);
+    }
+    c.sonars.groups = groups;
+    line = n.source().begin.line;
+    return {};
+  };
+  r.value = [](const DaemonConfig& c) {
+    json a = json::array();
+    for (const auto& g : c.sonars.groups) a.push_back(g);
+    return a;
+  };
+  return r;
+}
+
+}  // namespace
+
+// The table. Rows of one TOML table stay together, in the order printed.
+// To add a key: one row here, the member in DaemonConfig (or the core's
+// struct it belongs to) with its default, and where `when` is not restart,
+// the code that hands it to the thread that uses it (daemon.cpp).
+const std::vector<Row>& rows() {
+  static const std::vector<Row> table = [] {
+    const Reload step = Reload::next_step, training = Reload::next_training, restart = Reload::restart;
+    std::vector<Row> t;
+    t.push_back(text("devices.i2c.bus", CORVID_AT(i2c_bus), "a device path like \"/dev/i2c-3\"", false,
+                     "The I2C bus of the sonars: the Overo's expansion-header bus 3 (1.8 V, via a level shifter).",
+                     restart));
+    t.push_back(integers("devices.i2c.addresses", CORVID_AT(sonars.addresses), kSensorCount, srf02::kFirstAddress,
+                         srf02::kLastAddress,
+                         "The 7-bit address of the sonar at each position, clockwise from front-right: 0 "
+                         "front-right, 1-2 right side, 3-4 back, 5-6 left side, 7 front-left. No two alike.",
+                         restart));
+    t.push_back(firing_groups());
+    t.push_back(integer("devices.i2c.ranging_ms", CORVID_AT(sonars.ranging_ms), srf02::kMinRangingWaitMs, 1000, "ms",
+                        "The wait after triggering a group before reading it: a ranging takes up to 65 ms.", restart));
+    t.push_back(integer("devices.i2c.failures_before_failed", CORVID_AT(sonars.failures_before_failed), 1, 1000, "",
+                        "Consecutive failed readings before a sonar is marked failed.", restart));
+    t.push_back(integer("devices.i2c.reprobe_every_steps", CORVID_AT(sonars.reprobe_every_cycles), 1, kNoLimit, "",
+                        "A failed sonar is asked again every this many steps.", restart));
+    t.push_back(integer("devices.i2c.timeout_ms", CORVID_AT(i2c_timeout_ms), 10, 1000, "ms",
+                        "How long one transfer may wait for a bus held low (the adapter's timeout, set in 10 ms "
+                        "units).",
+                        restart));
+
+    t.push_back(text("devices.serial.port", CORVID_AT(serial.path), "a device path like \"/dev/ttyO0\"", false,
+                     "The UART wired to the Sabertooth's S1 (never UART3, the console); \"unix:PATH\" is a motor "
+                     "driver simulated behind a UNIX socket.",
+                     restart));
+    t.push_back(integer_of("devices.serial.baud", CORVID_AT(serial.baud), {2400, 9600, 19200, 38400}, "baud",
+                           "The serial rate, as set on the Sabertooth's DIP switches.", restart));
+    t.push_back(integer("devices.serial.sabertooth_address", CORVID_AT(sabertooth.address), sabertooth::kFirstAddress,
+                        sabertooth::kLastAddress, "",
+                        "The packetized serial address set by the Sabertooth's DIP switches 4-6.", restart));
+    t.push_back(
+        choice("devices.serial.protocol", CORVID_AT(sabertooth.protocol),
+               std::vector<std::pair<std::string, SabertoothProtocol>>{{"packetized", SabertoothProtocol::packetized},
+                                                                       {"simplified", SabertoothProtocol::simplified}},
+               "The Sabertooth's serial protocol.", restart));
+    t.push_back(boolean("devices.serial.mixed", CORVID_AT(sabertooth.mixed),
+                        "Mixed mode: the Sabertooth mixes drive and turn itself (commands 8-11; packetized only).",
+                        restart));
+    t.push_back(boolean("devices.serial.autobaud", CORVID_AT(sabertooth.autobaud),
+                        "Send 0xAA at start, for v1 units that detect the baud rate.", restart));
+    t.push_back(number("devices.serial.timeout_s", CORVID_AT(sabertooth.serial_timeout_s), {0.0, false}, {12.7}, "s",
+                       "The Sabertooth stops the tracks by itself when no command arrives within this time; it "
+                       "must exceed one period.",
+                       restart));
+    t.push_back(integer("devices.serial.left_motor", CORVID_AT(sabertooth.left_motor), 1, 2, "",
+                        "Which Sabertooth output drives the left track.", restart));
+    t.push_back(number("devices.serial.deadband", CORVID_AT(sabertooth.deadband), {0.0}, {1.0, false},
+                       "fraction of full power", "Track power below this is sent as zero.", step));
+    t.push_back(number("devices.serial.max_power", CORVID_AT(sabertooth.max_power), {0.0, false}, {1.0},
+                       "fraction of full power", "The power sent for a motor command of 1.", step));
+
+    t.push_back(number("robot.forward_acceleration", CORVID_AT(planner.actions.forward_acceleration), {0.0, false},
+                       {10.0}, "fraction of full speed per second",
+                       "How much one action changes the forward speed (the real robot's value from the original "
+                       "implementation).",
+                       step));
+    t.push_back(number("robot.turn_acceleration", CORVID_AT(planner.actions.turn_acceleration), {0.0, false}, {10.0},
+                       "fraction of full speed per second", "How much one action changes the turning speed.", step));
+
+    t.push_back(choice("controller.mode", CORVID_AT(mode),
+                       std::vector<std::pair<std::string, ControlMode>>{{"explore", ControlMode::explore},
+                                                                        {"goal", ControlMode::goal},
+                                                                        {"curriculum", ControlMode::curriculum},
+                                                                        {"paused", ControlMode::paused}},
+                       "What the robot does: random exploration, pursue the goal, the thesis's curriculum, or "
+                       "stand still with the sonars read.",
+                       step));
+    t.push_back(
+        choice("controller.goal", CORVID_AT(goal),
+               std::vector<std::pair<std::string, Goal>>{{"hold_distance", Goal::hold_distance},
+                                                         {"maximize_distances", Goal::maximize_distances},
+                                                         {"keep_forward_distance", Goal::keep_forward_distance}},
+               "The goal pursued in goal mode.", step));
+    t.push_back(number("controller.epsilon", CORVID_AT(epsilon), {0.0}, {1.0}, "probability",
+                       "The probability of a random (still safety-governed) action in goal mode.", step));
+    t.push_back(integer("controller.horizon", CORVID_AT(planner.depth), 1, kMaxPlanDepth, "steps",
+                        "The planning depth: 2 is the thesis's 25 leaves.", step));
+    t.push_back(integer("controller.period_ms", CORVID_AT(period_ms), 1, 2000, "ms",
+                        "The loop period, the sonars' update interval; the actions' step and the frame gaps "
+                        "training accepts follow it. It must exceed the firing groups' ranging time.",
+                        restart));
+    t.push_back(number("controller.stop_margin_m", CORVID_AT(planner.safety.stop_margin_m), {0.0}, {6.0}, "m",
+                       "Safety governor: no advance closer than this to an obstacle ahead.", step));
+    t.push_back(number("controller.side_offset_m", CORVID_AT(planner.safety.side_offset_m), {0.0}, {6.0}, "m",
+                       "Side sensors see beside the path: they count as this much farther away.", step));
+    t.push_back(number("controller.slow_down_m", CORVID_AT(planner.safety.slow_down_m), {0.0}, {6.0}, "m",
+                       "Below this distance the robot creeps at most slow_speed.", step));
+    t.push_back(number("controller.slow_speed", CORVID_AT(planner.safety.slow_speed), {0.0}, {1.0},
+                       "fraction of full speed", "The creeping speed near obstacles.", step));
+    t.push_back(number("controller.hold_distance_m", CORVID_AT(planner.rewards.hold_distance_m), {0.0, false}, {6.0},
+                       "m", "The hold-distance goal's target for the nearest obstacle.", step));
+    t.push_back(number("controller.forward_distance_m", CORVID_AT(planner.rewards.forward_distance_m), {0.0, false},
+                       {6.0}, "m", "The keep-forward-distance goal's target for the two front sonars.", step));
+
+    t.push_back(number("safety.no_echo_hold_s", CORVID_AT(planner.safety.no_echo_hold_s), {0.0}, {60.0}, "s",
+                       "A sonar hearing no echo may face open space or a wall at a glancing angle: its last "
+                       "reading is held, moved by the robot's own motion, for this long before the silence "
+                       "counts as far.",
+                       step));
+
+    t.push_back(integer("curriculum.explore_steps", CORVID_AT(curriculum.explore_steps), 0, kNoLimit, "steps",
+                        "The thesis's schedule: random exploration for the first this many steps.", step));
+    t.push_back(number("curriculum.epsilon", CORVID_AT(curriculum.epsilon), {0.0}, {1.0}, "probability",
+                       "After exploring, the share of random actions.", step));
+    t.push_back(integer("curriculum.goal_every_steps", CORVID_AT(curriculum.goal_every_steps), 1, kNoLimit, "steps",
+                        "After exploring, a goal is redrawn every this many steps.", step));
+
+    t.push_back(integers("learning.hidden_sizes", CORVID_AT(learning.hidden_sizes), 0, kMinHidden, kMaxHidden,
+                         "Model selection: the hidden-layer sizes tried.", training));
+    t.push_back(integer("learning.restarts", CORVID_AT(learning.restarts), 1, 100, "",
+                        "Model selection: trainings from new random weights per hidden size.", training));
+    t.push_back(integer("learning.max_iterations", CORVID_AT(learning.max_iterations), 1, kNoLimit, "",
+                        "The most RPROP iterations of one training.", training));
+    t.push_back(integer("learning.train_every_frames", CORVID_AT(learning.train_every_frames), 1, kNoLimit, "frames",
+                        "Train when this many new frames have arrived.", training));
+    t.push_back(integer("learning.verify_pairs", CORVID_AT(learning.verify_pairs), 10, kNoLimit, "pairs",
+                        "The newest pairs are held out to verify a candidate: it must beat the current model's "
+                        "direction accuracy on them.",
+                        training));
+    t.push_back(integer("learning.min_pairs", CORVID_AT(learning.min_pairs), 20, kNoLimit, "pairs",
+                        "With fewer usable training pairs than this, do not train yet.", training));
+    t.push_back(integer("learning.max_frames", CORVID_AT(learning.max_frames), 30, kNoLimit, "frames",
+                        "Train on about the newest this many frames of the log: bounds the trainer's memory "
+                        "(about 120 bytes a pair) whatever the log has grown to. At least min_pairs + "
+                        "verify_pairs.",
+                        training));
+
+    t.push_back(
+        choice("logging.level", CORVID_AT(log_level),
+               std::vector<std::pair<std::string, std::string>>{
+                   {"trace", "trace"}, {"debug", "debug"}, {"info", "info"}, {"warn", "warn"}, {"error", "error"}},
+               "The least severe message logged.", Reload::at_once));
+    t.push_back(text("logging.state_directory", CORVID_AT(state_directory), "a directory path", false,
+                     "The experience log and the models live here (systemd's StateDirectory); --state-dir "
+                     "replaces it.",
+                     restart));
+    t.push_back(integer("logging.log_cap_mib", CORVID_AT(log_cap_mib), 2, 1 << 20, "MiB",
+                        "The experience log's cap: the oldest segments are deleted past it.", restart));
+
+    t.push_back(text("control.socket", CORVID_AT(socket), "a socket path", false,
+                     "The UNIX socket for corvidctl, one JSON object per line each way; --socket replaces it.",
+                     restart));
+    t.push_back(text("control.socket_group", CORVID_AT(socket_group), "a group name, or \"\"", true,
+                     "The group given access to the socket (mode 0660); \"\" keeps the default group.", restart));
+
+    t.push_back(integer("realtime.priority", CORVID_AT(priority), 0, 99, "",
+                        "The loop's SCHED_FIFO priority when permitted; 0 does not ask for it.", restart));
+    t.push_back(
+        boolean("realtime.lock_memory", CORVID_AT(lock_memory), "Lock memory so the loop never page-faults.", restart));
+    return t;
+  }();
+  return table;
+}
+
+std::size_t row_index(const std::string& name) {
+  const auto& t = rows();
+  for (std::size_t i = 0; i < t.size(); ++i) {
+    if (name == t[i].name) return i;
+  }
+  return t.size();
+}
+
+}  // namespace corvid::config_table
