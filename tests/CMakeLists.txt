@@ -34,6 +34,7 @@ set(corvid_test_sources
   test_ensemble.cpp
   test_exploration.cpp
   test_fault_detection.cpp
+  test_suspect_reports.cpp
   test_learner.cpp
   test_histogram.cpp
   test_corvid_log.cpp

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -188,6 +189,26 @@ class Client {
 inline std::string slurp(const fs::path& p) {
   std::ifstream in(p);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// A program's standard output (through the emulator of a cross build).
+inline std::string output_of(const std::vector<std::string>& args) {
+  std::string command;
+  if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
+    std::stringstream words(emulator);
+    for (std::string w; std::getline(words, w, ';');) {
+      if (!w.empty() && w.back() == '\\') w.pop_back();
+      if (!w.empty()) command += "'" + w + "' ";
+    }
+  }
+  for (const auto& a : args) command += "'" + a + "' ";
+  std::string out;
+  if (std::FILE* p = ::popen(command.c_str(), "r"); p != nullptr) {
+    char buffer[4096];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
+    ::pclose(p);
+  }
+  return out;
 }
 
 inline bool under_emulator() {

@@ -19,6 +19,32 @@
 
 namespace corvid::test {
 
+// The rig's sonars read 250 + 10 i cm, standing still or not.
+inline float rig_room_m(int sonar) {
+  return 2.5F + 0.1F * static_cast<float>(sonar);
+}
+
+// A model that knows the rig's room: it plans with `model` but predicts
+// exactly what a healthy sonar reads next, so the residual monitor sees a
+// residual only where a fault is.
+class KnowsTheRoom final : public PlanSource {
+ public:
+  explicit KnowsTheRoom(const ForwardModel& model) : model_(model) {
+    for (int i = 0; i < kSensorCount; ++i) room_m_(i) = rig_room_m(i);
+  }
+  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+            float epsilon, Rng& rng) const override {
+    Plan p = planner.plan(model_, previous, last, room, goal, epsilon, rng);
+    p.predicted_next_m = room_m_;
+    p.predicted_m.fill(room_m_);
+    return p;
+  }
+
+ private:
+  const ForwardModel& model_;
+  Distances room_m_;
+};
+
 struct StepRig {
   ManualClock clock;
   sim::FakeSrf02Bus bus{clock};
@@ -33,18 +59,22 @@ struct StepRig {
   // Bring a lost link back before each step, on this thread, as the
   // simulated robot does; off when a test runs the supervisor elsewhere.
   bool supervise_before_steps = true;
+  // What run() plans with; the random model when null.
+  const PlanSource* source = nullptr;
 
-  StepRig()
+  explicit StepRig(const StepOptions& options = {})
       : sonars(
             [&]() -> I2cBus& {
               // Open space all round: every action is allowed.
-              for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 250.0 + 10.0 * i);
+              for (int i = 0; i < kSensorCount; ++i) {
+                bus.add(static_cast<std::uint8_t>(0x70 + i), static_cast<double>(rig_room_m(i)) * 100.0);
+              }
               return bus;
             }(),
             Srf02ArrayConfig{}, reports.sink()),
         link(serial, SabertoothConfig{}, reports.sink(),
              [this](Severity, const char* text) { supervisor_reports.emplace_back(text); }),
-        step(sonars, link, clock, PlannerParams{}, 7) {
+        step(sonars, link, clock, PlannerParams{}, 7, options) {
     serial.keep_bytes(false);
     bus.keep_transfers(false);
     REQUIRE(link.supervise(clock.now_ms()));
@@ -53,7 +83,7 @@ struct StepRig {
     if (supervise_before_steps) link.supervise(clock.now_ms());
     StepCommand c;
     c.mode = mode;
-    const StepResult& r = step.run(model, c, nullptr);
+    const StepResult& r = source != nullptr ? step.run(*source, c, nullptr) : step.run(model, c, nullptr);
     clock.advance_ms(160);
     return r;
   }

@@ -100,7 +100,12 @@ TEST_CASE("the previous release's file loads, the keys added since taking their 
   CHECK_THAT(out, Catch::Contains("\ntimeout_ms = 10  # default\n"));
   CHECK_THAT(out, Catch::Contains("\nmax_frames = 20000  # default\n"));
   CHECK_THAT(out, Catch::Contains("\n[safety]\nno_echo_hold_s = 1.5  # default\n"));
-  CHECK(std::count(out.begin(), out.end(), '#') == 4);  // the three and the heading
+  CHECK_THAT(out, Catch::Contains("\n[exploration]\nmode = \"uniform\"  # default\n"));
+  CHECK_THAT(out, Catch::Contains("\nlevel_weights = [1.0, 2.0, 3.0, 4.0]  # default\n"));
+  CHECK_THAT(out, Catch::Contains("\nfault_detection = false  # default\n"));
+  // The three, the heading, and the 13 exploration, fault-detection and
+  // level-weight keys added since.
+  CHECK(std::count(out.begin(), out.end(), '#') == 4 + 13);
   CHECK_THAT(out, Catch::Contains("\naddresses = [0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77]\n"));
   // What it prints loads again to the same values.
   auto again = parse_config(out, "out.toml");
@@ -261,4 +266,83 @@ TEST_CASE("the reference page lists every key with its default and reload behavi
   CHECK_THAT(page, Catch::Contains("\n*period\\_ms* = 300\n"));
   CHECK_THAT(page, Catch::Contains("Reload: needs a restart."));
   CHECK_THAT(page, Catch::Contains("Reload: applied when the next training starts."));
+}
+
+TEST_CASE("exploration, fault-detection and level-weight keys load, print, and refuse bad values at their line") {
+  std::string text = shipped_config();
+  text = replace(text, "mode = \"uniform\"", "mode = \"babble\"");
+  text = replace(text, "level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [1, 0.5]");
+  text = replace(text, "fault_detection = false", "fault_detection = true");
+  text = replace(text, "fault_suspect_z2 = 4.0", "fault_suspect_z2 = 6.0");
+  text = replace(text, "babble_speed = 0.6", "babble_speed = 0.4");
+  auto c = parse_config(text, "t.toml");
+  REQUIRE(c.ok());
+  CHECK(c->exploration.kind == ExplorationKind::babble);
+  CHECK(c->exploration.babble_speed == 0.4F);
+  // Levels past the array's end keep the thesis's weights.
+  CHECK(c->planner.level_weights == std::array<float, kMaxPlanDepth>{1.0F, 0.5F, 3.0F, 4.0F});
+  CHECK(c->fault_detection.enabled);
+  CHECK(c->fault_detection.suspect_above == 6.0F);
+  CHECK(c->fault_detection.clear_below == FaultDetectionParams{}.clear_below);
+  const std::string d = describe(*c);
+  CHECK_THAT(d, Catch::Contains("\nhorizon = 2\nlevel_weights = [1.0, 0.5, 3.0, 4.0]\n"));
+  CHECK_THAT(d, Catch::Contains("\nfault_detection = true\n"));
+  CHECK_THAT(d, Catch::Contains("\n[exploration]\nmode = \"babble\"\nuniform_floor = 0.2\n"));
+  auto again = parse_config(d, "again.toml");
+  REQUIRE(again.ok());
+  CHECK(config_json(*again) == config_json(*c));
+  CHECK(config_json(*c)["exploration.mode"] == "babble");
+
+  const std::string s = shipped_config();
+  auto bad = [&](const std::string& from, const std::string& to) {
+    const std::string t = replace(s, from, to);
+    return std::make_pair(error_of(t), at_line(t, to));
+  };
+  {
+    // Disagreement needs an ensemble: not offered yet.
+    auto [error, at] = bad("mode = \"uniform\"", "mode = \"disagreement\"");
+    CHECK(error == at + "exploration.mode: expected uniform, babble or progress");
+  }
+  {
+    auto [error, at] = bad("level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [1.0, -2.0]");
+    CHECK(error == at + "controller.level_weights: expected an array of 1 to 4 numbers, each at least 0.0, at most "
+                        "1000.0; item 1 is -2.0");
+  }
+  {
+    auto [error, at] = bad("level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [1, 2, 3, 4, 5]");
+    CHECK(error ==
+          at + "controller.level_weights: expected an array of 1 to 4 numbers, each at least 0.0, at most 1000.0");
+  }
+  {
+    auto [error, at] = bad("level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [nan]");
+    CHECK_THAT(error, Catch::StartsWith(at + "controller.level_weights: expected an array"));
+  }
+  {
+    auto [error, at] = bad("fault_suspect_z2 = 4.0", "fault_suspect_z2 = 9.0");
+    CHECK(error == at + "safety.fault_suspect_z2: expected a number, more than 0.0, less than 9.0, not 9.0");
+  }
+  {
+    auto [error, at] = bad("fault_detection = false", "fault_detection = 1");
+    CHECK(error == at + "safety.fault_detection: expected true or false");
+  }
+  {
+    auto [error, at] = bad("fault_clear_z2 = 1.5", "fault_clear_z2 = 4.0");
+    CHECK(error == at + "safety.fault_clear_z2: expected less than safety.fault_suspect_z2 (4.0)");
+  }
+  {
+    auto [error, at] = bad("babble_turn_away_below_m = 0.45", "babble_turn_away_below_m = 0.2");
+    CHECK(error == at + "exploration.babble_turn_away_below_m: expected at least babble_reverse_below_m (0.25)");
+  }
+  {
+    auto [error, at] = bad("fault_warmup_steps = 300", "fault_warmup_steps = 0");
+    CHECK(error == at + "safety.fault_warmup_steps: expected an integer, at least 1, not 0");
+  }
+
+  const std::string page = config_reference();
+  CHECK_THAT(page, Catch::Contains("\n*level\\_weights* = [1.0, 2.0, 3.0, 4.0]\n"));
+  CHECK_THAT(page, Catch::Contains("Type: array of 1 to 4 numbers, each at least 0.0, at most 1000.0. Reload: applied "
+                                   "at the next step."));
+  CHECK_THAT(page, Catch::Contains("\n## [exploration]\n\n*mode* = \"uniform\"\n"));
+  CHECK_THAT(page, Catch::Contains("Ensemble disagreement needs an ensemble and is not offered yet."));
+  CHECK_THAT(page, Catch::Contains("\n*fault\\_detection* = false\n"));
 }

@@ -624,3 +624,53 @@ TEST_CASE("a flood of clients and malformed or endless requests leaves memory bo
   }
   CHECK(d.stop() == 0);
 }
+
+TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in status, and a new model ends it once") {
+  const auto dir = scratch_dir("faults_suspect");
+  fs::create_directories(dir / "state");
+  Rng rng(5);
+  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
+  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  // A random model misses by decimetres; judged against a one-step
+  // baseline at the sonar's own 1 cm resolution, the sonars it watches are
+  // soon suspect: the robot's model, not its sonars, is what is wrong here,
+  // but the daemon's side (log, status, a model swap) is the same.
+  std::string config = replace(explore_config(), "fault_detection = false", "fault_detection = true");
+  config = replace(config, "fault_warmup_steps = 300", "fault_warmup_steps = 1");
+  SimDaemon d(dir, config, {}, {}, "max");
+  const json before = d.status_when([](const json& j) { return !j["fault_detection"]["suspect"].empty(); });
+  REQUIRE_FALSE(before["fault_detection"]["suspect"].empty());
+  CHECK(before["fault_detection"]["model_changes"] == 0);
+  const int sonar = before["fault_detection"]["suspect"][0].get<int>();
+  CHECK(before["devices"]["sonars"][sonar]["suspect"] == true);
+  const std::string started = "sonar " + std::to_string(sonar) + " suspect: ";
+  const std::string ended = "sonar " + std::to_string(sonar) + " no longer suspect";
+  // A hundred steps later it is still suspect and was told once.
+  const auto steps = before["steps"].get<std::int64_t>();
+  const json later = d.status_when([&](const json& j) { return j["steps"].get<std::int64_t>() > steps + 100; });
+  REQUIRE(later["fault_detection"]["suspect"].size() >= 1);
+  CHECK(later["fault_detection"]["suspect"][0] == sonar);
+  CHECK(count_of(d.log(), started) == 1);
+  CHECK(count_of(d.log(), ended) == 0);
+  // For a person: the sonar's line and the faults.
+  const std::string summary = output_of({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "status"});
+  CHECK_THAT(summary, Catch::Contains(": suspect ") && Catch::Contains("sonar " + std::to_string(sonar) + " suspect"));
+
+  // The previous model takes over: the loop forgets the baselines and the
+  // suspicion ends, once.
+  REQUIRE(d.ask(R"({"request":"model_rollback"})")["ok"] == true);
+  const json after = d.status_when([](const json& j) { return j["fault_detection"]["model_changes"] == 1; });
+  CHECK(after["fault_detection"]["model_changes"] == 1);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  while (count_of(d.log(), ended) == 0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const std::string log = d.log();
+  REQUIRE(count_of(log, ended) >= 1);
+  // Told once each way for this episode: one start before its end (a new
+  // episode under the new model may follow, told once again).
+  const std::string first_episode = log.substr(0, log.find(ended));
+  CHECK(count_of(first_episode, started) == 1);
+  CHECK(count_of(log, ended) <= count_of(log, started));
+  CHECK(d.stop() == 0);
+}

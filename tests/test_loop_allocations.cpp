@@ -5,11 +5,14 @@
 // realloc and free of this thread, whichever library makes it.
 #include "alloc_counter.hpp"
 #include "step_rig.hpp"
+#include "suspect_reports.hpp"
 
 #include "corvid/drivers/i2c_bus.hpp"
 
 #include <catch2/catch.hpp>
 
+#include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -18,7 +21,7 @@ using namespace corvid;
 namespace {
 
 struct LoopRig : test::StepRig {
-  LoopRig() {
+  explicit LoopRig(const StepOptions& options = {}) : test::StepRig(options) {
     supervise_before_steps = false;
     for (int i = 0; i < 5; ++i) run();
     taken();
@@ -108,15 +111,32 @@ TEST_CASE("taking a reload's settings at a step boundary makes no heap call") {
   {
     test::AllocationCounter counter;
     CHECK(rig.step.set_planner(next));
+    StepOptions options;
+    options.exploration.kind = ExplorationKind::babble;
+    options.fault_detection.enabled = true;
+    rig.step.set_options(options);
     CHECK(rig.link.set_power_limits(0.05F, 0.3F));
     calls = counter.count();
   }
   CHECK(calls == 0);
   CHECK(rig.count_over(10) == 0);
   CHECK(rig.step.planner().params().depth == 1);
+  CHECK(rig.step.explorer().params().kind == ExplorationKind::babble);
+  CHECK(rig.step.fault_monitor().params().enabled);
   CHECK(rig.link.max_power() == 0.3F);
   // Out-of-range values are refused and change nothing.
   next.depth = kMaxPlanDepth + 1;
+  CHECK_FALSE(rig.step.set_planner(next));
+  CHECK(rig.step.planner().params().depth == 1);
+  // So are what the Planner's constructor would throw for: the loop never
+  // gets to construct one with them.
+  next.depth = 2;
+  next.level_weights[3] = -1.0F;
+  CHECK_THROWS_AS(Planner(next), std::invalid_argument);
+  CHECK_FALSE(rig.step.set_planner(next));
+  next.level_weights[3] = 4.0F;
+  next.spread_penalty = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_AS(Planner(next), std::invalid_argument);
   CHECK_FALSE(rig.step.set_planner(next));
   CHECK(rig.step.planner().params().depth == 1);
   CHECK_FALSE(rig.link.set_power_limits(0.05F, 1.5F));
@@ -135,4 +155,34 @@ TEST_CASE("reopening a Linux I2C bus, which the loop does when no sonar answers,
     CHECK_FALSE(r.ok());
     CHECK(calls == 0);
   }
+}
+
+TEST_CASE("with fault detection and progress exploration on, steps and a suspicion's start and end make no heap call") {
+  StepOptions options;
+  options.fault_detection.enabled = true;
+  options.fault_detection.warmup_steps = 20;
+  options.exploration.kind = ExplorationKind::progress;
+  LoopRig rig(options);
+  const test::KnowsTheRoom truth(rig.model);
+  rig.source = &truth;
+  SuspectReports suspects(rig.reports.sink());
+  bool started = false, ended = false;
+  std::size_t calls = 0;
+  {
+    test::AllocationCounter counter;
+    for (int s = 0; s < 400; ++s) {
+      // 40 cm long from step 50 to 150: suspect, then cleared.
+      if (s == 50) rig.bus.chip(0x72)->offset_cm = 40.0;
+      if (s == 150) rig.bus.chip(0x72)->offset_cm = 0.0;
+      rig.run();
+      suspects.update(rig.step.fault_monitor());
+      started = started || suspects.mask() != 0;
+      ended = ended || (started && suspects.mask() == 0);
+    }
+    calls = counter.count();
+  }
+  CHECK(started);
+  CHECK(ended);
+  CHECK(calls == 0);
+  CHECK_THAT(rig.taken(), Catch::Contains("sonar 2 suspect:") && Catch::Contains("sonar 2 no longer suspect"));
 }

@@ -20,6 +20,13 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
   return dir;
 }
 
+// How many times `what` occurs in `text` (a log line told once, or more).
+inline std::size_t count_of(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 // A record with distances that differ from step to step.
 inline ExperienceRecord record_at(std::int64_t timestamp_ms, int index) {
   ExperienceRecord r;

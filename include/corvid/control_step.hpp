@@ -119,8 +119,15 @@ class ControlStep {
   bool stop();
 
   // New planner settings (a reload), from the next step on; false and
-  // ignored when the depth is outside 1..kMaxPlanDepth. Allocation-free.
+  // ignored when planner_params_error refuses them. Allocation-free.
   bool set_planner(const PlannerParams& params);
+
+  // New exploration and fault-detection settings (a reload), from the next
+  // step on. An explorer or monitor whose parameters changed starts afresh
+  // (its statistics belong to the old ones: the monitor's warm-up begins
+  // again); one left alike keeps its state. Allocation-free.
+  void set_options(const StepOptions& options);
+  StepOptions options() const { return {explorer_.params(), monitor_.params()}; }
 
   const Planner& planner() const { return planner_; }
   const ResidualMonitor& fault_monitor() const { return monitor_; }

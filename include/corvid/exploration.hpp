@@ -47,6 +47,11 @@ struct ExplorationParams {
   float progress_fast_rate = 0.2F;
   float progress_slow_rate = 0.04F;
 };
+// Every field alike: a reload that leaves them so keeps the explorer's state.
+bool operator==(const ExplorationParams& a, const ExplorationParams& b);
+inline bool operator!=(const ExplorationParams& a, const ExplorationParams& b) {
+  return !(a == b);
+}
 
 class Explorer {
  public:

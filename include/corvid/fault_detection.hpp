@@ -45,6 +45,11 @@ struct FaultDetectionParams {
   float suspect_agreement_below = 0.25F;
   float clear_agreement_above = 0.5F;
 };
+// Every field alike: a reload that leaves them so keeps the baselines.
+bool operator==(const FaultDetectionParams& a, const FaultDetectionParams& b);
+inline bool operator!=(const FaultDetectionParams& a, const FaultDetectionParams& b) {
+  return !(a == b);
+}
 
 class ResidualMonitor {
  public:

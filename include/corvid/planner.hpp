@@ -39,6 +39,12 @@ struct PlannerParams {
   RewardParams rewards;
 };
 
+// Why `params` cannot plan (a depth outside 1..kMaxPlanDepth, a level
+// weight or the spread penalty negative or not finite), or nullptr when it
+// can. The one check both the Planner's constructor and a reload at a step
+// boundary use; a static string, so the loop may call it.
+const char* planner_params_error(const PlannerParams& params);
+
 struct Plan {
   Action action = Action::hold;
   MotorState motors;              // governed motor state to command
@@ -60,6 +66,7 @@ struct Plan {
 
 class Planner {
  public:
+  // Throws std::invalid_argument for what planner_params_error refuses.
   explicit Planner(const PlannerParams& params = {});
 
   const PlannerParams& params() const { return params_; }

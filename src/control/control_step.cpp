@@ -40,10 +40,16 @@ void ControlStep::mark_stuck_sonars(Frame& frame) {
 }
 
 bool ControlStep::set_planner(const PlannerParams& params) {
-  // Checked here so that the Planner's constructor cannot throw in the loop.
-  if (params.depth < 1 || params.depth > kMaxPlanDepth) return false;
+  // Checked here, by the constructor's own check, so that it cannot throw
+  // in the loop.
+  if (planner_params_error(params) != nullptr) return false;
   planner_ = Planner(params);
   return true;
+}
+
+void ControlStep::set_options(const StepOptions& options) {
+  if (options.exploration != explorer_.params()) explorer_ = Explorer(options.exploration);
+  if (options.fault_detection != monitor_.params()) monitor_ = ResidualMonitor(options.fault_detection);
 }
 
 void ControlStep::reset() {

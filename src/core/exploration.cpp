@@ -26,6 +26,14 @@ std::optional<ExplorationKind> exploration_from_string(std::string_view name) {
   return std::nullopt;
 }
 
+bool operator==(const ExplorationParams& a, const ExplorationParams& b) {
+  return a.kind == b.kind && a.uniform_floor == b.uniform_floor &&
+         a.babble_flip_probability == b.babble_flip_probability && a.babble_speed == b.babble_speed &&
+         a.babble_turn_sd == b.babble_turn_sd && a.babble_reverse_below_m == b.babble_reverse_below_m &&
+         a.babble_turn_away_below_m == b.babble_turn_away_below_m && a.progress_fast_rate == b.progress_fast_rate &&
+         a.progress_slow_rate == b.progress_slow_rate;
+}
+
 void Explorer::reset() {
   fast_.fill(0.0F);
   slow_.fill(0.0F);

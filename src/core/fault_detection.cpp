@@ -5,6 +5,16 @@
 
 namespace corvid {
 
+bool operator==(const FaultDetectionParams& a, const FaultDetectionParams& b) {
+  return a.enabled == b.enabled && a.warmup_steps == b.warmup_steps && a.baseline_rate == b.baseline_rate &&
+         a.score_rate == b.score_rate && a.z_clip == b.z_clip && a.suspect_above == b.suspect_above &&
+         a.clear_below == b.clear_below && a.suspect_after_steps == b.suspect_after_steps &&
+         a.clear_after_steps == b.clear_after_steps && a.min_residual_sd_m == b.min_residual_sd_m &&
+         a.informative_change_m == b.informative_change_m && a.agreement_rate == b.agreement_rate &&
+         a.agreement_warmup == b.agreement_warmup && a.suspect_agreement_below == b.suspect_agreement_below &&
+         a.clear_agreement_above == b.clear_agreement_above;
+}
+
 void ResidualMonitor::reset() {
   state_.fill(Sensor{});
 }

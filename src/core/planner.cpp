@@ -10,16 +10,21 @@
 
 namespace corvid {
 
+const char* planner_params_error(const PlannerParams& params) {
+  static_assert(kMaxPlanDepth == 4, "the message below names the bound");
+  if (params.depth < 1 || params.depth > kMaxPlanDepth) return "the depth is outside 1..4";
+  for (float w : params.level_weights) {
+    if (!std::isfinite(w) || w < 0.0F) return "the level weights must be finite and >= 0";
+  }
+  if (!std::isfinite(params.spread_penalty) || params.spread_penalty < 0.0F) {
+    return "the spread penalty must be finite and >= 0";
+  }
+  return nullptr;
+}
+
 Planner::Planner(const PlannerParams& params) : params_(params) {
-  if (params_.depth < 1 || params_.depth > kMaxPlanDepth) {
-    throw std::invalid_argument("planner: depth " + std::to_string(params_.depth) + " is outside 1.." +
-                                std::to_string(kMaxPlanDepth));
-  }
-  for (float w : params_.level_weights) {
-    if (!std::isfinite(w) || w < 0.0F) throw std::invalid_argument("planner: level weights must be finite and >= 0");
-  }
-  if (!std::isfinite(params_.spread_penalty) || params_.spread_penalty < 0.0F) {
-    throw std::invalid_argument("planner: the spread penalty must be finite and >= 0");
+  if (const char* why = planner_params_error(params_)) {
+    throw std::invalid_argument(std::string("planner: ") + why + " (depth " + std::to_string(params_.depth) + ")");
   }
 }
 

@@ -73,6 +73,18 @@ void check_together(const DaemonConfig& c, const std::vector<std::uint32_t>& lin
           "expected at least min_pairs + verify_pairs (" +
               std::to_string(c.learning.min_pairs + c.learning.verify_pairs) + ")");
   }
+  // The rows bound each planner value; this is the Planner's own check, so
+  // that a file that loads can never make its constructor throw.
+  if (const char* why = planner_params_error(c.planner)) p.add(line_of("controller.horizon"), "controller", why);
+  if (c.fault_detection.clear_below >= c.fault_detection.suspect_above) {
+    p.add(line_of("safety.fault_clear_z2"), "safety.fault_clear_z2",
+          "expected less than safety.fault_suspect_z2 (" + number_text(decimal(c.fault_detection.suspect_above)) + ")");
+  }
+  if (c.exploration.babble_turn_away_below_m < c.exploration.babble_reverse_below_m) {
+    p.add(line_of("exploration.babble_turn_away_below_m"), "exploration.babble_turn_away_below_m",
+          "expected at least babble_reverse_below_m (" + number_text(decimal(c.exploration.babble_reverse_below_m)) +
+              ")");
+  }
   // The drivers' own checks, each pinned on the key of the member at fault.
   auto blame = [&](const void* member, const std::string& why) {
     const auto& t = rows();

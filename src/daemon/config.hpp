@@ -10,6 +10,8 @@
 #include "corvid/drivers/sabertooth.hpp"
 #include "corvid/drivers/srf02.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/exploration.hpp"
+#include "corvid/fault_detection.hpp"
 #include "corvid/planner.hpp"
 #include "corvid/result.hpp"
 
@@ -51,6 +53,10 @@ struct DaemonConfig {
   float epsilon = 0.0F;
   int period_ms = 300;
   PlannerParams planner;
+  // How an exploring step picks its action, and whether the model's
+  // residuals mark sonars suspect: the control step's options.
+  ExplorationParams exploration;
+  FaultDetectionParams fault_detection;
   CurriculumConfig curriculum;
   LearningConfig learning;
   std::string log_level = "info";

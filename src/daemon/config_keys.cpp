@@ -126,6 +126,11 @@ const std::vector<Row>& rows() {
                        "The probability of a random (still safety-governed) action in goal mode.", step));
     t.push_back(integer("controller.horizon", CORVID_AT(planner.depth), 1, kMaxPlanDepth, "steps",
                         "The planning depth: 2 is the thesis's 25 leaves.", step));
+    t.push_back(numbers("controller.level_weights", CORVID_AT(planner.level_weights), 0.0, 1000.0, "",
+                        "The thesis's equation 1: a path scores the sum over its levels of weight k times the reward "
+                        "k steps ahead; the thesis's 1, 2, 3, 4 favour the outcome further ahead. Levels past the "
+                        "horizon are not used; those past the array's end keep these defaults.",
+                        step));
     t.push_back(integer("controller.period_ms", CORVID_AT(period_ms), 1, 2000, "ms",
                         "The loop period, the sonars' update interval; the actions' step and the frame gaps "
                         "training accepts follow it. It must exceed the firing groups' ranging time.",
@@ -147,6 +152,50 @@ const std::vector<Row>& rows() {
                        "A sonar hearing no echo may face open space or a wall at a glancing angle: its last "
                        "reading is held, moved by the robot's own motion, for this long before the silence "
                        "counts as far.",
+                       step));
+    t.push_back(boolean("safety.fault_detection", CORVID_AT(fault_detection.enabled),
+                        "Beyond the thesis (its robotic immune system, section 2.2): a sonar whose readings keep "
+                        "missing the model's predictions by far more than its usual error is marked suspect, which "
+                        "the safety governor and the planner treat as failed; corvidd logs when it starts and ends. "
+                        "Changing any fault_ key restarts the monitor's warm-up.",
+                        step));
+    t.push_back(integer("safety.fault_warmup_steps", CORVID_AT(fault_detection.warmup_steps), 1, kNoLimit, "steps",
+                        "Residuals a sonar needs, after the start or a new model, before it is judged.", step));
+    t.push_back(number("safety.fault_suspect_z2", CORVID_AT(fault_detection.suspect_above), {0.0, false}, {9.0, false},
+                       "mean squared z-score",
+                       "A sonar becomes suspect when its recent residuals' mean squared z-score (each |z| "
+                       "counted at most 3, so below 9) stays above this; 4 is twice its usual error, sustained.",
+                       step));
+    t.push_back(number("safety.fault_clear_z2", CORVID_AT(fault_detection.clear_below), {0.0, false}, {9.0, false},
+                       "mean squared z-score", "A suspect sonar is cleared when that score stays below this.", step));
+    t.push_back(integer("safety.fault_suspect_after_steps", CORVID_AT(fault_detection.suspect_after_steps), 1, kNoLimit,
+                        "steps", "Consecutive steps above fault_suspect_z2 that make a sonar suspect.", step));
+    t.push_back(integer("safety.fault_clear_after_steps", CORVID_AT(fault_detection.clear_after_steps), 1, kNoLimit,
+                        "steps", "Consecutive steps below fault_clear_z2 that clear it.", step));
+
+    t.push_back(choice("exploration.mode", CORVID_AT(exploration.kind),
+                       std::vector<std::pair<std::string, ExplorationKind>>{{"uniform", ExplorationKind::uniform},
+                                                                            {"babble", ExplorationKind::babble},
+                                                                            {"progress", ExplorationKind::progress}},
+                       "Which action an exploring step takes: uniform draws one of the five (the thesis); babble "
+                       "is the original implementation's motor babbling with its obstacle reflex; progress prefers "
+                       "the kinds of situation whose prediction error falls fastest (learning progress, thesis "
+                       "3.1). Ensemble disagreement needs an ensemble and is not offered yet.",
+                       step));
+    t.push_back(number("exploration.uniform_floor", CORVID_AT(exploration.uniform_floor), {0.0}, {1.0}, "probability",
+                       "progress: the share of exploring steps that still draw uniformly, so no action is starved "
+                       "of data.",
+                       step));
+    t.push_back(number("exploration.babble_flip_probability", CORVID_AT(exploration.babble_flip_probability), {0.0},
+                       {1.0}, "probability per step", "babble: the drive direction flips this often.", step));
+    t.push_back(number("exploration.babble_speed", CORVID_AT(exploration.babble_speed), {0.0, false}, {1.0},
+                       "fraction of full speed", "babble: the forward (or reverse) speed.", step));
+    t.push_back(number("exploration.babble_reverse_below_m", CORVID_AT(exploration.babble_reverse_below_m), {0.0},
+                       {6.0}, "m", "babble: reverse when something is nearer ahead than this.", step));
+    t.push_back(number("exploration.babble_turn_away_below_m", CORVID_AT(exploration.babble_turn_away_below_m), {0.0},
+                       {6.0}, "m",
+                       "babble: turn on the spot away from something nearer ahead than this; at least "
+                       "babble_reverse_below_m.",
                        step));
 
     t.push_back(integer("curriculum.explore_steps", CORVID_AT(curriculum.explore_steps), 0, kNoLimit, "steps",

@@ -14,7 +14,9 @@
 #include <cstdlib>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -263,6 +265,41 @@ Row integers(const char* name, Access at, std::size_t size, std::int64_t lo, std
   r.value = [at](const DaemonConfig& c) {
     json a = json::array();
     for (auto v : at_const(at, c)) a.push_back(static_cast<std::int64_t>(v));
+    return a;
+  };
+  return r;
+}
+
+// An array of 1 to N numbers in [lo, hi] for a std::array<float, N>: item
+// k sets element k, the elements past those written keep their defaults
+// (the planner's level weights, of which a shallower plan uses fewer).
+template <typename Access>
+Row numbers(const char* name, Access at, double lo, double hi, const char* units, const char* doc, Reload when) {
+  Row r = base(name, at, units, doc, when);
+  constexpr std::size_t n = std::tuple_size<MemberOf<Access>>::value;
+  const std::string range = "each at least " + number_text(lo) + ", at most " + number_text(hi);
+  r.type = "array of 1 to " + std::to_string(n) + " numbers, " + range;
+  const std::string expected = "expected an array of 1 to " + std::to_string(n) + " numbers, " + range;
+  r.read = [at, lo, hi, expected](const toml::node& node, DaemonConfig& c, std::uint32_t& line) -> std::string {
+    const toml::array* a = node.as_array();
+    if (a == nullptr || a->empty() || a->size() > n) return expected;
+    MemberOf<Access> out = at(c);
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::node& item = *a->get(i);
+      line = item.source().begin.line;
+      const std::optional<double> v = item.value<double>();
+      // Written so that NaN fails the comparisons.
+      if (!v || !(item.is_floating_point() || item.is_integer())) return expected;
+      if (!(*v >= lo && *v <= hi)) return expected + "; item " + std::to_string(i) + " is " + number_text(*v);
+      out[i] = static_cast<float>(*v);
+    }
+    at(c) = out;
+    line = node.source().begin.line;
+    return {};
+  };
+  r.value = [at](const DaemonConfig& c) {
+    json a = json::array();
+    for (float v : at_const(at, c)) a.push_back(decimal(v));
     return a;
   };
   return r;

@@ -78,6 +78,18 @@ std::string Daemon::status_json() {
                          {"degraded", log_degraded_.load()},
                          {"queue_dropped", queue_.dropped()}};
   j["devices"] = robot_->devices_json();
+  // The drivers see a suspect sonar's readings as ok; the residual monitor
+  // is what doubts them.
+  const std::uint32_t suspect = suspect_sonars_.load(std::memory_order_relaxed);
+  json suspects = json::array();
+  for (int i = 0; i < kSensorCount; ++i) {
+    const bool is = ((suspect >> static_cast<unsigned>(i)) & 1U) != 0U;
+    if (is) suspects.push_back(i);
+    if (j["devices"].contains("sonars") && j["devices"]["sonars"].size() > static_cast<std::size_t>(i)) {
+      j["devices"]["sonars"][static_cast<std::size_t>(i)]["suspect"] = is;
+    }
+  }
+  j["fault_detection"] = {{"suspect", suspects}, {"model_changes", model_changes_.load(std::memory_order_relaxed)}};
   j["control"] = {{"clients_cut_off", clients_cut_off_.load(std::memory_order_relaxed)}};
   j["configuration"] = configuration_json();
   {
@@ -214,6 +226,8 @@ json Daemon::configuration_json() {
   {
     std::lock_guard<std::mutex> lock(settings_mutex_);
     view.planner = settings_in_force_.planner;
+    view.exploration = settings_in_force_.options.exploration;
+    view.fault_detection = settings_in_force_.options.fault_detection;
     view.curriculum = settings_in_force_.curriculum;
     view.sabertooth.deadband = settings_in_force_.deadband;
     view.sabertooth.max_power = settings_in_force_.max_power;

@@ -171,7 +171,9 @@ void print_status(const json& s, std::ostream& out) {
   line("Real-time", at<std::string>(s, {"loop", "realtime"}, "?"));
   const json sonars = devices.value("sonars", json::array());
   for (const auto& sonar : sonars) {
-    const std::string status = at<std::string>(sonar, {"status"}, "?");
+    // The drivers' status, unless the model's residuals doubt the readings.
+    const std::string status =
+        at<bool>(sonar, {"suspect"}, false) ? "suspect" : at<std::string>(sonar, {"status"}, "?");
     const std::string fault = at<std::string>(sonar, {"fault"}, "none");
     std::snprintf(text, sizeof text, "%d at 0x%02x: %-13s %5.2f m  %llu readings, %llu errors%s",
                   at<int>(sonar, {"position"}, 0), at<unsigned>(sonar, {"address"}, 0), status.c_str(),

@@ -2,6 +2,7 @@
 
 #include "curriculum.hpp"
 #include "realtime.hpp"
+#include "suspect_reports.hpp"
 
 #include <systemd/sd-daemon.h>
 
@@ -56,7 +57,7 @@ StepCommand Daemon::command_for_step() {
 }
 
 LoopSettings loop_settings(const DaemonConfig& c) {
-  return {c.planner, c.curriculum, c.sabertooth.deadband, c.sabertooth.max_power};
+  return {c.planner, {c.exploration, c.fault_detection}, c.curriculum, c.sabertooth.deadband, c.sabertooth.max_power};
 }
 
 void Daemon::take_settings() {
@@ -64,10 +65,12 @@ void Daemon::take_settings() {
   if (!lock.owns_lock() || pending_generation_ == taken_generation_) return;
   loop_settings_ = pending_settings_;
   step_->set_planner(loop_settings_.planner);
+  step_->set_options(loop_settings_.options);
   MotorDriver& tracks = robot_->motors();
   tracks.set_power_limits(loop_settings_.deadband, loop_settings_.max_power);
   // Status shows what the step and the driver now hold, read back from them.
   settings_in_force_.planner = step_->planner().params();
+  settings_in_force_.options = step_->options();
   settings_in_force_.curriculum = loop_settings_.curriculum;
   settings_in_force_.deadband = tracks.deadband();
   settings_in_force_.max_power = tracks.max_power();
@@ -92,13 +95,30 @@ void Daemon::loop() {
    private:
     SpscQueue<StepResult, 256>& q_;
   } recorder(queue_);
+  SuspectReports suspects(reports_.sink());
+  const ForwardModel* planned_with = nullptr;
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
     take_settings();
     robot_->before_step();
     const std::int64_t start = clock.now_ns();
     if (const auto late = robot_->lateness_ns(deadline - period)) jitter_.record(*late);
-    const StepResult& r = step_->run(models_.loop_acquire(), command_for_step(), &recorder);
+    const ForwardModel& model = models_.loop_acquire();
+    // Another model (the trainer's, a rollback, corvidctl model load)
+    // predicts differently: the residual monitor needs new baselines. The
+    // comparison is sound because the model held until this acquire was
+    // kept alive by the hazard pointer, so a newer one cannot share its
+    // address.
+    if (&model != planned_with) {
+      if (planned_with != nullptr) {
+        step_->model_changed();
+        model_changes_.fetch_add(1, std::memory_order_relaxed);
+      }
+      planned_with = &model;
+    }
+    const StepResult& r = step_->run(model, command_for_step(), &recorder);
+    suspects.update(step_->fault_monitor());
+    suspect_sonars_.store(suspects.mask(), std::memory_order_relaxed);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t end = clock.now_ns();
     duration_.record(end - start);
@@ -148,7 +168,7 @@ int Daemon::run() {
   }
   if (!robot_) return 1;
   step_ = std::make_unique<ControlStep>(robot_->sonars(), robot_->motors(), robot_->clock(), config_.planner,
-                                        options_.seed * 2654435761ULL);
+                                        options_.seed * 2654435761ULL, loop_settings_.options);
 
   // The control socket.
   fs::create_directories(fs::path(config_.socket).parent_path(), ec);

@@ -68,6 +68,7 @@ GateSplit split_for_gate(const Dataset& all, Eigen::Index verify);
 // that taking them neither allocates nor frees.
 struct LoopSettings {
   PlannerParams planner;
+  StepOptions options;  // exploration and fault detection
   CurriculumConfig curriculum;
   float deadband = 0.0F;
   float max_power = 1.0F;
@@ -164,6 +165,11 @@ class Daemon {
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> overruns_{0};
   std::atomic<std::uint64_t> halted_steps_{0};
+  // Bit i: the residual monitor suspects sonar i (SuspectReports' mask).
+  std::atomic<std::uint32_t> suspect_sonars_{0};
+  // Models the loop has taken over since the start (each resets the
+  // residual monitor's baselines).
+  std::atomic<std::uint64_t> model_changes_{0};
   LatencyHistogram jitter_;
   LatencyHistogram duration_;
   SpscQueue<StepResult, 256> queue_;
