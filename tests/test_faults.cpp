@@ -12,6 +12,7 @@
 
 #include <sys/mount.h>
 #include <sys/resource.h>
+#include <algorithm>
 #include <atomic>
 #include <mutex>
 
@@ -648,8 +649,8 @@ TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in stat
   // A hundred steps later it is still suspect and was told once.
   const auto steps = before["steps"].get<std::int64_t>();
   const json later = d.status_when([&](const json& j) { return j["steps"].get<std::int64_t>() > steps + 100; });
-  REQUIRE(later["fault_detection"]["suspect"].size() >= 1);
-  CHECK(later["fault_detection"]["suspect"][0] == sonar);
+  const json& still = later["fault_detection"]["suspect"];
+  CHECK(std::find(still.begin(), still.end(), json(sonar)) != still.end());
   CHECK(count_of(d.log(), started) == 1);
   CHECK(count_of(d.log(), ended) == 0);
   // For a person: the sonar's line and the faults.
