@@ -638,6 +638,8 @@ TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in stat
   // but the daemon's side (log, status, a model swap) is the same.
   std::string config = replace(explore_config(), "fault_detection = false", "fault_detection = true");
   config = replace(config, "fault_warmup_steps = 300", "fault_warmup_steps = 1");
+  // Never cleared by the monitor here: only the model swap may end it.
+  config = replace(config, "fault_clear_after_steps = 30", "fault_clear_after_steps = 1000000");
   SimDaemon d(dir, config, {}, {}, "max");
   const json before = d.status_when([](const json& j) { return !j["fault_detection"]["suspect"].empty(); });
   REQUIRE_FALSE(before["fault_detection"]["suspect"].empty());

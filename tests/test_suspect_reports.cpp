@@ -22,20 +22,29 @@ StepOptions watching() {
   return o;
 }
 
-}  // namespace
-
-TEST_CASE("a sonar driven wrong is reported suspect once when it starts and once when it ends") {
-  test::StepRig rig(watching());
-  const test::KnowsTheRoom truth(rig.model);
-  rig.source = &truth;
-  SuspectReports suspects(rig.reports.sink());
-  std::string log;
-  auto step = [&] {
+// The rig watched as corvidd's loop watches it.
+struct Watched {
+  test::StepRig rig{watching()};
+  test::KnowsTheRoom truth{rig.model};
+  SuspectReports suspects{rig.reports.sink()};
+  Watched() { rig.source = &truth; }
+  // One step and its reports; the sonar's status in the frame.
+  SensorStatus step(int sonar, std::string& log) {
     const StepResult& r = rig.run();
     suspects.update(rig.step.fault_monitor());
     log += rig.taken();
-    return r.record.frame.status[3];
-  };
+    return r.record.frame.status[static_cast<std::size_t>(sonar)];
+  }
+};
+
+}  // namespace
+
+TEST_CASE("a sonar driven wrong is reported suspect once when it starts and once when it ends") {
+  Watched w;
+  test::StepRig& rig = w.rig;
+  const SuspectReports& suspects = w.suspects;
+  std::string log;
+  auto step = [&] { return w.step(3, log); };
   for (int s = 0; s < 100; ++s) REQUIRE(step() == SensorStatus::ok);
   CHECK(log.empty());
   CHECK(suspects.mask() == 0);
@@ -68,23 +77,15 @@ TEST_CASE("a sonar driven wrong is reported suspect once when it starts and once
 }
 
 TEST_CASE("a new model forgets the baselines, and a suspicion ends with them") {
-  test::StepRig rig(watching());
-  const test::KnowsTheRoom truth(rig.model);
-  rig.source = &truth;
-  SuspectReports suspects(rig.reports.sink());
+  Watched w;
   std::string log;
-  for (int s = 0; s < 60; ++s) rig.run();
-  rig.bus.chip(0x75)->offset_cm = 40.0;
-  for (int s = 0; s < 200 && suspects.mask() == 0; ++s) {
-    rig.run();
-    suspects.update(rig.step.fault_monitor());
-  }
-  REQUIRE(suspects.mask() == 1U << 5U);
-  rig.step.model_changed();
-  rig.run();
-  suspects.update(rig.step.fault_monitor());
-  log += rig.taken();
-  CHECK(suspects.mask() == 0);
+  for (int s = 0; s < 60; ++s) w.step(5, log);
+  w.rig.bus.chip(0x75)->offset_cm = 40.0;
+  for (int s = 0; s < 200 && w.suspects.mask() == 0; ++s) w.step(5, log);
+  REQUIRE(w.suspects.mask() == 1U << 5U);
+  w.rig.step.model_changed();
+  w.step(5, log);
+  CHECK(w.suspects.mask() == 0);
   CHECK(count_of(log, "sonar 5 suspect:") == 1);
   CHECK(count_of(log, "sonar 5 no longer suspect") == 1);
 }
