@@ -648,6 +648,15 @@ TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in stat
   CHECK(before["devices"]["sonars"][sonar]["suspect"] == true);
   const std::string started = "sonar " + std::to_string(sonar) + " suspect: ";
   const std::string ended = "sonar " + std::to_string(sonar) + " no longer suspect";
+  // The log writer drains the loop's reports on its own thread, after status saw them.
+  auto logged = [&](const std::string& line) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while (count_of(d.log(), line) == 0 && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return count_of(d.log(), line);
+  };
+  REQUIRE(logged(started) >= 1);
   // A hundred steps later it is still suspect and was told once.
   const auto steps = before["steps"].get<std::int64_t>();
   const json later = d.status_when([&](const json& j) { return j["steps"].get<std::int64_t>() > steps + 100; });
@@ -664,12 +673,8 @@ TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in stat
   REQUIRE(d.ask(R"({"request":"model_rollback"})")["ok"] == true);
   const json after = d.status_when([](const json& j) { return j["fault_detection"]["model_changes"] == 1; });
   CHECK(after["fault_detection"]["model_changes"] == 1);
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  while (count_of(d.log(), ended) == 0 && std::chrono::steady_clock::now() < until) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  REQUIRE(logged(ended) >= 1);
   const std::string log = d.log();
-  REQUIRE(count_of(log, ended) >= 1);
   // Told once each way for this episode: one start before its end (a new
   // episode under the new model may follow, told once again).
   const std::string first_episode = log.substr(0, log.find(ended));
