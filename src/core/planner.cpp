@@ -10,10 +10,11 @@
 
 namespace corvid {
 
-const char* Planner::invalid(const PlannerParams& params) {
-  if (params.depth < 1 || params.depth > kMaxPlanDepth) return "the depth is outside 1..kMaxPlanDepth";
+const char* planner_params_error(const PlannerParams& params) {
+  static_assert(kMaxPlanDepth == 4, "the message below names the bound");
+  if (params.depth < 1 || params.depth > kMaxPlanDepth) return "the depth is outside 1..4";
   for (float w : params.level_weights) {
-    if (!std::isfinite(w) || w < 0.0F) return "level weights must be finite and >= 0";
+    if (!std::isfinite(w) || w < 0.0F) return "the level weights must be finite and >= 0";
   }
   if (!std::isfinite(params.spread_penalty) || params.spread_penalty < 0.0F) {
     return "the spread penalty must be finite and >= 0";
@@ -22,11 +23,9 @@ const char* Planner::invalid(const PlannerParams& params) {
 }
 
 Planner::Planner(const PlannerParams& params) : params_(params) {
-  if (params_.depth < 1 || params_.depth > kMaxPlanDepth) {
-    throw std::invalid_argument("planner: depth " + std::to_string(params_.depth) + " is outside 1.." +
-                                std::to_string(kMaxPlanDepth));
+  if (const char* why = planner_params_error(params_)) {
+    throw std::invalid_argument(std::string("planner: ") + why + " (depth " + std::to_string(params_.depth) + ")");
   }
-  if (const char* why = invalid(params_)) throw std::invalid_argument(std::string("planner: ") + why);
 }
 
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, Goal goal, float epsilon,

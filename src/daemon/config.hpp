@@ -1,5 +1,5 @@
 // corvidd's configuration: TOML (toml++), read through one table of keys
-// (config.cpp) that drives parsing, defaults, validation, printing, the
+// (config_keys.cpp) that drives parsing, defaults, validation, printing, the
 // reload classification and the corvid.toml(5) man page. A key absent from
 // the file takes its default (the value of a default-constructed
 // DaemonConfig, whose members mostly come from the core's own parameter
@@ -10,6 +10,8 @@
 #include "corvid/drivers/sabertooth.hpp"
 #include "corvid/drivers/srf02.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/exploration.hpp"
+#include "corvid/fault_detection.hpp"
 #include "corvid/planner.hpp"
 #include "corvid/result.hpp"
 
@@ -52,6 +54,10 @@ struct DaemonConfig {
   float epsilon = 0.0F;
   int period_ms = 300;
   PlannerParams planner;
+  // How an exploring step picks its action, and whether the model's
+  // residuals mark sonars suspect: the control step's options.
+  ExplorationParams exploration;
+  FaultDetectionParams fault_detection;
   CurriculumConfig curriculum;
   LearningConfig learning;
   std::string log_level = "info";
