@@ -36,6 +36,19 @@ void BM_PlanStep_FixedEigen(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanStep_FixedEigen);
 
+// The same from rest: no two of the root's five candidates coincide, so the
+// step makes 26 forward passes where moving it makes 14 (Plan::passes).
+void BM_PlanStep_FixedEigen_AtRest(benchmark::State& state) {
+  Scene scene;
+  scene.last.motors = {};
+  const Planner planner;
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(planner.plan(scene.model, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+  }
+}
+BENCHMARK(BM_PlanStep_FixedEigen_AtRest);
+
 // The learners beyond the thesis: five ensemble members with the spread
 // penalty, a look-ahead of three (125 leaves), and both.
 void plan_ensemble(benchmark::State& state, int members, int depth) {

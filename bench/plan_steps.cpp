@@ -2,8 +2,10 @@
 // so that an instruction count of `plan_steps N` minus `plan_steps 0`,
 // divided by N, is the cost of one plan step. scripts/bench counts it for
 // armhf under qemu-arm, where timings mean nothing.
-// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] (default 1000 1 2: the
-// thesis's learner; MEMBERS > 1 plans on an ensemble with the spread penalty).
+// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] [FORWARD] (default
+// 1000 1 2 0.3: the thesis's learner, moving; MEMBERS > 1 plans on an
+// ensemble with the spread penalty; FORWARD 0 plans from rest, where no
+// two candidates coincide and the step makes the most forward passes).
 #include "corvid/planner.hpp"
 
 #include <cstdio>
@@ -21,7 +23,7 @@ int main(int argc, char** argv) {
   previous.distances_m << 1.2F, 0.9F, 1.4F, 2.0F, 2.1F, 0.7F, 0.8F, 1.1F;
   last = previous;
   last.distances_m.array() -= 0.02F;
-  last.motors = {0.3F, 0.0F};
+  last.motors = {argc > 4 ? std::strtof(argv[4], nullptr) : 0.3F, 0.0F};
   PlannerParams params;
   params.depth = argc > 3 ? static_cast<int>(std::strtol(argv[3], nullptr, 10)) : 2;
   params.spread_penalty = members > 1 ? 1.0F : 0.0F;

@@ -9,6 +9,7 @@ set(corvid_test_sources
   test_safety.cpp
   test_reward.cpp
   test_planner.cpp
+  test_planner_reference.cpp
   test_model_file.cpp
   test_experience_log.cpp
   test_dataset.cpp

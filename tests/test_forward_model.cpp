@@ -2,7 +2,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <stdexcept>
+#include <type_traits>
 
 using namespace corvid;
 
@@ -96,15 +98,33 @@ TEST_CASE("the same seed gives the same random network") {
   CHECK(ForwardModel::random(6, c) != ForwardModel::random(6, d));
 }
 
-TEST_CASE("the split pass (history once, then each candidate) equals the full pass") {
-  for (int h : {1, 3, 8, 16}) {
+TEST_CASE("the split pass at the padded size (older frame, newer frame, then each candidate) equals the full pass") {
+  for (int h : {1, 3, 4, 5, 8, 13, 16}) {
     Rng rng(static_cast<std::uint64_t>(20 + h));
     const ForwardModel m = ForwardModel::random(h, rng);
     ModelInput x;
     for (int i = 0; i < kInputSize; ++i) x(i) = rng.uniform(-1.0F, 1.0F);
-    const auto history = m.history_activation(x);
-    const ModelOutput split = m.predict_from(history, {x(kInputSize - 2), x(kInputSize - 1)});
-    const ModelOutput full = m.predict(x);
-    for (int i = 0; i < kOutputSize; ++i) CHECK(split(i) == Approx(full(i)).margin(1e-5));
+    // The full pass computed by hand over the model's own h units.
+    ModelOutput full;
+    for (int o = 0; o < kOutputSize; ++o) {
+      double out = static_cast<double>(m.output_bias()(o));
+      for (int j = 0; j < h; ++j) {
+        double a = static_cast<double>(m.hidden_bias()(j));
+        for (int i = 0; i < kInputSize; ++i) a += static_cast<double>(m.input_weights()(j, i) * x(i));
+        out += static_cast<double>(m.output_weights()(o, j)) * std::tanh(a);
+      }
+      full(o) = static_cast<float>(std::tanh(out));
+    }
+    const ModelOutput split = with_fixed(m, [&](const auto& fixed) {
+      CHECK(fixed.kHidden == (h + 3) / 4 * 4);
+      const typename std::decay_t<decltype(fixed)>::Hidden history =
+          fixed.older(x.head<kFrameInputs>()) + fixed.newer(x.segment<kFrameInputs>(kFrameInputs));
+      return fixed.predict_from(history, {x(kInputSize - 2), x(kInputSize - 1)});
+    });
+    const ModelOutput predicted = m.predict(x);
+    for (int i = 0; i < kOutputSize; ++i) {
+      CHECK(split(i) == Approx(full(i)).margin(1e-5));
+      CHECK(predicted(i) == split(i));
+    }
   }
 }

@@ -5,8 +5,9 @@
 //
 // Representation: weights live in fixed-size Eigen matrices of the largest
 // hidden size model selection may pick (16); units beyond `hidden()` are
-// zero. Inference dispatches once on H to a fixed-size instance, so it
-// neither allocates nor wastes work on the unused units.
+// zero. Inference runs at a fixed size (FixedForwardModel, below), so it
+// neither allocates nor does more than a packet's worth of work on the
+// unused units.
 #pragma once
 
 #include "corvid/rng.hpp"
@@ -38,15 +39,8 @@ class ForwardModel {
 
   int hidden() const { return hidden_; }
 
+  // One input at a time, through FixedForwardModel (below).
   ModelOutput predict(const ModelInput& input) const;
-
-  // The same pass split for the planner: the 20 history inputs are the
-  // same for all five candidates from one sensorimotor state, so their
-  // share of the hidden layer is computed once (history_activation) and
-  // each candidate only adds its two motor inputs (predict_from).
-  using HistoryActivation = Eigen::Matrix<float, kMaxHidden, 1>;
-  HistoryActivation history_activation(const ModelInput& input) const;
-  ModelOutput predict_from(const HistoryActivation& history, MotorState candidate) const;
 
   // Many samples at once, one per column (22 x N -> 8 x N), for training and
   // evaluation. Allocates its result.
@@ -74,18 +68,79 @@ class ForwardModel {
   bool operator!=(const ForwardModel& other) const { return !(*this == other); }
 
  private:
-  template <int H>
-  ModelOutput predict_fixed(const ModelInput& input) const;
-  template <int H>
-  HistoryActivation history_fixed(const ModelInput& input) const;
-  template <int H>
-  ModelOutput predict_from_fixed(const HistoryActivation& history, MotorState candidate) const;
-
   int hidden_;
   InputWeights w1_;
   HiddenBias b1_;
   OutputWeights w2_;
   OutputBias b2_;
 };
+
+// Inference at a hidden size fixed at compile time: the model's own,
+// rounded up to a multiple of four (one SSE or NEON packet), so that each
+// pass is unrolled, vectorised code and the size is dispatched once per
+// plan step (with_fixed) instead of once per pass. The units beyond
+// hidden() have zero weights and bias, tanh(0) = 0, and they add exact
+// zeros: the outputs are those of the model's own size.
+//
+// The pass is split as the planner needs it: the hidden layer's input from
+// the older history frame (with the bias) is shared by all children of a
+// node of the search tree, the newer frame's is added once per node, and
+// each of its candidates adds only its two motor inputs.
+inline constexpr int kHiddenPacket = 4;
+using FrameInputs = Eigen::Matrix<float, kFrameInputs, 1>;
+
+template <int P>
+class FixedForwardModel {
+ public:
+  static_assert(P % kHiddenPacket == 0 && P >= kHiddenPacket && P <= kMaxHidden);
+  static constexpr int kHidden = P;
+  using Hidden = Eigen::Matrix<float, P, 1>;
+
+  explicit FixedForwardModel(const ForwardModel& model) : model_(model) {}
+
+  // Products are lazy (coefficient-based): Eigen's default for a 4..16 x 10
+  // block is its general matrix-vector kernel, whose set-up costs several
+  // times the arithmetic at this size.
+  template <typename Inputs>
+  Hidden older(const Eigen::MatrixBase<Inputs>& x) const {
+    return model_.input_weights().template block<P, kFrameInputs>(0, 0).lazyProduct(x) +
+           model_.hidden_bias().template head<P>();
+  }
+  template <typename Inputs>
+  Hidden newer(const Eigen::MatrixBase<Inputs>& x) const {
+    return model_.input_weights().template block<P, kFrameInputs>(0, kFrameInputs).lazyProduct(x);
+  }
+  ModelOutput predict_from(const Hidden& history, MotorState candidate) const {
+    const auto& w1 = model_.input_weights();
+    const Hidden h = (history + w1.template block<P, 1>(0, kInputSize - 2) * candidate.forward +
+                      w1.template block<P, 1>(0, kInputSize - 1) * candidate.turn)
+                         .array()
+                         .tanh()
+                         .matrix();
+    return (model_.output_weights().template leftCols<P>().lazyProduct(h) + model_.output_bias())
+        .array()
+        .tanh()
+        .matrix();
+  }
+  ModelOutput predict(const ModelInput& input) const {
+    return predict_from(
+        older(input.template head<kFrameInputs>()) + newer(input.template segment<kFrameInputs>(kFrameInputs)),
+        {input(kInputSize - 2), input(kInputSize - 1)});
+  }
+
+ private:
+  const ForwardModel& model_;
+};
+
+// f(FixedForwardModel<P>(model)) for the model's padded size P.
+template <typename F>
+decltype(auto) with_fixed(const ForwardModel& model, F&& f) {
+  switch ((model.hidden() + kHiddenPacket - 1) / kHiddenPacket) {
+    case 1: return f(FixedForwardModel<4>(model));
+    case 2: return f(FixedForwardModel<8>(model));
+    case 3: return f(FixedForwardModel<12>(model));
+    default: return f(FixedForwardModel<16>(model));
+  }
+}
 
 }  // namespace corvid

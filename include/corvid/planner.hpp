@@ -48,7 +48,10 @@ struct Plan {
   bool explored = false;         // chosen at random (exploration), not by score
   bool model_failed = false;     // the model produced no finite score: stopped
   bool forward_blocked = false;  // the governor allowed no forward motion at all
-  int leaves = 0;
+  int leaves = 0;                // leaves of the search tree (5^depth), each scored
+  // Forward passes made: fewer than the tree's 5 + 25 + ... nodes where a
+  // node's governed candidates coincide, whose subtrees are scored once.
+  int passes = 0;
   std::array<float, kActionCount> action_totals{};
   // Each candidate as governed, its predicted next distances, and the
   // spread of an ensemble's members on it (0 for one model): what an
@@ -84,7 +87,7 @@ class Planner {
   Plan plan_with(const Predict& predict, const Frame& previous, const Frame& last, Goal goal, float epsilon,
                  Rng& rng) const;
 
-  // The search over an engine (see detail::ModelEngine for the protocol):
+  // The search over an engine (the protocol is in planner_impl.hpp):
   // the simulator's oracle plugs in here, carrying the true state of each
   // node of the tree.
   template <typename Engine>
@@ -92,12 +95,26 @@ class Planner {
                    float epsilon, Rng& rng) const;
 
  private:
+  struct Counts {
+    int leaves = 0;
+    int passes = 0;
+  };
+  // The five children of one node: governed candidates, predicted
+  // distances, engine states and path scores (own reward and the best below).
   template <typename Engine>
-  float search(const Engine& engine, const Frame& previous, const Frame& last, const typename Engine::State& state,
-               const Clearance& parent_room, int level, Goal goal, int& leaves) const;
-  template <typename Engine, typename Context>
-  Frame outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate,
-                typename Engine::State& next_state) const;
+  struct Children {
+    std::array<MotorState, kActionCount> candidates{};
+    std::array<Distances, kActionCount> predicted_m{};
+    std::array<typename Engine::State, kActionCount> states{};
+    std::array<float, kActionCount> values{};
+  };
+  template <typename Engine>
+  void expand(const Engine& engine, const typename Engine::Context& context, const Frame& last, const Clearance& room,
+              int level, Goal goal, Counts& counts, Children<Engine>& out) const;
+  template <typename Engine>
+  float search(const Engine& engine, const typename Engine::Shared& shared, const Frame& last,
+               const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
+               Counts& counts) const;
   // A node's clearance: what its frame shows, but never more than its
   // parent's moved by the motion that led to it, so an obstacle a held
   // reading stands for does not vanish further down the tree.

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace corvid {
 
@@ -15,18 +16,40 @@ namespace detail {
 // their own per node of the tree.
 struct NoState {};
 
+// The engine protocol. `State` is whatever an engine knows about a node
+// beyond its frames (nothing, for a model; the simulator's true pose, for
+// the oracle), `root()` the state now.
+//   context(previous, last, state)  the root's context, from its two frames;
+//   shared(last)                    what all children of a node with frame
+//                                   `last` share (their older frame);
+//   context(shared, last, state)    a child's context, from that share;
+//   outcome(context, candidate, next)  one candidate's output; it fills in
+//                                   the child's state. It must be a pure
+//                                   function of its arguments: siblings whose
+//                                   governed candidates coincide share one call.
+
 // Any function ModelInput -> ModelOutput: the context is the encoded
 // history, completed with each candidate.
 template <typename Predict>
 struct FunctionEngine {
   const Predict& predict;
   using State = NoState;
+  using Shared = FrameInputs;
   using Context = ModelInput;
   State root() const { return {}; }
-  Context context(const Frame& previous, const Frame& last, const State&) const {
+  Shared shared(const Frame& last) const {
+    FrameInputs x;
+    encode_frame(last, x);
+    return x;
+  }
+  Context context(const Shared& older, const Frame& last, const State&) const {
     ModelInput input;
-    encode_input_into(previous, last, MotorState{}, input);
+    input.template head<kFrameInputs>() = older;
+    encode_frame(last, input.template segment<kFrameInputs>(kFrameInputs));
     return input;
+  }
+  Context context(const Frame& previous, const Frame& last, const State& state) const {
+    return context(shared(previous), last, state);
   }
   ModelOutput outcome(Context input, MotorState candidate, State&) const {
     input(kInputSize - 2) = candidate.forward;
@@ -35,56 +58,73 @@ struct FunctionEngine {
   }
 };
 
-// The forward model itself: the history's share of the hidden layer is
-// computed once per parent, each candidate adds only its two inputs.
-//
-// The engine protocol: `State` is whatever an engine knows about a node
-// beyond its frames (nothing, for a model; the simulator's true pose, for
-// the oracle), `root()` the state now; `context(previous, last, state)` is
-// computed once per parent, `outcome(context, candidate, child)` predicts
-// one candidate's output and fills in the child's state.
+// The forward model at its padded fixed size: the older frame's share of
+// the hidden layer (with the bias) once per parent, the newer frame's once
+// per node, and each candidate adds only its two inputs.
+template <typename Fixed>
 struct ModelEngine {
-  const ForwardModel& model;
+  Fixed model;
   using State = NoState;
-  using Context = ForwardModel::HistoryActivation;
+  using Shared = typename Fixed::Hidden;
+  using Context = typename Fixed::Hidden;
   State root() const { return {}; }
-  Context context(const Frame& previous, const Frame& last, const State&) const {
-    ModelInput input;
-    encode_input_into(previous, last, MotorState{}, input);
-    return model.history_activation(input);
+  Shared shared(const Frame& last) const {
+    FrameInputs x;
+    encode_frame(last, x);
+    return model.older(x);
+  }
+  Context context(const Shared& older, const Frame& last, const State&) const {
+    FrameInputs x;
+    encode_frame(last, x);
+    return older + model.newer(x);
+  }
+  Context context(const Frame& previous, const Frame& last, const State& state) const {
+    return context(shared(previous), last, state);
   }
   ModelOutput outcome(const Context& history, MotorState candidate, State&) const {
     return model.predict_from(history, candidate);
   }
 };
 
-// An ensemble: each member's history activation once per parent, the
+// An ensemble: each member's share and context as the single model's, the
 // candidates' outputs averaged; the child's state carries the members'
 // spread, which the search charges as risk.
 struct SpreadState {
   float spread_m = 0.0F;
 };
 
+template <int P>
 struct EnsembleEngine {
   const ForwardEnsemble& ensemble;
+  using Member = ModelEngine<FixedForwardModel<P>>;
   using State = SpreadState;
-  using Context = std::array<ForwardModel::HistoryActivation, kMaxEnsemble>;
+  using Shared = std::array<typename Member::Shared, kMaxEnsemble>;
+  using Context = std::array<typename Member::Context, kMaxEnsemble>;
   State root() const { return {}; }
-  Context context(const Frame& previous, const Frame& last, const State&) const {
-    ModelInput input;
-    encode_input_into(previous, last, MotorState{}, input);
-    Context history;
+  Member member(int i) const { return Member{FixedForwardModel<P>(ensemble.member(i))}; }
+  Shared shared(const Frame& last) const {
+    Shared out;
+    for (int i = 0; i < ensemble.size(); ++i) out[static_cast<std::size_t>(i)] = member(i).shared(last);
+    return out;
+  }
+  Context context(const Shared& older, const Frame& last, const State&) const {
+    Context out;
     for (int i = 0; i < ensemble.size(); ++i) {
-      history[static_cast<std::size_t>(i)] = ensemble.member(i).history_activation(input);
+      const auto slot = static_cast<std::size_t>(i);
+      out[slot] = member(i).context(older[slot], last, NoState{});
     }
-    return history;
+    return out;
+  }
+  Context context(const Frame& previous, const Frame& last, const State& state) const {
+    return context(shared(previous), last, state);
   }
   ModelOutput outcome(const Context& history, MotorState candidate, State& next) const {
     const int n = ensemble.size();
     ModelOutput sum = ModelOutput::Zero();
     ModelOutput square = ModelOutput::Zero();
+    NoState none;
     for (int i = 0; i < n; ++i) {
-      const ModelOutput y = ensemble.member(i).predict_from(history[static_cast<std::size_t>(i)], candidate);
+      const ModelOutput y = member(i).outcome(history[static_cast<std::size_t>(i)], candidate, none);
       sum += y;
       square += y.cwiseProduct(y);
     }
@@ -116,46 +156,73 @@ Plan Planner::plan_with(const Predict& predict, const Frame& previous, const Fra
                      clearance(last.distances_m, last.status, params_.safety), goal, epsilon, rng);
 }
 
-template <typename Engine, typename Context>
-Frame Planner::outcome(const Engine& engine, const Context& context, const Frame& last, MotorState candidate,
-                       typename Engine::State& next_state) const {
-  Frame next;
-  next.timestamp_ms = last.timestamp_ms + params_.step_ms;
-  next.motors = candidate;
-  next.distances_m = decode_prediction(last.distances_m, engine.outcome(context, candidate, next_state));
-  // A sensor that is not ok now is not trusted in the prediction either, so
-  // the governor keeps treating it as an obstacle further down the tree.
-  next.status = last.status;
-  return next;
-}
-
 inline Clearance Planner::node_room(const Frame& node, const Clearance& parent_room) const {
   const Clearance seen = clearance(node.distances_m, node.status, params_.safety);
   const Clearance kept = moved(parent_room, node.motors.forward, params_.actions.step_s, params_.safety);
   return {std::min(seen.ahead_m, kept.ahead_m), std::min(seen.behind_m, kept.behind_m)};
 }
 
+// Two candidates a node's children share one subtree for: equal as the
+// governor left them (moving, the turn actions leave the motors as hold
+// does; at a wall or at full speed, accelerate does).
+inline bool same_candidate(MotorState a, MotorState b) {
+  return a.forward == b.forward && a.turn == b.turn;
+}
+
 template <typename Engine>
-float Planner::search(const Engine& engine, const Frame& previous, const Frame& last,
-                      const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
-                      int& leaves) const {
-  const Clearance room = node_room(last, parent_room);
-  const auto context = engine.context(previous, last, state);
-  float best = -std::numeric_limits<float>::infinity();
-  for (Action action : kAllActions) {
-    const MotorState candidate = govern(apply_action(last.motors, action, params_.actions), room, params_.safety);
-    typename Engine::State next_state{};
-    const Frame next = outcome(engine, context, last, candidate, next_state);
-    float value =
-        params_.level_weights[static_cast<std::size_t>(level - 1)] *
-        (reward(goal, next.distances_m, params_.rewards) - params_.spread_penalty * detail::node_spread(next_state, 0));
-    if (level < params_.depth) {
-      value += search(engine, last, next, next_state, room, level + 1, goal, leaves);
-    } else {
-      ++leaves;
+void Planner::expand(const Engine& engine, const typename Engine::Context& context, const Frame& last,
+                     const Clearance& room, int level, Goal goal, Counts& counts, Children<Engine>& out) const {
+  const float weight = params_.level_weights[static_cast<std::size_t>(level - 1)];
+  const bool inner = level < params_.depth;
+  // Only a node with grandchildren needs what its children share.
+  std::optional<typename Engine::Shared> shared;
+  if (inner) shared.emplace(engine.shared(last));
+  std::array<int, kActionCount> subtree_leaves{};
+  for (int i = 0; i < kActionCount; ++i) {
+    const auto slot = static_cast<std::size_t>(i);
+    const MotorState candidate =
+        govern(apply_action(last.motors, kAllActions[slot], params_.actions), room, params_.safety);
+    out.candidates[slot] = candidate;
+    std::size_t twin = 0;
+    while (twin < slot && !same_candidate(out.candidates[twin], candidate)) ++twin;
+    if (twin < slot) {
+      out.predicted_m[slot] = out.predicted_m[twin];
+      out.states[slot] = out.states[twin];
+      out.values[slot] = out.values[twin];
+      counts.leaves += subtree_leaves[twin];
+      continue;
     }
-    best = std::max(best, value);
+    ++counts.passes;
+    out.predicted_m[slot] = decode_prediction(last.distances_m, engine.outcome(context, candidate, out.states[slot]));
+    float value = weight * (reward(goal, out.predicted_m[slot], params_.rewards) -
+                            params_.spread_penalty * detail::node_spread(out.states[slot], 0));
+    const int leaves_before = counts.leaves;
+    if (inner) {
+      Frame next;
+      next.timestamp_ms = last.timestamp_ms + params_.step_ms;
+      next.motors = candidate;
+      next.distances_m = out.predicted_m[slot];
+      // A sensor that is not ok now is not trusted in the prediction either,
+      // so the governor keeps treating it as an obstacle further down the tree.
+      next.status = last.status;
+      value += search(engine, *shared, next, out.states[slot], room, level + 1, goal, counts);
+    } else {
+      ++counts.leaves;
+    }
+    subtree_leaves[slot] = counts.leaves - leaves_before;
+    out.values[slot] = value;
   }
+}
+
+template <typename Engine>
+float Planner::search(const Engine& engine, const typename Engine::Shared& shared, const Frame& last,
+                      const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
+                      Counts& counts) const {
+  const Clearance room = node_room(last, parent_room);
+  Children<Engine> children;
+  expand(engine, engine.context(shared, last, state), last, room, level, goal, counts, children);
+  float best = -std::numeric_limits<float>::infinity();
+  for (float value : children.values) best = std::max(best, value);
   return best;
 }
 
@@ -163,29 +230,20 @@ template <typename Engine>
 Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room,
                           Goal goal, float epsilon, Rng& rng) const {
   Plan result;
-  const typename Engine::State state = engine.root();
-  const auto context = engine.context(previous, last, state);
   result.forward_blocked = params_.safety.enabled && govern({1.0F, 0.0F}, room, params_.safety).forward <= 0.0F;
-  std::array<MotorState, kActionCount> candidates{};
-  std::array<Frame, kActionCount> outcomes{};
-  std::array<typename Engine::State, kActionCount> states{};
+  Children<Engine> children;
+  Counts counts;
+  expand(engine, engine.context(previous, last, engine.root()), last, room, 1, goal, counts, children);
+  result.leaves = counts.leaves;
+  result.passes = counts.passes;
   int best = -1;
   float best_total = -std::numeric_limits<float>::infinity();
   for (int i = 0; i < kActionCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
-    candidates[slot] = govern(apply_action(last.motors, kAllActions[slot], params_.actions), room, params_.safety);
-    outcomes[slot] = outcome(engine, context, last, candidates[slot], states[slot]);
-    const float spread = detail::node_spread(states[slot], 0);
-    result.candidates[slot] = candidates[slot];
-    result.predicted_m[slot] = outcomes[slot].distances_m;
-    result.spread_m[slot] = spread;
-    float total = params_.level_weights[0] *
-                  (reward(goal, outcomes[slot].distances_m, params_.rewards) - params_.spread_penalty * spread);
-    if (params_.depth > 1) {
-      total += search(engine, last, outcomes[slot], states[slot], room, 2, goal, result.leaves);
-    } else {
-      ++result.leaves;
-    }
+    result.candidates[slot] = children.candidates[slot];
+    result.predicted_m[slot] = children.predicted_m[slot];
+    result.spread_m[slot] = detail::node_spread(children.states[slot], 0);
+    const float total = children.values[slot];
     result.action_totals[slot] = total;
     // A NaN never compares greater, so a broken model cannot win here.
     if (std::isfinite(total) && total > best_total) {
@@ -208,9 +266,9 @@ Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Fra
   }
   const auto chosen = static_cast<std::size_t>(best);
   result.action = kAllActions[chosen];
-  result.motors = candidates[chosen];
-  result.predicted_next_m = outcomes[chosen].distances_m;
-  result.predicted_reward = reward(goal, outcomes[chosen].distances_m, params_.rewards);
+  result.motors = children.candidates[chosen];
+  result.predicted_next_m = children.predicted_m[chosen];
+  result.predicted_reward = reward(goal, children.predicted_m[chosen], params_.rewards);
   result.predicted_total = result.action_totals[chosen];
   return result;
 }

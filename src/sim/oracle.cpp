@@ -26,6 +26,10 @@ OracleEngine::Context OracleEngine::context(const Frame&, const Frame& last, con
   return {state, last.distances_m};
 }
 
+OracleEngine::Context OracleEngine::context(const Shared&, const Frame& last, const State& state) const {
+  return {state, last.distances_m};
+}
+
 ModelOutput OracleEngine::outcome(const Context& context, MotorState candidate, State& next) const {
   // The motor driver's mixing, undone as the simulated robot undoes it.
   const TrackPower power = track_power(candidate);

@@ -36,8 +36,13 @@ class OracleEngine {
   // `period_s`: the time from one reading of the sonars to the next.
   OracleEngine(const SimRobot& robot, const Srf02ArrayConfig& sonars, double period_s, bool clamped = false);
 
+  // A node's children share nothing but their frames and true states.
+  struct Shared {};
+
   State root() const { return robot_.motion(); }
   Context context(const Frame& previous, const Frame& last, const State& state) const;
+  Shared shared(const Frame&) const { return {}; }
+  Context context(const Shared&, const Frame& last, const State& state) const;
   ModelOutput outcome(const Context& context, MotorState candidate, State& next) const;
 
  private:
