@@ -179,9 +179,10 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
     } else {
       // Only a near-tie may go the other way, and then by rounding alone.
       ++near_ties;
-      WARN("near-tie: trial " << trial << " planner " << static_cast<int>(plan.action) << " reference " << best << " gap "
-                               << expected[static_cast<std::size_t>(best)] -
-                                      expected[static_cast<std::size_t>(static_cast<int>(plan.action))]);
+      WARN("near-tie: trial " << trial << " planner " << static_cast<int>(plan.action) << " reference " << best
+                              << " gap "
+                              << expected[static_cast<std::size_t>(best)] -
+                                     expected[static_cast<std::size_t>(static_cast<int>(plan.action))]);
       CHECK(expected[static_cast<std::size_t>(best)] -
                 expected[static_cast<std::size_t>(static_cast<int>(plan.action))] <=
             2e-5 * (1.0 + std::fabs(expected[static_cast<std::size_t>(best)])));
