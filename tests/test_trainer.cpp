@@ -221,3 +221,52 @@ TEST_CASE("the trainer's backpropagated gradient matches central differences") {
   INFO("largest relative error " << worst);
   CHECK(worst < 1e-2);
 }
+
+TEST_CASE("a pass over more pairs than one chunk adds up every chunk's error and gradient") {
+  // 5000 pairs are three chunks in one pass; split in three views of at
+  // most one chunk each, the same pairs give the same sums (float rounding).
+  const Dataset d = teacher_data(5000, 22);
+  std::vector<Eigen::Index> parts[3];
+  for (Eigen::Index c = 0; c < d.size(); ++c) parts[c % 3].push_back(c);
+  RpropRun whole(d, 4, 78);
+  Eigen::VectorXf gradient;
+  const double error = whole.error_gradient(gradient);
+  CHECK(error == Approx(reference_error(whole.model(), d)).epsilon(1e-5));
+  double error_sum = 0.0;
+  Eigen::VectorXf gradient_sum = Eigen::VectorXf::Zero(gradient.size());
+  for (const auto& part : parts) {
+    RpropRun run(PairView(d, part), 4, 78);
+    Eigen::VectorXf g;
+    error_sum += run.error_gradient(g);
+    gradient_sum += g;
+  }
+  CHECK(error == Approx(error_sum).epsilon(1e-5));
+  CHECK((gradient - gradient_sum).norm() <= 1e-4F * gradient.norm());
+}
+
+TEST_CASE("training on listed columns of a set equals training on a copy of them") {
+  // A bootstrap resample (repeats) and its out-of-bag pairs, each over one
+  // chunk: the view is read in place, the copy is what the trainer took
+  // before issue #13; the same seed must give the same model bit for bit.
+  const Dataset d = teacher_data(3000, 23);
+  Rng rng(9);
+  std::vector<Eigen::Index> drawn, out_of_bag;
+  std::vector<bool> in_bag(3000, false);
+  for (int i = 0; i < 3000; ++i) {
+    drawn.push_back(static_cast<Eigen::Index>(rng.below(3000)));
+    in_bag[static_cast<std::size_t>(drawn.back())] = true;
+  }
+  for (Eigen::Index c = 0; c < 3000; ++c) {
+    if (!in_bag[static_cast<std::size_t>(c)]) out_of_bag.push_back(c);
+  }
+  TrainParams p;
+  p.hidden = 3;
+  p.max_iterations = 60;
+  p.validate_every = 10;
+  const TrainOutcome viewed = train_network(PairView(d, drawn), PairView(d, out_of_bag), p);
+  const TrainOutcome copied = train_network(d.subset(drawn), d.subset(out_of_bag), p);
+  CHECK(viewed.model == copied.model);
+  CHECK(viewed.validation_mse == copied.validation_mse);
+  CHECK(viewed.train_mse == copied.train_mse);
+  CHECK(viewed.best_iteration == copied.best_iteration);
+}

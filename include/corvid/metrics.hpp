@@ -15,6 +15,10 @@ namespace corvid {
 // Share of outputs whose sign matches the target's; a target of exactly 0
 // counts as half right (the original implementation's rule).
 double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target);
+// The number of outputs right by that rule (halves for zero targets): a
+// sum, so the trainer can add it up over a set read in chunks.
+double direction_agreements(const Eigen::Ref<const Eigen::MatrixXf>& predicted,
+                            const Eigen::Ref<const Eigen::MatrixXf>& target);
 // The same over the listed output rows only.
 double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
                           const std::vector<int>& rows);

@@ -71,12 +71,37 @@ struct TrainOutcome {
   bool cancelled = false;
 };
 
+// Pairs of one Dataset read in place: all of them, or the listed columns
+// (repeats allowed, as a bootstrap resample draws them). A split or a
+// resample is trained on without a copy of its pairs, so corvidd's training
+// fits the board's memory (issue #13). The Dataset and the list must outlive
+// the view and whatever keeps it (an RpropRun).
+class PairView {
+ public:
+  PairView(const Dataset& data) : data_(&data) {}  // NOLINT(google-explicit-constructor): every pair
+  PairView(const Dataset& data, const std::vector<Eigen::Index>& columns) : data_(&data), columns_(&columns) {}
+  PairView(const Dataset& data, std::vector<Eigen::Index>&& columns) = delete;
+
+  Eigen::Index size() const {
+    return columns_ != nullptr ? static_cast<Eigen::Index>(columns_->size()) : data_->size();
+  }
+  // The Dataset column of the view's i-th pair.
+  Eigen::Index column(Eigen::Index i) const {
+    return columns_ != nullptr ? (*columns_)[static_cast<std::size_t>(i)] : i;
+  }
+  const Dataset& data() const { return *data_; }
+
+ private:
+  const Dataset* data_;
+  const std::vector<Eigen::Index>* columns_ = nullptr;
+};
+
 // One full-batch iRPROP+ training of a 22-H-8 network on a fixed set; each
 // epoch() is one gradient pass and one weight update. train_network() drives
 // it with validation and early stopping; benchmarks drive it directly.
 class RpropRun {
  public:
-  RpropRun(const Dataset& train, int hidden, std::uint64_t seed, const RpropConstants& constants = {});
+  RpropRun(const PairView& train, int hidden, std::uint64_t seed, const RpropConstants& constants = {});
   ~RpropRun();
   RpropRun(const RpropRun&) = delete;
   RpropRun& operator=(const RpropRun&) = delete;
@@ -101,7 +126,7 @@ class RpropRun {
 };
 
 // Both sets need at least one pair.
-TrainOutcome train_network(const Dataset& train, const Dataset& validation, const TrainParams& params,
+TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
                            const TrainControl& control = {}, const TrainProgress& where = {});
 
 struct SelectionParams {

@@ -48,7 +48,7 @@ ForwardEnsemble train_ensemble(const ForwardModel& selected, const Dataset& data
     TrainParams train = params.train;
     train.hidden = selected.hidden();
     train.seed = params.seed * 1009U + static_cast<std::uint64_t>(k);
-    const TrainOutcome outcome = train_network(data.subset(drawn), data.subset(out_of_bag), train, control);
+    const TrainOutcome outcome = train_network(PairView(data, drawn), PairView(data, out_of_bag), train, control);
     if (outcome.cancelled) break;
     if (outcome.model.finite()) ensemble.add(outcome.model);
   }

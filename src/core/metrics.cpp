@@ -16,6 +16,15 @@ double agreement(float predicted, float target) {
 
 }  // namespace
 
+double direction_agreements(const Eigen::Ref<const Eigen::MatrixXf>& predicted,
+                            const Eigen::Ref<const Eigen::MatrixXf>& target) {
+  double right = 0.0;
+  for (Eigen::Index c = 0; c < target.cols(); ++c) {
+    for (Eigen::Index r = 0; r < target.rows(); ++r) right += agreement(predicted(r, c), target(r, c));
+  }
+  return right;
+}
+
 double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
                           const std::vector<int>& rows) {
   if (target.cols() == 0 || rows.empty()) return 0.0;

@@ -27,51 +27,92 @@ using MapV = Eigen::Map<Eigen::VectorXf>;
 using CMapM = Eigen::Map<const Eigen::MatrixXf>;
 using CMapV = Eigen::Map<const Eigen::VectorXf>;
 
-// Forward and backward passes over a whole set, with buffers kept between
-// iterations so a run allocates only at its start.
+// Pairs per chunk of a pass. A pass gathers the view's pairs a chunk at a
+// time into buffers kept between iterations, so a run allocates only at its
+// start and its buffers do not grow with the set: full-batch activations of
+// 20000 pairs at 16 hidden were 3.8 MB, and corvidd locks every page the
+// heap touches (issue #13). A set of at most kChunk pairs is one chunk, the
+// same arithmetic as one full-batch pass; more pairs add up per chunk.
+constexpr Eigen::Index kChunk = 2048;
+
+struct PassResult {
+  double mse = 0.0;
+  double direction_accuracy = 0.0;  // only when asked for
+};
+
+// Forward and backward passes over a whole set.
 class Network {
  public:
   Network(const Layout& layout, Eigen::Index samples)
       : layout_(layout),
-        hidden_(layout.h, samples),
-        output_(kOutputSize, samples),
-        delta_out_(kOutputSize, samples),
-        delta_hidden_(layout.h, samples) {}
+        inputs_(kInputSize, std::min(samples, kChunk)),
+        targets_(kOutputSize, std::min(samples, kChunk)),
+        hidden_(layout.h, std::min(samples, kChunk)),
+        output_(kOutputSize, std::min(samples, kChunk)),
+        delta_out_(kOutputSize, std::min(samples, kChunk)),
+        delta_hidden_(layout.h, std::min(samples, kChunk)) {}
 
-  // Mean squared error on `targets`; fills the gradient when asked.
-  double pass(const Eigen::VectorXf& theta, const Eigen::MatrixXf& inputs, const Eigen::MatrixXf& targets,
-              Eigen::VectorXf* gradient) {
+  // Mean squared error on the pairs' targets; fills the gradient (summed
+  // over the pairs) and the direction accuracy when asked.
+  PassResult pass(const Eigen::VectorXf& theta, const PairView& pairs, Eigen::VectorXf* gradient,
+                  bool direction = false) {
     const int h = layout_.h;
     const CMapM w1(theta.data() + layout_.w1(), h, kInputSize);
     const CMapV b1(theta.data() + layout_.b1(), h);
     const CMapM w2(theta.data() + layout_.w2(), kOutputSize, h);
     const CMapV b2(theta.data() + layout_.b2(), kOutputSize);
-    hidden_.noalias() = w1 * inputs;
-    hidden_.colwise() += b1;
-    hidden_ = hidden_.array().tanh();
-    output_.noalias() = w2 * hidden_;
-    output_.colwise() += b2;
-    output_ = output_.array().tanh();
-    delta_out_ = output_ - targets;
-    const double count = static_cast<double>(targets.size());
-    const double mse = static_cast<double>(delta_out_.squaredNorm()) / count;
-    if (gradient != nullptr) {
-      delta_out_.array() *= 1.0F - output_.array().square();
-      delta_hidden_.noalias() = w2.transpose() * delta_out_;
-      delta_hidden_.array() *= 1.0F - hidden_.array().square();
-      MapM(gradient->data() + layout_.w1(), h, kInputSize).noalias() = delta_hidden_ * inputs.transpose();
-      MapV(gradient->data() + layout_.b1(), h) = delta_hidden_.rowwise().sum();
-      MapM(gradient->data() + layout_.w2(), kOutputSize, h).noalias() = delta_out_ * hidden_.transpose();
-      MapV(gradient->data() + layout_.b2(), kOutputSize) = delta_out_.rowwise().sum();
+    const Eigen::Index n = pairs.size();
+    double squared = 0.0;
+    double right = 0.0;
+    for (Eigen::Index start = 0; start < n; start += kChunk) {
+      const Eigen::Index m = std::min(kChunk, n - start);
+      for (Eigen::Index i = 0; i < m; ++i) {
+        const Eigen::Index c = pairs.column(start + i);
+        inputs_.col(i) = pairs.data().inputs.col(c);
+        targets_.col(i) = pairs.data().targets.col(c);
+      }
+      auto inputs = inputs_.leftCols(m);
+      auto targets = targets_.leftCols(m);
+      auto hidden = hidden_.leftCols(m);
+      auto output = output_.leftCols(m);
+      auto delta_out = delta_out_.leftCols(m);
+      auto delta_hidden = delta_hidden_.leftCols(m);
+      hidden.noalias() = w1 * inputs;
+      hidden.colwise() += b1;
+      hidden = hidden.array().tanh();
+      output.noalias() = w2 * hidden;
+      output.colwise() += b2;
+      output = output.array().tanh();
+      delta_out = output - targets;
+      squared += static_cast<double>(delta_out.squaredNorm());
+      if (direction) right += direction_agreements(output, targets);
+      if (gradient == nullptr) continue;
+      delta_out.array() *= 1.0F - output.array().square();
+      delta_hidden.noalias() = w2.transpose() * delta_out;
+      delta_hidden.array() *= 1.0F - hidden.array().square();
+      MapM gw1(gradient->data() + layout_.w1(), h, kInputSize);
+      MapV gb1(gradient->data() + layout_.b1(), h);
+      MapM gw2(gradient->data() + layout_.w2(), kOutputSize, h);
+      MapV gb2(gradient->data() + layout_.b2(), kOutputSize);
+      if (start == 0) {
+        gw1.noalias() = delta_hidden * inputs.transpose();
+        gb1 = delta_hidden.rowwise().sum();
+        gw2.noalias() = delta_out * hidden.transpose();
+        gb2 = delta_out.rowwise().sum();
+      } else {
+        gw1.noalias() += delta_hidden * inputs.transpose();
+        gb1 += delta_hidden.rowwise().sum();
+        gw2.noalias() += delta_out * hidden.transpose();
+        gb2 += delta_out.rowwise().sum();
+      }
     }
-    return mse;
+    const double count = static_cast<double>(n) * kOutputSize;
+    return {squared / count, direction ? right / count : 0.0};
   }
-
-  const Eigen::MatrixXf& output() const { return output_; }
 
  private:
   Layout layout_;
-  Eigen::MatrixXf hidden_, output_, delta_out_, delta_hidden_;
+  Eigen::MatrixXf inputs_, targets_, hidden_, output_, delta_out_, delta_hidden_;
 };
 
 ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
@@ -100,8 +141,8 @@ Eigen::VectorXf initial_weights(const Layout& layout, std::uint64_t seed) {
   return theta;
 }
 
-double criterion_error(Criterion c, double mse, const Eigen::MatrixXf& output, const Eigen::MatrixXf& targets) {
-  return c == Criterion::mse ? mse : 1.0 - direction_accuracy(output, targets);
+double criterion_error(Criterion c, const PassResult& pass) {
+  return c == Criterion::mse ? pass.mse : 1.0 - pass.direction_accuracy;
 }
 
 }  // namespace
@@ -111,7 +152,7 @@ const char* to_string(Criterion criterion) {
 }
 
 struct RpropRun::State {
-  State(const Dataset& data, int h, std::uint64_t seed, const RpropConstants& constants)
+  State(const PairView& data, int h, std::uint64_t seed, const RpropConstants& constants)
       : train(data),
         layout{h},
         k(constants),
@@ -122,7 +163,7 @@ struct RpropRun::State {
         last_change(Eigen::VectorXf::Zero(layout.size())),
         net(layout, data.size()) {}
 
-  const Dataset& train;
+  PairView train;
   Layout layout;
   RpropConstants k;
   Eigen::VectorXf theta, gradient, previous_gradient, step, last_change;
@@ -130,14 +171,14 @@ struct RpropRun::State {
   double previous_error = std::numeric_limits<double>::infinity();
 };
 
-RpropRun::RpropRun(const Dataset& train, int hidden, std::uint64_t seed, const RpropConstants& constants)
+RpropRun::RpropRun(const PairView& train, int hidden, std::uint64_t seed, const RpropConstants& constants)
     : state_(std::make_unique<State>(train, hidden, seed, constants)) {}
 RpropRun::~RpropRun() = default;
 
 double RpropRun::epoch() {
   State& s = *state_;
   const RpropConstants& k = s.k;
-  const double error = s.net.pass(s.theta, s.train.inputs, s.train.targets, &s.gradient);
+  const double error = s.net.pass(s.theta, s.train, &s.gradient).mse;
   // iRPROP+, elementwise: same sign -> grow the step and move against the
   // gradient; sign change -> shrink the step, undo the last move only if
   // the error went up, and skip the next adaptation (gradient := 0).
@@ -168,8 +209,8 @@ double RpropRun::epoch() {
 double RpropRun::error_gradient(Eigen::VectorXf& gradient) {
   State& s = *state_;
   gradient.resize(s.layout.size());
-  const double mse = s.net.pass(s.theta, s.train.inputs, s.train.targets, &gradient);
-  return mse * static_cast<double>(s.train.targets.size()) / 2.0;
+  const double mse = s.net.pass(s.theta, s.train, &gradient).mse;
+  return mse * static_cast<double>(s.train.size()) * kOutputSize / 2.0;
 }
 
 ForwardModel RpropRun::model() const {
@@ -185,7 +226,7 @@ int RpropRun::hidden() const {
   return state_->layout.h;
 }
 
-TrainOutcome train_network(const Dataset& train, const Dataset& validation, const TrainParams& params,
+TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
                            const TrainControl& control, const TrainProgress& where) {
   RpropRun run(train, params.hidden, params.seed, params.rprop);
   const Layout layout{params.hidden};
@@ -207,8 +248,8 @@ TrainOutcome train_network(const Dataset& train, const Dataset& validation, cons
     out.iterations = iteration;
     if (iteration % params.validate_every == 0 || iteration == params.max_iterations) {
       const Eigen::VectorXf& theta = run.parameters();
-      const double v_mse = check.pass(theta, validation.inputs, validation.targets, nullptr);
-      const double v_error = criterion_error(params.criterion, v_mse, check.output(), validation.targets);
+      const bool direction = params.criterion != Criterion::mse;
+      const double v_error = criterion_error(params.criterion, check.pass(theta, validation, nullptr, direction));
       if (std::isfinite(v_error) && v_error < best_error && theta.allFinite()) {
         best_error = v_error;
         best = theta;
@@ -228,10 +269,10 @@ TrainOutcome train_network(const Dataset& train, const Dataset& validation, cons
   // If training never validated (cancelled at once), the initial weights
   // are the best known.
   out.model = to_model(layout, best);
-  const double v_mse = check.pass(best, validation.inputs, validation.targets, nullptr);
-  out.validation_mse = v_mse;
-  out.validation_direction_accuracy = direction_accuracy(check.output(), validation.targets);
-  out.validation_error = criterion_error(params.criterion, v_mse, check.output(), validation.targets);
+  const PassResult final_pass = check.pass(best, validation, nullptr, true);
+  out.validation_mse = final_pass.mse;
+  out.validation_direction_accuracy = final_pass.direction_accuracy;
+  out.validation_error = criterion_error(params.criterion, final_pass);
   return out;
 }
 
@@ -268,8 +309,9 @@ Result<SelectionResult> select_model(const Dataset& data, const SelectionParams&
   validation_count = std::clamp<std::size_t>(validation_count, 1, n - 1);
   const std::vector<Eigen::Index> train_idx(order.begin(), order.end() - static_cast<std::ptrdiff_t>(validation_count));
   const std::vector<Eigen::Index> valid_idx(order.end() - static_cast<std::ptrdiff_t>(validation_count), order.end());
-  const Dataset train = data.subset(train_idx);
-  const Dataset validation = data.subset(valid_idx);
+  // Views, not copies: the pairs are read in place (issue #13).
+  const PairView train(data, train_idx);
+  const PairView validation(data, valid_idx);
 
   SelectionResult result;
   result.train_pairs = train.size();
@@ -306,7 +348,7 @@ Result<SelectionResult> select_model(const Dataset& data, const SelectionParams&
     return Error{result.cancelled ? "model selection cancelled before any network finished"
                                   : "no network finished training with a finite validation error"};
   }
-  result.validation = evaluate_model(result.model, validation);
+  result.validation = evaluate_model(result.model, data.subset(valid_idx));
   return result;
 }
 
