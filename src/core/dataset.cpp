@@ -115,14 +115,16 @@ void DatasetBuilder::close_run() {
 Dataset DatasetBuilder::finish() {
   close_run();
   Dataset out;
+  // Each vector is freed as soon as its matrix is made: clear() keeps the
+  // capacity, and corvidd locks every page the heap touches (issue #13).
   out.inputs = columns_of(inputs_, kInputSize);
+  std::vector<float>().swap(inputs_);
   out.targets = columns_of(targets_, kOutputSize);
+  std::vector<float>().swap(targets_);
   out.changes_m = columns_of(changes_, kOutputSize);
+  std::vector<float>().swap(changes_);
   out.last_timestamp_ms = std::move(timestamps_);
   timestamps_.clear();
-  inputs_.clear();
-  targets_.clear();
-  changes_.clear();
   have_previous_ = false;
   return out;
 }
