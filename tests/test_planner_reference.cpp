@@ -130,6 +130,10 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
   int states = 0;
   int same_choice = 0;
   int near_ties = 0;
+  // The planner's float32 sums against the double reference: worst 1.2e-6
+  // on x86_64, 4.2e-5 under armhf's NEON (float32 vector arithmetic, other
+  // rounding). A wrongly shared or skipped subtree is off by whole rewards.
+  constexpr double kScoreTolerance = 1e-4;
   double worst = 0.0;
   for (int trial = 0; trial < 1500; ++trial) {
     PlannerParams params;
@@ -166,7 +170,7 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
       expected[slot] = reference.path(previous, last, room, 1, kAllActions[slot], &next_m);
       const double error = std::fabs(static_cast<double>(plan.action_totals[slot]) - expected[slot]);
       worst = std::max(worst, error / (1.0 + std::fabs(expected[slot])));
-      CHECK(plan.action_totals[slot] == Approx(expected[slot]).epsilon(2e-5).margin(2e-5));
+      CHECK(plan.action_totals[slot] == Approx(expected[slot]).epsilon(kScoreTolerance).margin(kScoreTolerance));
       CHECK((plan.predicted_m[slot] - next_m).cwiseAbs().maxCoeff() <= 1e-5F);
       // Ties go to the first action, as the planner breaks them.
       if (expected[slot] > expected[static_cast<std::size_t>(best)]) best = a;
@@ -185,7 +189,7 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
                                      expected[static_cast<std::size_t>(static_cast<int>(plan.action))]);
       CHECK(expected[static_cast<std::size_t>(best)] -
                 expected[static_cast<std::size_t>(static_cast<int>(plan.action))] <=
-            2e-5 * (1.0 + std::fabs(expected[static_cast<std::size_t>(best)])));
+            kScoreTolerance * (1.0 + std::fabs(expected[static_cast<std::size_t>(best)])));
     }
   }
   INFO("states " << states << ", same choice " << same_choice << ", worst relative error " << worst);
