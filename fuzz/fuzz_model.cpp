@@ -1,5 +1,5 @@
 // The model file loader: a file that loads is exactly what saving its model
-// writes (nothing else gets past the checks), everything else is refused
+// (one member or an ensemble) writes (nothing else gets past the checks), everything else is refused
 // with a message.
 #include "corvid/model_file.hpp"
 
@@ -14,8 +14,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (saved.error().empty()) std::abort();
     return 0;
   }
-  if (!saved->model.finite()) std::abort();
-  const auto bytes = corvid::serialize_model(saved->model, saved->metadata);
+  // Every member, and as many as the file says (one: version 1).
+  if (saved->ensemble.empty()) std::abort();
+  for (int m = 0; m < saved->ensemble.size(); ++m) {
+    if (!saved->ensemble.member(m).finite()) std::abort();
+  }
+  const auto bytes = corvid::serialize_model(saved->ensemble, saved->metadata);
   if (bytes.size() != size || std::memcmp(bytes.data(), data, size) != 0) std::abort();
   return 0;
 }
