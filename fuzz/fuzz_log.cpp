@@ -3,9 +3,12 @@
 // recovery leaves a segment the reader accepts in full.
 #include "corvid/experience_log.hpp"
 
+#include <linux/magic.h>
+#include <sys/vfs.h>
 #include <unistd.h>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -15,8 +18,22 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Every input is written, read, recovered and appended to: on a disk that
+// is millions of writes a run. /dev/shm is a tmpfs on Linux; where it is
+// not, TMPDIR says where to go instead, and the run says it is on disk.
 const fs::path& scratch() {
-  static const fs::path dir = fs::temp_directory_path() / ("corvid-fuzz-log-" + std::to_string(::getpid()));
+  static const fs::path dir = [] {
+    fs::path base = fs::temp_directory_path();
+    struct statfs shm {};
+    if (std::getenv("TMPDIR") == nullptr && ::statfs("/dev/shm", &shm) == 0 && shm.f_type == TMPFS_MAGIC) {
+      base = "/dev/shm";
+    }
+    struct statfs where {};
+    if (::statfs(base.c_str(), &where) != 0 || where.f_type != TMPFS_MAGIC) {
+      std::fprintf(stderr, "fuzz_log: %s is not a tmpfs: every input goes to disk\n", base.c_str());
+    }
+    return base / ("corvid-fuzz-log-" + std::to_string(::getpid()));
+  }();
   return dir;
 }
 

@@ -19,9 +19,15 @@ set(corvid_test_sources
   test_srf02.cpp
   test_sabertooth.cpp
   test_srf02_tool.cpp
-  test_sim.cpp
+  test_world.cpp
+  test_oracle.cpp
+  test_experiment.cpp
   test_daemon.cpp
-  test_faults.cpp
+  test_faults_sonar.cpp
+  test_faults_bus.cpp
+  test_faults_serial.cpp
+  test_faults_model.cpp
+  test_faults_loop.cpp
   test_control_step.cpp
   test_dashboard.cpp
   test_render.cpp
@@ -76,7 +82,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME dashboard_browser
            COMMAND ${dashboard_browser_command} $<TARGET_FILE:corvidd> $<TARGET_FILE:corvidctl> ${PROJECT_SOURCE_DIR}
                    ${CMAKE_CURRENT_BINARY_DIR}/dashboard_browser)
-  set_tests_properties(dashboard_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+  set_tests_properties(dashboard_browser PROPERTIES SKIP_RETURN_CODE 77
                        ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node/node_modules")
 endif()
 
@@ -97,7 +103,7 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME mcap_export
            COMMAND ${mcap_command} $<TARGET_FILE:corvidd> $<TARGET_FILE:corvid-train> $<TARGET_FILE:corvid-log>
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/mcap_export)
-  set_tests_properties(mcap_export PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120
+  set_tests_properties(mcap_export PROPERTIES SKIP_RETURN_CODE 77
                        ENVIRONMENT "NODE_PATH=${PROJECT_SOURCE_DIR}/build/node-mcap/node_modules")
 endif()
 
@@ -107,7 +113,6 @@ add_test(NAME completion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion_tes
 # scripts/plot-experiment's evaluation paths, from a hand-made paths.json.
 add_test(NAME plot_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_paths_test.py ${PROJECT_SOURCE_DIR}
                                  ${CMAKE_CURRENT_BINARY_DIR}/plot_paths)
-set_tests_properties(plot_paths PROPERTIES TIMEOUT 120)
 
 # scripts/deploy end to end against a real sshd on loopback (host only: it
 # installs the amd64 package).
@@ -115,10 +120,41 @@ if(NOT CMAKE_CROSSCOMPILING)
   # The workstation round trip: pull-log, corvid-train, deploy --model, the gate.
   add_test(NAME workstation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/workstation_test.sh ${PROJECT_BINARY_DIR}
                                     ${PROJECT_SOURCE_DIR})
-  set_tests_properties(workstation PROPERTIES TIMEOUT 300)
   add_test(NAME deploy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(deploy PROPERTIES TIMEOUT 300)
   # Experiment shards with GNU parallel, locally and over SSH to loopback.
   add_test(NAME shards COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shards_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(shards PROPERTIES TIMEOUT 300)
 endif()
+
+# Every entry's TIMEOUT is three times its time in this preset as measured
+# (tests/test-seconds.txt; scripts/test-times makes it from scripts/test's
+# ctest logs), and never under 30 s, so that a hang fails within minutes
+# instead of holding CI to its limit, and a slow day does not. An entry
+# without a row for this preset stops the configure: add the row.
+set(CORVID_TEST_PRESET "host" CACHE STRING "The column of tests/test-seconds.txt that sets this build's test timeouts")
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/test-seconds.txt corvid_time_rows REGEX "^[a-z]")
+file(STRINGS ${CMAKE_CURRENT_SOURCE_DIR}/test-seconds.txt corvid_time_header REGEX "^# test ")
+string(REGEX REPLACE "[ \t]+" ";" corvid_time_columns "${corvid_time_header}")
+list(FIND corvid_time_columns ${CORVID_TEST_PRESET} corvid_time_column)
+if(corvid_time_column LESS 2)
+  message(FATAL_ERROR "tests/test-seconds.txt has no column for preset ${CORVID_TEST_PRESET}")
+endif()
+math(EXPR corvid_time_column "${corvid_time_column} - 1")
+get_property(corvid_registered_tests DIRECTORY PROPERTY TESTS)
+foreach(test IN LISTS corvid_registered_tests)
+  set(seconds "")
+  foreach(row IN LISTS corvid_time_rows)
+    string(REGEX REPLACE "[ \t]+" ";" fields "${row}")
+    list(GET fields 0 name)
+    if(name STREQUAL test)
+      list(GET fields ${corvid_time_column} seconds)
+    endif()
+  endforeach()
+  if(NOT seconds MATCHES "^[0-9]+$")
+    message(FATAL_ERROR "tests/test-seconds.txt: no measured time for ${test} in preset ${CORVID_TEST_PRESET}")
+  endif()
+  math(EXPR timeout "${seconds} * 3")
+  if(timeout LESS 30)
+    set(timeout 30)
+  endif()
+  set_tests_properties(${test} PROPERTIES TIMEOUT ${timeout})
+endforeach()

@@ -154,6 +154,22 @@ class NotifySocket {
     std::chrono::steady_clock::time_point at;
     std::string text;
   };
+  // Receives until `done(messages)` holds or `timeout` passes; says which.
+  template <typename Predicate>
+  bool wait_until(Predicate done, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (!done(messages)) {
+      if (std::chrono::steady_clock::now() >= until) return false;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, 50) <= 0) continue;
+      char buffer[4096];
+      const ssize_t n = ::recv(fd_, buffer, sizeof buffer, 0);
+      if (n <= 0) continue;
+      messages.push_back({std::chrono::steady_clock::now(), std::string(buffer, static_cast<std::size_t>(n))});
+      received += messages.back().text + "\n";
+    }
+    return true;
+  }
   std::vector<Message> messages;
   std::string received;
 

@@ -8,6 +8,7 @@
 #include "corvid/trainer.hpp"
 
 #include "daemon_harness.hpp"
+#include "real_time_bounds.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -189,7 +190,7 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   CHECK(status["last_step"]["goal"] == "maximize_distances");
   CHECK(status["last_step"]["mode"] == "goal");
   CHECK(status["steps"].get<int>() > 3);
-  CHECK(status["loop"]["overruns"].get<int>() == 0);
+  check_kept_period(status);
 
   // A broken file on SIGHUP: refused, the running configuration kept.
   { std::ofstream(config) << replace(shipped_config(), "epsilon = 0.0\n", "epsilon = \"lots\"\n"); }
@@ -209,8 +210,9 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   const int code = daemon.wait(std::chrono::seconds(10));
   const auto took = std::chrono::steady_clock::now() - before;
   CHECK(code == 0);
-  if (std::getenv("CORVID_EMULATOR") == nullptr || *std::getenv("CORVID_EMULATOR") == '\0') {
-    CHECK(took < std::chrono::seconds(1));
+  if (real_time_bounds().asserted) {
+    INFO("real-time bounds: " << real_time_bounds().build);
+    CHECK(took < real_time_bounds().sigterm_exit);
   }
   const std::string log = slurp(out);
   CHECK_THAT(log, Catch::Contains("tracks stopped"));
@@ -323,11 +325,11 @@ TEST_CASE("corvidd trains on request and swaps the model in without a missed ste
     const json model = daemon.ask(R"({"request":"model_info"})");
     CHECK(model["origin"].get<std::string>().find("model.bin") != std::string::npos);
     CHECK(fs::exists(dir / "state" / "model.bin"));
-    // The loop kept its period while training ran (timing under an emulator
-    // means nothing, so only natively).
-    if (!under_emulator()) {
-      CHECK(status["loop"]["overruns"].get<int>() == 0);
-      CHECK(status["loop"]["jitter_us"]["p99"].get<int>() < 20000);
+    // The loop kept its period on the wall clock while training ran.
+    check_kept_period(status);
+    if (real_time_bounds().asserted) {
+      INFO("real-time bounds: " << real_time_bounds().build);
+      CHECK(status["loop"]["jitter_us"]["p99"].get<std::int64_t>() < real_time_bounds().jitter_p99_us);
     }
     const auto steps_before = status["steps"].get<int>();
     CHECK(daemon.status_when([&](const json& j) { return j["steps"].get<int>() > steps_before; })["steps"].get<int>() >

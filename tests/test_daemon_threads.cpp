@@ -2,7 +2,7 @@
 // escaping a thread stops the tracks and exits non-zero, pipelined rollbacks
 // never free the loop's model, and a subscriber that cannot keep up is cut
 // off at a line boundary.
-#include "daemon_harness.hpp"
+#include "fault_support.hpp"
 #include "test_support.hpp"
 
 #include "corvid/model_file.hpp"
@@ -18,14 +18,6 @@
 
 using namespace corvid;
 using namespace corvid::test;
-
-namespace {
-
-std::string explore_config() {
-  return replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
-}
-
-}  // namespace
 
 TEST_CASE("an exception escaping the training thread stops the tracks, says so and exits non-zero") {
   const auto dir = scratch_dir("threads_crash");

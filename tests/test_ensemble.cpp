@@ -100,7 +100,7 @@ TEST_CASE("ensemble members: the selected model first, the rest trained on boots
   Rng rng(5);
   Dataset data;
   const Eigen::Index n = 200;
-  data.inputs = Eigen::MatrixXf::Random(kInputSize, n);
+  data.inputs = test::random_matrix(kInputSize, n, rng);
   // A learnable rule: every distance changes with the candidate forward speed.
   data.targets = (0.5F * data.inputs.row(kInputSize - 2)).replicate(kOutputSize, 1);
   data.changes_m = data.targets * 0.1F;

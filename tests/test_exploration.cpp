@@ -129,7 +129,10 @@ TEST_CASE("babbling drives, reverses from what is close, turns away from what is
     p = exploring_plan();
     e.choose(p, near, kOpen, SafetyParams{}, rng);
     if (p.motors.forward == 0.0F && p.motors.turn == 1.0F) turned = true;
-    CHECK(p.motors.turn >= 0.0F - 1.0F);
+    // Never forward into what is near, and a turn on the spot is away from
+    // the crowded left, never into it (babbling backwards may turn either way).
+    CHECK(p.motors.forward <= 0.0F);
+    if (p.motors.forward == 0.0F) CHECK(p.motors.turn == 1.0F);
   }
   CHECK(turned);
   // The governor has the last word: nothing ahead may be closer than the margin.

@@ -4,6 +4,7 @@
 #include "corvid/sim/results_json.hpp"
 
 #include "corvid/drivers/srf02.hpp"
+#include "test_support.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -58,8 +59,9 @@ TEST_CASE("switched sensors: pairs in the learner's wiring, the network read bac
   CHECK_FALSE(learner_from_name("permute=0:1:2"));
 
   Dataset d;
-  d.inputs = Eigen::MatrixXf::Random(kInputSize, 3);
-  d.targets = Eigen::MatrixXf::Random(kOutputSize, 3);
+  Rng values(21);
+  d.inputs = test::random_matrix(kInputSize, 3, values);
+  d.targets = test::random_matrix(kOutputSize, 3, values);
   d.changes_m = d.targets * 0.1F;
   const Dataset p = wired(d, w);
   // Slot 0 of the learner holds sonar w[0]: in both history frames and the target.

@@ -3,6 +3,7 @@
 
 #include "corvid/dataset.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/rng.hpp"
 
 #include <cstdint>
 #include <cstdlib>
@@ -22,6 +23,15 @@ inline std::filesystem::path scratch_dir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+// A matrix uniform in [-1, 1) from a seeded generator: Eigen's Random()
+// draws from the unseeded global rand(), which other code may have moved.
+inline Eigen::MatrixXf random_matrix(Eigen::Index rows, Eigen::Index cols, Rng& rng) {
+  Eigen::MatrixXf m(rows, cols);
+  for (Eigen::Index c = 0; c < cols; ++c)
+    for (Eigen::Index r = 0; r < rows; ++r) m(r, c) = rng.uniform(-1.0F, 1.0F);
+  return m;
 }
 
 // A robot standing still with every sonar at the same distance.

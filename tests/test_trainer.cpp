@@ -4,7 +4,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <thread>
+#include <utility>
+#include <vector>
 
 using namespace corvid;
 
@@ -103,31 +107,50 @@ TEST_CASE("too few pairs and bad parameters are errors") {
   CHECK_THAT(select_model(teacher_data(100, 1), s).error(), Catch::Contains("hidden size 20"));
 }
 
-TEST_CASE("cancellation stops training within milliseconds") {
+TEST_CASE("cancellation stops training within an iteration or two") {
   const Dataset data = teacher_data(3000, 8);
   SelectionParams s;
+  // The largest network: an iteration long enough (about a millisecond on
+  // the host) that a cancel seen a hundred iterations late cannot hide in
+  // the scheduling allowance below.
+  s.hidden_sizes = {16};
   s.train.max_iterations = 1000000;
   s.train.patience = 1000000;
   std::atomic<bool> cancel{false};
-  std::atomic<int> calls{0};
+  using Clock = std::chrono::steady_clock;
+  // The first two progress reports (validations, iterations apart) time an
+  // iteration of this very run, in this build, on this machine.
+  std::mutex mutex;
+  std::condition_variable reported;
+  std::vector<std::pair<int, Clock::time_point>> reports;
   TrainControl control;
   control.cancel = &cancel;
-  control.progress = [&](const TrainProgress&) { ++calls; };
-  std::chrono::steady_clock::time_point cancelled_at;
+  control.progress = [&](const TrainProgress& p) {
+    std::lock_guard<std::mutex> lock(mutex);
+    reports.emplace_back(p.iteration, Clock::now());
+    reported.notify_one();
+  };
+  Clock::time_point cancelled_at;
+  double iteration_ms = 0.0;
   std::thread stopper([&] {
-    // Cancel once training is under way (slow under qemu), at most after 20 s.
-    for (int i = 0; i < 2000 && calls == 0; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    cancelled_at = std::chrono::steady_clock::now();
+    std::unique_lock<std::mutex> lock(mutex);
+    reported.wait_for(lock, std::chrono::seconds(60), [&] { return reports.size() >= 2; });
+    if (reports.size() >= 2 && reports[1].first > reports[0].first) {
+      iteration_ms = std::chrono::duration<double, std::milli>(reports[1].second - reports[0].second).count() /
+                     (reports[1].first - reports[0].first);
+    }
+    cancelled_at = Clock::now();
     cancel = true;
   });
   const auto r = select_model(data, s, control);
-  const auto stopped_at = std::chrono::steady_clock::now();
+  const auto stopped_at = Clock::now();
   stopper.join();
-  const auto latency = std::chrono::duration_cast<std::chrono::milliseconds>(stopped_at - cancelled_at).count();
-  // On the host this is about one iteration (~1 ms); the bound is loose
-  // for qemu on a loaded machine. The exact bound is asserted below.
-  CHECK(latency < 1000);
-  CHECK(calls > 0);
+  const double latency_ms = std::chrono::duration<double, std::milli>(stopped_at - cancelled_at).count();
+  INFO("one iteration " << iteration_ms << " ms, stopped " << latency_ms << " ms after the cancel");
+  REQUIRE(iteration_ms > 0.0);
+  // Polled every iteration: the one under way ends, and the selection
+  // returns. 10 ms covers being scheduled on a loaded 2-core machine.
+  CHECK(latency_ms < 2.0 * iteration_ms + 10.0);
   if (r.ok()) {
     CHECK(r->cancelled);
   } else {

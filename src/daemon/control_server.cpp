@@ -76,6 +76,7 @@ std::string Daemon::status_json() {
   j["loop"] = {
       {"period_ms", config_.period_ms},
       {"overruns", overruns_.load()},
+      {"wall_overruns", wall_overruns_.load()},
       {"jitter_us", {{"p50", jitter_.quantile_us(0.5)}, {"p99", jitter_.quantile_us(0.99)}, {"max", jitter_.max_us()}}},
       {"duration_us",
        {{"p50", duration_.quantile_us(0.5)}, {"p99", duration_.quantile_us(0.99)}, {"max", duration_.max_us()}}},

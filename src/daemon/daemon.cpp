@@ -122,6 +122,9 @@ void Daemon::loop() {
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t end = clock.now_ns();
     duration_.record(end - start);
+    if (const auto late = robot_->lateness_ns(deadline); late && *late > 0) {
+      wall_overruns_.fetch_add(1, std::memory_order_relaxed);
+    }
     const std::uint64_t n = steps_.fetch_add(1, std::memory_order_relaxed) + 1;
     robot_->after_step(r);
     if (watchdog_ns > 0 && wall.now_ns() - last_watchdog >= watchdog_ns) {

@@ -167,6 +167,10 @@ class Daemon {
   std::atomic<float> epsilon_{0.0F};
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> overruns_{0};
+  // Steps that ended after their deadline on the wall clock: on the robot
+  // the same as overruns_, under --sim the only count that sees a starved
+  // loop (the simulated clock moves only when the loop does).
+  std::atomic<std::uint64_t> wall_overruns_{0};
   std::atomic<std::uint64_t> halted_steps_{0};
   // Bit i: the residual monitor suspects sonar i (SuspectReports' mask).
   std::atomic<std::uint32_t> suspect_sonars_{0};

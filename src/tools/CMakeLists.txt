@@ -28,4 +28,4 @@ target_link_libraries(corvid-log PRIVATE corvid_log_cli corvid_warnings)
 install(TARGETS corvid-log RUNTIME DESTINATION bin)
 # Run by corvid-log with /usr/bin/python3: a data file, so that the
 # package needs python3 only where plots are drawn (Recommends).
-install(FILES ${PROJECT_SOURCE_DIR}/scripts/plot-log DESTINATION share/corvid)
+install(PROGRAMS ${PROJECT_SOURCE_DIR}/scripts/plot-log DESTINATION share/corvid)

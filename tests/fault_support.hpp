@@ -1,0 +1,43 @@
+// Helpers of the fault tests (test_faults_*.cpp): the simulated daemon in
+// exploration, per-step status checks, raw file bytes, the kept period.
+#pragma once
+
+#include "daemon_harness.hpp"
+#include "real_time_bounds.hpp"
+#include "test_support.hpp"
+
+#include <cstdint>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+namespace corvid::test {
+
+// The shipped configuration, exploring from the first step.
+inline std::string explore_config() {
+  return replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
+}
+
+inline std::int64_t steps_of(const json& status) {
+  return status.value("steps", std::int64_t{0});
+}
+
+// The status after each of the next `steps` steps, each checked by `check`.
+template <typename Check>
+void over_steps(SimDaemon& d, int steps, Check check) {
+  std::int64_t seen = steps_of(d.status());
+  for (int i = 0; i < steps; ++i) {
+    const json s = d.status_when([&](const json& j) { return steps_of(j) > seen; });
+    REQUIRE(steps_of(s) > seen);
+    seen = steps_of(s);
+    check(s);
+  }
+}
+
+inline void write_bytes(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+}
+
+}  // namespace corvid::test

@@ -1,0 +1,83 @@
+// A simulated Sabertooth in the test process, on the far side of a UNIX
+// socket: corvidd drives it as it would the real one, and it lives on when
+// corvidd is killed.
+#pragma once
+
+#include "daemon_harness.hpp"
+
+#include "corvid/sim/sim_sabertooth.hpp"
+
+#include <poll.h>
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <thread>
+
+namespace corvid::test {
+
+class RemoteSabertooth {
+ public:
+  explicit RemoteSabertooth(const fs::path& path) : path_(path), listen_fd_(bound_socket(SOCK_STREAM, path)) {
+    REQUIRE(::listen(listen_fd_, 2) == 0);
+    device_.keep_bytes(false);
+    REQUIRE(device_.open().ok());
+    reader_ = std::thread([this] { serve(); });
+  }
+  ~RemoteSabertooth() {
+    done_ = true;
+    reader_.join();
+    if (client_fd_ >= 0) ::close(client_fd_);
+    ::close(listen_fd_);
+    ::unlink(path_.c_str());
+  }
+  std::string port() const { return "unix:" + path_.string(); }
+  float motor(int output) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return output == 1 ? device_.motor1() : device_.motor2();
+  }
+  bool timed_out() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return device_.timed_out();
+  }
+  template <typename Predicate>
+  bool wait_for(Predicate done, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (!done()) {
+      if (std::chrono::steady_clock::now() > until) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return true;
+  }
+
+ private:
+  void serve() {
+    std::uint8_t buffer[256];
+    while (!done_) {
+      pollfd p{client_fd_ >= 0 ? client_fd_ : listen_fd_, POLLIN, 0};
+      if (::poll(&p, 1, 10) <= 0) continue;
+      if (client_fd_ < 0) {
+        client_fd_ = ::accept4(listen_fd_, nullptr, nullptr, SOCK_CLOEXEC);
+        continue;
+      }
+      const ssize_t n = ::read(client_fd_, buffer, sizeof buffer);
+      if (n <= 0) {
+        ::close(client_fd_);
+        client_fd_ = -1;
+        continue;
+      }
+      std::lock_guard<std::mutex> lock(mutex_);
+      device_.write(buffer, static_cast<std::size_t>(n), 0);
+    }
+  }
+
+  fs::path path_;
+  int listen_fd_ = -1;
+  int client_fd_ = -1;
+  MonotonicClock clock_;
+  std::mutex mutex_;
+  sim::SimSabertooth device_{clock_};
+  std::atomic<bool> done_{false};
+  std::thread reader_;
+};
+
+}  // namespace corvid::test

@@ -1,0 +1,40 @@
+// Helpers of the simulator's tests (test_world, test_oracle, test_experiment).
+#pragma once
+
+#include "corvid/sim/robot.hpp"
+#include "corvid/sim/world.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <string>
+
+namespace corvid::test {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A square room of `size` metres with its corner at the origin.
+inline sim::World room(double size) {
+  auto w =
+      sim::parse_world("name = \"room\"\n[[walls]]\npoints = [[0,0],[" + std::to_string(size) + ",0],[" +
+                           std::to_string(size) + "," + std::to_string(size) + "],[0," + std::to_string(size) + "]]\n",
+                       "room.toml");
+  REQUIRE(w.ok());
+  return *w;
+}
+
+// Sonars without noise or dropouts: geometry alone.
+inline sim::SonarParams clean() {
+  sim::SonarParams s;
+  s.noise_sd_m = 0.0;
+  s.dropout_probability = 0.0;
+  return s;
+}
+
+// The error a malformed world file is refused with.
+inline std::string error_of(const std::string& text) {
+  auto w = sim::parse_world(text, "bad.toml");
+  REQUIRE_FALSE(w.ok());
+  return w.error();
+}
+
+}  // namespace corvid::test

@@ -1,0 +1,206 @@
+// The thesis's experiment: exploration logs, learning end to end, and the
+// results and seed files it writes.
+#include "sim_support.hpp"
+
+#include "corvid/sim/experiment.hpp"
+#include "corvid/sim/results_json.hpp"
+#include "corvid/sim/robot.hpp"
+#include "corvid/sim/seed_json.hpp"
+#include "corvid/sim/world.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+using namespace corvid;
+using namespace corvid::sim;
+using namespace corvid::test;
+
+namespace {
+
+// The end-to-end learning run: thesis-arena, 1000 exploration steps, 300
+// evaluation steps per goal, untrained (phase 0) against trained (phase 1).
+struct Learning {
+  double accuracy[2] = {}, hold[2] = {}, maximize[2] = {}, forward[2] = {};
+};
+
+Learning learning_of(std::uint64_t seed) {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.phase_steps = {0, 1000};
+  config.evaluation_steps = 300;
+  config.generalization_pairs = {};
+  const SeedResult r = run_seed(*world, config, seed);
+  REQUIRE(r.phases.size() == 2);
+  CHECK(r.phases[1].training_pairs > 900);
+  Learning l;
+  for (int p = 0; p < 2; ++p) {
+    const auto& phase = r.phases[static_cast<std::size_t>(p)];
+    l.accuracy[p] = phase.test_log.direction_accuracy;
+    l.hold[p] = phase.goals[0].reward.mean;
+    l.maximize[p] = phase.goals[1].reward.mean;
+    l.forward[p] = phase.goals[2].reward.mean;
+  }
+  return l;
+}
+
+}  // namespace
+
+// The thresholds below come from this run over seeds 1-10 (hidden: run it
+// with corvid_tests "[.calibration]"), measured 2026-12-17 on x86_64.
+// Trained minus untrained, per seed, mean +- standard deviation:
+//   direction accuracy  +0.083 +- 0.031 (untrained 0.486-0.508, mean 0.497 +- 0.008)
+//   keep forward        +0.51  +- 0.53
+//   maximize distances  +0.04  +- 0.52
+//   hold 1 m            +0.01  +- 0.12
+// The test takes the mean of three seeds, whose standard deviation is the
+// per-seed one over sqrt(3). Only direction accuracy gains by more than
+// three of those (0.018) at this size, so only it is claimed: the gain
+// must exceed 0.02 (3.5 below the 10-seed mean) and the untrained model
+// must sit at chance, below 0.52 (3 above its mean). After 1000 steps the
+// rewards' gains are within the seed-to-seed spread; the experiment's
+// reward gains are measured over 10 seeds of the full protocol
+// (bench/README.md), not here.
+TEST_CASE("learning calibration: per-seed gains over seeds 1-10", "[.calibration]") {
+  for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+    const Learning l = learning_of(seed);
+    std::printf("seed %2llu accuracy %.4f %.4f hold %.4f %.4f maximize %.4f %.4f forward %.4f %.4f\n",
+                static_cast<unsigned long long>(seed), l.accuracy[0], l.accuracy[1], l.hold[0], l.hold[1],
+                l.maximize[0], l.maximize[1], l.forward[0], l.forward[1]);
+  }
+}
+
+TEST_CASE("end to end: 1000 steps of exploration and training predict better than the untrained model") {
+  // Averaged over three seeds so that the claim is about learning, not one
+  // lucky trajectory (armhf's float results differ in the last bits).
+  Learning mean;
+  for (std::uint64_t seed : {1U, 4U, 11U}) {
+    const Learning l = learning_of(seed);
+    for (int p = 0; p < 2; ++p) {
+      mean.accuracy[p] += l.accuracy[p] / 3.0;
+      mean.hold[p] += l.hold[p] / 3.0;
+      mean.maximize[p] += l.maximize[p] / 3.0;
+      mean.forward[p] += l.forward[p] / 3.0;
+    }
+  }
+  INFO("direction accuracy " << mean.accuracy[0] << " -> " << mean.accuracy[1]);
+  INFO("rewards, not claimed (see above): hold " << mean.hold[0] << " -> " << mean.hold[1] << ", keep forward "
+                                                 << mean.forward[0] << " -> " << mean.forward[1] << ", maximize "
+                                                 << mean.maximize[0] << " -> " << mean.maximize[1]);
+  CHECK(mean.accuracy[0] < 0.52);
+  CHECK(mean.accuracy[1] > mean.accuracy[0] + 0.02);
+  // Every goal was evaluated in both phases.
+  for (double reward :
+       {mean.hold[0], mean.hold[1], mean.maximize[0], mean.maximize[1], mean.forward[0], mean.forward[1]})
+    CHECK(std::isfinite(reward));
+}
+
+TEST_CASE("exploration logs: their own start poses, exactly the pairs asked for, and a noise-free twin") {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.exploration_run_steps = 100;
+  const ExplorationLog log = record_exploration(*world, config, 5, 300);
+  CHECK(log.data.size() == 300);
+  CHECK(log.frames.size() == log.truth.size());
+  CHECK(log.frames.size() >= 300 + 2 * 3);  // at least three runs of 100 frames
+  // Every frame is exploration, never an evaluation.
+  for (const auto& f : log.frames) CHECK(f.mode == ControlMode::explore);
+  // A noise-free robot's readings are its truth: a perfect reader of the
+  // next frame then predicts every clamped change exactly.
+  config.sim.sonar.noise_sd_m = 0.0;
+  config.sim.sonar.dropout_probability = 0.0;
+  const ExplorationLog clean_log = record_exploration(*world, config, 5, 300);
+  const PredictionMetrics perfect = evaluate_predictions(noise_free_outputs(clean_log), clean_log.data);
+  CHECK(perfect.clamped_cm.all.model == Approx(0.0).margin(1e-4));
+  // With noise the same reader is imperfect: the ceiling noise leaves.
+  const PredictionMetrics noisy = evaluate_predictions(noise_free_outputs(log), log.data);
+  CHECK(noisy.clamped_cm.all.model > 0.3);
+  CHECK(noisy.clamped_cm.all.model < noisy.clamped_cm.all.naive);
+}
+
+TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable gain, intervals over seeds") {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.phase_steps = {0, 200};
+  config.evaluation_steps = 60;
+  config.test_log_pairs = 300;
+  config.exploration_run_steps = 100;
+  config.generalization_pairs = {50, 100};
+  std::vector<SeedResult> seeds{run_seed(*world, config, 1), run_seed(*world, config, 2)};
+  for (const auto& r : seeds) {
+    REQUIRE(r.phases.size() == 2);
+    CHECK(r.phases[0].test_log.pairs == 300);  // the same fixed test set for every phase
+    CHECK(r.phases[1].test_log.pairs == 300);
+    REQUIRE(r.generalization.size() == 2);
+    CHECK(r.generalization[1].test_log.pairs == 300);
+    CHECK(r.phases[1].oracle[0].path.size() == 60);
+    CHECK(r.phases[1].oracle_clamped[2].path.size() == 60);
+    // Learned model and oracles start each goal from the same pose.
+    CHECK(r.phases[1].oracle[1].start.x == r.phases[1].goals[1].start.x);
+    CHECK(r.oracle_test_log.direction_accuracy > r.phases[0].test_log.direction_accuracy);
+  }
+  CHECK(seeds[0].phases[1].test_log.direction_accuracy != seeds[1].phases[1].test_log.direction_accuracy);
+
+  const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
+  const nlohmann::json j = results_json(run, seeds);
+  const auto& phase = j["phases"][1];
+  for (const char* key : {"all", "front_back", "side"}) CHECK(phase["test_log"]["direction_accuracy"].contains(key));
+  for (const char* key : {"model", "naive", "model_front_back", "naive_side"}) {
+    CHECK(phase["test_log"]["rmse_cm"].contains(key));
+    CHECK(phase["test_log"]["rmse_cm_raw"].contains(key));
+  }
+  CHECK(phase.contains("forward_blocked_share"));
+  CHECK(phase["oracle"]["goals"].contains("hold_distance"));
+  CHECK(j["generalization"].size() == 2);
+  CHECK(j["generalization"][1]["test_pairs"]["mean"] == 300.0);
+  // Over seeds: Student's t with one degree of freedom for two seeds.
+  const auto& acc = phase["test_log"]["direction_accuracy"]["all"];
+  const double a = acc["per_seed"][0], b = acc["per_seed"][1];
+  CHECK(acc["mean"].get<double>() == Approx((a + b) / 2.0));
+  CHECK(acc["ci95"].get<double>() == Approx(12.706 * std::fabs(a - b) / std::sqrt(2.0) / std::sqrt(2.0)));
+  // The achievable gain share is (learned - untrained) / (limit - untrained).
+  const double untrained = j["phases"][0]["goals"]["maximize_distances"]["mean"];
+  const double learned = phase["goals"]["maximize_distances"]["mean"];
+  const double limit = j["oracle_level"]["maximize_distances"]["best"];
+  if (limit - untrained > 1e-9) {
+    CHECK(phase["achievable_gain_share"]["maximize_distances"].get<double>() ==
+          Approx((learned - untrained) / (limit - untrained)));
+  }
+  CHECK(j["oracle_level"]["maximize_distances"]["best"].get<double>() ==
+        std::max(j["oracle_level"]["maximize_distances"]["exact"].get<double>(),
+                 j["oracle_level"]["maximize_distances"]["clamped"].get<double>()));
+  // Every evaluation's path goes into paths.json, with the room.
+  const nlohmann::json paths = paths_json(*world, seeds[0]);
+  CHECK(paths["world"]["walls"].size() == 1);
+  CHECK(paths["phases"][1]["goals"]["keep_forward_distance"]["poses"].size() == 60);
+}
+
+TEST_CASE("seed.json reads back to the same values, so merged shards aggregate exactly as one run") {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.phase_steps = {0, 150};
+  config.evaluation_steps = 60;
+  config.test_log_pairs = 200;
+  config.exploration_run_steps = 100;
+  config.generalization_pairs = {50};
+  const std::vector<SeedResult> seeds{run_seed(*world, config, 7), run_seed(*world, config, 8)};
+  std::vector<SeedResult> read;
+  for (const auto& r : seeds) {
+    // Through text, as a shard's file is.
+    auto back = seed_from_json(nlohmann::json::parse(seed_json(r).dump()));
+    REQUIRE(back.ok());
+    read.push_back(*back);
+  }
+  const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
+  CHECK(results_json(run, read).dump() == results_json(run, seeds).dump());
+  CHECK(read[1].phases[1].test_log.raw_cm.side.naive == seeds[1].phases[1].test_log.raw_cm.side.naive);
+  CHECK(read[0].phases[1].oracle[2].start.heading == seeds[0].phases[1].oracle[2].start.heading);
+  // A file that is not a seed's result is refused with a reason.
+  CHECK_THAT(seed_from_json(nlohmann::json{{"seed", 1}}).error(), Catch::Contains("not a seed result"));
+  nlohmann::json two_goals = seed_json(seeds[0]);
+  two_goals["phases"][0]["goals"].erase(0);
+  CHECK_THAT(seed_from_json(two_goals).error(), Catch::Contains("expected 3 goals"));
+}

@@ -1,0 +1,86 @@
+// The yardsticks: the oracle that knows the world, and the survey of what
+// standing still earns.
+#include "sim_support.hpp"
+
+#include "corvid/drivers/sabertooth.hpp"
+#include "corvid/sim/experiment.hpp"
+#include "corvid/sim/oracle.hpp"
+#include "corvid/sim/robot.hpp"
+#include "corvid/sim/survey.hpp"
+#include "corvid/sim/world.hpp"
+
+#include <cmath>
+
+using namespace corvid;
+using namespace corvid::sim;
+using namespace corvid::test;
+
+TEST_CASE("the oracle predicts what the simulated robot then reads") {
+  const World w = room(5.0);
+  SimConfig config;
+  config.sonar = clean();
+  SimulatedCorvid sim(w, config, 1);
+  REQUIRE(sim.robot().set_pose({1.2, 2.5, kPi}));  // facing the west wall, about 1 m away
+  const Srf02ArrayConfig sonars;
+  const OracleEngine oracle(sim.robot(), sonars, 0.3);
+  Frame last;
+  last.distances_m = reported_readings(sim.robot(), sim.robot().pose(), sonars);
+  CHECK(last.distances_m(0) == Approx(1.05F).margin(0.011F));
+  OracleEngine::State next;
+  const ModelOutput out = oracle.outcome(oracle.context(last, last, oracle.root()), {0.3F, 0.0F}, next);
+  // Full speed 0.4 m/s, acceleration 1.0/s: the speed ramps to 0.3 within
+  // the step, in the simulator's 10 ms ticks: 0.4 x 0.01 x 0.01 x (1 + ...
+  // + 30) = 1.86 cm towards the wall.
+  CHECK(next.pose.x == Approx(1.2 - 0.0186).margin(1e-6));
+  CHECK(next.forward == Approx(0.3).margin(1e-9));
+  CHECK(out(0) == Approx(-0.2F).margin(0.11F));  // 1.8 cm nearer (in 10 cm units, centimetre steps)
+  CHECK(out(3) == Approx(0.2F).margin(0.11F));   // and farther from the east wall
+  // The same command on the real simulator: the prediction comes true.
+  sim.serial().open();
+  Sabertooth tracks(sim.serial(), SabertoothConfig{});
+  REQUIRE(tracks.start().ok());
+  REQUIRE(tracks.drive({0.3F, 0.0F}).ok());
+  const std::int64_t start = sim.clock().now_ns();
+  sim.clock().sleep_until_ns(start + 300'000'000);
+  CHECK(sim.robot().pose().x == Approx(next.pose.x).margin(1e-4));
+  // A change beyond 10 cm is predicted as it is (in the model's units),
+  // or clamped like a model's output when asked to.
+  Frame far = last;
+  far.distances_m(0) = 3.0F;
+  const ModelOutput exact = oracle.outcome(oracle.context(far, far, oracle.root()), {0.0F, 0.0F}, next);
+  CHECK(exact(0) == Approx((reported_readings(sim.robot(), next.pose, sonars)(0) - 3.0F) / 0.1F));
+  CHECK(exact(0) < -19.0F);
+  const OracleEngine clamped_oracle(sim.robot(), sonars, 0.3, true);
+  const ModelOutput clamped =
+      clamped_oracle.outcome(clamped_oracle.context(far, far, clamped_oracle.root()), {0.0F, 0.0F}, next);
+  CHECK(clamped(0) == -1.0F);
+}
+
+TEST_CASE("survey: each goal's reward over standing poses, the no-echo share, the untrained robot") {
+  const Distribution d = distribution({5.0, 1.0, 4.0, 2.0, 3.0, 6.0, 7.0, 8.0, 9.0, 10.0});
+  CHECK(d.mean == Approx(5.5));
+  CHECK(d.p10 == 1.0);
+  CHECK(d.p50 == 5.0);
+  CHECK(d.p90 == 9.0);
+  CHECK(d.max == 10.0);
+  SurveyConfig config;
+  config.poses = 500;
+  config.untrained_models = 1;
+  config.untrained_steps = 200;
+  const World w = room(5.0);
+  const SurveyResult s = survey_world(w, config);
+  CHECK(s.poses == 500);
+  // A bare 5 m room: the hold reward of -|min d - 1| ranges up to the
+  // centre (min d about 2.35: -1.35) and is best near a wall.
+  const Distribution& hold = s.reward[0];
+  CHECK(hold.p10 <= hold.p50);
+  CHECK(hold.p50 <= hold.p90);
+  CHECK(hold.max <= 0.0);
+  CHECK(hold.max > -0.05);
+  CHECK(hold.mean > -1.4);
+  CHECK(s.no_echo_share > 0.0);
+  CHECK(s.no_echo_share < 0.2);
+  for (double u : s.untrained_reward) CHECK(std::isfinite(u));
+  // Deterministic for a seed.
+  CHECK(survey_world(w, config).reward[1].mean == s.reward[1].mean);
+}
