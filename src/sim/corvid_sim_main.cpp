@@ -40,7 +40,10 @@ struct Options {
   int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   bool quick = false, no_oracle = false, no_generalization = false;
   double specular_deg = SonarParams{}.specular_deg;
-  int poses = SurveyConfig{}.poses;
+  // The named default, not SurveyConfig{}.poses: that temporary holds a
+  // whole ExperimentConfig, and at -O3 GCC 12 takes its strings for
+  // possibly uninitialised (-Wmaybe-uninitialized) where it is destroyed.
+  int poses = kSurveyPoses;
   std::uint64_t survey_seed = 1;
   std::string learner = "thesis";
   std::vector<std::string> compare;

@@ -13,8 +13,12 @@
 
 namespace corvid::sim {
 
+// Standing poses a survey visits unless told otherwise (corvid-sim survey
+// --poses takes it as its default too).
+constexpr int kSurveyPoses = 3000;
+
 struct SurveyConfig {
-  int poses = 3000;
+  int poses = kSurveyPoses;
   std::uint64_t seed = 1;
   // The untrained robot: this many randomly initialised models (8 hidden
   // units, as phase 1), each evaluated on every goal for `untrained_steps`.
