@@ -1,6 +1,7 @@
 #include "corvid/drivers/srf02.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 
@@ -128,13 +129,43 @@ std::vector<ProbeResult> Srf02Array::probe() {
     ProbeResult r;
     r.position = p;
     r.address = config_.addresses[static_cast<std::size_t>(p)];
-    if (auto revision = sonars_[static_cast<std::size_t>(p)].revision()) {
-      r.answered = true;
-      r.revision = *revision;
+    // Past a timeout the bus is held: asking the rest would cost a second
+    // each on omap-i2c and answer nothing.
+    I2cResult error;
+    if (!abandoned_) {
+      if (auto revision = sonars_[static_cast<std::size_t>(p)].revision(&error)) {
+        r.answered = true;
+        r.revision = *revision;
+      }
+      note_timeout(error);
     }
     results.push_back(r);
   }
+  bus_stuck_ = abandoned_;
+  abandoned_ = false;
   return results;
+}
+
+bool Srf02Array::note_timeout(const I2cResult& result) {
+  if (result.error != ETIMEDOUT) return false;
+  ++timeouts_;
+  abandoned_ = true;
+  return true;
+}
+
+void Srf02Array::not_asked(int position) {
+  SonarReading& s = readings_[static_cast<std::size_t>(position)];
+  if (s.status != SensorStatus::failed) s.status = SensorStatus::bus_error;
+}
+
+void Srf02Array::begin_cycle() {
+  cycle_begun_ = true;
+  if (!bus_stuck_) return;
+  // The one transfer of a cycle on a held bus. Any answer, a NACK too, means
+  // the wires are free again and the cycle goes on as usual.
+  I2cResult r;
+  (void)sonars_[0].revision(&r);
+  if (!note_timeout(r)) bus_stuck_ = false;
 }
 
 bool Srf02Array::skip(int position) const {
@@ -143,11 +174,17 @@ bool Srf02Array::skip(int position) const {
 }
 
 void Srf02Array::fire_group(std::size_t group) {
+  if (!cycle_begun_) begin_cycle();
   for (int p : config_.groups[group]) {
     const auto i = static_cast<std::size_t>(p);
     fired_[i] = false;
     if (skip(p)) continue;
+    if (abandoned_) {
+      not_asked(p);
+      continue;
+    }
     const I2cResult r = sonars_[i].start_ranging();
+    note_timeout(r);
     if (r.ok()) {
       fired_[i] = true;
     } else {
@@ -161,8 +198,13 @@ void Srf02Array::collect_group(std::size_t group) {
     const auto i = static_cast<std::size_t>(p);
     if (!fired_[i]) continue;
     fired_[i] = false;
+    if (abandoned_) {
+      not_asked(p);
+      continue;
+    }
     I2cResult r;
     const auto range = sonars_[i].read_range(&r);
+    note_timeout(r);
     if (range) {
       succeed(p, *range);
     } else {
@@ -252,6 +294,9 @@ void Srf02Array::end_cycle() {
     }
   }
   any_ok_this_cycle_ = false;
+  if (abandoned_) bus_stuck_ = true;
+  abandoned_ = false;
+  cycle_begun_ = false;
 }
 
 void Srf02Array::fill_frame(Frame& frame) const {

@@ -39,6 +39,7 @@ set(corvid_test_sources
   test_learner.cpp
   test_histogram.cpp
   test_corvid_log.cpp
+  test_stuck_bus.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -69,7 +69,8 @@ const std::vector<Row>& rows() {
                         "A failed sonar is asked again every this many steps.", restart));
     t.push_back(integer("devices.i2c.timeout_ms", CORVID_AT(i2c_timeout_ms), 10, 1000, "ms",
                         "How long one transfer may wait for a bus held low (the adapter's timeout, set in 10 ms "
-                        "units).",
+                        "units). The Overo's omap-i2c ignores it and waits 1 s; either way a timed-out transfer "
+                        "ends that step's transfers and the bus is then probed once a step until it answers.",
                         restart));
 
     t.push_back(text("devices.serial.port", CORVID_AT(serial.path), "a device path like \"/dev/ttyO0\"", false,

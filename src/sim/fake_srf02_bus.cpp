@@ -51,7 +51,8 @@ void FakeSrf02Bus::log(I2cTransfer::Kind kind, std::uint8_t address, const std::
 
 Srf02Chip* FakeSrf02Bus::acknowledge(std::uint8_t address, I2cResult& result) {
   if (stuck_) {
-    if (waiter_ != nullptr) waiter_->sleep_until_ns(waiter_->now_ns() + timeout_ns_);
+    const std::int64_t block_ns = fixed_block_ns_ > 0 ? fixed_block_ns_ : timeout_ns_;
+    if (waiter_ != nullptr) waiter_->sleep_until_ns(waiter_->now_ns() + block_ns);
     result = {ETIMEDOUT};
     return nullptr;
   }

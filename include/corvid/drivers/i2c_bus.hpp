@@ -34,12 +34,19 @@ class I2cBus {
   virtual const std::string& name() const = 0;
 };
 
+// omap-i2c (the Overo's adapter, drivers/i2c/busses/i2c-omap.c) waits a
+// fixed OMAP_I2C_TIMEOUT for the controller, both for a busy bus and for a
+// transfer to complete, and never reads the adapter timeout I2C_TIMEOUT
+// sets: on a bus held low each transfer returns ETIMEDOUT after this long.
+inline constexpr int kOmapI2cTimeoutMs = 1000;
+
 // Linux i2c-dev. Opening fails with a message naming the path and errno.
 class LinuxI2cBus final : public I2cBus {
  public:
-  // Whole units of 10 ms (I2C_TIMEOUT counts jiffies of 10 ms); without it a
-  // bus held low blocks each transfer for the adapter's own default
-  // (omap-i2c: 1 s), which would stall the control loop.
+  // Whole units of 10 ms (I2C_TIMEOUT counts jiffies of 10 ms). Adapters
+  // that honour it bound a transfer on a bus held low by it; omap-i2c does
+  // not (kOmapI2cTimeoutMs), which is why Srf02Array abandons a cycle at
+  // its first timeout.
   static constexpr int kDefaultTimeoutMs = 10;
   explicit LinuxI2cBus(std::string path, int timeout_ms = kDefaultTimeoutMs);
   ~LinuxI2cBus() override;

@@ -82,6 +82,13 @@ class FakeSrf02Bus final : public I2cBus {
     waiter_ = waiter;
     timeout_ns_ = static_cast<std::int64_t>(timeout_ms) * 1'000'000;
   }
+  // Models omap-i2c instead: a transfer on a stuck bus blocks `block_ms` on
+  // `waiter` whatever set_adapter_timeout() asked, as the Overo's adapter
+  // ignores I2C_TIMEOUT (kOmapI2cTimeoutMs). Tests may shorten the block.
+  void set_fixed_adapter_block(Clock* waiter, int block_ms = kOmapI2cTimeoutMs) {
+    waiter_ = waiter;
+    fixed_block_ns_ = static_cast<std::int64_t>(block_ms) * 1'000'000;
+  }
   bool stuck() const { return stuck_; }
 
   const std::vector<std::string>& violations() const { return violations_; }
@@ -118,6 +125,7 @@ class FakeSrf02Bus final : public I2cBus {
   bool stuck_ = false;
   Clock* waiter_ = nullptr;
   std::int64_t timeout_ns_ = 0;
+  std::int64_t fixed_block_ns_ = 0;  // > 0: the adapter ignores timeout_ns_
   bool keep_transfers_ = true;
   int reopens_ = 0;
   std::vector<std::string> violations_;

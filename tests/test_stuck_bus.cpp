@@ -1,0 +1,163 @@
+// A bus held low on the Overo: omap-i2c blocks each transfer a fixed second
+// (kOmapI2cTimeoutMs) whatever I2C_TIMEOUT asks, so the sonar array gives
+// up a cycle at its first timeout and probes once a cycle until the bus
+// answers; the step stays near one second and systemd's watchdog stays fed.
+#include "daemon_harness.hpp"
+#include "step_rig.hpp"
+#include "test_support.hpp"
+
+#include "corvid/drivers/srf02.hpp"
+#include "corvid/sim/fake_srf02_bus.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <chrono>
+
+using namespace corvid;
+using corvid::test::StepRig;
+
+namespace {
+
+constexpr std::int64_t kMs = 1'000'000;
+
+bool moving(const MotorState& m) {
+  return m.forward != 0.0F || m.turn != 0.0F;
+}
+
+// The sonars alone, on the fake with omap-i2c's fixed block.
+struct ArrayRig {
+  ManualClock clock;
+  sim::FakeSrf02Bus bus{clock};
+  Srf02Array array;
+  explicit ArrayRig(int block_ms)
+      : array(
+            [&]() -> I2cBus& {
+              for (int i = 0; i < kSensorCount; ++i) bus.add(static_cast<std::uint8_t>(0x70 + i), 100.0);
+              return bus;
+            }(),
+            Srf02ArrayConfig{}) {
+    // Asks for 10 ms; the adapter ignores it.
+    bus.set_adapter_timeout(&clock, 10);
+    bus.set_fixed_adapter_block(&clock, block_ms);
+  }
+  // One cycle; the transfers it made.
+  std::size_t cycle() {
+    bus.clear_transfers();
+    for (std::size_t g = 0; g < array.group_count(); ++g) {
+      array.fire_group(g);
+      clock.advance_ms(srf02::kDefaultRangingMs);
+      array.collect_group(g);
+    }
+    array.end_cycle();
+    return bus.transfers().size();
+  }
+};
+
+}  // namespace
+
+TEST_CASE("the fake's omap-i2c block ignores the adapter timeout asked for") {
+  ArrayRig rig(250);
+  rig.bus.set_stuck(true);
+  const std::int64_t before = rig.clock.now_ns();
+  std::uint8_t command[2] = {srf02::kCommandRegister, srf02::kRangeCentimetres};
+  CHECK(rig.bus.write(0x70, command, 2).error == ETIMEDOUT);
+  CHECK(rig.clock.now_ns() - before == 250 * kMs);
+  STATIC_REQUIRE(kOmapI2cTimeoutMs == 1000);
+}
+
+TEST_CASE("a timed-out transfer ends the cycle's transfers; a held bus is probed once a cycle until it answers") {
+  ArrayRig rig(50);
+  CHECK(rig.cycle() == 16);  // eight triggers, eight reads
+  rig.bus.set_stuck(true);
+  // The first trigger times out; nothing else is tried.
+  CHECK(rig.cycle() == 1);
+  CHECK(rig.array.bus_stuck());
+  for (int p = 0; p < kSensorCount; ++p) CHECK(rig.array.reading(p).status == SensorStatus::bus_error);
+  // Held: one probe a cycle, through the bus-down report and the reopens.
+  for (int i = 0; i < 10; ++i) CHECK(rig.cycle() == 1);
+  CHECK(rig.array.bus_down());
+  CHECK(rig.array.bus_timeouts() == 11);
+  rig.bus.set_stuck(false);
+  // The probe answers and the same cycle reads every sonar.
+  CHECK(rig.cycle() == 1 + 16);
+  CHECK_FALSE(rig.array.bus_stuck());
+  CHECK_FALSE(rig.array.bus_down());
+  for (int p = 0; p < kSensorCount; ++p) CHECK(rig.array.reading(p).status == SensorStatus::ok);
+}
+
+TEST_CASE("start-up probing stops at the first timeout") {
+  ArrayRig rig(50);
+  rig.bus.set_stuck(true);
+  const auto found = rig.array.probe();
+  CHECK(rig.bus.transfers().size() == 1);
+  CHECK(std::none_of(found.begin(), found.end(), [](const ProbeResult& r) { return r.answered; }));
+  CHECK(rig.array.bus_stuck());
+}
+
+TEST_CASE("with omap-i2c's real one-second block the longest step stays under the watchdog's interval") {
+  StepRig rig;
+  rig.bus.set_fixed_adapter_block(&rig.clock);  // kOmapI2cTimeoutMs
+  for (int i = 0; i < 20 && !moving(rig.step.last().plan.motors); ++i) rig.run();
+  REQUIRE(moving(rig.step.last().plan.motors));
+  rig.bus.set_stuck(true);
+  std::int64_t longest_ns = 0;
+  for (int i = 0; i < 30; ++i) {
+    const StepResult& r = rig.run();
+    longest_ns = std::max(longest_ns, r.finished_ns - r.started_ns);
+    CHECK(r.halted);
+    CHECK_FALSE(moving(r.plan.motors));
+    // The tracks themselves: what the simulated Sabertooth outputs.
+    CHECK(rig.serial.motor1() == 0.0F);
+    CHECK(rig.serial.motor2() == 0.0F);
+  }
+  // One blocked transfer and the two ranging waits; not eight seconds.
+  CHECK(longest_ns >= kOmapI2cTimeoutMs * kMs);
+  CHECK(longest_ns <= (kOmapI2cTimeoutMs + 2 * srf02::kDefaultRangingMs + 10) * kMs);
+  WARN("longest step on a held bus with omap-i2c's 1 s block: " << longest_ns / 1000 << " us");
+  rig.bus.set_stuck(false);
+  for (int i = 0; i < 5; ++i) rig.run();
+  CHECK_FALSE(rig.step.last().halted);
+}
+
+TEST_CASE("corvidd on a held bus with omap-i2c's one-second block keeps systemd's watchdog fed, tracks stopped") {
+  using namespace corvid::test;
+  const auto dir = scratch_dir("stuck_bus_watchdog");
+  // WatchdogSec=5 as the unit sets it; real time, so the block is a real second.
+  SimDaemon d(dir, replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\""), {},
+              {"WATCHDOG_USEC=5000000"}, "1");
+  d.status_when([](const json& j) { return j["devices"]["simulated_robot"]["motor_outputs"][0] != 0.0; });
+  REQUIRE(d.ask(R"({"request":"fault","device":"bus","fault":"stuck"})")["ok"] == true);
+  const auto stuck_at = std::chrono::steady_clock::now();
+  // Eight seconds held: unbounded, the first stuck step alone would take
+  // eight of omap-i2c's seconds and systemd would kill the daemon at five.
+  const auto until = stuck_at + std::chrono::seconds(8);
+  d.notify.messages.clear();
+  while (std::chrono::steady_clock::now() < until) {
+    d.notify.wait_for("\n-never-",
+                      std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now()));
+  }
+  auto last = stuck_at;
+  std::chrono::steady_clock::duration longest_gap{};
+  int feeds = 0;
+  for (const auto& m : d.notify.messages) {
+    if (m.text.find("WATCHDOG=1") == std::string::npos) continue;
+    longest_gap = std::max(longest_gap, m.at - last);
+    last = m.at;
+    ++feeds;
+  }
+  longest_gap = std::max(longest_gap, until - last);
+  const json s = d.status();
+  REQUIRE(s["ok"] == true);
+  CHECK(s["last_step"]["halted"] == true);
+  CHECK(s["devices"]["simulated_robot"]["motor_outputs"][0] == 0.0);
+  CHECK(s["devices"]["simulated_robot"]["motor_outputs"][1] == 0.0);
+  CHECK(feeds >= 2);
+  CHECK(longest_gap < std::chrono::seconds(5));
+  const auto longest_step_us = s["loop"]["duration_us"]["max"].get<std::int64_t>();
+  CHECK(longest_step_us <= (kOmapI2cTimeoutMs + 2 * srf02::kDefaultRangingMs + 50) * 1000);
+  WARN("held bus, omap-i2c block: longest step "
+       << longest_step_us << " us; " << feeds << " watchdog feeds in 8 s, longest gap "
+       << std::chrono::duration_cast<std::chrono::milliseconds>(longest_gap).count() << " ms (WatchdogSec=5)");
+  CHECK(d.stop() == 0);
+}
