@@ -40,6 +40,7 @@ set(corvid_test_sources
   test_histogram.cpp
   test_corvid_log.cpp
   test_stuck_bus.cpp
+  test_daemon_lifecycle.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -68,6 +68,8 @@ std::string Daemon::status_json() {
   json j;
   j["ok"] = true;
   j["mode"] = to_string(static_cast<ControlMode>(mode_.load()));
+  // Why the robot is paused without anyone asking; null otherwise.
+  j["paused_reason"] = paused_reason_.empty() ? json(nullptr) : json(paused_reason_);
   j["goal"] = to_string(static_cast<Goal>(goal_.load()));
   j["epsilon"] = epsilon_.load();
   j["steps"] = steps_.load();
@@ -126,13 +128,18 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
       return ok.dump();
     case RequestKind::set_mode:
       mode_ = static_cast<int>(r.mode);
+      paused_reason_.clear();
       log_->info("mode set to {}", to_string(r.mode));
       return ok.dump();
     case RequestKind::set_epsilon: epsilon_ = r.epsilon; return ok.dump();
-    case RequestKind::pause: mode_ = static_cast<int>(ControlMode::paused); return ok.dump();
+    case RequestKind::pause:
+      mode_ = static_cast<int>(ControlMode::paused);
+      paused_reason_.clear();
+      return ok.dump();
     case RequestKind::resume:
       if (mode_ == static_cast<int>(ControlMode::paused))
         mode_ = static_cast<int>(in_effect_.mode == ControlMode::paused ? ControlMode::goal : in_effect_.mode);
+      paused_reason_.clear();
       return ok.dump();
     case RequestKind::train_now: {
       std::lock_guard<std::mutex> lock(train_mutex_);
@@ -180,7 +187,10 @@ ReloadOutcome Daemon::reload() {
   const DaemonConfig& m = *merged;
   // Only what changed in the file: a mode or goal set with corvidctl since
   // stays unless the file changes it too.
-  if (m.mode != in_effect_.mode) mode_ = static_cast<int>(m.mode);
+  if (m.mode != in_effect_.mode) {
+    mode_ = static_cast<int>(m.mode);
+    paused_reason_.clear();
+  }
   if (m.goal != in_effect_.goal) goal_ = static_cast<int>(m.goal);
   if (m.epsilon != in_effect_.epsilon) epsilon_ = m.epsilon;
   if (loop_changed) {

@@ -7,17 +7,37 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <pthread.h>
+#include <atomic>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
+#include <thread>
 
 namespace {
 
-void on_signal(int signal) {
-  if (signal == SIGHUP) {
-    corvid::g_reload_signal = true;
-  } else {
-    corvid::g_stop_signal = signal;
+// SIGTERM, SIGINT and SIGHUP are blocked in every thread (each inherits the
+// mask from main) and taken by one with sigwait(2): no handler interrupts
+// the loop's sleep or a driver's write on whatever thread the kernel picks.
+sigset_t control_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&set, s);
+  return set;
+}
+
+std::atomic<bool> g_signals_done{false};
+
+void take_signals(sigset_t set) {
+  for (;;) {
+    int signal = 0;
+    if (sigwait(&set, &signal) != 0) continue;
+    if (g_signals_done.load()) return;
+    if (signal == SIGHUP) {
+      corvid::g_reload_signal = true;
+    } else {
+      corvid::g_stop_signal = signal;
+    }
   }
 }
 
@@ -112,19 +132,23 @@ int main(int argc, char** argv) {
   }
   log->set_level(spdlog::level::from_str(config->log_level));
 
-  struct sigaction action {};
-  action.sa_handler = on_signal;
-  sigemptyset(&action.sa_mask);
-  for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaction(s, &action, nullptr);
+  const sigset_t signals = control_signals();
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::thread signal_thread(take_signals, signals);
   std::signal(SIGPIPE, SIG_IGN);
   // A file-size limit must fail the write (the log degrades), not kill the robot.
   std::signal(SIGXFSZ, SIG_IGN);
 
+  int code = 1;
   try {
     corvid::Daemon daemon(std::move(*config), options, log);
-    return daemon.run();
+    code = daemon.run();
   } catch (const std::exception& e) {
     log->critical("{}", e.what());
-    return 1;
   }
+  // A blocked signal sent to the thread itself ends its wait.
+  g_signals_done = true;
+  pthread_kill(signal_thread.native_handle(), SIGTERM);
+  signal_thread.join();
+  return code;
 }

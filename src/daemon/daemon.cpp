@@ -2,6 +2,7 @@
 
 #include "curriculum.hpp"
 #include "realtime.hpp"
+#include "run_state.hpp"
 #include "suspect_reports.hpp"
 
 #include <systemd/sd-daemon.h>
@@ -148,6 +149,16 @@ int Daemon::run() {
     log_->critical("cannot create state directory {}: {}", config_.state_directory, ec.message());
     return 1;
   }
+  // Before any device is opened or the socket's path unlinked: a second
+  // corvidd on this state directory would otherwise take both over.
+  if (const std::string busy = instance_lock_.acquire(config_.state_directory); !busy.empty()) {
+    log_->critical("refusing to start: {}", busy);
+    return 1;
+  }
+  const StartMode start = start_mode(config_.state_directory, config_.mode);
+  mode_ = static_cast<int>(start.mode);
+  paused_reason_ = start.paused_reason;
+  if (!paused_reason_.empty()) log_->warn("starting paused: {}", paused_reason_);
   log_options_.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
   open_experience_log();
   models_.load_initial(options_.seed, *log_);
@@ -210,8 +221,15 @@ int Daemon::run() {
   if (!rt.ok) log_->warn("{}", rt.note);
 
   if (std::uint64_t usec = 0; sd_watchdog_enabled(0, &usec) > 0) watchdog_usec_ = usec;
-  notify("READY=1\nSTATUS=running " + std::string(to_string(config_.mode)) + robot_->description());
-  log_->info("corvidd running: period {} ms, mode {}, goal {}", config_.period_ms, to_string(config_.mode),
+  // From here on the robot may drive: a run that ends other than cleanly
+  // leaves this record for the next start to see.
+  if (auto marked = mark_running(config_.state_directory); !marked) log_->error("{}", marked.error());
+  // `start`, not the members: the socket thread may already be changing them.
+  notify("READY=1\nSTATUS=" +
+         (start.paused_reason.empty() ? "running " + std::string(to_string(start.mode))
+                                      : "paused: " + start.paused_reason) +
+         robot_->description());
+  log_->info("corvidd running: period {} ms, mode {}, goal {}", config_.period_ms, to_string(start.mode),
              to_string(config_.goal));
 
   try {
@@ -238,6 +256,13 @@ int Daemon::run() {
   trainer_.join();
   supervisor_.join();
   robot_->log_shutdown();
+  // The threads are joined: in_effect_ is ours to read.
+  if (!failed_.load()) {
+    const auto mode = static_cast<ControlMode>(mode_.load());
+    if (auto marked = mark_stopped(config_.state_directory, mode, in_effect_.mode); !marked) {
+      log_->error("{}; the next start will be paused", marked.error());
+    }
+  }
   log_->info("corvidd stopped after {} steps ({} overruns, {} frames logged)", steps_.load(), overruns_.load(),
              logged_.load());
   return failed_.load() ? 1 : 0;

@@ -10,6 +10,7 @@
 #include "model_store.hpp"
 #include "report_queue.hpp"
 #include "robot_backend.hpp"
+#include "run_state.hpp"
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
@@ -207,6 +208,12 @@ class Daemon {
   // One gate decision at a time: a trained and a loaded candidate are each
   // compared with the model in force when they are published.
   std::mutex gate_mutex_;
+
+  InstanceLock instance_lock_;
+  // Why this start came up paused (the last run did not stop cleanly);
+  // empty once a mode is set. Written before the threads start, then the
+  // socket thread's.
+  std::string paused_reason_;
 
   std::uint64_t watchdog_usec_ = 0;  // 0: systemd does not watch us
   // Written once by the loop's thread after the others have started;

@@ -1,0 +1,152 @@
+// corvidd's starts and stops: one daemon per state directory, a start after
+// an unclean end paused (and why), a start after a clean stop in the mode
+// the operator had set, and the signals taken on one thread.
+#include "daemon_harness.hpp"
+#include "test_support.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+using namespace corvid::test;
+
+namespace {
+
+std::vector<std::string> sim_args(const fs::path& dir) {
+  return {CORVIDD_PATH,
+          "--config",
+          (dir / "corvid.toml").string(),
+          "--sim",
+          std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
+          "--time-scale",
+          "10",
+          "--state-dir",
+          (dir / "state").string(),
+          "--socket",
+          (dir / "control.sock").string()};
+}
+
+// SigBlk or SigCgt of /proc/PID/task/TID/status.
+unsigned long long signal_mask(const fs::path& task_status, const std::string& field) {
+  std::ifstream in(task_status);
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(field + ":", 0) == 0) return std::strtoull(line.c_str() + field.size() + 1, nullptr, 16);
+  }
+  FAIL("no " << field << " in " << task_status);
+  return 0;
+}
+
+unsigned long long bit(int signal) {
+  return 1ULL << static_cast<unsigned>(signal - 1);
+}
+
+}  // namespace
+
+TEST_CASE("a second corvidd on the same state directory refuses, names the first, and leaves its socket alone") {
+  const auto dir = scratch_dir("lifecycle_second");
+  SimDaemon first(dir, shipped_config());
+  const auto steps = first.status()["steps"].get<std::int64_t>();
+  Child second(sim_args(dir), {}, dir / "second.log");
+  CHECK(second.wait(std::chrono::seconds(20)) == 1);
+  const std::string said = slurp(dir / "second.log");
+  CHECK_THAT(said, Catch::Contains("refusing to start: another corvidd (pid " + std::to_string(first.child->pid()) +
+                                   ") holds " + (dir / "state" / "corvidd.lock").string()));
+  // The first one's socket is still its own: a new client reaches it.
+  Client again(dir / "control.sock");
+  REQUIRE(again.connected());
+  const json s = again.ask(R"({"request":"status"})");
+  CHECK(s["ok"] == true);
+  CHECK(s["steps"].get<std::int64_t>() >= steps);
+  CHECK(first.stop() == 0);
+}
+
+TEST_CASE("after an unclean end corvidd starts paused and says why; after a clean stop it keeps the operator's mode") {
+  const auto dir = scratch_dir("lifecycle_unclean");
+  {
+    SimDaemon d(dir, shipped_config());
+    CHECK(d.status()["mode"] == "curriculum");
+    CHECK(d.status()["paused_reason"].is_null());
+    REQUIRE(d.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
+    // A crash or a watchdog kill: no chance to clean up.
+    d.child->signal(SIGKILL);
+    CHECK(d.child->wait(std::chrono::seconds(10)) == 128 + SIGKILL);
+  }
+  {
+    SimDaemon d(dir, shipped_config());
+    const json s = d.status();
+    CHECK(s["mode"] == "paused");
+    REQUIRE(s["paused_reason"].is_string());
+    CHECK_THAT(s["paused_reason"].get<std::string>(), Catch::Contains("did not stop cleanly"));
+    CHECK_THAT(d.notify.received, Catch::Contains("STATUS=paused: the last run (pid "));
+    CHECK_THAT(d.log(), Catch::Contains("starting paused: the last run (pid "));
+    const json later = d.status_when([](const json& j) { return j.contains("last_step"); });
+    CHECK(later["last_step"]["motors"][0] == 0.0);
+    CHECK(later["last_step"]["motors"][1] == 0.0);
+    // The operator decides; the reason goes.
+    REQUIRE(d.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
+    CHECK(d.status()["paused_reason"].is_null());
+    CHECK(d.stop() == 0);
+  }
+  {
+    // A clean stop and a start (an upgrade's restart): the operator's mode.
+    SimDaemon d(dir, shipped_config());
+    CHECK(d.status()["mode"] == "goal");
+    CHECK(d.status()["paused_reason"].is_null());
+    CHECK(d.stop() == 0);
+  }
+  {
+    // The configuration's mode changed since that stop: the file wins.
+    SimDaemon d(dir, replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\""));
+    CHECK(d.status()["mode"] == "explore");
+    CHECK(d.stop() == 0);
+  }
+}
+
+TEST_CASE("an exception that ends corvidd makes the next start paused") {
+  const auto dir = scratch_dir("lifecycle_failed");
+  {
+    SimDaemon d(dir, shipped_config());
+    REQUIRE(d.ask(R"({"request":"fault","device":"trainer","fault":"crash"})")["ok"] == true);
+    CHECK(d.child->wait(std::chrono::seconds(20)) == 1);
+  }
+  SimDaemon d(dir, shipped_config());
+  CHECK(d.status()["mode"] == "paused");
+  CHECK(d.status()["paused_reason"].is_string());
+  CHECK(d.stop() == 0);
+}
+
+TEST_CASE("every thread of corvidd blocks the stop and reload signals; one thread takes them") {
+  if (under_emulator()) {
+    WARN("skipped: under the emulator the threads in /proc are the emulator's");
+    return;
+  }
+  const auto dir = scratch_dir("lifecycle_signals");
+  SimDaemon d(dir, shipped_config());
+  const fs::path tasks = fs::path("/proc") / std::to_string(d.child->pid()) / "task";
+  // A thread in sigwait(2) has the awaited signals unblocked while it
+  // waits (Linux swaps its mask): that one only.
+  int threads = 0, taking = 0;
+  for (const auto& task : fs::directory_iterator(tasks)) {
+    const fs::path status = task.path() / "status";
+    const unsigned long long blocked = signal_mask(status, "SigBlk");
+    const unsigned long long caught = signal_mask(status, "SigCgt");
+    INFO(status);
+    const unsigned long long all = bit(SIGTERM) | bit(SIGINT) | bit(SIGHUP);
+    CHECK(((blocked & all) == all || (blocked & all) == 0));
+    if ((blocked & all) == 0) ++taking;
+    CHECK((caught & all) == 0);  // no handler anywhere
+    ++threads;
+  }
+  CHECK(threads > 3);
+  CHECK(taking == 1);
+  // Still heard: SIGHUP reloads, SIGTERM stops cleanly.
+  d.child->signal(SIGHUP);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (d.log().find("configuration reloaded") == std::string::npos && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK_THAT(d.log(), Catch::Contains("configuration reloaded"));
+  CHECK(d.stop() == 0);
+}
