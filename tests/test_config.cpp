@@ -307,11 +307,9 @@ TEST_CASE("exploration, fault-detection and level-weight keys load, print, and r
     // Disagreement needs an ensemble's spread: refused with one model,
     // taken with two or more members.
     auto [error, at] = bad("mode = \"uniform\"", "mode = \"disagreement\"");
-    CHECK(error ==
-          at + "exploration.mode: disagreement needs an ensemble: learning.ensemble_members of at least 2");
-    const std::string with_members =
-        replace(replace(s, "mode = \"uniform\"", "mode = \"disagreement\""), "ensemble_members = 1",
-                "ensemble_members = 3");
+    CHECK(error == at + "exploration.mode: disagreement needs an ensemble: learning.ensemble_members of at least 2");
+    const std::string with_members = replace(replace(s, "mode = \"uniform\"", "mode = \"disagreement\""),
+                                             "ensemble_members = 1", "ensemble_members = 3");
     const auto taken = parse_config(with_members, "t.toml");
     REQUIRE(taken.ok());
     CHECK(taken->exploration.kind == ExplorationKind::disagreement);
@@ -360,4 +358,12 @@ TEST_CASE("exploration, fault-detection and level-weight keys load, print, and r
   CHECK_THAT(page, Catch::Contains("\n## [exploration]\n\n*mode* = \"uniform\"\n"));
   CHECK_THAT(page, Catch::Contains("needs learning.ensemble\\_members > 1."));
   CHECK_THAT(page, Catch::Contains("\n*fault\\_detection* = false\n"));
+}
+
+TEST_CASE("min_pairs + verify_pairs is summed without overflowing int") {
+  // Each at the rows' limit, INT_MAX: their sum is 4294967294, above any
+  // max_frames, not a negative int that every max_frames passes.
+  const std::string text = "[learning]\nverify_pairs = 2147483647\nmin_pairs = 2147483647\nmax_frames = 2147483647\n";
+  CHECK_THAT(error_of(text), Catch::Contains("learning.max_frames: expected at least min_pairs + verify_pairs "
+                                             "(4294967294)"));
 }

@@ -14,6 +14,11 @@ namespace corvid {
 // file beside it, fsync it, rename it over `path`, fsync the directory.
 Status atomic_write_file(const std::string& path, const std::vector<std::uint8_t>& bytes);
 
+// rename(2), then fsync(2) of the directory (both are in `to`'s, as
+// rename(2) cannot cross file systems): until then a power cut may undo the
+// rename. Errors carry both paths and errno text.
+Status durable_rename(const std::string& from, const std::string& to);
+
 // Reads a whole file of at most `max_bytes`; errors carry path and errno text.
 Result<std::vector<std::uint8_t>> read_whole_file(const std::string& path, std::size_t max_bytes);
 

@@ -83,6 +83,16 @@ Status atomic_write_file(const std::string& path, const std::vector<std::uint8_t
   return success();
 }
 
+Status durable_rename(const std::string& from, const std::string& to) {
+  if (::rename(from.c_str(), to.c_str()) != 0) return Error{errno_text("cannot rename " + from + " to " + to)};
+  const std::string directory = directory_of(to);
+  Fd dir(::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC));
+  if (dir.get() < 0 || ::fsync(dir.get()) != 0) {
+    return Error{errno_text("renamed " + from + " to " + to + " but cannot fsync " + directory)};
+  }
+  return success();
+}
+
 Result<std::vector<std::uint8_t>> read_whole_file(const std::string& path, std::size_t max_bytes) {
   Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
   if (fd.get() < 0) return Error{errno_text("cannot open " + path)};

@@ -68,10 +68,9 @@ void check_together(const DaemonConfig& c, const std::vector<std::uint32_t>& lin
     p.add(line_of("devices.serial.timeout_s"), "devices.serial.timeout_s",
           "expected more than one period (" + std::to_string(c.period_ms) + " ms)");
   }
-  if (c.learning.max_frames < c.learning.min_pairs + c.learning.verify_pairs) {
+  if (c.learning.max_frames < c.learning.pairs_needed()) {
     p.add(line_of("learning.max_frames"), "learning.max_frames",
-          "expected at least min_pairs + verify_pairs (" +
-              std::to_string(c.learning.min_pairs + c.learning.verify_pairs) + ")");
+          "expected at least min_pairs + verify_pairs (" + std::to_string(c.learning.pairs_needed()) + ")");
   }
   // The rows bound each planner value; this is the Planner's own check, so
   // that a file that loads can never make its constructor throw.

@@ -17,6 +17,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,9 @@ struct LearningConfig {
   int min_pairs = 100;
   int max_frames = 20000;
   int ensemble_members = 1;  // 1: the thesis's one model
+  // Pairs a training needs: min_pairs + verify_pairs, each of which may be
+  // up to INT_MAX, so their sum is taken in 64 bits.
+  std::int64_t pairs_needed() const { return std::int64_t{min_pairs} + std::int64_t{verify_pairs}; }
 };
 
 // Where the value of a key came from.

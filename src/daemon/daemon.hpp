@@ -205,9 +205,6 @@ class Daemon {
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
-  // One gate decision at a time: a trained and a loaded candidate are each
-  // compared with the model in force when they are published.
-  std::mutex gate_mutex_;
 
   InstanceLock instance_lock_;
   // Why this start came up paused (the last run did not stop cleanly);

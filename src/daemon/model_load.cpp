@@ -55,7 +55,7 @@ std::string Daemon::load_model(const Request& r) {
   }
   const GateSplit split = split_for_gate(loaded->data, verify);
 
-  std::lock_guard<std::mutex> gate_lock(gate_mutex_);
+  const std::unique_lock<std::mutex> gate_lock = models_.gate();
   const ModelStore::Entry in_force = models_.current();
   const GateDecision gate = verify_candidate(offered->ensemble, in_force.models.get(), split.newest);
   reply["verified_on_pairs"] = verify;

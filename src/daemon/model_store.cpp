@@ -1,10 +1,8 @@
 #include "model_store.hpp"
 
+#include "corvid/file_io.hpp"
 #include "corvid/rng.hpp"
 
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <filesystem>
 
 namespace corvid {
@@ -12,13 +10,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// rename(2) with the reason in the message; ENOENT of the source is the
-// caller's business.
+// Each rename made durable before the next: a power cut between them
+// leaves a state a rollback's error path describes, not one the disk
+// reorders.
 Status checked_rename(const std::string& from, const std::string& to) {
-  if (std::rename(from.c_str(), to.c_str()) != 0) {
-    return Error{"cannot rename " + from + " to " + to + ": " + std::strerror(errno)};
-  }
-  return success();
+  return durable_rename(from, to);
 }
 
 }  // namespace
@@ -95,6 +91,7 @@ Status ModelStore::save_and_publish(Entry entry) {
 }
 
 Status ModelStore::rollback() {
+  const std::lock_guard<std::mutex> gate(gate_mutex_);
   std::lock_guard<std::mutex> files(files_mutex_);
   auto previous = load_model(previous_path());
   if (!previous) return Error{"no previous model to roll back to: " + previous.error()};

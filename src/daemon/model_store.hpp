@@ -47,8 +47,14 @@ class ModelStore {
   // then publishes it. The model is published even when saving fails: it
   // passed the gate; the error says the disk does not have it.
   Status save_and_publish(Entry entry);
-  // Swaps the model file with the previous one and publishes it.
+  // Swaps the model file with the previous one and publishes it. Takes the
+  // gate, so a candidate is never judged against a model a rollback then
+  // replaces, nor saved over the rollback's files.
   Status rollback();
+
+  // One gate decision at a time: a trained or loaded candidate is compared
+  // with the model in force and saved while this is held.
+  std::unique_lock<std::mutex> gate() { return std::unique_lock<std::mutex>(gate_mutex_); }
 
   // The loop's side, called by one thread only: the model in force, valid
   // until that thread's next call. Never allocates, frees or waits.
@@ -63,6 +69,7 @@ class ModelStore {
   std::deque<Entry> retained_;
   std::atomic<const ForwardEnsemble*> latest_{nullptr};
   std::atomic<const ForwardEnsemble*> loop_hazard_{nullptr};
+  std::mutex gate_mutex_;   // before files_mutex_
   std::mutex files_mutex_;  // one save or rollback at a time
 };
 

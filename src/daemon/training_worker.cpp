@@ -93,9 +93,9 @@ void Daemon::trainer_thread() {
     }
     const Eigen::Index n = loaded->data.size();
     const Eigen::Index verify = learning.verify_pairs;
-    if (n < learning.min_pairs + verify) {
+    if (static_cast<std::int64_t>(n) < learning.pairs_needed()) {
       const std::string why = "not enough usable pairs yet (" + std::to_string(n) + ", need " +
-                              std::to_string(learning.min_pairs + verify) + ")";
+                              std::to_string(learning.pairs_needed()) + ")";
       log_->info("training postponed: {}", why);
       set_status("waiting: " + why);
       training_ = false;
@@ -146,7 +146,7 @@ void Daemon::trainer_thread() {
         continue;
       }
     }
-    std::unique_lock<std::mutex> gate_lock(gate_mutex_);
+    std::unique_lock<std::mutex> gate_lock = models_.gate();
     const ModelStore::Entry in_force = models_.current();
     const GateDecision gate = verify_candidate(candidate, in_force.models.get(), check);
     const double candidate_accuracy = gate.candidate_accuracy;
