@@ -41,6 +41,11 @@ On the robot it runs as the systemd service *corvid*.
 	With *--sim*: drive the motor driver of [devices.serial] instead of the
 	simulated one.
 
+*--omap-i2c*
+	With *--sim*: a held bus (*corvidctl fault bus stuck*) blocks each
+	transfer 1 s, as the Overo's omap-i2c driver does whatever
+	devices.i2c.timeout_ms asks, instead of that timeout.
+
 *--state-dir* _DIR_
 	Override logging.state_directory: the experience log, model.bin,
 	model.prev.bin.

@@ -124,7 +124,7 @@ TEST_CASE("corvidd on a held bus with omap-i2c's one-second block keeps systemd'
   using namespace corvid::test;
   const auto dir = scratch_dir("stuck_bus_watchdog");
   // WatchdogSec=5 as the unit sets it; real time, so the block is a real second.
-  SimDaemon d(dir, replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\""), {},
+  SimDaemon d(dir, replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\""), {"--omap-i2c"},
               {"WATCHDOG_USEC=5000000"}, "1");
   d.status_when([](const json& j) { return j["devices"]["simulated_robot"]["motor_outputs"][0] != 0.0; });
   REQUIRE(d.ask(R"({"request":"fault","device":"bus","fault":"stuck"})")["ok"] == true);

@@ -52,6 +52,7 @@ int main(int argc, char** argv) {
   std::string sim_world, time_scale = "1", state_dir, socket;
   std::uint64_t seed = 1, max_steps = 0;
   bool real_motor_driver = false;
+  bool omap_i2c = false;
   app.add_option("--config,-c", config_path, "configuration file")->capture_default_str();
   app.add_option("--check-config", check_path, "validate FILE (default: --config), print the effective configuration")
       ->expected(0, 1)
@@ -68,6 +69,9 @@ int main(int argc, char** argv) {
   app.add_option("--socket", socket, "override control.socket");
   app.add_option("--seed", seed, "seed for the simulated robot and exploration")->capture_default_str();
   app.add_option("--max-steps", max_steps, "stop after this many steps (0: run until a signal)");
+  app.add_flag("--omap-i2c", omap_i2c,
+               "with --sim: a held bus blocks each transfer 1 s, as the Overo's omap-i2c does whatever "
+               "devices.i2c.timeout_ms says");
   app.add_flag("--real-motor-driver", real_motor_driver,
                "with --sim: drive the motor driver of [devices.serial], simulate only the sonars");
   try {
@@ -105,6 +109,11 @@ int main(int argc, char** argv) {
   options.seed = seed;
   options.max_steps = max_steps;
   options.real_motor_driver = real_motor_driver;
+  options.omap_i2c = omap_i2c;
+  if (omap_i2c && sim_world.empty()) {
+    std::cerr << "corvidd: --omap-i2c needs --sim WORLD (on the robot the adapter is what it is)\n";
+    return 2;
+  }
   if (real_motor_driver && sim_world.empty()) {
     std::cerr << "corvidd: --real-motor-driver needs --sim WORLD\n";
     return 2;

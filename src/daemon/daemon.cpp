@@ -170,6 +170,7 @@ int Daemon::run() {
     sim.time_scale = options_.time_scale;
     sim.seed = options_.seed;
     sim.real_motor_driver = options_.real_motor_driver;
+    sim.omap_i2c = options_.omap_i2c;
     sim.writer_behind = [this] { return queue_.size() > 192 && g_stop_signal.load() == 0; };
     sim.crash_trainer = [this] {
       crash_trainer_ = true;

@@ -45,6 +45,8 @@ struct DaemonOptions {
   // instead of the simulated one (bench-testing a real Sabertooth; the
   // simulated robot then stands still).
   bool real_motor_driver = false;
+  // With a simulated robot: its bus blocks as omap-i2c does (kOmapI2cTimeoutMs).
+  bool omap_i2c = false;
 };
 
 // The verification gate (beyond the thesis): a candidate takes over only if

@@ -70,6 +70,9 @@ struct SimulatedRobotOptions {
   // Drive the motor driver configured in [devices.serial] instead of the
   // simulated one (bench-testing a real Sabertooth; the robot stands still).
   bool real_motor_driver = false;
+  // A held bus blocks each transfer kOmapI2cTimeoutMs, as the Overo's
+  // adapter does, instead of devices.i2c.timeout_ms.
+  bool omap_i2c = false;
   // True while the log writer is far behind: at full speed the simulated
   // loop waits for it rather than outrun it.
   std::function<bool()> writer_behind;

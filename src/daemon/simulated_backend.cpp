@@ -66,10 +66,12 @@ class SimulatedBackend final : public RobotBackend {
     Rng rng(options_.seed);
     robot_.robot().set_pose(world_.starts.empty() ? robot_.robot().random_free_pose(rng)
                                                   : world_.starts.begin()->second);
-    // A stuck simulated bus blocks each transfer as the Overo's omap-i2c
-    // does: a fixed second, whatever devices.i2c.timeout_ms asks, on the
-    // paced clock so that it takes wall time too (systemd's watchdog).
-    robot_.i2c().set_fixed_adapter_block(&clock_);
+    // A stuck simulated bus blocks each transfer as an adapter that honours
+    // devices.i2c.timeout_ms would, or (--omap-i2c) as the Overo's does: a
+    // fixed second. On the paced clock, so that it takes wall time too
+    // (systemd's watchdog).
+    robot_.i2c().set_adapter_timeout(&clock_, config.i2c_timeout_ms);
+    if (options_.omap_i2c) robot_.i2c().set_fixed_adapter_block(&clock_);
     log_->info("simulated robot in world '{}' ({}), time scale {}", world_.name, options_.world_path,
                clock_.paced() ? std::to_string(options_.time_scale) : std::string("max"));
     if (real_port_) log_->info("motor driver: the real one on {} (simulated sonars)", config.serial.path);
