@@ -45,6 +45,9 @@ set(corvid_test_sources
   test_learner.cpp
   test_histogram.cpp
   test_corvid_log.cpp
+  test_stuck_bus.cpp
+  test_daemon_lifecycle.cpp
+  test_durable_rename.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -7,17 +7,37 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <pthread.h>
+#include <atomic>
 #include <csignal>
 #include <cstdlib>
 #include <iostream>
+#include <thread>
 
 namespace {
 
-void on_signal(int signal) {
-  if (signal == SIGHUP) {
-    corvid::g_reload_signal = true;
-  } else {
-    corvid::g_stop_signal = signal;
+// SIGTERM, SIGINT and SIGHUP are blocked in every thread (each inherits the
+// mask from main) and taken by one with sigwait(2): no handler interrupts
+// the loop's sleep or a driver's write on whatever thread the kernel picks.
+sigset_t control_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&set, s);
+  return set;
+}
+
+std::atomic<bool> g_signals_done{false};
+
+void take_signals(sigset_t set) {
+  for (;;) {
+    int signal = 0;
+    if (sigwait(&set, &signal) != 0) continue;
+    if (g_signals_done.load()) return;
+    if (signal == SIGHUP) {
+      corvid::g_reload_signal = true;
+    } else {
+      corvid::g_stop_signal = signal;
+    }
   }
 }
 
@@ -32,6 +52,7 @@ int main(int argc, char** argv) {
   std::string sim_world, time_scale = "1", state_dir, socket;
   std::uint64_t seed = 1, max_steps = 0;
   bool real_motor_driver = false;
+  bool omap_i2c = false;
   app.add_option("--config,-c", config_path, "configuration file")->capture_default_str();
   app.add_option("--check-config", check_path, "validate FILE (default: --config), print the effective configuration")
       ->expected(0, 1)
@@ -48,6 +69,9 @@ int main(int argc, char** argv) {
   app.add_option("--socket", socket, "override control.socket");
   app.add_option("--seed", seed, "seed for the simulated robot and exploration")->capture_default_str();
   app.add_option("--max-steps", max_steps, "stop after this many steps (0: run until a signal)");
+  app.add_flag("--omap-i2c", omap_i2c,
+               "with --sim: a held bus blocks each transfer 1 s, as the Overo's omap-i2c does whatever "
+               "devices.i2c.timeout_ms says");
   app.add_flag("--real-motor-driver", real_motor_driver,
                "with --sim: drive the motor driver of [devices.serial], simulate only the sonars");
   try {
@@ -85,6 +109,11 @@ int main(int argc, char** argv) {
   options.seed = seed;
   options.max_steps = max_steps;
   options.real_motor_driver = real_motor_driver;
+  options.omap_i2c = omap_i2c;
+  if (omap_i2c && sim_world.empty()) {
+    std::cerr << "corvidd: --omap-i2c needs --sim WORLD (on the robot the adapter is what it is)\n";
+    return 2;
+  }
   if (real_motor_driver && sim_world.empty()) {
     std::cerr << "corvidd: --real-motor-driver needs --sim WORLD\n";
     return 2;
@@ -112,19 +141,23 @@ int main(int argc, char** argv) {
   }
   log->set_level(spdlog::level::from_str(config->log_level));
 
-  struct sigaction action {};
-  action.sa_handler = on_signal;
-  sigemptyset(&action.sa_mask);
-  for (int s : {SIGTERM, SIGINT, SIGHUP}) sigaction(s, &action, nullptr);
+  const sigset_t signals = control_signals();
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  std::thread signal_thread(take_signals, signals);
   std::signal(SIGPIPE, SIG_IGN);
   // A file-size limit must fail the write (the log degrades), not kill the robot.
   std::signal(SIGXFSZ, SIG_IGN);
 
+  int code = 1;
   try {
     corvid::Daemon daemon(std::move(*config), options, log);
-    return daemon.run();
+    code = daemon.run();
   } catch (const std::exception& e) {
     log->critical("{}", e.what());
-    return 1;
   }
+  // A blocked signal sent to the thread itself ends its wait.
+  g_signals_done = true;
+  pthread_kill(signal_thread.native_handle(), SIGTERM);
+  signal_thread.join();
+  return code;
 }

@@ -10,6 +10,7 @@
 #include "model_store.hpp"
 #include "report_queue.hpp"
 #include "robot_backend.hpp"
+#include "run_state.hpp"
 #include "spsc_queue.hpp"
 
 #include "corvid/control_step.hpp"
@@ -44,6 +45,8 @@ struct DaemonOptions {
   // instead of the simulated one (bench-testing a real Sabertooth; the
   // simulated robot then stands still).
   bool real_motor_driver = false;
+  // With a simulated robot: its bus blocks as omap-i2c does (kOmapI2cTimeoutMs).
+  bool omap_i2c = false;
 };
 
 // The verification gate (beyond the thesis): a candidate takes over only if
@@ -208,9 +211,12 @@ class Daemon {
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
-  // One gate decision at a time: a trained and a loaded candidate are each
-  // compared with the model in force when they are published.
-  std::mutex gate_mutex_;
+
+  InstanceLock instance_lock_;
+  // Why this start came up paused (the last run did not stop cleanly);
+  // empty once a mode is set. Written before the threads start, then the
+  // socket thread's.
+  std::string paused_reason_;
 
   std::uint64_t watchdog_usec_ = 0;  // 0: systemd does not watch us
   // Written once by the loop's thread after the others have started;
