@@ -28,6 +28,12 @@ std::string validate(const SabertoothConfig& c, const void** field) {
   if (c.mixed && c.protocol == SabertoothProtocol::simplified) {
     return blame(&c.mixed, "mixed mode needs packetized serial");
   }
+  if (c.protocol == SabertoothProtocol::simplified && !c.external_timeout) {
+    return blame(&c.protocol,
+                 "simplified serial has no serial timeout: nothing would stop the tracks if corvidd died or the "
+                 "cable dropped; use packetized serial, or declare a hardware timeout outside the Sabertooth "
+                 "(external_timeout = true)");
+  }
   return {};
 }
 
@@ -44,6 +50,23 @@ bool Sabertooth::set_power_limits(float deadband, float max_power) {
 
 TrackPower track_power(MotorState m) {
   return {std::clamp(m.forward + m.turn, -1.0F, 1.0F), std::clamp(m.forward - m.turn, -1.0F, 1.0F)};
+}
+
+MixedDrive Sabertooth::mixed_drive(MotorState m) const {
+  // The Sabertooth mixes motor 1 = drive + turn, motor 2 = drive - turn
+  // (assumed, unverified: the manual only says "turn right"; the simulator
+  // models the same). Each output must get what independent mode would
+  // send it: left = forward + turn, right = forward - turn, each signed by
+  // its inversion.
+  const bool left_is_1 = config_.left_motor == 1;
+  const float sign1 = (left_is_1 ? config_.invert_left : config_.invert_right) ? -1.0F : 1.0F;
+  const float sign2 = (left_is_1 ? config_.invert_right : config_.invert_left) ? -1.0F : 1.0F;
+  // Motor 1 carries forward + c * turn, motor 2 forward - c * turn.
+  const float turn = left_is_1 ? m.turn : -m.turn;
+  // Same signs: drive and turn scale by the sign. Opposite: motor 1 =
+  // s (f + c t), motor 2 = s (c t - f), so drive and turn trade places.
+  if (sign1 == sign2) return {sign1 * m.forward, sign1 * turn};
+  return {sign1 * turn, sign1 * m.forward};
 }
 
 Sabertooth::Sabertooth(SerialPort& port, const SabertoothConfig& config, ReportSink sink)
@@ -131,14 +154,6 @@ SerialResult Sabertooth::drive(MotorState motors) {
   if (config_.invert_right) power.right = -power.right;
   last_ = power;
 
-  std::uint8_t bytes[8];
-  std::size_t n = 0;
-  auto add = [&](std::uint8_t command, std::uint8_t data) {
-    bytes[n++] = config_.address;
-    bytes[n++] = command;
-    bytes[n++] = data;
-    bytes[n++] = sabertooth::checksum(config_.address, command, data);
-  };
   if (config_.protocol == SabertoothProtocol::simplified) {
     auto level = [&](float p, std::uint8_t stop) {
       const float s = p < 0.0F ? -static_cast<float>(scale(p)) : static_cast<float>(scale(p));
@@ -146,13 +161,27 @@ SerialResult Sabertooth::drive(MotorState motors) {
     };
     const float m1 = config_.left_motor == 1 ? power.left : power.right;
     const float m2 = config_.left_motor == 1 ? power.right : power.left;
-    bytes[0] = level(m1, sabertooth::kSimplifiedMotor1Stop);
-    bytes[1] = level(m2, sabertooth::kSimplifiedMotor2Stop);
-    return send(bytes, 2);
+    const std::uint8_t bytes[2] = {level(m1, sabertooth::kSimplifiedMotor1Stop),
+                                   level(m2, sabertooth::kSimplifiedMotor2Stop)};
+    return send(bytes, sizeof bytes);
   }
+
+  std::uint8_t bytes[12];
+  std::size_t n = 0;
+  auto add = [&](std::uint8_t command, std::uint8_t data) {
+    bytes[n++] = config_.address;
+    bytes[n++] = command;
+    bytes[n++] = data;
+    bytes[n++] = sabertooth::checksum(config_.address, command, data);
+  };
+  // The timeout first, in every step: a Sabertooth that lost power since
+  // the last one forgot it, and the motor packets that follow must never
+  // run without it.
+  add(sabertooth::kSerialTimeout, timeout_units());
   if (config_.mixed) {
-    add(motors.forward < 0.0F ? sabertooth::kMixedBackward : sabertooth::kMixedForward, scale(motors.forward));
-    add(motors.turn < 0.0F ? sabertooth::kMixedTurnLeft : sabertooth::kMixedTurnRight, scale(motors.turn));
+    const MixedDrive mixed = mixed_drive(motors);
+    add(mixed.drive < 0.0F ? sabertooth::kMixedBackward : sabertooth::kMixedForward, scale(mixed.drive));
+    add(mixed.turn < 0.0F ? sabertooth::kMixedTurnLeft : sabertooth::kMixedTurnRight, scale(mixed.turn));
     return send(bytes, n);
   }
   const float m1 = config_.left_motor == 1 ? power.left : power.right;

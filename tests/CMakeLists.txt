@@ -18,6 +18,7 @@ set(corvid_test_sources
   test_corvid_train.cpp
   test_srf02.cpp
   test_sabertooth.cpp
+  test_sabertooth_safety.cpp
   test_srf02_tool.cpp
   test_sim.cpp
   test_daemon.cpp

@@ -2,80 +2,18 @@
 #include "corvid/drivers/sabertooth_link.hpp"
 
 #include "corvid/sim/sim_sabertooth.hpp"
+#include "sabertooth_golden.hpp"
 
 #include <catch2/catch.hpp>
 
 #include <algorithm>
-#include <fstream>
-#include <map>
-#include <sstream>
 
 using namespace corvid;
 using corvid::sim::SimSabertooth;
 
-namespace {
-
-using Bytes = std::vector<std::uint8_t>;
-
-const std::map<std::string, Bytes>& golden() {
-  static const std::map<std::string, Bytes> streams = [] {
-    std::map<std::string, Bytes> out;
-    std::ifstream in(std::string(CORVID_TEST_DATA_DIR) + "/sabertooth_packets.txt");
-    std::string line;
-    while (std::getline(in, line)) {
-      if (line.empty() || line[0] == '#') continue;
-      std::istringstream fields(line);
-      std::string name;
-      fields >> name;
-      Bytes bytes;
-      int b = 0;
-      while (fields >> b) bytes.push_back(static_cast<std::uint8_t>(b));
-      out[name] = bytes;
-    }
-    return out;
-  }();
-  return streams;
-}
-
-Bytes expect(const std::string& name) {
-  const auto it = golden().find(name);
-  REQUIRE(it != golden().end());
-  return it->second;
-}
-
-// A recording port: every byte the driver writes, nothing interpreted.
-class RecordingPort final : public SerialPort {
- public:
-  SerialResult open() override {
-    open_ = true;
-    ++connection_;
-    return {};
-  }
-  void close() override { open_ = false; }
-  bool is_open() const override { return open_; }
-  SerialResult write(const std::uint8_t* data, std::size_t size, int) override {
-    if (fail_) return {EIO, "recording: Input/output error"};
-    bytes.insert(bytes.end(), data, data + size);
-    return {};
-  }
-  SerialResult drain(int) override { return {}; }
-  std::uint64_t connection() const override { return connection_; }
-  const std::string& name() const override { return name_; }
-  Bytes take() {
-    Bytes out;
-    out.swap(bytes);
-    return out;
-  }
-  Bytes bytes;
-  bool fail_ = false;
-
- private:
-  bool open_ = false;
-  std::uint64_t connection_ = 0;
-  std::string name_ = "recording";
-};
-
-}  // namespace
+using corvid::test::Bytes;
+using corvid::test::expect;
+using corvid::test::RecordingPort;
 
 TEST_CASE("checksum: the manual's example, address 130 command 0 data 64 -> 66") {
   const Bytes e = expect("manual_example");
@@ -130,11 +68,13 @@ TEST_CASE("power is clamped, scaled and deadbanded; data never exceeds 127") {
   port.take();
   tracks.drive({1.0F, 0.0F});
   Bytes b = port.take();
-  CHECK(b[2] == 64);  // 0.5 x 127 rounds to 64
-  CHECK(b[6] == 64);
+  // After the timeout packet, the two motor packets' data bytes.
+  REQUIRE(b.size() == 12);
+  CHECK(b[6] == 64);  // 0.5 x 127 rounds to 64
+  CHECK(b[10] == 64);
   tracks.drive({0.03F, 0.0F});
   b = port.take();
-  CHECK(b[2] == 0);
+  CHECK(b[6] == 0);
   config.max_power = 1.0F;
   Sabertooth full(port, config);
   full.start();
@@ -143,7 +83,7 @@ TEST_CASE("power is clamped, scaled and deadbanded; data never exceeds 127") {
   for (std::size_t i = 2; i < port.bytes.size(); i += 4) CHECK(port.bytes[i] <= 127);
   port.take();
   full.drive({std::numeric_limits<float>::quiet_NaN(), 0.0F});
-  CHECK(port.take() == expect("stop"));
+  CHECK(port.take() == expect("drive_zero"));
 }
 
 TEST_CASE("mixed mode and simplified serial") {

@@ -92,9 +92,15 @@ const std::vector<Row>& rows() {
     t.push_back(boolean("devices.serial.autobaud", CORVID_AT(sabertooth.autobaud),
                         "Send 0xAA at start, for v1 units that detect the baud rate.", restart));
     t.push_back(number("devices.serial.timeout_s", CORVID_AT(sabertooth.serial_timeout_s), {0.0, false}, {12.7}, "s",
-                       "The Sabertooth stops the tracks by itself when no command arrives within this time; it "
-                       "must exceed one period.",
+                       "The Sabertooth stops the tracks by itself when no command arrives within this time (its "
+                       "serial timeout, packetized serial only); it must exceed one period. The Sabertooth forgets "
+                       "it when it loses power, so corvidd sends it again ahead of every step's command.",
                        restart));
+    t.push_back(boolean("devices.serial.external_timeout", CORVID_AT(sabertooth.external_timeout),
+                        "Simplified serial has no serial timeout, so corvidd refuses it unless this is true: set it "
+                        "only when something outside the Sabertooth (a watchdog that cuts the motor power) stops "
+                        "the tracks when commands stop coming. timeout_s does not apply then.",
+                        restart));
     t.push_back(integer("devices.serial.left_motor", CORVID_AT(sabertooth.left_motor), 1, 2, "",
                         "Which Sabertooth output drives the left track.", restart));
     t.push_back(number("devices.serial.deadband", CORVID_AT(sabertooth.deadband), {0.0}, {1.0, false},

@@ -21,6 +21,15 @@ void SimSabertooth::set_unplugged(bool unplugged) {
   if (unplugged) open_ = false;
 }
 
+void SimSabertooth::power_cycle() {
+  have_ = 0;
+  timeout_units_ = 0;
+  motor_[0] = motor_[1] = 0.0F;
+  mixed_drive_ = mixed_turn_ = 0.0F;
+  autobauded_ = false;
+  heard_since_power_up_ = false;
+}
+
 SerialResult SimSabertooth::write(const std::uint8_t* data, std::size_t size, int /*timeout_ms*/) {
   if (unplugged_) return SerialResult::failed(EIO);
   if (!open_) return SerialResult::failed(EBADF);
@@ -55,8 +64,10 @@ void SimSabertooth::feed(std::uint8_t byte) {
     }
     return;
   }
-  // The autobaud byte is only meaningful before any packet.
-  if (have_ == 0 && byte == sabertooth::kAutobaud && packet_count_ == 0) {
+  // The autobaud byte is only meaningful as the first after power-up.
+  const bool first = !heard_since_power_up_;
+  heard_since_power_up_ = true;
+  if (first && byte == sabertooth::kAutobaud) {
     autobauded_ = true;
     return;
   }

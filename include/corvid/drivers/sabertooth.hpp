@@ -3,9 +3,11 @@
 //
 // Packet: [address][command][data][checksum], address 128..135, data 0..127,
 // checksum = (address + command + data) & 0x7F; a bad checksum is ignored by
-// the driver. The serial timeout (command 14) is set at start so the tracks
-// stop by themselves if corvid dies or the cable drops; every control step
-// sends a command, which is the keep-alive.
+// the driver. The serial timeout (command 14) makes the tracks stop by
+// themselves if corvid dies or the cable drops. The Sabertooth forgets it at
+// a power cycle, which the daemon cannot see on a transmit-only link, so it
+// is sent at start and again ahead of every step's motor packets (4 bytes a
+// step); every step's command is also the keep-alive.
 #pragma once
 
 #include "corvid/drivers/devices.hpp"
@@ -54,9 +56,12 @@ struct SabertoothConfig {
   // v1 units (2x5, 2x10, 2x25 v1) learn the baud rate from 0xAA.
   bool autobaud = false;
   double serial_timeout_s = 1.0;  // must exceed the 0.3 s step
-  float deadband = 0.02F;         // |power| below this is sent as 0
-  float max_power = 1.0F;         // fraction of full power at |command| = 1
-  int left_motor = 1;             // which Sabertooth output drives the left track
+  // Simplified serial has no serial timeout: it is refused unless this says
+  // that something else (a hardware watchdog on the power) stops the tracks.
+  bool external_timeout = false;
+  float deadband = 0.02F;  // |power| below this is sent as 0
+  float max_power = 1.0F;  // fraction of full power at |command| = 1
+  int left_motor = 1;      // which Sabertooth output drives the left track
   bool invert_left = false;
   bool invert_right = false;
   int write_timeout_ms = 50;
@@ -73,6 +78,13 @@ struct TrackPower {
   float right = 0.0F;
 };
 TrackPower track_power(MotorState motors);
+
+// Mixed mode's two values (commands 8/9 and 10/11), each in [-1, 1] before
+// scaling.
+struct MixedDrive {
+  float drive = 0.0F;
+  float turn = 0.0F;
+};
 
 class Sabertooth {
  public:
@@ -108,7 +120,9 @@ class Sabertooth {
   SerialResult send(const std::uint8_t* bytes, std::size_t size);
   SerialResult link_failed(const SerialResult& result);
   SerialResult packet(std::uint8_t command, std::uint8_t data);
-  SerialResult motor(int output, float power);
+  // What mixed mode sends so that each track turns as in independent mode,
+  // whichever output drives it and whichever is inverted.
+  MixedDrive mixed_drive(MotorState motors) const;
   std::uint8_t scale(float power) const;
   std::uint8_t timeout_units() const;
 

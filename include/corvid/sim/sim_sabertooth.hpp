@@ -1,7 +1,9 @@
 // A simulated Sabertooth behind the SerialPort interface: it parses
 // packetized (or simplified) serial byte by byte as the real one does,
 // ignores packets with a bad checksum, and honours the serial timeout by
-// stopping both motors when no valid command arrives in time.
+// stopping both motors when no valid command arrives in time. Without a
+// timeout (none set since power-up) the motors run on the last command for
+// ever, as the real ones do.
 #pragma once
 
 #include "corvid/clock.hpp"
@@ -38,6 +40,11 @@ class SimSabertooth final : public SerialPort {
   bool timed_out() const;
   // Faults: the cable (or USB adapter) is gone.
   void set_unplugged(bool unplugged);
+  // Faults: the driver lost power for a moment (a brownout of its supply
+  // alone; the host's port stays open and sees nothing). It comes back
+  // stopped, with the serial timeout off (command 14 is not stored), a
+  // half-received packet dropped, and, on a v1 unit, waiting for 0xAA.
+  void power_cycle();
 
   const std::vector<std::uint8_t>& bytes() const { return bytes_; }
   // Every valid packet (only while keep_bytes is on), the last one, and how many.
@@ -68,6 +75,7 @@ class SimSabertooth final : public SerialPort {
   std::uint8_t partial_[4]{};
   int have_ = 0;
   bool autobauded_ = false;
+  bool heard_since_power_up_ = false;  // 0xAA counts only as the first byte
   bool keep_bytes_ = true;
   std::uint64_t bad_checksums_ = 0;
   int timeout_units_ = 0;
