@@ -122,22 +122,50 @@ bool moving(MotorState m) {
 
 }  // namespace
 
-TEST_CASE("a command that never reached the tracks is recorded as stopped tracks, and speeds ramp up from zero") {
+TEST_CASE(
+    "after a failed write the frames record the tracks coasting on the last command sent until the driver's "
+    "timeout, while the plan ramps up from zero") {
   Rig rig;
   for (int i = 0; i < 100 && !moving(rig.step.last().plan.motors); ++i) rig.run();
   REQUIRE(moving(rig.step.last().plan.motors));
   REQUIRE(rig.step.last().drive_ok);
+  const MotorState sent = rig.step.last().plan.motors;
+  CHECK(rig.step.last().applied.forward == sent.forward);
+  CHECK(rig.step.last().applied.turn == sent.turn);
 
   rig.serial.set_unplugged(true);
+  const ActionParams a;
+  int coasting = 0, stopped = 0;
   for (int i = 0; i < 10; ++i) {
+    // What the simulated Sabertooth does while this step measures.
+    const bool running = rig.serial.motor1() != 0.0F || rig.serial.motor2() != 0.0F;
     const StepResult& r = rig.run();
     CHECK_FALSE(r.drive_ok);
     CHECK(r.halted);
     CHECK_FALSE(moving(r.plan.motors));
-    // From the second failed step on, the frame's motors are what the
-    // tracks were told during the measurement: nothing.
-    if (i > 0) CHECK_FALSE(moving(r.record.frame.motors));
+    // The frame (the log, the trainer, EchoHold) says what the tracks did.
+    CHECK(moving(r.record.frame.motors) == running);
+    if (running) {
+      CHECK(r.record.frame.motors.forward == sent.forward);
+      CHECK(r.record.frame.motors.turn == sent.turn);
+      CHECK(r.applied.forward == sent.forward);
+      ++coasting;
+    } else {
+      CHECK_FALSE(moving(r.applied));
+      ++stopped;
+    }
+    // From the second failed step on, planned from standstill: every
+    // candidate is one action from zero (the first planned before its
+    // write failed).
+    for (const MotorState& c : r.plan.candidates) {
+      if (i == 0) break;
+      CHECK(std::abs(c.forward) <= a.forward_acceleration * a.step_s + 1e-6F);
+      CHECK(std::abs(c.turn) <= a.turn_acceleration * a.step_s + 1e-6F);
+    }
   }
+  // 1 s of serial timeout at about 0.3 s a step.
+  CHECK(coasting >= 3);
+  CHECK(stopped >= 5);
   rig.serial.set_unplugged(false);
   // Back at the supervisor's next attempt (backed off); stopped until then.
   for (int i = 0; i < 40 && !rig.run().drive_ok; ++i) CHECK_FALSE(moving(rig.step.last().record.frame.motors));
@@ -147,7 +175,6 @@ TEST_CASE("a command that never reached the tracks is recorded as stopped tracks
   CHECK_FALSE(moving(first.record.frame.motors));
   // One action's worth of acceleration from standstill (ActionParams{}:
   // 1.0/s forward, 2.0/s turn, 0.3 s step), not the speed before the loss.
-  const ActionParams a;
   CHECK(std::abs(first.plan.motors.forward) <= a.forward_acceleration * a.step_s + 1e-6F);
   CHECK(std::abs(first.plan.motors.turn) <= a.turn_acceleration * a.step_s + 1e-6F);
 }

@@ -36,6 +36,10 @@ struct StepResult {
   // whatever the mode.
   bool halted = false;
   bool drive_ok = true;  // the motor driver got this step's command
+  // What the tracks run on after this step: the plan's motors when the
+  // driver got them; after a failed write the last command it did get,
+  // until the driver's timeout has stopped them. The next frame records it.
+  MotorState applied;
   std::int64_t started_ns = 0;
   std::int64_t finished_ns = 0;
   std::uint64_t step = 0;  // 1 for the step's first run, counting on
@@ -140,9 +144,13 @@ class ControlStep {
   Rng rng_;
   Frame previous_;
   bool have_previous_ = false;
-  // What the tracks were last told and when; zero once a command failed.
+  // What the planner ramps from: this step's command, zero once one failed
+  // (speeds ramp up again from standstill after the link comes back).
   MotorState commanded_;
-  std::int64_t commanded_ns_ = 0;
+  // The last command that reached the driver, and when: the tracks run on
+  // it, coasting through failed writes, until the driver's timeout.
+  MotorState applied_;
+  std::int64_t applied_ns_ = 0;
   EchoHold echo_hold_;
   Explorer explorer_;
   ResidualMonitor monitor_;

@@ -25,7 +25,8 @@ void ControlStep::mark_stuck_sonars(Frame& frame) {
   // Evidence that the robot moves: it was driven and the other sonars saw
   // the room change. When every reading holds still the robot is what is
   // stuck (blocked, lifted, tracks slipping), not its sonars.
-  const bool moving = std::abs(commanded_.forward) + std::abs(commanded_.turn) > 0.05F && changed >= kStuckWitnesses;
+  const bool moving =
+      std::abs(frame.motors.forward) + std::abs(frame.motors.turn) > 0.05F && changed >= kStuckWitnesses;
   for (int i = 0; i < kSensorCount; ++i) {
     const auto s = static_cast<std::size_t>(i);
     int& unchanged = unchanged_steps_[s];
@@ -56,13 +57,18 @@ void ControlStep::reset() {
   unchanged_steps_ = {};
   have_previous_ = false;
   commanded_ = MotorState{};
+  applied_ = MotorState{};
   echo_hold_.reset();
   have_prediction_ = false;
 }
 
 bool ControlStep::stop() {
   commanded_ = MotorState{};
-  return tracks_.stop();
+  // A stop that did not reach the driver leaves the tracks on the last
+  // command until its timeout.
+  const bool stopped = tracks_.stop();
+  if (stopped) applied_ = MotorState{};
+  return stopped;
 }
 
 const StepResult& ControlStep::run(const ForwardModel& model, const StepCommand& command, StepRecorder* recorder) {
@@ -90,10 +96,14 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   Frame& frame = r.record.frame;
   frame.timestamp_ms = r.started_ns / 1'000'000;
   // A driver that heard nothing for its timeout has stopped the tracks by
-  // itself (a stalled step); the frame says what they did.
+  // itself (a stalled step, writes that failed); until then they run on the
+  // last command it heard. The frame says what they did.
   const std::int64_t timeout_ms = tracks_.command_timeout_ms();
-  if (timeout_ms > 0 && r.started_ns - commanded_ns_ > timeout_ms * 1'000'000) commanded_ = MotorState{};
-  frame.motors = commanded_;
+  if (timeout_ms > 0 && r.started_ns - applied_ns_ > timeout_ms * 1'000'000) {
+    applied_ = MotorState{};
+    commanded_ = MotorState{};
+  }
+  frame.motors = applied_;
   sonars_.fill_frame(frame);
   mark_stuck_sonars(frame);
   if (have_prediction_ && have_previous_) {
@@ -103,7 +113,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   monitor_.mark(frame);
   const SafetyParams& safety = planner_.params().safety;
   const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
-  echo_hold_.update(frame, commanded_, dt_s, safety);
+  echo_hold_.update(frame, applied_, dt_s, safety);
   if (!have_previous_) {
     previous_ = frame;
     have_previous_ = true;
@@ -121,19 +131,28 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   } else {
     const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
     const Clearance room = echo_hold_.clearance(frame, safety);
-    r.plan = source.plan(planner_, previous_, frame, room, command.goal, epsilon, rng_);
+    // Planned from the last command sent, or from standstill after a
+    // failed one, whatever the tracks still coast on.
+    Frame from = frame;
+    from.motors = commanded_;
+    r.plan = source.plan(planner_, previous_, from, room, command.goal, epsilon, rng_);
     predicted = explorer_.choose(r.plan, frame, room, safety, rng_);
   }
   r.drive_ok = tracks_.drive(r.plan.motors);
-  if (!r.drive_ok) {
-    // The command never reached the tracks: they are stopped, or will be by
-    // the driver's timeout. Recording it as motion would teach the model
-    // motion that did not happen; planning on from zero makes the speeds
-    // ramp up again after the link comes back.
+  if (r.drive_ok) {
+    applied_ = r.plan.motors;
+    applied_ns_ = clock_.now_ns();
+  } else {
+    // The command never reached the tracks: they coast on the last one
+    // that did until the driver's timeout, which the next frame records.
+    // Recording this one would teach the model motion that did not
+    // happen; planning on from zero makes the speeds ramp up again after
+    // the link comes back.
     r.halted = true;
     r.plan.motors = MotorState{};
     predicted = false;
   }
+  r.applied = applied_;
   have_prediction_ = predicted && !r.plan.model_failed;
   predicted_m_ = r.plan.predicted_next_m;
   predicted_region_ = Explorer::region(frame, r.plan.action);
@@ -149,7 +168,6 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
 
   previous_ = frame;
   commanded_ = r.plan.motors;
-  if (r.drive_ok) commanded_ns_ = r.finished_ns;
   return r;
 }
 
