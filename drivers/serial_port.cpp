@@ -3,6 +3,8 @@
 // it is tested on real error paths only; protocol logic lives elsewhere.
 #include "corvid/drivers/serial_port.hpp"
 
+#include "corvid/drivers/serial_deadline.hpp"
+
 #include <libserialport.h>
 
 #include <sys/stat.h>
@@ -24,7 +26,73 @@ SerialResult failure(const std::string& what) {
   return {err, message};
 }
 
+// libserialport's output queue; its calls keep errno for SP_ERR_FAIL.
+class SpQueue final : public OutputQueue {
+ public:
+  explicit SpQueue(sp_port* port) : port_(port) {}
+  long put(const std::uint8_t* data, std::size_t size) override {
+    errno = 0;
+    const sp_return n = sp_nonblocking_write(port_, data, size);
+    return n >= 0 ? static_cast<long>(n) : -(errno != 0 ? errno : EIO);
+  }
+  long waiting() override {
+    errno = 0;
+    const sp_return n = sp_output_waiting(port_);
+    return n >= 0 ? static_cast<long>(n) : -(errno != 0 ? errno : EIO);
+  }
+  int discard() override {
+    errno = 0;
+    return sp_flush(port_, SP_BUF_OUTPUT) == SP_OK ? 0 : -(errno != 0 ? errno : EIO);
+  }
+
+ private:
+  sp_port* port_;
+};
+
 }  // namespace
+
+SerialResult send_within(OutputQueue& queue, Clock& clock, const std::uint8_t* data, std::size_t size,
+                         std::int64_t deadline_ns, std::int64_t poll_ns) {
+  const long stale = queue.waiting();
+  if (stale < 0) return SerialResult::failed(static_cast<int>(-stale));
+  if (stale > 0) {
+    if (const int r = queue.discard(); r < 0) return SerialResult::failed(-r);
+  }
+  std::size_t sent = 0;
+  for (;;) {
+    if (sent < size) {
+      const long n = queue.put(data + sent, size - sent);
+      if (n < 0) return SerialResult::failed(static_cast<int>(-n));
+      sent += static_cast<std::size_t>(n);
+    }
+    if (sent == size) {
+      const long left = queue.waiting();
+      if (left < 0) return SerialResult::failed(static_cast<int>(-left));
+      if (left == 0) return {};
+    }
+    const std::int64_t now = clock.now_ns();
+    if (now >= deadline_ns) {
+      // Never sent later, after newer commands.
+      queue.discard();
+      return SerialResult::failed(ETIMEDOUT);
+    }
+    clock.sleep_until_ns(std::min(deadline_ns, now + poll_ns));
+  }
+}
+
+SerialResult drain_within(OutputQueue& queue, Clock& clock, std::int64_t deadline_ns, std::int64_t poll_ns) {
+  for (;;) {
+    const long left = queue.waiting();
+    if (left < 0) return SerialResult::failed(static_cast<int>(-left));
+    if (left == 0) return {};
+    const std::int64_t now = clock.now_ns();
+    if (now >= deadline_ns) {
+      queue.discard();
+      return SerialResult::failed(ETIMEDOUT);
+    }
+    clock.sleep_until_ns(std::min(deadline_ns, now + poll_ns));
+  }
+}
 
 LibSerialPort::LibSerialPort(SerialConfig config) : config_(std::move(config)) {}
 
@@ -71,6 +139,9 @@ SerialResult LibSerialPort::open() {
 
 void LibSerialPort::close() {
   if (port_ != nullptr) {
+    // Nothing left queued, so the tty's closing wait (30 s by default) has
+    // nothing to wait for on a stalled adapter.
+    SpQueue(port_).discard();
     sp_close(port_);
     sp_free_port(port_);
     port_ = nullptr;
@@ -79,20 +150,19 @@ void LibSerialPort::close() {
 
 SerialResult LibSerialPort::write(const std::uint8_t* data, std::size_t size, int timeout_ms) {
   if (port_ == nullptr) return SerialResult::failed(EBADF);
-  errno = 0;
-  const sp_return n = sp_blocking_write(port_, data, size, static_cast<unsigned>(std::max(timeout_ms, 1)));
-  // libserialport keeps errno for SP_ERR_FAIL; its message text would
-  // allocate.
-  if (n < 0) return SerialResult::failed(errno != 0 ? errno : EIO);
-  if (static_cast<std::size_t>(n) != size) return SerialResult::failed(ETIMEDOUT);
-  return {};
+  MonotonicClock clock;
+  SpQueue queue(port_);
+  // The bytes' own time on the wire, and the caller's slack beyond it.
+  const std::int64_t deadline_ns =
+      clock.now_ns() + wire_time_ns(size, config_.baud) + std::int64_t{std::max(timeout_ms, 1)} * 1'000'000;
+  return send_within(queue, clock, data, size, deadline_ns);
 }
 
-SerialResult LibSerialPort::drain(int /*timeout_ms*/) {
+SerialResult LibSerialPort::drain(int timeout_ms) {
   if (port_ == nullptr) return SerialResult::failed(EBADF);
-  // sp_drain has no timeout; the writes before it were already bounded.
-  if (sp_drain(port_) != SP_OK) return SerialResult::failed(errno != 0 ? errno : EIO);
-  return {};
+  MonotonicClock clock;
+  SpQueue queue(port_);
+  return drain_within(queue, clock, clock.now_ns() + std::int64_t{std::max(timeout_ms, 1)} * 1'000'000);
 }
 
 }  // namespace corvid

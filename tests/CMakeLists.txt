@@ -20,6 +20,7 @@ set(corvid_test_sources
   test_sabertooth.cpp
   test_sabertooth_safety.cpp
   test_serial_deadman.cpp
+  test_serial_deadlines.cpp
   test_srf02_tool.cpp
   test_sim.cpp
   test_daemon.cpp

@@ -29,9 +29,13 @@ class SerialPort {
   virtual SerialResult open() = 0;
   virtual void close() = 0;
   virtual bool is_open() const = 0;
-  // All of `data` within `timeout_ms`, or an error.
+  // All of `data` within `timeout_ms`, or an error. LibSerialPort: on the
+  // wire, within their own time at the line rate plus `timeout_ms`; bytes
+  // an earlier write left queued are discarded first, and what is still
+  // queued at the deadline is discarded (never sent late).
   virtual SerialResult write(const std::uint8_t* data, std::size_t size, int timeout_ms) = 0;
-  // Waits until the bytes are on the wire.
+  // Waits until the bytes are on the wire, at most `timeout_ms`; what is
+  // left then is discarded.
   virtual SerialResult drain(int timeout_ms) = 0;
   // Changes whenever the port was (re)opened, so a device driver knows to
   // redo its start-up (autobaud, serial timeout) after a reconnect.
@@ -44,8 +48,10 @@ struct SerialConfig {
   int baud = 9600;
 };
 
-// libserialport 0.1.1: 8N1, no flow control, blocking writes bounded by a
-// timeout. Thin: no protocol logic lives here.
+// libserialport 0.1.1: 8N1, no flow control; every wait polls the output
+// queue against a deadline (serial_deadline.hpp), and close() discards what
+// is queued so that the tty's closing wait has nothing to wait for. Thin:
+// no protocol logic lives here.
 class LibSerialPort final : public SerialPort {
  public:
   explicit LibSerialPort(SerialConfig config);
