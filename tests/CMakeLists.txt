@@ -18,6 +18,9 @@ set(corvid_test_sources
   test_corvid_train.cpp
   test_srf02.cpp
   test_sabertooth.cpp
+  test_sabertooth_safety.cpp
+  test_serial_deadman.cpp
+  test_serial_deadlines.cpp
   test_srf02_tool.cpp
   test_world.cpp
   test_oracle.cpp
