@@ -24,6 +24,7 @@ set(corvid_test_sources
   test_faults.cpp
   test_control_step.cpp
   test_dashboard.cpp
+  test_control_socket.cpp
   test_render.cpp
   test_model_store.cpp
   test_daemon_threads.cpp

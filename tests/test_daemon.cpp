@@ -111,7 +111,7 @@ TEST_CASE("control requests: malformed and unknown ones are errors") {
   CHECK_THAT(parse_request(R"({"request":"fly"})").error(), Catch::Contains("unknown request \"fly\""));
   CHECK_THAT(parse_request(R"({"request":"set_goal","goal":"fly"})").error(), Catch::Contains("set_goal needs"));
   CHECK_THAT(parse_request(R"({"request":"set_epsilon","epsilon":2})").error(), Catch::Contains("[0, 1]"));
-  CHECK_THAT(parse_request(std::string(5000, ' ')).error(), Catch::Contains("longer than 4096"));
+  CHECK_THAT(parse_request(std::string(kMaxRequestBytes + 1, ' ')).error(), Catch::Contains("longer than"));
 }
 
 TEST_CASE("fault requests name the device, a fault it can have, and its parameters") {

@@ -4,12 +4,18 @@
 
 #include "corvid/result.hpp"
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
 
 namespace corvid {
+
+// Four characters for every three bytes or part of three.
+constexpr std::size_t base64_encoded_size(std::size_t bytes) {
+  return (bytes + 2U) / 3U * 4U;
+}
 
 std::string base64_encode(const std::uint8_t* data, std::size_t size);
 // Refuses anything but the standard alphabet with correct padding.

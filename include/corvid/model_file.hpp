@@ -44,6 +44,20 @@ inline constexpr std::uint32_t kModelFormatVersion = 1;          // one model
 inline constexpr std::uint32_t kEnsembleModelFormatVersion = 2;  // K >= 2 members
 inline constexpr std::size_t kModelHeaderSize = 48;
 
+// The layout above as arithmetic, so that whatever must hold a model file
+// (the control socket's request line) is sized from it.
+constexpr std::uint32_t model_weight_count(std::uint32_t hidden) {
+  return hidden * kInputSize + hidden + kOutputSize * hidden + kOutputSize;
+}
+constexpr std::size_t model_file_bytes(std::uint32_t hidden, std::uint32_t members) {
+  const std::size_t weights = 4U * std::size_t{model_weight_count(hidden)};
+  return kModelHeaderSize + (members == 1 ? weights : members * (8U + weights)) + 4U;
+}
+// The largest file this build loads: learning.hidden_sizes and
+// learning.ensemble_members at the top of their ranges in the key table.
+inline constexpr std::size_t kMaxModelFileBytes =
+    model_file_bytes(static_cast<std::uint32_t>(kMaxHidden), static_cast<std::uint32_t>(kMaxEnsemble));
+
 struct ModelMetadata {
   std::uint64_t sample_count = 0;
   float validation_direction_accuracy = 0.0F;

@@ -11,8 +11,8 @@ namespace {
 
 constexpr char kMagic[8] = {'C', 'V', 'D', 'M', 'O', 'D', 'E', 'L'};
 
-std::uint32_t weight_count(std::uint32_t hidden) {
-  return hidden * kInputSize + hidden + kOutputSize * hidden + kOutputSize;
+constexpr std::uint32_t weight_count(std::uint32_t hidden) {
+  return model_weight_count(hidden);
 }
 
 // Visits the active weights in file order; the same walk writes and reads.
@@ -35,7 +35,7 @@ std::vector<std::uint8_t> serialize_model(const ForwardEnsemble& ensemble, const
   const auto members = static_cast<std::uint32_t>(ensemble.size());
   const bool single = members == 1;
   std::vector<std::uint8_t> out;
-  out.reserve(kModelHeaderSize + members * (8U + 4U * weight_count(hidden)) + 4U);
+  out.reserve(model_file_bytes(hidden, members));
   // push_back rather than insert: GCC 12's -Wstringop-overflow misfires on
   // inserting into a freshly reserved vector.
   for (char c : kMagic) out.push_back(static_cast<std::uint8_t>(c));

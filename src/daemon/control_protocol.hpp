@@ -11,7 +11,9 @@
 // Errors: {"ok": false, "error": "..."}.
 #pragma once
 
+#include "corvid/base64.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/model_file.hpp"
 #include "corvid/result.hpp"
 #include "corvid/reward.hpp"
 
@@ -23,7 +25,12 @@
 
 namespace corvid {
 
-inline constexpr std::size_t kMaxRequestBytes = 4096;
+// Every request but model_load fits in this, a model_load's name included.
+inline constexpr std::size_t kMaxRequestEnvelopeBytes = 4096;
+// A model_load line carries the largest model file this build loads in
+// base64 (16244 bytes: 8 members of 16 hidden units) and its envelope:
+// 25 756 bytes in all.
+inline constexpr std::size_t kMaxRequestBytes = base64_encoded_size(kMaxModelFileBytes) + kMaxRequestEnvelopeBytes;
 
 enum class RequestKind {
   status,
