@@ -3,12 +3,16 @@
 // (tests/dashboard/browser_test.cjs looks at the page itself in chromium.)
 #include "daemon_harness.hpp"
 #include "listen_address.hpp"
+#include "request_guard.hpp"
 #include "test_support.hpp"
 
 #include <httplib.h>
 #include <catch2/catch.hpp>
 
 #include <netinet/in.h>
+
+#include <atomic>
+#include <thread>
 
 namespace corvid::test {
 namespace {
@@ -56,17 +60,23 @@ int free_port() {
   return ntohs(a.sin_port);
 }
 
-// corvidctl dashboard on a free loopback port, answering.
+// corvidctl dashboard on a free loopback port, answering, and the token it
+// printed in its address.
 struct Dashboard {
   Dashboard(const fs::path& dir, std::vector<std::string> extra) : port(free_port()), http("127.0.0.1", port) {
     std::vector<std::string> args{CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(),
                                   "dashboard",    "--listen", "127.0.0.1:" + std::to_string(port)};
     args.insert(args.end(), extra.begin(), extra.end());
-    child = std::make_unique<Child>(args, std::vector<std::string>{}, dir / ("dashboard-" + std::to_string(port)));
+    const fs::path out = dir / ("dashboard-" + std::to_string(port) + ".out");
+    child = std::make_unique<Child>(args, std::vector<std::string>{}, dir / ("dashboard-" + std::to_string(port)), out);
     const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (!http.Get("/api/config") && std::chrono::steady_clock::now() < until) {
+    while (token.empty() && std::chrono::steady_clock::now() < until) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      const std::string said = slurp(out);
+      if (const auto at = said.find("/#token="); at != std::string::npos) token = said.substr(at + 8, 32);
     }
+    REQUIRE(token.size() == 32);
+    http.set_default_headers({{"X-Corvid-Token", token}});
   }
   httplib::Result post(const json& request) { return http.Post("/api/request", request.dump(), "application/json"); }
   // Reads /events until `needle` has come by or `timeout` passed.
@@ -74,7 +84,7 @@ struct Dashboard {
     const auto until = std::chrono::steady_clock::now() + timeout;
     std::string seen;
     httplib::Client stream("127.0.0.1", port);
-    stream.Get("/events", [&](const char* data, std::size_t size) {
+    stream.Get("/events?token=" + token, [&](const char* data, std::size_t size) {
       seen.append(data, size);
       return seen.find(needle) == std::string::npos && std::chrono::steady_clock::now() < until;
     });
@@ -82,6 +92,7 @@ struct Dashboard {
   }
   int port;
   httplib::Client http;
+  std::string token;
   std::unique_ptr<Child> child;
 };
 
@@ -93,7 +104,7 @@ TEST_CASE("corvidctl dashboard refuses bad input with a reason", "[dashboard]") 
   // Allowed, with a warning, and then it still wants its daemon.
   std::tie(code, err) = refused(dir, {"--listen", "0.0.0.0:0", "--listen-any"});
   CHECK(code == 1);
-  CHECK_THAT(err, Catch::Contains("WARNING") && Catch::Contains("without authentication"));
+  CHECK_THAT(err, Catch::Contains("WARNING") && Catch::Contains("plain HTTP"));
   std::tie(code, err) = refused(dir, {"--listen", "localhost"});
   CHECK(code == 2);
   CHECK_THAT(err, Catch::Contains("HOST:PORT"));
@@ -155,6 +166,104 @@ TEST_CASE("corvidctl dashboard passes the buttons' requests on and shows a lost 
   // Back again: the dashboard finds it without being restarted.
   daemon = std::make_unique<SimDaemon>(dir, shipped_config());
   CHECK(driving.events_show(R"({"connected":true,"error":""})", std::chrono::seconds(10)));
+}
+
+TEST_CASE("request guard: loopback and named hosts, same origin, the exact token", "[dashboard]") {
+  const dashboard::RequestGuard guard{"0123456789abcdef0123456789abcdef", {"robot.local"}};
+  CHECK(guard.check_host("127.0.0.1:8080").empty());
+  CHECK(guard.check_host("localhost:9000").empty());  // ssh -L from another local port
+  CHECK(guard.check_host("[::1]:8080").empty());
+  CHECK(guard.check_host("ROBOT.local:8080").empty());
+  CHECK_THAT(guard.check_host("attacker.example:8080"), Catch::Contains("attacker.example"));
+  CHECK_FALSE(guard.check_host("127.0.0.1.attacker.example").empty());
+  CHECK_FALSE(guard.check_host("").empty());
+  CHECK(guard.check_origin("", "127.0.0.1:8080").empty());
+  CHECK(guard.check_origin("http://127.0.0.1:8080", "127.0.0.1:8080").empty());
+  CHECK_THAT(guard.check_origin("http://127.0.0.1:8081", "127.0.0.1:8080"), Catch::Contains("127.0.0.1:8081"));
+  CHECK_FALSE(guard.check_origin("null", "127.0.0.1:8080").empty());
+  CHECK(guard.check_token("0123456789abcdef0123456789abcdef").empty());
+  CHECK_THAT(guard.check_token(""), Catch::Contains("no token"));
+  CHECK_THAT(guard.check_token("0123456789abcdef0123456789abcdee"), Catch::Contains("wrong token"));
+  CHECK_THAT(guard.check_token("0123456789abcdef0123456789abcdef0"), Catch::Contains("wrong token"));
+  const auto a = dashboard::new_token(), b = dashboard::new_token();
+  REQUIRE((a && b));
+  CHECK(a->size() == 32);
+  CHECK(*a != *b);
+}
+
+TEST_CASE("the dashboard refuses what a page of another origin can send, and its own page still drives",
+          "[dashboard]") {
+  const auto dir = scratch_dir("dashboard_guard");
+  SimDaemon daemon(dir, shipped_config());
+  REQUIRE(daemon.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
+  Dashboard d(dir, {});
+  const std::string explore = R"({"request":"set_mode","mode":"explore"})";
+  const std::string here = "127.0.0.1:" + std::to_string(d.port);
+  auto status_of = [&](const httplib::Result& r) { return r ? r->status : -1; };
+
+  // What a page elsewhere can send without a preflight: text/plain or a
+  // form, no custom header.
+  httplib::Client bare("127.0.0.1", d.port);
+  CHECK(status_of(bare.Post("/api/request", explore, "text/plain")) == 415);
+  CHECK(status_of(bare.Post("/api/request", "request=set_mode&mode=explore", "application/x-www-form-urlencoded")) ==
+        415);
+  CHECK(status_of(d.http.Post("/api/request", explore, "text/plain")) == 415);
+  auto r = bare.Post("/api/request", explore, "application/json");
+  CHECK(status_of(r) == 403);
+  CHECK_THAT(r->body, Catch::Contains("no token"));
+  CHECK(status_of(bare.Post("/api/request", {{"X-Corvid-Token", std::string(32, '0')}}, explore, "application/json")) ==
+        403);
+  // A page of another origin that has the token still may not.
+  CHECK(status_of(d.http.Post("/api/request", {{"Origin", "http://127.0.0.1:1"}}, explore, "application/json")) == 403);
+  // A DNS-rebinding name reads nothing and sends nothing.
+  const httplib::Headers rebound{{"Host", "attacker.example:" + std::to_string(d.port)}};
+  CHECK(status_of(d.http.Post("/api/request", rebound, explore, "application/json")) == 403);
+  CHECK(status_of(d.http.Get("/events?token=" + d.token, rebound)) == 403);
+  CHECK(status_of(d.http.Get("/", rebound)) == 403);
+  CHECK(status_of(bare.Get("/events")) == 403);
+  // A body no button sends is not read.
+  CHECK(status_of(d.http.Post("/api/request", std::string(64 * 1024, ' '), "application/json")) == 413);
+  CHECK(daemon.status()["mode"] == "goal");
+
+  // The dashboard's own page: its origin, the token, JSON.
+  r = d.http.Post("/api/request", {{"Origin", "http://" + here}}, explore, "application/json");
+  CHECK(status_of(r) == 200);
+  CHECK(daemon.status()["mode"] == "explore");
+}
+
+TEST_CASE("open pages cannot take the threads the buttons need", "[dashboard]") {
+  const auto dir = scratch_dir("dashboard_streams");
+  SimDaemon daemon(dir, shipped_config());
+  REQUIRE(daemon.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
+  Dashboard d(dir, {});
+  std::atomic<bool> done{false};
+  std::atomic<int> streaming{0}, turned_away{0};
+  std::vector<std::thread> pages;
+  // Eight tabs: as many as cpp-httplib's default pool has threads.
+  for (int i = 0; i < 8; ++i) {
+    pages.emplace_back([&] {
+      httplib::Client page("127.0.0.1", d.port);
+      page.Get(
+          "/events?token=" + d.token,
+          [&](const httplib::Response& res) {
+            ++(res.status == 200 ? streaming : turned_away);
+            return res.status == 200;
+          },
+          [&](const char*, std::size_t) { return !done.load(); });
+    });
+  }
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (streaming + turned_away < 8 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  CHECK(streaming == 4);
+  CHECK(turned_away == 4);
+  d.http.set_read_timeout(3, 0);
+  const auto r = d.post({{"request", "pause"}});
+  CHECK((r && r->status == 200));
+  CHECK(daemon.status()["mode"] == "paused");
+  done = true;
+  for (auto& p : pages) p.join();
 }
 
 }  // namespace

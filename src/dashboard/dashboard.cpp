@@ -4,6 +4,7 @@
 #include "daemon_link.hpp"
 #include "listen_address.hpp"
 #include "page_data.hpp"
+#include "request_guard.hpp"
 
 #include <httplib.h>
 #include <CLI/CLI.hpp>
@@ -11,6 +12,7 @@
 
 #include <pthread.h>
 #include <sys/socket.h>
+#include <atomic>
 #include <cerrno>
 #include <csignal>
 #include <cstring>
@@ -32,6 +34,13 @@ const std::set<std::string> kQueries{"model_info"};
 // A browser that has gone away is noticed at the next write at the latest.
 constexpr milliseconds kKeepAlive{10000};
 constexpr milliseconds kCommandTimeout{5000};
+// Each open page holds one event stream and, while it streams, one of the
+// server's threads; beyond this many a page is told to close a tab, and the
+// threads left over answer the buttons, so a pause always gets through.
+constexpr int kMaxEventStreams = 4;
+constexpr int kButtonThreads = 4;
+// The page's requests are a few dozen bytes; anything near this is not one.
+constexpr std::size_t kMaxBodyBytes = 4096;
 
 std::string sse(const char* event, const std::string& data) {
   return std::string("event: ") + event + "\ndata: " + data + "\n\n";
@@ -44,7 +53,15 @@ void reply_json(httplib::Response& res, int status, const json& body) {
 
 // The page's request, checked, passed to corvidd, its reply passed back
 // unchanged so the page shows the daemon's own words.
-void forward(const Options& options, const httplib::Request& req, httplib::Response& res) {
+void forward(const Options& options, const RequestGuard& guard, const httplib::Request& req, httplib::Response& res) {
+  if (req.get_header_value("Content-Type").rfind("application/json", 0) != 0) {
+    reply_json(res, 415, {{"ok", false}, {"error", "the dashboard takes application/json only"}});
+    return;
+  }
+  if (const std::string refused = guard.check_token(req.get_header_value(kTokenHeader)); !refused.empty()) {
+    reply_json(res, 403, {{"ok", false}, {"error", refused}});
+    return;
+  }
   const json body = json::parse(req.body, nullptr, false);
   const std::string name = body.is_object() ? body.value("request", "") : "";
   if (kCommands.count(name) == 0 && kQueries.count(name) == 0) {
@@ -63,26 +80,41 @@ void forward(const Options& options, const httplib::Request& req, httplib::Respo
   res.set_content(*reply, "application/json");
 }
 
-void serve_events(DaemonLink& link, httplib::Response& res) {
+void serve_events(DaemonLink& link, const RequestGuard& guard, std::atomic<int>& streams, const httplib::Request& req,
+                  httplib::Response& res) {
+  if (const std::string refused = guard.check_token(req.get_param_value("token")); !refused.empty()) {
+    reply_json(res, 403, {{"ok", false}, {"error", refused}});
+    return;
+  }
+  if (streams.fetch_add(1) >= kMaxEventStreams) {
+    --streams;
+    reply_json(res, 503,
+               {{"ok", false},
+                {"error", "already " + std::to_string(kMaxEventStreams) + " pages open on this dashboard; close one"}});
+    return;
+  }
   res.set_header("Cache-Control", "no-store");
   auto seen = std::make_shared<Snapshot>();
   auto first = std::make_shared<bool>(true);
-  res.set_chunked_content_provider("text/event-stream", [&link, seen, first](std::size_t, httplib::DataSink& sink) {
-    std::string out;
-    if (*first) {
-      out = sse("history", link.history_json());
-      *first = false;
-    }
-    const Snapshot now = link.wait_newer(*seen, kKeepAlive);
-    if (now.link_seq != seen->link_seq) {
-      out += sse("link", json{{"connected", now.connected}, {"error", now.link_error}}.dump());
-    }
-    if (now.status_seq != seen->status_seq && !now.status.empty()) out += sse("status", now.status);
-    if (now.step_seq != seen->step_seq && !now.step.empty()) out += sse("step", now.step);
-    if (out.empty()) out = ": keep-alive\n\n";
-    *seen = now;
-    return !link.stopping() && sink.write(out.data(), out.size());
-  });
+  res.set_chunked_content_provider(
+      "text/event-stream",
+      [&link, seen, first](std::size_t, httplib::DataSink& sink) {
+        std::string out;
+        if (*first) {
+          out = sse("history", link.history_json());
+          *first = false;
+        }
+        const Snapshot now = link.wait_newer(*seen, kKeepAlive);
+        if (now.link_seq != seen->link_seq) {
+          out += sse("link", json{{"connected", now.connected}, {"error", now.link_error}}.dump());
+        }
+        if (now.status_seq != seen->status_seq && !now.status.empty()) out += sse("status", now.status);
+        if (now.step_seq != seen->step_seq && !now.step.empty()) out += sse("step", now.step);
+        if (out.empty()) out = ": keep-alive\n\n";
+        *seen = now;
+        return !link.stopping() && sink.write(out.data(), out.size());
+      },
+      [&streams](bool) { --streams; });
 }
 
 std::string url_of(const ListenAddress& a, int port) {
@@ -96,8 +128,10 @@ CLI::App* add_subcommand(CLI::App& app, Options& options) {
   auto* sub = app.add_subcommand("dashboard", "serve a live web page of the robot, bridged to the control socket");
   sub->add_option("--listen", options.listen, "HOST:PORT to serve on (port 0: any free port)")->capture_default_str();
   sub->add_flag("--listen-any", options.listen_any,
-                "allow a --listen address other than loopback (there is no authentication)");
+                "allow a --listen address other than loopback (plain HTTP: the token can be read off the network)");
   sub->add_flag("--read-only", options.read_only, "show the robot, offer no buttons");
+  sub->add_option("--allow-host", options.allow_hosts,
+                  "a name the page may be reached by besides loopback and --listen's address (repeatable)");
   sub->add_option("--world", options.world, "the simulated robot's world file, to draw the room and its pose");
   return sub;
 }
@@ -110,13 +144,14 @@ int run(const Options& options) {
   }
   if (!address->loopback && !options.listen_any) {
     std::cerr << "corvidctl dashboard: refusing to listen on " << options.listen
-              << ": not a loopback address, and the dashboard has no authentication. Reach it through SSH "
+              << ": not a loopback address, and the dashboard speaks plain HTTP, so its token could be read off "
+                 "the network. Reach it through SSH "
                  "(ssh -L 8080:localhost:8080 robot corvidctl dashboard), or give --listen-any.\n";
     return 2;
   }
   if (!address->loopback) {
     std::cerr << "corvidctl dashboard: WARNING: listening on " << options.listen
-              << " without authentication: anyone who can reach this port can "
+              << " over plain HTTP: anyone who can watch the network can read the token and "
               << (options.read_only ? "watch the robot" : "drive the robot") << "\n";
   }
   json world = nullptr;
@@ -144,8 +179,25 @@ int run(const Options& options) {
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
   std::signal(SIGPIPE, SIG_IGN);
 
+  auto token = new_token();
+  if (!token) {
+    std::cerr << "corvidctl dashboard: " << token.error() << "\n";
+    return 1;
+  }
+  RequestGuard guard{*token, options.allow_hosts};
+  guard.hosts.push_back(address->host);
   DaemonLink link(options.socket);
   httplib::Server server;
+  server.new_task_queue = [] { return new httplib::ThreadPool(kMaxEventStreams + kButtonThreads); };
+  server.set_payload_max_length(kMaxBodyBytes);
+  server.set_pre_routing_handler([&guard](const httplib::Request& req, httplib::Response& res) {
+    const std::string host = req.get_header_value("Host");
+    std::string refused = guard.check_host(host);
+    if (refused.empty()) refused = guard.check_origin(req.get_header_value("Origin"), host);
+    if (refused.empty()) return httplib::Server::HandlerResponse::Unhandled;
+    reply_json(res, 403, {{"ok", false}, {"error", refused}});
+    return httplib::Server::HandlerResponse::Handled;
+  });
   const json config{{"read_only", options.read_only}, {"robot", robot_json()}, {"world", world}};
   for (std::size_t i = 0; i < kAssetCount; ++i) {
     const Asset& a = kAssets[i];
@@ -156,9 +208,12 @@ int run(const Options& options) {
   server.Get("/api/config", [&config](const httplib::Request&, httplib::Response& res) {
     res.set_content(config.dump(), "application/json");
   });
-  server.Get("/events", [&link](const httplib::Request&, httplib::Response& res) { serve_events(link, res); });
+  std::atomic<int> streams{0};
+  server.Get("/events", [&](const httplib::Request& req, httplib::Response& res) {
+    serve_events(link, guard, streams, req, res);
+  });
   server.Post("/api/request",
-              [&options](const httplib::Request& req, httplib::Response& res) { forward(options, req, res); });
+              [&](const httplib::Request& req, httplib::Response& res) { forward(options, guard, req, res); });
 
   // cpp-httplib's default is SO_REUSEPORT, which lets a second dashboard
   // bind the same port and silently take half of the connections;
@@ -179,8 +234,10 @@ int run(const Options& options) {
               << (errno != 0 ? std::strerror(errno) : "bind failed") << "\n";
     return 1;
   }
-  std::cout << "corvidctl dashboard: " << url_of(*address, port) << " bridging " << options.socket
-            << (options.read_only ? " (read-only)" : "") << std::endl;
+  // The token goes in the fragment, which the browser keeps to itself: it
+  // reaches neither a proxy's log nor another site as a Referer.
+  std::cout << "corvidctl dashboard: " << url_of(*address, port) << "#token=" << guard.token << " bridging "
+            << options.socket << (options.read_only ? " (read-only)" : "") << std::endl;
   std::thread serving([&server] { server.listen_after_bind(); });
   int received = 0;
   sigwait(&stop_signals, &received);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace CLI {
 class App;
@@ -16,7 +17,8 @@ struct Options {
   std::string listen = "127.0.0.1:8080";
   bool listen_any = false;
   bool read_only = false;
-  std::string world;  // the simulated robot's world file, optional
+  std::string world;                     // the simulated robot's world file, optional
+  std::vector<std::string> allow_hosts;  // Host names beside loopback and --listen's
 };
 
 // Registers `dashboard` and its options on corvidctl; returns the subcommand

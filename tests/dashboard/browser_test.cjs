@@ -6,6 +6,7 @@
 "use strict";
 const {spawn, execFileSync} = require("child_process");
 const fs = require("fs");
+const http = require("http");
 const path = require("path");
 
 const SKIP = 77;
@@ -51,6 +52,40 @@ async function until(what, deadlineMs, probe) {
   fail(what + " within " + deadlineMs + " ms (last: " + JSON.stringify(last) + ")");
 }
 
+// Waits until the element shows exactly `want`; a failure names what it showed.
+async function untilText(page, selector, want, deadlineMs) {
+  return until(selector + " showing " + JSON.stringify(want), deadlineMs, async () => {
+    const shown = await page.$eval(selector, (e) => e.textContent);
+    if (shown !== want) throw new Error("shows " + JSON.stringify(shown));
+    return shown;
+  });
+}
+
+// A page of another origin (another loopback port) that tries what any web
+// page the operator has open could try against the dashboard: a simple
+// cross-origin fetch (text/plain needs no preflight), a form post into a
+// hidden frame, a JSON fetch (which needs a preflight) and reading /events.
+function attackerPage(dashboardUrl) {
+  const target = dashboardUrl + "api/request";
+  return `<!doctype html><html><body>
+<iframe name="sink"></iframe>
+<form id="f" method="POST" action="${target}" enctype="text/plain" target="sink">
+<input name='{"request":"set_mode","mode":"explore","x":"' value='"}'></form>
+<script>
+window.results = {};
+const explore = JSON.stringify({request: "set_mode", mode: "explore"});
+const settle = (name, p) => p.then((r) => (results[name] = "answered " + r.type + " " + r.status),
+                                   (e) => (results[name] = "failed: " + e));
+settle("simple", fetch("${target}", {method: "POST", mode: "no-cors", body: explore}));
+settle("json", fetch("${target}", {method: "POST", headers: {"Content-Type": "application/json"}, body: explore}));
+const events = new EventSource("${dashboardUrl}events");
+events.onmessage = () => (results.events = "read");
+events.onerror = () => { results.events = results.events || "refused"; events.close(); };
+document.getElementById("f").submit();
+results.form = "submitted";
+</script></body></html>`;
+}
+
 function start(program, args, log) {
   const out = fs.openSync(path.join(work, log), "w");
   const child = spawn(program, args, {stdio: ["ignore", "pipe", out]});
@@ -74,8 +109,9 @@ async function main() {
   await until("corvidd answering status with a step", 15000, () => status().last_step);
   const dashboard = start(corvidctl, ["--socket", socket, "dashboard", "--listen", "127.0.0.1:0", "--world", world],
                           "dashboard.log");
-  const url = await until("the dashboard printing its address", 10000,
-                          () => (dashboard.output.match(/http:\/\/127\.0\.0\.1:\d+\//) || [])[0]);
+  const url = await until("the dashboard printing its address with its token", 10000,
+                          () => (dashboard.output.match(/http:\/\/127\.0\.0\.1:\d+\/#token=[0-9a-f]{32}/) || [])[0]);
+  const origin = url.slice(0, url.indexOf("#"));
 
   let browser;
   try {
@@ -90,8 +126,7 @@ async function main() {
     const pageErrors = [];
     page.on("pageerror", (e) => pageErrors.push(e.message));
     await page.goto(url);
-    await until("the page showing the link as live", 10000,
-                () => page.$eval("#link", (e) => e.textContent === "live" || e.textContent));
+    await untilText(page, "#link", "live", 10000);
 
     // The ring's numbers against the daemon's own, for one step seen by both.
     const compared = await until("the ring showing the distances of a step the daemon reports", 20000, async () => {
@@ -117,10 +152,11 @@ async function main() {
     const wanted = before === "keep_forward_distance" ? "maximize_distances" : "keep_forward_distance";
     await page.click(`button[data-goal="${wanted}"]`);
     await until("corvidctl status reporting goal " + wanted + " after the click", 5000, () => status().goal === wanted);
-    await until("the page showing the daemon's reply", 5000,
-                () => page.$eval("#reply", (e) => e.textContent === "set_goal: ok" || e.textContent));
-    await until("the page showing the new goal", 5000, () => page.$eval("#goal", (e, w) => e.textContent === w || e.textContent, wanted));
+    await untilText(page, "#reply", "set_goal: ok", 5000);
+    await untilText(page, "#goal", wanted, 5000);
     console.log("goal " + before + " -> " + wanted + " by a click");
+
+    await crossOrigin(browser, origin);
 
     await sleep(1000);  // a second of path in the room for the screenshot
     const shot = path.join(work, "dashboard.png");
@@ -129,6 +165,48 @@ async function main() {
     if (pageErrors.length) fail("errors in the page: " + pageErrors.join("; "));
   } finally {
     await browser.close();
+  }
+}
+
+// The attacker's page on another port of 127.0.0.1: what the dashboard
+// answered each attempt, and the mode unchanged after all of them.
+async function crossOrigin(browser, dashboardUrl) {
+  const server = http.createServer((req, res) => {
+    res.writeHead(200, {"Content-Type": "text/html"});
+    res.end(attackerPage(dashboardUrl));
+  });
+  await new Promise((resolve) => server.listen(0, "127.0.0.1", resolve));
+  const attacker = "http://127.0.0.1:" + server.address().port + "/";
+  const modeBefore = status().mode;
+  if (modeBefore === "explore") fail("the mode is explore before the attack; the test could not see it change");
+  const page = await browser.newPage();
+  const answers = [];
+  page.on("response", async (r) => {
+    if (!r.url().startsWith(dashboardUrl)) return;
+    let body = "";
+    try { body = await r.text(); } catch (e) { body = "(" + e.message.split("\n")[0] + ")"; }
+    answers.push(r.request().method() + " " + r.url().slice(dashboardUrl.length - 1) + " -> " + r.status() + " " + body);
+  });
+  try {
+    await page.goto(attacker);
+    const results = await until("the attacker's four attempts settling", 10000, async () => {
+      const r = await page.evaluate(() => window.results);
+      return r && r.simple && r.json && r.events && r.form && answers.some((a) => a.startsWith("POST")) ? r : false;
+    });
+    await sleep(500);  // the form's frame to load its answer too
+    console.log("cross-origin page " + attacker + ": " + JSON.stringify(results));
+    for (const a of answers) console.log("  dashboard answered " + a);
+    if (results.events === "read") fail("a page of another origin read /events");
+    if (results.json.startsWith("answered")) fail("a page of another origin got an answer to a JSON POST: " + results.json);
+    const posts = answers.filter((a) => a.startsWith("POST"));
+    if (posts.length === 0) fail("no cross-origin POST reached the dashboard: the test saw nothing refused");
+    for (const a of posts) if (!/ -> (403|415) /.test(a)) fail("a cross-origin POST was not refused: " + a);
+    const modeAfter = status().mode;
+    if (modeAfter !== modeBefore) fail("a page of another origin changed the mode " + modeBefore + " -> " + modeAfter);
+    console.log("mode still " + modeAfter + " after the cross-origin page");
+  } finally {
+    await page.close();
+    server.close();
   }
 }
 

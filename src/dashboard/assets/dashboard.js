@@ -12,6 +12,9 @@ const MAX_REWARD_POINTS = 2000;  // 10 minutes of 0.3 s steps
 const MAX_PATH_POSES = 600;
 
 const $ = (id) => document.getElementById(id);
+// corvidctl dashboard prints its address with a token made at its start,
+// after the "#" so the browser never sends it but where this page asks.
+const TOKEN = new URLSearchParams(location.hash.slice(1)).get("token") || "";
 const state = {config: null, step: null, status: null, rewards: [], path: []};
 
 function fixed(x, digits) { return typeof x === "number" ? x.toFixed(digits) : "-"; }
@@ -214,7 +217,11 @@ async function send(request) {
   reply.textContent = "sending " + request.request + " ...";
   reply.className = "";
   try {
-    const response = await fetch("/api/request", {method: "POST", body: JSON.stringify(request)});
+    const response = await fetch("/api/request", {
+      method: "POST",
+      headers: {"Content-Type": "application/json", "X-Corvid-Token": TOKEN},
+      body: JSON.stringify(request),
+    });
     const body = await response.json();
     if (body.ok) {
       reply.textContent = request.request + ": ok";
@@ -242,6 +249,10 @@ function setUpButtons() {
 }
 
 async function start() {
+  if (!TOKEN) {
+    showLink(false, "no token: open the address corvidctl dashboard printed (it ends in #token=...)");
+    return;
+  }
   state.config = await (await fetch("/api/config")).json();
   setUpButtons();
   if (state.config.world) {
@@ -250,7 +261,7 @@ async function start() {
     drawRoom();
   }
   drawRing();
-  const events = new EventSource("/events");
+  const events = new EventSource("/events?token=" + encodeURIComponent(TOKEN));
   events.addEventListener("history", (e) => {
     const h = JSON.parse(e.data);
     state.rewards = h.rewards; state.path = h.path;

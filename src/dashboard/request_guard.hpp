@@ -1,0 +1,43 @@
+// Who may use the dashboard: a browser that only visits some other page
+// must not drive the robot through it. Three checks, each against a
+// different attack:
+//   - Host on every request, against a DNS-rebinding name that points at
+//     127.0.0.1 and then reads the page and its /events as its own origin;
+//   - Origin, when a browser sends one, naming this very host, against a
+//     page of another origin posting to us (text/plain and form posts need
+//     no CORS preflight, so the browser would deliver them);
+//   - a token made at start and printed in the address, sent back in a
+//     header (X-Corvid-Token, which no form can set and a cross-origin
+//     fetch cannot send without a preflight we never grant) or, for the
+//     EventSource that cannot set headers, in the query.
+#pragma once
+
+#include "corvid/result.hpp"
+
+#include <string>
+#include <vector>
+
+namespace corvid::dashboard {
+
+inline constexpr const char* kTokenHeader = "X-Corvid-Token";
+
+struct RequestGuard {
+  std::string token;
+  // Names and addresses a Host header may carry (without the port), beside
+  // the loopback ones, which are always allowed: ssh -L forwards from any
+  // local port.
+  std::vector<std::string> hosts;
+
+  // Each returns why the request is refused, or "" when it may pass.
+  std::string check_host(const std::string& host_header) const;
+  std::string check_origin(const std::string& origin_header, const std::string& host_header) const;
+  std::string check_token(const std::string& given) const;
+};
+
+// 128 random bits in hex, from the kernel.
+Result<std::string> new_token();
+
+// "name:port", "[v6]:port" or "name" -> the name, brackets dropped.
+std::string host_name_of(const std::string& host_header);
+
+}  // namespace corvid::dashboard
