@@ -1,13 +1,75 @@
 #!/bin/sh
-# systemd-analyze verify accepts the unit, pointed at the corvidd just built.
+# The unit as systemd reads it, pointed at the corvidd just built:
+#   - systemd-analyze verify accepts it;
+#   - its exposure (systemd-analyze security) stays at most kMaxExposure;
+#   - devices are allowed by class, never by a path resolved once at start;
+#   - every system call corvidd makes on the simulated robot (strace) is
+#     one its SystemCallFilter= lets through.
 # Without systemd-analyze the test is skipped (exit 77, ctest's SKIP_RETURN_CODE),
 # which the ctest summary shows: it never passes unverified.
 set -eu
 corvidd=$1 src=$2 work=$3
+max_exposure=1.5
 if ! command -v systemd-analyze >/dev/null 2>&1; then
   echo "systemd unit test: SKIPPED: systemd-analyze is not installed"
   exit 77
 fi
+fail() { echo "systemd unit test: FAILED: $*" >&2; exit 1; }
+rm -rf "$work"
 mkdir -p "$work"
-sed "s|ExecStart=/usr/bin/corvidd|ExecStart=$corvidd|" "$src/systemd/corvid.service" >"$work/corvid.service"
-systemd-analyze verify "$work/corvid.service"
+unit=$work/corvid.service
+sed "s|ExecStart=/usr/bin/corvidd|ExecStart=$corvidd|" "$src/systemd/corvid.service" >"$unit"
+systemd-analyze verify "$unit"
+
+(cd "$work" && systemd-analyze security --offline=yes --no-pager corvid.service) >"$work/security.txt" 2>&1 || true
+exposure=$(sed -n 's/.*Overall exposure level for corvid.service: \([0-9.]*\).*/\1/p' "$work/security.txt")
+[ -n "$exposure" ] || fail "no exposure level in systemd-analyze security's output: $(tail -3 "$work/security.txt")"
+echo "systemd-analyze security: exposure $exposure (at most $max_exposure)"
+awk -v e="$exposure" -v m="$max_exposure" 'BEGIN { exit !(e <= m) }' ||
+  fail "exposure $exposure is over $max_exposure:
+$(grep '✗' "$work/security.txt")"
+
+if grep -n '^DeviceAllow=/dev/' "$unit"; then
+  fail "DeviceAllow= by path is resolved once at start: a device that appears later stays denied; allow its class (char-NAME)"
+fi
+grep -q '^DeviceAllow=char-i2c rw' "$unit" || fail "the I2C buses are not allowed (DeviceAllow=char-i2c rw)"
+
+# The filter, expanded: the groups it allows less the groups it denies.
+expand() {
+  systemd-analyze syscall-filter --no-pager "$1" | tail -n +2 | sed 's/^ *//' | grep -v '^#' | grep -v '^$' |
+    while read -r name; do
+      case $name in @*) expand "$name" ;; *) echo "$name" ;; esac
+    done
+}
+allowed= denied=
+# "~" denies the whole list on its line.
+while read -r list; do
+  case $list in
+    ~*) denied="$denied ${list#\~}" ;;
+    *) allowed="$allowed $list" ;;
+  esac
+done <<LISTS
+$(sed -n 's/^SystemCallFilter=//p' "$unit")
+LISTS
+for g in $allowed; do expand "$g"; done | sort -u >"$work/allowed"
+for g in $denied; do expand "$g"; done | sort -u >"$work/denied"
+comm -23 "$work/allowed" "$work/denied" >"$work/filter"
+
+if ! command -v strace >/dev/null 2>&1; then
+  echo "systemd unit test: strace is not installed: the system call filter is not checked against corvidd"
+  exit 0
+fi
+# corvidd on the simulated robot for a few seconds, through start-up, the
+# loop, training and an orderly stop.
+sim=$work/sim
+mkdir -p "$sim"
+# timeout sends corvidd its SIGTERM; only corvidd's own calls are compared.
+strace -f -qq -o "$sim/strace" timeout -s TERM 4 "$corvidd" --config "$src/config/corvid.toml" \
+  --sim "$src/worlds/thesis-arena.toml" --time-scale 20 --state-dir "$sim/state" --socket "$sim/control.sock" \
+  2>"$sim/corvidd.log" || true
+timeout_pid=$(head -1 "$sim/strace" | cut -d' ' -f1)
+grep -v "^$timeout_pid " "$sim/strace" | sed -n 's/^[0-9]* *\([a-z_0-9]*\)(.*/\1/p' | sort -u >"$sim/called"
+[ -s "$sim/called" ] || fail "strace saw no system calls"
+missing=$(comm -23 "$sim/called" "$work/filter" | grep -v '^exit$' || true)
+[ -z "$missing" ] || fail "corvidd calls what SystemCallFilter= refuses: $missing"
+echo "SystemCallFilter= allows all $(wc -l <"$sim/called") system calls corvidd made"
