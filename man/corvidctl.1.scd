@@ -49,8 +49,12 @@ per line each way. Errors from the daemon are printed and exit 1.
 *watch*
 	A live view of the robot in the terminal.
 
-*dashboard* [*--listen* _ADDR:PORT_] [*--read-only*] [*--world* _FILE_]
-	Serve the browser dashboard (loopback only unless *--listen-any*).
+*dashboard* [*--listen* _ADDR:PORT_] [*--read-only*] [*--world* _FILE_] [*--allow-host* _NAME_]
+	Serve the browser dashboard (loopback only unless *--listen-any*). It
+	prints its address with a token made at each start (_#token=..._):
+	open that one. Requests without the token, from another origin, for a
+	Host other than loopback, the listen address or an *--allow-host*
+	name, or not JSON are refused.
 
 *fault* _DEVICE_ _FAULT_ [*--position* _N_] [*--cm* _N_] [*--ms* _N_]
 	Simulated robot only: inject a fault (none clears it).
