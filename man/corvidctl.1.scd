@@ -6,7 +6,7 @@ corvidctl - operate a running corvidd
 
 # SYNOPSIS
 
-*corvidctl* [*--socket* _PATH_] [*--json*] _COMMAND_ [_ARGS_]
+*corvidctl* [*--socket* _PATH_] [*--timeout* _SECONDS_] [*--json*] _COMMAND_ [_ARGS_]
 
 # DESCRIPTION
 
@@ -63,6 +63,10 @@ per line each way. Errors from the daemon are printed and exit 1.
 
 *-s*, *--socket* _PATH_
 	The control socket (default /run/corvid/control.sock).
+
+*--timeout* _SECONDS_
+	How long to wait for the daemon's answer (default 30); a daemon that
+	does not answer in time is an error (exit 1), never a hang.
 
 *--json*
 	Print the daemon's JSON replies as they are.

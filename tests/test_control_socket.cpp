@@ -63,5 +63,18 @@ TEST_CASE("model load carries the largest ensemble the key table allows", "[cont
   CHECK_THAT(said, Catch::Contains("usable pairs") || Catch::Contains("direction accuracy"));
 }
 
+TEST_CASE("corvidctl gives up on a daemon that does not answer", "[control]") {
+  const auto dir = scratch_dir("control_silent_daemon");
+  // Takes the connection and the request, never answers: a socket thread
+  // stuck behind something slow.
+  const int silent = bound_socket(SOCK_STREAM, dir / "control.sock");
+  REQUIRE(::listen(silent, 4) == 0);
+  Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "--timeout", "0.5", "pause"}, {},
+            dir / "ctl.err");
+  CHECK(ctl.wait(std::chrono::seconds(10)) == 1);
+  CHECK_THAT(slurp(dir / "ctl.err"), Catch::Contains("did not answer within 0.5 s"));
+  ::close(silent);
+}
+
 }  // namespace
 }  // namespace corvid::test

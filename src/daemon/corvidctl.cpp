@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include <poll.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
@@ -41,17 +42,28 @@ class Connection {
     if (fd_ >= 0) ::close(fd_);
   }
   const std::string& error() const { return error_; }
+  bool timed_out() const { return timed_out_; }
   bool send(const json& request) {
     const std::string line = request.dump() + "\n";
     return ::send(fd_, line.data(), line.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(line.size());
   }
-  bool receive(std::string& line) {
+  // A line, or false when the daemon hung up or (timeout_ms >= 0) did not
+  // answer in time; timed_out() tells which.
+  bool receive(std::string& line, int timeout_ms = -1) {
     for (;;) {
       const auto nl = buffer_.find('\n');
       if (nl != std::string::npos) {
         line = buffer_.substr(0, nl);
         buffer_.erase(0, nl + 1);
         return true;
+      }
+      pollfd p{fd_, POLLIN, 0};
+      int ready;
+      while ((ready = ::poll(&p, 1, timeout_ms)) < 0 && errno == EINTR) {
+      }
+      if (ready == 0) {
+        timed_out_ = true;
+        return false;
       }
       char chunk[4096];
       const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
@@ -62,6 +74,7 @@ class Connection {
 
  private:
   int fd_ = -1;
+  bool timed_out_ = false;
   std::string error_;
   std::string buffer_;
 };
@@ -241,6 +254,12 @@ int main(int argc, char** argv) {
   std::string socket = "/run/corvid/control.sock";
   bool as_json = false;
   app.add_option("--socket,-s", socket, "control socket")->capture_default_str();
+  // A daemon whose socket thread is stuck must not hang a script: every
+  // request is answered in milliseconds, model load within seconds.
+  double timeout_s = 30.0;
+  app.add_option("--timeout", timeout_s, "seconds to wait for the daemon's answer")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   app.add_flag("--json", as_json, "print the daemon's JSON replies (status: the whole status object)");
   std::string name, which = "info";
   double epsilon = 0.0;
@@ -312,8 +331,14 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::string line;
-  if (!c.send(request) || !c.receive(line)) {
-    std::cerr << "corvidctl: the daemon closed the connection\n";
+  if (!c.send(request) || !c.receive(line, static_cast<int>(timeout_s * 1000.0))) {
+    std::cerr << "corvidctl: ";
+    if (c.timed_out()) {
+      std::cerr << "corvidd did not answer within " << timeout_s
+                << " s (--timeout); is it stuck? journalctl -u corvid says more\n";
+    } else {
+      std::cerr << "the daemon closed the connection\n";
+    }
     return 1;
   }
   const json reply = json::parse(line, nullptr, false);
@@ -350,7 +375,7 @@ int main(int argc, char** argv) {
       }
       if (n++ % 5 == 0 && side.error().empty() && side.send({{"request", "status"}})) {
         std::string s;
-        if (side.receive(s)) last_status = json::parse(s, nullptr, false);
+        if (side.receive(s, static_cast<int>(timeout_s * 1000.0))) last_status = json::parse(s, nullptr, false);
       }
       draw(step, last_status);
     }
