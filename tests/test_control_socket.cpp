@@ -11,7 +11,11 @@
 
 #include <catch2/catch.hpp>
 
+#include <unistd.h>
+
+#include <chrono>
 #include <fstream>
+#include <thread>
 
 namespace corvid::test {
 namespace {
@@ -74,6 +78,22 @@ TEST_CASE("corvidctl gives up on a daemon that does not answer", "[control]") {
   CHECK(ctl.wait(std::chrono::seconds(10)) == 1);
   CHECK_THAT(slurp(dir / "ctl.err"), Catch::Contains("did not answer within 0.5 s"));
   ::close(silent);
+}
+
+TEST_CASE("the journal names who moved the robot or changed its model", "[control]") {
+  const auto dir = scratch_dir("control_who_asked");
+  SimDaemon daemon(dir, shipped_config());
+  REQUIRE(daemon.ask(R"({"request":"set_mode","mode":"explore"})")["ok"] == true);
+  REQUIRE(daemon.ask(R"({"request":"pause"})")["ok"] == true);
+  daemon.ask(R"({"request":"model_rollback"})");
+  const std::string me = "by uid " + std::to_string(::getuid()) + " pid " + std::to_string(::getpid());
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (daemon.log().find("paused " + me) == std::string::npos && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const std::string log = daemon.log();
+  CHECK_THAT(log, Catch::Contains("mode set to explore " + me));
+  CHECK_THAT(log, Catch::Contains("paused " + me));
 }
 
 }  // namespace

@@ -80,6 +80,9 @@ struct Request {
   // model_load: the model file's bytes and the name it is reported under.
   std::vector<std::uint8_t> model_file;
   std::string model_name;
+  // Not parsed: the socket thread fills it from the peer's credentials
+  // (SO_PEERCRED), for the journal line of whatever moves the robot.
+  std::string asked_by = "unknown peer";
 };
 
 // Never throws; every malformed line gets a message for the error reply.

@@ -122,19 +122,27 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     case RequestKind::status: return status_json();
     case RequestKind::set_goal:
       goal_ = static_cast<int>(r.goal);
-      log_->info("goal set to {}", to_string(r.goal));
+      log_->info("goal set to {} by {}", to_string(r.goal), r.asked_by);
       return ok.dump();
     case RequestKind::set_mode:
       mode_ = static_cast<int>(r.mode);
-      log_->info("mode set to {}", to_string(r.mode));
+      log_->info("mode set to {} by {}", to_string(r.mode), r.asked_by);
       return ok.dump();
-    case RequestKind::set_epsilon: epsilon_ = r.epsilon; return ok.dump();
-    case RequestKind::pause: mode_ = static_cast<int>(ControlMode::paused); return ok.dump();
+    case RequestKind::set_epsilon:
+      epsilon_ = r.epsilon;
+      log_->info("epsilon set to {} by {}", r.epsilon, r.asked_by);
+      return ok.dump();
+    case RequestKind::pause:
+      mode_ = static_cast<int>(ControlMode::paused);
+      log_->info("paused by {}", r.asked_by);
+      return ok.dump();
     case RequestKind::resume:
       if (mode_ == static_cast<int>(ControlMode::paused))
         mode_ = static_cast<int>(in_effect_.mode == ControlMode::paused ? ControlMode::goal : in_effect_.mode);
+      log_->info("resumed by {}", r.asked_by);
       return ok.dump();
     case RequestKind::train_now: {
+      log_->info("training asked for by {}", r.asked_by);
       std::lock_guard<std::mutex> lock(train_mutex_);
       train_requested_ = true;
       train_cv_.notify_one();
@@ -143,13 +151,14 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     case RequestKind::model_info: return model_json();
     case RequestKind::model_rollback: {
       if (auto s = models_.rollback(); !s) return error_reply(s.error());
-      log_->info("rolled back to the previous model");
+      log_->info("rolled back to the previous model (asked by {})", r.asked_by);
       return ok.dump();
     }
     case RequestKind::model_load: return load_model(r);
     case RequestKind::subscribe: subscribe = true; return ok.dump();
-    case RequestKind::reload: return reload_json(reload());
+    case RequestKind::reload: log_->info("reload asked for by {}", r.asked_by); return reload_json(reload());
     case RequestKind::fault: {
+      log_->info("fault {} on {} injected by {}", to_string(r.fault.kind), to_string(r.fault.device), r.asked_by);
       if (const std::string refused = robot_->inject(r.fault); !refused.empty()) return error_reply(refused);
       return ok.dump();
     }
@@ -258,7 +267,8 @@ void Daemon::socket_thread() {
   struct Client {
     int fd;
     std::string in;
-    std::string out;  // whole lines not yet taken by the client
+    std::string out;   // whole lines not yet taken by the client
+    std::string peer;  // "uid U pid P", for the journal
     bool subscribed = false;
     bool closing = false;  // sends what it has of a line, then is closed
     std::chrono::steady_clock::time_point closing_since{};
@@ -317,7 +327,17 @@ void Daemon::socket_thread() {
           ::send(fd, busy.data(), busy.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
           ::close(fd);
         } else {
-          clients.push_back({fd, {}, {}, false, false, {}});
+          ucred cred{};
+          socklen_t size = sizeof cred;
+          const bool known = ::getsockopt(fd, SOL_SOCKET, SO_PEERCRED, &cred, &size) == 0;
+          clients.push_back({fd,
+                             {},
+                             {},
+                             known ? "uid " + std::to_string(cred.uid) + " pid " + std::to_string(cred.pid)
+                                   : std::string("unknown peer"),
+                             false,
+                             false,
+                             {}});
         }
       }
     }
@@ -340,6 +360,7 @@ void Daemon::socket_thread() {
         c.in.erase(0, newline + 1);
         auto request = parse_request(line);
         bool subscribe = false;
+        if (request) request->asked_by = c.peer;
         const std::string reply = request ? handle(*request, subscribe) : error_reply(request.error());
         if (subscribe) c.subscribed = true;
         send_line(c, reply);

@@ -31,7 +31,7 @@ std::string percent(double share) {
 std::string Daemon::load_model(const Request& r) {
   nlohmann::json reply{{"ok", false}, {"accepted", false}, {"name", r.model_name}};
   auto refuse = [&](const std::string& why) {
-    log_->warn("model {} refused: {}", r.model_name, why);
+    log_->warn("model {} offered by {} refused: {}", r.model_name, r.asked_by, why);
     reply["reason"] = why;
     reply["error"] = "model refused: " + why;
     return reply.dump();
@@ -72,8 +72,9 @@ std::string Daemon::load_model(const Request& r) {
     log_->error("{}", saved.error());
     reply["warning"] = saved.error();
   }
-  log_->info("model {} accepted and in use: hidden {}, {} member{}, {}", r.model_name, offered->ensemble.hidden(),
-             offered->ensemble.size(), offered->ensemble.size() == 1 ? "" : "s", figures);
+  log_->info("model {} accepted and in use: hidden {}, {} member{}, {} (offered by {})", r.model_name,
+             offered->ensemble.hidden(), offered->ensemble.size(), offered->ensemble.size() == 1 ? "" : "s", figures,
+             r.asked_by);
   reply["ok"] = true;
   reply["accepted"] = true;
   reply["reason"] = figures;
