@@ -6,7 +6,7 @@ corvidctl - operate a running corvidd
 
 # SYNOPSIS
 
-*corvidctl* [*--socket* _PATH_] [*--json*] _COMMAND_ [_ARGS_]
+*corvidctl* [*--socket* _PATH_] [*--timeout* _SECONDS_] [*--json*] _COMMAND_ [_ARGS_]
 
 # DESCRIPTION
 
@@ -49,8 +49,12 @@ per line each way. Errors from the daemon are printed and exit 1.
 *watch*
 	A live view of the robot in the terminal.
 
-*dashboard* [*--listen* _ADDR:PORT_] [*--read-only*] [*--world* _FILE_]
-	Serve the browser dashboard (loopback only unless *--listen-any*).
+*dashboard* [*--listen* _ADDR:PORT_] [*--read-only*] [*--world* _FILE_] [*--allow-host* _NAME_]
+	Serve the browser dashboard (loopback only unless *--listen-any*). It
+	prints its address with a token made at each start (_#token=..._):
+	open that one. Requests without the token, from another origin, for a
+	Host other than loopback, the listen address or an *--allow-host*
+	name, or not JSON are refused.
 
 *fault* _DEVICE_ _FAULT_ [*--position* _N_] [*--cm* _N_] [*--ms* _N_]
 	Simulated robot only: inject a fault (none clears it).
@@ -59,6 +63,10 @@ per line each way. Errors from the daemon are printed and exit 1.
 
 *-s*, *--socket* _PATH_
 	The control socket (default /run/corvid/control.sock).
+
+*--timeout* _SECONDS_
+	How long to wait for the daemon's answer (default 30); a daemon that
+	does not answer in time is an error (exit 1), never a hang.
 
 *--json*
 	Print the daemon's JSON replies as they are.

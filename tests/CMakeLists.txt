@@ -33,6 +33,7 @@ set(corvid_test_sources
   test_faults_loop.cpp
   test_control_step.cpp
   test_dashboard.cpp
+  test_control_socket.cpp
   test_render.cpp
   test_model_store.cpp
   test_daemon_threads.cpp
@@ -94,8 +95,13 @@ endif()
 
 # The systemd unit, verified against the corvidd just built; 77 (no
 # systemd-analyze) is a skip.
+if(CMAKE_CROSSCOMPILING)
+  set(corvid_cross 1)
+else()
+  set(corvid_cross 0)
+endif()
 add_test(NAME systemd_unit COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd_unit_test.sh $<TARGET_FILE:corvidd>
-                                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/systemd_unit)
+                                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/systemd_unit ${corvid_cross})
 set_tests_properties(systemd_unit PROPERTIES SKIP_RETURN_CODE 77)
 
 # corvid-log's MCAP read back by @mcap/core (scripts/bootstrap installs it

@@ -11,7 +11,9 @@
 // Errors: {"ok": false, "error": "..."}.
 #pragma once
 
+#include "corvid/base64.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/model_file.hpp"
 #include "corvid/result.hpp"
 #include "corvid/reward.hpp"
 
@@ -23,7 +25,12 @@
 
 namespace corvid {
 
-inline constexpr std::size_t kMaxRequestBytes = 4096;
+// Every request but model_load fits in this, a model_load's name included.
+inline constexpr std::size_t kMaxRequestEnvelopeBytes = 4096;
+// A model_load line carries the largest model file this build loads in
+// base64 (16244 bytes: 8 members of 16 hidden units) and its envelope:
+// 25 756 bytes in all.
+inline constexpr std::size_t kMaxRequestBytes = base64_encoded_size(kMaxModelFileBytes) + kMaxRequestEnvelopeBytes;
 
 enum class RequestKind {
   status,
@@ -73,6 +80,9 @@ struct Request {
   // model_load: the model file's bytes and the name it is reported under.
   std::vector<std::uint8_t> model_file;
   std::string model_name;
+  // Not parsed: the socket thread fills it from the peer's credentials
+  // (SO_PEERCRED), for the journal line of whatever moves the robot.
+  std::string asked_by = "unknown peer";
 };
 
 // Never throws; every malformed line gets a message for the error reply.
