@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 namespace corvid::test {
@@ -35,18 +36,38 @@ class RemoteSabertooth {
     std::lock_guard<std::mutex> lock(mutex_);
     return output == 1 ? device_.motor1() : device_.motor2();
   }
+  bool running() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return device_.motor1() != 0.0F || device_.motor2() != 0.0F;
+  }
   bool timed_out() {
     std::lock_guard<std::mutex> lock(mutex_);
     return device_.timed_out();
   }
+  int timeout_units() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return device_.serial_timeout_units();
+  }
+  // A brownout of the driver alone: it comes back stopped, without the
+  // serial timeout command 14 set.
+  void power_cycle() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    device_.power_cycle();
+  }
+  // Polls `done` every millisecond until `timeout`; how long it took, or
+  // nothing.
+  template <typename Predicate>
+  std::optional<std::chrono::milliseconds> time_until(Predicate done, std::chrono::milliseconds timeout) {
+    const auto start = std::chrono::steady_clock::now();
+    while (!done()) {
+      if (std::chrono::steady_clock::now() - start > timeout) return std::nullopt;
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - start);
+  }
   template <typename Predicate>
   bool wait_for(Predicate done, std::chrono::milliseconds timeout) {
-    const auto until = std::chrono::steady_clock::now() + timeout;
-    while (!done()) {
-      if (std::chrono::steady_clock::now() > until) return false;
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    return true;
+    return time_until(done, timeout).has_value();
   }
 
  private:

@@ -55,8 +55,8 @@ TEST_CASE("SIGTERM and SIGINT write the stop; after SIGKILL the Sabertooth stops
     const int code = d.child->wait(std::chrono::seconds(20));
     if (sig == SIGKILL) {
       CHECK(code == 128 + SIGKILL);
-      // Nothing told the driver to stop; the timeout corvidd set at start
-      // (timeout_s = 1.0) does.
+      // Nothing told the driver to stop; the timeout corvidd sends with
+      // every command (timeout_s = 1.0) does.
       CHECK(tracks.wait_for([&] { return tracks.timed_out(); }, std::chrono::seconds(5)));
       CHECK(tracks.motor(1) == 0.0F);
       CHECK(tracks.motor(2) == 0.0F);
