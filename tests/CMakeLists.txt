@@ -72,7 +72,9 @@ foreach(source IN LISTS corvid_test_sources)
   get_filename_component(stem ${source} NAME_WE)
   string(REGEX REPLACE "^test_" "" area ${stem})
   # --warn NoTests: a tag that matches nothing fails instead of passing.
-  add_test(NAME ${area} COMMAND corvid_tests --warn NoTests "[#${stem}]")
+  # ~[.]: a file's tag also matches its hidden tests (calibration runs, by
+  # hand only), which must not run in the suite.
+  add_test(NAME ${area} COMMAND corvid_tests --warn NoTests "[#${stem}]~[.]")
   set_tests_properties(${area} PROPERTIES ENVIRONMENT
     "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;CORVID_EMULATOR=${corvid_emulator_escaped}")
 endforeach()
