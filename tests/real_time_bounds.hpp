@@ -35,16 +35,21 @@ struct RealTimeBounds {
   std::int64_t jitter_p99_us;
   // SIGTERM to exit, the stop written: under a second natively.
   std::chrono::milliseconds sigterm_exit;
+  // Steps that may end after their deadline on the wall clock, as a share
+  // of all steps: none natively (the loop runs SCHED_FIFO as root). A
+  // sanitizer's slowed step against a scaled period (15 ms at time scale
+  // 20) misses now and then while training takes the other core.
+  double wall_overrun_share;
 };
 
 inline RealTimeBounds real_time_bounds() {
   // Said once per test binary: which bounds its timing checks use.
   static const RealTimeBounds bounds = [] {
-    RealTimeBounds b{true, "native", 20000, std::chrono::milliseconds(1000)};
+    RealTimeBounds b{true, "native", 20000, std::chrono::milliseconds(1000), 0.0};
     if (under_emulator()) {
-      b = {false, "under an emulator", 0, std::chrono::milliseconds(0)};
+      b = {false, "under an emulator", 0, std::chrono::milliseconds(0), 1.0};
     } else if (kSanitized) {
-      b = {true, "under a sanitizer (bounds x3)", 3 * 20000, std::chrono::milliseconds(3000)};
+      b = {true, "under a sanitizer (bounds x3, 2 % of steps late)", 3 * 20000, std::chrono::milliseconds(3000), 0.02};
     }
     std::cout << "real-time checks: " << b.build << (b.asserted ? "" : ": NOT ASSERTED") << "\n";
     return b;
@@ -58,7 +63,10 @@ inline RealTimeBounds real_time_bounds() {
 inline void check_kept_period(const json& status) {
   if (!real_time_bounds().asserted) return;
   INFO("real-time bounds: " << real_time_bounds().build);
-  CHECK(status["loop"]["wall_overruns"].get<std::int64_t>() == 0);
+  const auto steps = status["steps"].get<std::int64_t>();
+  const auto late = status["loop"]["wall_overruns"].get<std::int64_t>();
+  INFO(late << " of " << steps << " steps late on the wall clock");
+  CHECK(static_cast<double>(late) <= real_time_bounds().wall_overrun_share * static_cast<double>(steps));
   CHECK(status["loop"]["overruns"].get<std::int64_t>() == 0);
 }
 

@@ -10,6 +10,9 @@
 #include <catch2/catch.hpp>
 
 #include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <thread>
@@ -239,17 +242,39 @@ TEST_CASE("open pages cannot take the threads the buttons need", "[dashboard]") 
   std::atomic<bool> done{false};
   std::atomic<int> streaming{0}, turned_away{0};
   std::vector<std::thread> pages;
-  // Eight tabs: as many as cpp-httplib's default pool has threads.
+  // Eight tabs: as many as cpp-httplib's default pool has threads. Each is
+  // a plain socket rather than an httplib::Client: eight clients in one
+  // process share cpp-httplib's regexes, which ThreadSanitizer cannot see
+  // synchronised inside the uninstrumented library.
   for (int i = 0; i < 8; ++i) {
     pages.emplace_back([&] {
-      httplib::Client page("127.0.0.1", d.port);
-      page.Get(
-          "/events?token=" + d.token,
-          [&](const httplib::Response& res) {
-            ++(res.status == 200 ? streaming : turned_away);
-            return res.status == 200;
-          },
-          [&](const char*, std::size_t) { return !done.load(); });
+      const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+      sockaddr_in addr{};
+      addr.sin_family = AF_INET;
+      addr.sin_port = htons(static_cast<std::uint16_t>(d.port));
+      addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      std::string answer;
+      if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) {
+        const std::string request = "GET /events?token=" + d.token +
+                                    " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(d.port) +
+                                    "\r\nAccept: text/event-stream\r\n\r\n";
+        if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(request.size())) {
+          // The status line, then hold the stream open as a tab would.
+          char buffer[256];
+          while (answer.find("\r\n") == std::string::npos) {
+            pollfd p{fd, POLLIN, 0};
+            if (::poll(&p, 1, 10000) <= 0) break;
+            const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+            if (n <= 0) break;
+            answer.append(buffer, static_cast<std::size_t>(n));
+          }
+        }
+      }
+      const bool ok = answer.rfind("HTTP/1.1 200", 0) == 0;
+      if (ok) ++streaming;
+      if (answer.rfind("HTTP/1.1 503", 0) == 0) ++turned_away;
+      while (ok && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      ::close(fd);
     });
   }
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
