@@ -8,6 +8,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <string>
 
 using namespace corvid::test;
@@ -28,14 +29,15 @@ std::vector<std::string> sim_args(const fs::path& dir) {
           (dir / "control.sock").string()};
 }
 
-// SigBlk or SigCgt of /proc/PID/task/TID/status.
-unsigned long long signal_mask(const fs::path& task_status, const std::string& field) {
+// SigBlk or SigCgt of /proc/PID/task/TID/status; nothing when the thread
+// ended between the listing and the read (a finished training's thread).
+std::optional<unsigned long long> signal_mask(const fs::path& task_status, const std::string& field) {
   std::ifstream in(task_status);
+  if (!in) return std::nullopt;
   for (std::string line; std::getline(in, line);) {
     if (line.rfind(field + ":", 0) == 0) return std::strtoull(line.c_str() + field.size() + 1, nullptr, 16);
   }
-  FAIL("no " << field << " in " << task_status);
-  return 0;
+  return std::nullopt;
 }
 
 unsigned long long bit(int signal) {
@@ -130,8 +132,10 @@ TEST_CASE("every thread of corvidd blocks the stop and reload signals; one threa
   int threads = 0, taking = 0;
   for (const auto& task : fs::directory_iterator(tasks)) {
     const fs::path status = task.path() / "status";
-    const unsigned long long blocked = signal_mask(status, "SigBlk");
-    const unsigned long long caught = signal_mask(status, "SigCgt");
+    const auto blocked_or_gone = signal_mask(status, "SigBlk");
+    const auto caught_or_gone = signal_mask(status, "SigCgt");
+    if (!blocked_or_gone || !caught_or_gone) continue;
+    const unsigned long long blocked = *blocked_or_gone, caught = *caught_or_gone;
     INFO(status);
     const unsigned long long all = bit(SIGTERM) | bit(SIGINT) | bit(SIGHUP);
     CHECK(((blocked & all) == all || (blocked & all) == 0));
