@@ -58,18 +58,13 @@ SerialResult send_within(OutputQueue& queue, Clock& clock, const std::uint8_t* d
   if (stale > 0) {
     if (const int r = queue.discard(); r < 0) return SerialResult::failed(-r);
   }
-  std::size_t sent = 0;
-  for (;;) {
-    if (sent < size) {
-      const long n = queue.put(data + sent, size - sent);
-      if (n < 0) return SerialResult::failed(static_cast<int>(-n));
-      sent += static_cast<std::size_t>(n);
-    }
-    if (sent == size) {
-      const long left = queue.waiting();
-      if (left < 0) return SerialResult::failed(static_cast<int>(-left));
-      if (left == 0) return {};
-    }
+  // Queue the whole command, then wait for it as a drain does, against the
+  // same deadline.
+  for (std::size_t sent = 0; sent < size;) {
+    const long n = queue.put(data + sent, size - sent);
+    if (n < 0) return SerialResult::failed(static_cast<int>(-n));
+    sent += static_cast<std::size_t>(n);
+    if (sent == size) break;
     const std::int64_t now = clock.now_ns();
     if (now >= deadline_ns) {
       // Never sent later, after newer commands.
@@ -78,6 +73,7 @@ SerialResult send_within(OutputQueue& queue, Clock& clock, const std::uint8_t* d
     }
     clock.sleep_until_ns(std::min(deadline_ns, now + poll_ns));
   }
+  return drain_within(queue, clock, deadline_ns, poll_ns);
 }
 
 SerialResult drain_within(OutputQueue& queue, Clock& clock, std::int64_t deadline_ns, std::int64_t poll_ns) {

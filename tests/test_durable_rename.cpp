@@ -58,19 +58,7 @@ extern "C" int fsync(int fd) {
 
 using namespace corvid;
 
-namespace {
-
-ForwardModel filled(float value) {
-  ForwardModel m(4);
-  m.input_weights().setConstant(value);
-  m.hidden_bias().setConstant(value);
-  m.output_weights().setConstant(value);
-  m.output_bias().setConstant(value);
-  m.zero_unused();
-  return m;
-}
-
-}  // namespace
+using test::filled;
 
 TEST_CASE("durable_rename renames and syncs the directory, and says which paths failed") {
   const auto dir = test::scratch_dir("durable_rename");

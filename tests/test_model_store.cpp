@@ -19,19 +19,7 @@
 
 using namespace corvid;
 
-namespace {
-
-ForwardModel filled(float value) {
-  ForwardModel m(4);
-  m.input_weights().setConstant(value);
-  m.hidden_bias().setConstant(value);
-  m.output_weights().setConstant(value);
-  m.output_bias().setConstant(value);
-  m.zero_unused();
-  return m;
-}
-
-}  // namespace
+using test::filled;
 
 TEST_CASE("the loop's model is never freed while publishes, saves and rollbacks hammer the store") {
   const auto dir = test::scratch_dir("model_store_hammer");

@@ -3,6 +3,7 @@
 
 #include "corvid/dataset.hpp"
 #include "corvid/experience_log.hpp"
+#include "corvid/forward_model.hpp"
 #include "corvid/rng.hpp"
 
 #include <cstdint>
@@ -31,6 +32,18 @@ inline Eigen::MatrixXf random_matrix(Eigen::Index rows, Eigen::Index cols, Rng& 
   Eigen::MatrixXf m(rows, cols);
   for (Eigen::Index c = 0; c < cols; ++c)
     for (Eigen::Index r = 0; r < rows; ++r) m(r, c) = rng.uniform(-1.0F, 1.0F);
+  return m;
+}
+
+// A 4-unit model whose every weight and bias is `value`: models that tell
+// apart at a glance which one a store holds.
+inline ForwardModel filled(float value) {
+  ForwardModel m(4);
+  m.input_weights().setConstant(value);
+  m.hidden_bias().setConstant(value);
+  m.output_weights().setConstant(value);
+  m.output_bias().setConstant(value);
+  m.zero_unused();
   return m;
 }
 
