@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Experiments past one machine: the same seeds run once, as shards with GNU
 # parallel on this machine, and as shards over SSH on two "hosts"
-# (127.0.0.1 and 127.0.0.2, a throwaway sshd) must merge into the same
+# (127.0.0.1 and 127.0.0.2, a throwaway sshd) - three seeds, so one shard
+# holds one and the other two - must merge into the same
 # results.json, value for value (only the wall-clock timings differ); and
 # corvid-sim merge refuses overlapping or disagreeing shards by name.
 # Usage: tests/shards_test.sh BUILD_DIR SOURCE_DIR
@@ -30,17 +31,17 @@ print(json.dumps(r, sort_keys=True, indent=1))
 PY
 }
 quick=(--quick)
-"$sim" experiment --world "$src/worlds/thesis-arena.toml" --first-seed 3 --seeds 4 --jobs 2 --out "$work/single" \
+"$sim" experiment --world "$src/worlds/thesis-arena.toml" --first-seed 3 --seeds 3 --jobs 2 --out "$work/single" \
   "${quick[@]}" >"$work/single.out" 2>&1 || { cat "$work/single.out"; fail "the single run failed"; }
 values "$work/single/results.json" >"$work/single.values"
 
 # 1. Two shards side by side on this machine.
-"$src/scripts/run-shards" --sim "$sim" --world "$src/worlds/thesis-arena.toml" --first-seed 3 --seeds 4 --shards 2 \
+"$src/scripts/run-shards" --sim "$sim" --world "$src/worlds/thesis-arena.toml" --first-seed 3 --seeds 3 --shards 2 \
   --out "$work/local" -- "${quick[@]}" >"$work/local.out" 2>&1 || { cat "$work/local.out"; fail "local shards failed"; }
-grep -q "merged 4 seeds from 2 shards" "$work/local.out" || { cat "$work/local.out"; fail "no merge"; }
+grep -q "merged 3 seeds from 2 shards" "$work/local.out" || { cat "$work/local.out"; fail "no merge"; }
 values "$work/local/results.json" >"$work/local.values"
 diff -u "$work/single.values" "$work/local.values" >"$work/local.diff" || { head -40 "$work/local.diff"; fail "local shards differ from the single run"; }
-for s in 3 4 5 6; do [ -f "$work/local/seed-$s/paths.json" ] || fail "seed $s's paths were not merged"; done
+for s in 3 4 5; do [ -f "$work/local/seed-$s/paths.json" ] || fail "seed $s's paths were not merged"; done
 echo "shards test: two local shards equal the single run: ok"
 
 # 2. Two hosts over SSH.
@@ -49,9 +50,9 @@ start_loopback_sshd 127.0.0.1 127.0.0.2
 printf '1/127.0.0.1\n1/127.0.0.2\n' >"$work/hosts"
 ssh_cmd="ssh -p $port -i $work/user_key -o User=$(id -un) -o UserKnownHostsFile=$work/known_hosts -o StrictHostKeyChecking=accept-new -o BatchMode=yes"
 "$src/scripts/run-shards" --sim "$sim" --remote-sim "$sim" --hosts "$work/hosts" --ssh "$ssh_cmd" \
-  --world "$src/worlds/thesis-arena.toml" --first-seed 3 --seeds 4 --out "$work/remote" -- "${quick[@]}" \
+  --world "$src/worlds/thesis-arena.toml" --first-seed 3 --seeds 3 --out "$work/remote" -- "${quick[@]}" \
   >"$work/remote.out" 2>&1 || { cat "$work/remote.out" "$work/sshd.log"; fail "shards over SSH failed"; }
-grep -q "merged 4 seeds from 2 shards" "$work/remote.out" || { cat "$work/remote.out"; fail "no merge over SSH"; }
+grep -q "merged 3 seeds from 2 shards" "$work/remote.out" || { cat "$work/remote.out"; fail "no merge over SSH"; }
 grep -q "Accepted publickey" "$work/sshd.log" || fail "the shards did not go through sshd"
 values "$work/remote/results.json" >"$work/remote.values"
 diff -u "$work/single.values" "$work/remote.values" >"$work/remote.diff" || { head -40 "$work/remote.diff"; fail "SSH shards differ from the single run"; }
