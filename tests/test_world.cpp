@@ -96,6 +96,34 @@ TEST_CASE("collisions stop the robot, are counted once, and never tunnel") {
   CHECK(robot.pose().x < 1.8);
 }
 
+TEST_CASE("a thin leg wholly inside the footprint is a collision, and no start pose has one beside the body") {
+  // Issue 22's probe found robots that started with a 2.4 cm chair leg
+  // inside their footprint: no edge crossed it, so the pose passed as free,
+  // and every later move rocked against it unseen.
+  auto w = parse_world(
+      "name = \"x\"\n[[walls]]\npoints = [[0,0],[3,0],[3,3],[0,3]]\n[[obstacles]]\nname = \"leg\"\n"
+      "centre = [1.6, 1.45]\nradius = 0.012\n",
+      "w.toml");
+  REQUIRE(w.ok());
+  SimRobot robot(*w, RobotParams{}, clean(), 1);
+  // Centre 0.1 m ahead and 0.05 m to the right: inside the 0.3 m square.
+  CHECK_FALSE(robot.footprint_free({1.5, 1.5, 0.0}));
+  CHECK_FALSE(robot.set_pose({1.5, 1.5, 0.0}));
+  // Turned 90 degrees the leg is 0.1 m to the right of the centre: inside.
+  CHECK_FALSE(robot.footprint_free({1.5, 1.5, kPi / 2.0}));
+  // 0.2 m ahead of the centre, beyond the front face: free, but not with
+  // half a body of clearance.
+  CHECK(robot.footprint_free({1.4, 1.45, 0.0}));
+  CHECK_FALSE(robot.footprint_free({1.4, 1.45, 0.0}, 0.15));
+  // Random start poses keep half a body (0.15 m) from it all round.
+  Rng rng(3);
+  for (int i = 0; i < 300; ++i) {
+    const Pose p = robot.random_free_pose(rng);
+    INFO("start " << p.x << ", " << p.y << ", " << p.heading);
+    CHECK(robot.footprint_free(p, 0.15));
+  }
+}
+
 TEST_CASE("the simulation is deterministic for a seed") {
   const World w = room(4.0);
   auto ranges = [&](std::uint64_t seed) {

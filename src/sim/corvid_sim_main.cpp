@@ -50,6 +50,7 @@ struct Options {
   std::uint64_t survey_seed = 1;
   std::string learner = "thesis";
   std::vector<std::string> compare;
+  std::string collision_log;
 };
 
 Status write_text(const std::string& path, const std::string& text) {
@@ -122,6 +123,11 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   config.sim.sonar.specular_deg = o.specular_deg;
   config.learner = *learner;
   config.learner.safety = o.safety;
+  config.collision_log_directory = o.collision_log;
+  if (!o.collision_log.empty()) {
+    std::filesystem::create_directories(o.collision_log, ec);
+    if (ec || ::access(o.collision_log.c_str(), W_OK) != 0) return fail("cannot write to " + o.collision_log);
+  }
   std::cerr << "learner " << learner->name << " -> " << out_dir << "\n";
 
   std::vector<SeedResult> results(static_cast<std::size_t>(seeds));
@@ -294,6 +300,9 @@ int main(int argc, char** argv) {
       ->excludes("--learner");
   exp->add_flag("--no-generalization", o.no_generalization,
                 "skip the generalisation analysis (most of a seed's training time)");
+  exp->add_option("--collision-log", o.collision_log,
+                  "diagnosis: a JSON line per evaluation collision in DIR/collisions-seed-N.jsonl (commands, room, "
+                  "memory, contact)");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
   exp->add_option("--memory-points", o.safety.memory_points,
                   "the governor's obstacle memory: points kept at most, 0 = off (safety.memory_points)")

@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <memory>
 #include <unordered_map>
 
@@ -68,7 +69,9 @@ GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start,
   int still_steps = 0;
   for (int s = 0; s < steps; ++s) {
     const Pose before = sim.robot().pose();
+    const std::uint64_t collisions = sim.robot().collisions();
     tick(source, command, eval);
+    if (probe != nullptr) probe->after_step(sim.robot(), before, step.last(), collisions);
     const Pose& p = sim.robot().pose();
     gr.path.push_back(p);
     // A step has several physics ticks and can start more than one contact:
@@ -237,6 +240,13 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     result.oracle_test_log = evaluate_predictions(noise_free_outputs(test_log), test_log.data);
 
   Rig rig(world, config, seed);
+  std::ofstream probe_file;
+  std::unique_ptr<CollisionProbe> probe;
+  if (!config.collision_log_directory.empty()) {
+    probe_file.open(config.collision_log_directory + "/collisions-seed-" + std::to_string(seed) + ".jsonl");
+    probe = std::make_unique<CollisionProbe>(probe_file);
+    rig.probe = probe.get();
+  }
   std::unique_ptr<Rig> twin;  // the oracles' robot: the same room, its own noise
   std::unique_ptr<OracleEngine> oracle, oracle_clamped;
   if (config.oracle) {
@@ -328,6 +338,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       const auto slot = static_cast<std::size_t>(g);
       const Goal goal = kAllGoals[slot];
       const Pose start = rig.sim.robot().random_free_pose(rig.rng);
+      if (probe) probe->begin(seed, static_cast<int>(phase) + 1, goal);
       pr.goals[slot] = rig.evaluate(learned, goal, start, config.evaluation_steps, &phase_frames, progress);
       pr.collisions_per_1000_steps += pr.goals[slot].collisions_per_1000_steps / kGoalCount;
       pr.forward_blocked_share += pr.goals[slot].forward_blocked_share / kGoalCount;

@@ -4,6 +4,7 @@
 // experiment runner and the survey.
 #pragma once
 
+#include "collision_probe.hpp"
 #include "corvid/control_step.hpp"
 #include "corvid/drivers/sabertooth.hpp"
 #include "corvid/drivers/srf02.hpp"
@@ -44,6 +45,7 @@ struct Rig {
   SabertoothMotorDriver motors{tracks};
   ControlStep step;
   Rng rng;
+  CollisionProbe* probe = nullptr;  // told of every evaluation step, if set
 
   Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed);
   static Srf02ArrayConfig sonar_config(const ExperimentConfig& config);

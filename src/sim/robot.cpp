@@ -61,6 +61,17 @@ bool SimRobot::footprint_free(const Pose& pose, double margin_m) const {
       }
     }
   }
+  // No edge crosses any polygon: a polygon now lies wholly inside the
+  // footprint or wholly outside it. A chair leg is smaller than the body,
+  // and one wholly inside crosses no edge either; one corner of each
+  // polygon tells which.
+  const double c = std::cos(pose.heading), s = std::sin(pose.heading);
+  for (const SegmentGroup& g : world_.groups) {
+    if (g.count == 0) continue;
+    const Vec2& v = world_.segments[g.first].a;
+    const double dx = v.x - pose.x, dy = v.y - pose.y;
+    if (std::fabs(c * dx + s * dy) < fx && std::fabs(-s * dx + c * dy) < sy) return false;
+  }
   return world_.free({pose.x, pose.y});
 }
 
@@ -77,10 +88,11 @@ Pose SimRobot::random_free_pose(Rng& rng) const {
     const Pose p{world_.min.x + (world_.max.x - world_.min.x) * static_cast<double>(rng.uniform()),
                  world_.min.y + (world_.max.y - world_.min.y) * static_cast<double>(rng.uniform()),
                  2.0 * kPi * static_cast<double>(rng.uniform())};
-    // Half a body of clearance all round, so the robot does not start touching.
+    // Half a body of clearance all round, so the robot does not start
+    // touching, nor with a thin leg in the blind corners beside its body,
+    // where no cone hears it: the rays below pass between thin legs.
     const double margin = robot_.length_m / 2.0;
-    const Pose grown{p.x, p.y, p.heading};
-    if (!footprint_free(grown)) continue;
+    if (!footprint_free(p, margin)) continue;
     bool clear = true;
     for (double a = 0.0; a < 2.0 * kPi && clear; a += kPi / 4.0) {
       const RayHit hit = cast_ray(world_, {p.x, p.y}, {std::cos(a), std::sin(a)}, 10.0);
@@ -120,16 +132,24 @@ Motion SimRobot::kinematics(const Motion& from, double want_forward, double want
 
 void SimRobot::advance(double dt) {
   // Track powers back to the thesis's forward/turn (left = f + t).
-  const Motion m = kinematics(motion(), (left_ + right_) / 2.0, (left_ - right_) / 2.0, dt);
+  const double want_forward = (left_ + right_) / 2.0, want_turn = (left_ - right_) / 2.0;
+  const Motion m = kinematics(motion(), want_forward, want_turn, dt);
   const bool moved = m.pose.x != pose_.x || m.pose.y != pose_.y || m.pose.heading != pose_.heading;
-  forward_ = m.forward;
-  turn_ = m.turn;
+  const double started_s = elapsed_s_;
+  elapsed_s_ += dt;
   if (m.blocked) {
     // One contact counts once.
-    if (!in_contact_) ++collisions_;
+    if (!in_contact_) {
+      ++collisions_;
+      last_collision_ = {motion(), want_forward, want_turn, dt, started_s};
+    }
+    forward_ = m.forward;
+    turn_ = m.turn;
     in_contact_ = true;
     return;
   }
+  forward_ = m.forward;
+  turn_ = m.turn;
   if (!moved) return;
   pose_ = m.pose;
   // Contact ends once the robot is clear by a centimetre, so creeping

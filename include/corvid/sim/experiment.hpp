@@ -81,6 +81,9 @@ struct ExperimentConfig {
   SimConfig sim;
   int initial_hidden = 8;
   std::string log_directory;  // empty: frames are not logged
+  // Where each seed's collision diagnosis goes (collision_probe.hpp):
+  // collisions-seed-N.jsonl, a line per collision. Empty: none.
+  std::string collision_log_directory;
 };
 
 // The --quick protocol for tests and smoke runs: same phases, short

@@ -68,6 +68,17 @@ struct Motion {
   bool blocked = false;  // the last tick ran into something and stalled
 };
 
+// The tick that started a collision: the motion it started from and the
+// speeds the tracks were driven at, for a diagnosis to replay
+// (collision_probe.hpp). `time_s` is the simulated time at its start.
+struct CollisionTick {
+  Motion from;
+  double want_forward = 0.0;
+  double want_turn = 0.0;
+  double dt_s = 0.0;
+  double time_s = 0.0;
+};
+
 class SimRobot {
  public:
   SimRobot(const World& world, const RobotParams& robot, const SonarParams& sonar, std::uint64_t seed);
@@ -86,6 +97,8 @@ class SimRobot {
   double turn() const { return turn_; }
   std::uint64_t collisions() const { return collisions_; }
   bool in_contact() const { return in_contact_; }
+  // The tick that started the latest collision.
+  const CollisionTick& last_collision() const { return last_collision_; }
 
   // What sonar `sensor` hears now (noise and dropouts included), metres.
   std::optional<double> sonar_range_m(int sensor);
@@ -123,6 +136,8 @@ class SimRobot {
   double forward_ = 0.0, turn_ = 0.0;
   std::uint64_t collisions_ = 0;
   bool in_contact_ = false;
+  double elapsed_s_ = 0.0;  // simulated time advanced
+  CollisionTick last_collision_;
   std::array<std::optional<double>, kSensorCount> last_true_m_{};
 };
 
