@@ -55,6 +55,7 @@ set(corvid_test_sources
   test_stuck_bus.cpp
   test_daemon_lifecycle.cpp
   test_durable_rename.cpp
+  test_yardstick.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 find_package(Threads REQUIRED)

@@ -160,14 +160,27 @@ TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable
   const double a = acc["per_seed"][0], b = acc["per_seed"][1];
   CHECK(acc["mean"].get<double>() == Approx((a + b) / 2.0));
   CHECK(acc["ci95"].get<double>() == Approx(12.706 * std::fabs(a - b) / std::sqrt(2.0) / std::sqrt(2.0)));
-  // The achievable gain share is (learned - untrained) / (limit - untrained).
+  // The achievable gain share is (learned - untrained) / (limit - untrained),
+  // the limit being this phase's own oracle runs, the better of the two.
   const double untrained = j["phases"][0]["goals"]["maximize_distances"]["mean"];
   const double learned = phase["goals"]["maximize_distances"]["mean"];
-  const double limit = j["oracle_level"]["maximize_distances"]["best"];
+  const double limit = std::max(phase["oracle"]["goals"]["maximize_distances"]["mean"].get<double>(),
+                                phase["oracle_clamped"]["goals"]["maximize_distances"]["mean"].get<double>());
   if (limit - untrained > 1e-9) {
     CHECK(phase["achievable_gain_share"]["maximize_distances"].get<double>() ==
           Approx((learned - untrained) / (limit - untrained)));
+    CHECK(phase["achievable_gain_share_over_seeds"]["maximize_distances"]["ci95"].get<double>() > 0.0);
   }
+  // The ceiling, the accuracy by true change, both per seed and over seeds.
+  for (const auto& r : seeds) {
+    CHECK(r.ceiling_test_log.direction_accuracy >= r.oracle_test_log.direction_accuracy);
+    CHECK(r.ceiling_test_log.direction_accuracy > r.true_change_test_log.direction_accuracy);
+    CHECK(r.ceiling_test_log.direction_accuracy > r.phases[1].test_log.direction_accuracy);
+  }
+  CHECK(j["ceiling"]["next_from_last"]["direction_accuracy"]["all"]["n"] == 2);
+  const auto& big = phase["direction_accuracy_by_change"]["above_3_cm"];
+  CHECK(big["oracle"]["mean"].get<double>() > big["model"]["mean"].get<double>());
+  CHECK(big["naive"]["mean"].get<double>() == Approx(0.5));
   CHECK(j["oracle_level"]["maximize_distances"]["best"].get<double>() ==
         std::max(j["oracle_level"]["maximize_distances"]["exact"].get<double>(),
                  j["oracle_level"]["maximize_distances"]["clamped"].get<double>()));

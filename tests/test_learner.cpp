@@ -132,7 +132,7 @@ json results(double hold, double maximize, double keep, double direction) {
 
 }  // namespace
 
-TEST_CASE("the comparison: gain shares against the first run's oracle, marks where intervals separate") {
+TEST_CASE("the comparison: gain shares against the first run's oracle; marks only from per-seed pairs") {
   json base = results(-0.6, 8.0, -0.6, 0.63);
   base["oracle_level"] = {{"hold_distance", {{"best", -0.4}}},
                           {"maximize_distances", {{"best", 8.5}}},
@@ -144,14 +144,15 @@ TEST_CASE("the comparison: gain shares against the first run's oracle, marks whe
   // (learned - untrained) / (oracle - untrained)
   CHECK(b["achievable_gain_share"]["hold_distance"].get<double>() == Approx((-0.6 + 0.8) / (-0.4 + 0.8)));
   CHECK(e["achievable_gain_share"]["keep_forward_distance"].get<double>() == Approx((-0.3 + 1.0) / (-0.2 + 1.0)));
-  CHECK(e["vs_baseline"]["hold_distance"] == 1);       // -0.5 +- 0.01 vs -0.6 +- 0.01
-  CHECK(e["vs_baseline"]["maximize_distances"] == 0);  // 8.02 +- 0.05 overlaps 8.0 +- 0.05
-  CHECK(e["vs_baseline"]["direction_accuracy"] == 1);
-  CHECK(b["vs_baseline"]["hold_distance"] == 0);
+  // These figures have no per-seed values: no pairs, so nothing is marked
+  // (separate intervals no longer decide; test_yardstick has the pairs).
+  CHECK(e["vs_baseline"]["hold_distance"] == 0);
+  CHECK(e["vs_baseline"]["direction_accuracy"] == 0);
+  CHECK(e["paired"][1]["goals"]["hold_distance"]["n"] == 0);
   CHECK(e["beats_naive_from_pairs"] == 200);
   const std::string table = compare_markdown(c);
-  CHECK_THAT(table, Catch::Contains("| ensemble | -0.500 ± 0.010 ▲ | 8.020 ± 0.050 |"));
-  CHECK_THAT(table, Catch::Contains("66.0 ± 0.5 ▲"));
+  CHECK_THAT(table, Catch::Contains("| ensemble | -0.500 ± 0.010 | 8.020 ± 0.050 |"));
+  CHECK_THAT(table, Catch::Contains("66.0 ± 0.5 |"));
   CHECK_THAT(table, Catch::Contains("| oracle"));
 }
 
@@ -191,7 +192,7 @@ TEST_CASE("corvid-sim compare: earlier runs named by their learner, refused unle
   CHECK((*runs)[1].first == "ensemble=3+risk");
   const auto table = write_comparison(dir.string(), *runs);
   REQUIRE(table);
-  CHECK_THAT(*table, Catch::Contains("| ensemble=3+risk | -0.500 ± 0.010 ▲"));
+  CHECK_THAT(*table, Catch::Contains("| ensemble=3+risk | -0.500 ± 0.010 |"));
   CHECK(fs::exists(dir / "compare.json"));
   CHECK(fs::exists(dir / "compare.md"));
 

@@ -7,10 +7,20 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstddef>
 #include <vector>
 
 namespace corvid {
+
+// How a prediction of exactly 0, which names no direction, is scored.
+enum class ZeroPrediction {
+  scores_nothing,  // the thesis's: wrong unless the target is 0 too
+  // Half right, what either sign scores on average when the target's noise
+  // is symmetric: a predictor cannot lose by saying "no change" where it
+  // has no reason to prefer a sign (the ceiling's and the naive rule).
+  counts_half,
+};
 
 // Share of outputs whose sign matches the target's; a target of exactly 0
 // counts as half right (the original implementation's rule).
@@ -20,8 +30,27 @@ double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixX
 double direction_agreements(const Eigen::Ref<const Eigen::MatrixXf>& predicted,
                             const Eigen::Ref<const Eigen::MatrixXf>& target);
 // The same over the listed output rows only.
-double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
-                          const std::vector<int>& rows);
+double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target, const std::vector<int>& rows,
+                          ZeroPrediction zero = ZeroPrediction::scores_nothing);
+
+// Direction accuracy split by the size of the true (noise-free) change of
+// each reading, |truth[next] - truth[last]|: below 1 cm, 1 to 3 cm, above
+// 3 cm. Where the change is below the noise no predictor can do much; the
+// split shows where learning is still possible.
+inline constexpr int kChangeBins = 3;
+inline constexpr std::array<double, kChangeBins - 1> kChangeBinEdges_cm{1.0, 3.0};
+inline constexpr std::array<const char*, kChangeBins> kChangeBinNames{"below_1_cm", "1_to_3_cm", "above_3_cm"};
+// The bin of a true change (metres, either sign). Truths are whole
+// centimetres held as float metres: the edges are widened by 0.01 cm so
+// that 1 cm and 3 cm land in the middle bin whatever the rounding.
+int change_bin(float change_m);
+struct DirectionByChange {
+  std::array<double, kChangeBins> accuracy{};       // NaN where a bin is empty
+  std::array<Eigen::Index, kChangeBins> outputs{};  // readings (pairs x sonars) in each bin
+};
+// `true_change_m`: 8 x N, each reading's noise-free change in metres.
+DirectionByChange direction_accuracy_by_change(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
+                                               const Eigen::MatrixXf& true_change_m, ZeroPrediction zero);
 
 // Root mean squared error of the predicted change in centimetres, and the
 // same for the naive predictor that always says "no change".
@@ -52,7 +81,9 @@ struct PredictionMetrics {
 
 PredictionMetrics evaluate_model(const ForwardModel& model, const Dataset& data);
 // The same for any predictor's outputs (8 x N, encoded as the model's).
-PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data);
+// `zero` scores the direction of exact-zero outputs (the RMSE does not care).
+PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data,
+                                       ZeroPrediction zero = ZeroPrediction::scores_nothing);
 
 // Two kinds of 95 % interval, used for different things:
 // - within one run (the rewards of n >= 60 steps of one evaluation), the
@@ -68,6 +99,22 @@ struct SeedSummary {
   double ci95 = 0.0;  // Student's t half-width; 0 for n < 2
 };
 SeedSummary summarize_seeds(const std::vector<double>& values);
+
+// Two learners run on the same seeds and start poses: their per-seed
+// differences (option - baseline, seed by seed) with Student's t interval
+// on the differences. Comparing two separate intervals would throw away
+// the pairing and call most real differences "overlapping".
+enum class PairedVerdict { better, worse, not_significant };
+const char* to_string(PairedVerdict verdict);
+struct PairedDifference {
+  SeedSummary difference;  // mean, sd and t half-width of option - baseline
+  // better: the interval lies wholly above 0; worse: wholly below; else
+  // (or fewer than two seeds) not significant.
+  PairedVerdict verdict = PairedVerdict::not_significant;
+};
+// Seed i of `option` pairs with seed i of `baseline`; the two must be as
+// long (an empty result otherwise).
+PairedDifference paired_difference(const std::vector<double>& option, const std::vector<double>& baseline);
 
 // Average reward with the thesis's 95 % interval: 2 sigma / sqrt(n), sample
 // variance (n - 1), reported only for n >= 60.

@@ -9,9 +9,10 @@
 namespace corvid {
 namespace {
 
-double agreement(float predicted, float target) {
+double agreement(float predicted, float target, ZeroPrediction zero = ZeroPrediction::scores_nothing) {
   if (target == 0.0F) return 0.5;
-  return (predicted > 0.0F) == (target > 0.0F) && predicted != 0.0F ? 1.0 : 0.0;
+  if (predicted == 0.0F) return zero == ZeroPrediction::counts_half ? 0.5 : 0.0;
+  return (predicted > 0.0F) == (target > 0.0F) ? 1.0 : 0.0;
 }
 
 }  // namespace
@@ -25,12 +26,12 @@ double direction_agreements(const Eigen::Ref<const Eigen::MatrixXf>& predicted,
   return right;
 }
 
-double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
-                          const std::vector<int>& rows) {
+double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target, const std::vector<int>& rows,
+                          ZeroPrediction zero) {
   if (target.cols() == 0 || rows.empty()) return 0.0;
   double right = 0.0;
   for (Eigen::Index c = 0; c < target.cols(); ++c) {
-    for (int r : rows) right += agreement(predicted(r, c), target(r, c));
+    for (int r : rows) right += agreement(predicted(r, c), target(r, c), zero);
   }
   return right / (static_cast<double>(target.cols()) * static_cast<double>(rows.size()));
 }
@@ -39,6 +40,33 @@ double direction_accuracy(const Eigen::MatrixXf& predicted, const Eigen::MatrixX
   std::vector<int> rows(static_cast<std::size_t>(target.rows()));
   std::iota(rows.begin(), rows.end(), 0);
   return direction_accuracy(predicted, target, rows);
+}
+
+static_assert(kChangeBins == 3, "change_bin knows three bins");
+int change_bin(float change_m) {
+  constexpr double kSlack_cm = 0.01;
+  const double cm = std::fabs(static_cast<double>(change_m)) * 100.0;
+  if (cm < kChangeBinEdges_cm[0] - kSlack_cm) return 0;
+  if (cm <= kChangeBinEdges_cm[1] + kSlack_cm) return 1;
+  return 2;
+}
+
+DirectionByChange direction_accuracy_by_change(const Eigen::MatrixXf& predicted, const Eigen::MatrixXf& target,
+                                               const Eigen::MatrixXf& true_change_m, ZeroPrediction zero) {
+  std::array<double, kChangeBins> right{};
+  DirectionByChange out;
+  for (Eigen::Index c = 0; c < target.cols(); ++c) {
+    for (Eigen::Index r = 0; r < target.rows(); ++r) {
+      const auto bin = static_cast<std::size_t>(change_bin(true_change_m(r, c)));
+      right[bin] += agreement(predicted(r, c), target(r, c), zero);
+      ++out.outputs[bin];
+    }
+  }
+  for (std::size_t b = 0; b < right.size(); ++b) {
+    out.accuracy[b] =
+        out.outputs[b] == 0 ? std::numeric_limits<double>::quiet_NaN() : right[b] / static_cast<double>(out.outputs[b]);
+  }
+  return out;
 }
 
 namespace {
@@ -69,14 +97,17 @@ PredictionMetrics evaluate_model(const ForwardModel& model, const Dataset& data)
   return evaluate_predictions(model.predict_batch(data.inputs), data);
 }
 
-PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data) {
+PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data, ZeroPrediction zero) {
   PredictionMetrics m;
   m.pairs = data.size();
   if (m.pairs == 0) return m;
-  m.direction_accuracy = direction_accuracy(predicted, data.targets);
+  std::vector<int> all(static_cast<std::size_t>(data.targets.rows()));
+  std::iota(all.begin(), all.end(), 0);
+  m.direction_accuracy = direction_accuracy(predicted, data.targets, all, zero);
   m.direction_accuracy_front_back =
-      direction_accuracy(predicted, data.targets, {kFrontBackSensors.begin(), kFrontBackSensors.end()});
-  m.direction_accuracy_side = direction_accuracy(predicted, data.targets, {kSideSensors.begin(), kSideSensors.end()});
+      direction_accuracy(predicted, data.targets, {kFrontBackSensors.begin(), kFrontBackSensors.end()}, zero);
+  m.direction_accuracy_side =
+      direction_accuracy(predicted, data.targets, {kSideSensors.begin(), kSideSensors.end()}, zero);
   // Outputs and targets are in units of 10 cm.
   const Eigen::ArrayXXd predicted_cm = predicted.cast<double>().array() * 10.0;
   m.clamped_cm = rmse_by_sensors(predicted_cm, data.targets.cast<double>().array() * 10.0);
@@ -113,6 +144,28 @@ SeedSummary summarize_seeds(const std::vector<double>& values) {
   s.sd = std::sqrt(ss / static_cast<double>(s.n - 1));
   s.ci95 = student_t_975(static_cast<int>(s.n) - 1) * s.sd / std::sqrt(static_cast<double>(s.n));
   return s;
+}
+
+const char* to_string(PairedVerdict verdict) {
+  switch (verdict) {
+    case PairedVerdict::better: return "better";
+    case PairedVerdict::worse: return "worse";
+    case PairedVerdict::not_significant: return "n.s.";
+  }
+  return "n.s.";
+}
+
+PairedDifference paired_difference(const std::vector<double>& option, const std::vector<double>& baseline) {
+  PairedDifference p;
+  if (option.size() != baseline.size()) return p;
+  std::vector<double> difference(option.size());
+  for (std::size_t i = 0; i < option.size(); ++i) difference[i] = option[i] - baseline[i];
+  p.difference = summarize_seeds(difference);
+  if (p.difference.n >= 2) {
+    if (p.difference.mean - p.difference.ci95 > 0.0) p.verdict = PairedVerdict::better;
+    if (p.difference.mean + p.difference.ci95 < 0.0) p.verdict = PairedVerdict::worse;
+  }
+  return p;
 }
 
 RewardSummary summarize(const std::vector<double>& values) {

@@ -1,9 +1,11 @@
 #include "corvid/sim/compare.hpp"
 
 #include "corvid/file_io.hpp"
+#include "corvid/metrics.hpp"
 #include "corvid/reward.hpp"
 #include "corvid/sim/results_json.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <sstream>
@@ -18,13 +20,44 @@ json figure(const json& aggregate) {
   return json{{"mean", aggregate.value("mean", 0.0)}, {"ci95", aggregate.value("ci95", 0.0)}};
 }
 
-// +1 / -1 when the two intervals are separated (this above / below the
-// baseline), 0 when they overlap.
-int against(const json& value, const json& baseline) {
-  const double a = value["mean"], da = value["ci95"], b = baseline["mean"], db = baseline["ci95"];
-  if (a - da > b + db) return 1;
-  if (a + da < b - db) return -1;
-  return 0;
+// One figure's paired difference, option - baseline, over their per-seed
+// values (the same seeds, in the same order: read_runs and --compare see
+// to it). No per-seed values: no pairs, not significant.
+json paired_figure(const json& option, const json& baseline) {
+  std::vector<double> a, b;
+  if (option.contains("per_seed") && baseline.contains("per_seed")) {
+    a = option["per_seed"].get<std::vector<double>>();
+    b = baseline["per_seed"].get<std::vector<double>>();
+  }
+  const PairedDifference d = paired_difference(a, b);
+  return json{{"mean", d.difference.mean},
+              {"ci95", d.difference.ci95},
+              {"low", d.difference.mean - d.difference.ci95},
+              {"high", d.difference.mean + d.difference.ci95},
+              {"n", d.difference.n},
+              {"verdict", to_string(d.verdict)}};
+}
+
+// Per phase: each goal's reward and the test log's direction accuracy.
+json paired_json(const json& option, const json& baseline) {
+  json out = json::array();
+  const json& a = option["phases"];
+  const json& b = baseline["phases"];
+  for (std::size_t p = 0; p < std::min(a.size(), b.size()); ++p) {
+    json goals;
+    for (Goal g : kAllGoals)
+      goals[to_string(g)] = paired_figure(a[p]["goals"][to_string(g)], b[p]["goals"][to_string(g)]);
+    out.push_back({{"phase", a[p]["phase"]},
+                   {"goals", goals},
+                   {"direction_accuracy", paired_figure(a[p]["test_log"]["direction_accuracy"]["all"],
+                                                        b[p]["test_log"]["direction_accuracy"]["all"])}});
+  }
+  return out;
+}
+
+int mark_of(const json& paired) {
+  const std::string v = paired["verdict"];
+  return v == "better" ? 1 : (v == "worse" ? -1 : 0);
 }
 
 json oracle_of(const std::vector<std::pair<std::string, json>>& runs) {
@@ -48,6 +81,38 @@ bool is_default_learner(json protocol_learner) {
   return protocol_learner == settings;
 }
 
+// Each learner against the baseline, seed by seed, every phase.
+std::string paired_markdown(const json& c) {
+  std::ostringstream o;
+  auto cell = [&](const json& d, double scale, int digits) {
+    std::ostringstream s;
+    s << std::showpos << std::fixed << std::setprecision(digits) << scale * d["mean"].get<double>() << " ["
+      << scale * d["low"].get<double>() << ", " << scale * d["high"].get<double>() << "] "
+      << d["verdict"].get<std::string>();
+    return s.str();
+  };
+  bool header = false;
+  for (const auto& l : c["learners"]) {
+    if (!l.contains("paired") || !l["paired"].is_array()) continue;
+    if (!header) {
+      const json& first = l["paired"].empty() ? json() : l["paired"][0]["goals"]["hold_distance"];
+      o << "\nPaired against " << c["baseline"].get<std::string>() << ", seed by seed: the mean difference "
+        << "(learner - baseline) [its 95 % Student's t interval over the "
+        << (first.is_null() ? 0 : first["n"].get<int>()) << " seeds' differences]; better / worse: the interval "
+        << "lies wholly above / below 0, n.s. otherwise.\n\n";
+      o << "| learner | phase | hold distance | maximize distances | keep forward distance | direction % points |\n";
+      o << "|---|---|---|---|---|---|\n";
+      header = true;
+    }
+    for (const auto& p : l["paired"]) {
+      o << "| " << l["learner"].get<std::string>() << " | " << std::noshowpos << p["phase"].get<int>();
+      for (Goal g : kAllGoals) o << " | " << cell(p["goals"][to_string(g)], 1.0, 3);
+      o << " | " << cell(p["direction_accuracy"], 100.0, 1) << " |\n";
+    }
+  }
+  return o.str();
+}
+
 }  // namespace
 
 json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
@@ -66,16 +131,26 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
       per_phase.push_back({{"phase", p["phase"]}, {"goals", goals}});
     }
     l["phases"] = per_phase;
-    json share;
+    // The learner's own share with its interval over seeds (results.json
+    // has it since issue 23); older results get the share of means
+    // against the oracle's level over all phases.
+    json share, share_ci;
     for (Goal g : kAllGoals) {
       const std::string goal = to_string(g);
+      if (last.contains("achievable_gain_share_over_seeds")) {
+        share[goal] = last["achievable_gain_share_over_seeds"][goal]["mean"];
+        share_ci[goal] = last["achievable_gain_share_over_seeds"][goal]["ci95"];
+        continue;
+      }
       const double untrained = phases.front()["goals"][goal]["mean"];
       const double learned = last["goals"][goal]["mean"];
       const double best = oracle.is_null() ? std::nan("") : oracle[goal]["best"].get<double>();
       share[goal] = !std::isfinite(best) || best - untrained <= 1e-9 ? json(nullptr)
                                                                      : json((learned - untrained) / (best - untrained));
+      share_ci[goal] = nullptr;
     }
     l["achievable_gain_share"] = share;
+    l["achievable_gain_share_ci95"] = share_ci;
     l["direction_accuracy"] = figure(last["test_log"]["direction_accuracy"]["all"]);
     l["rmse_cm"] = figure(last["test_log"]["rmse_cm"]["model"]);
     l["rmse_cm_naive"] = figure(last["test_log"]["rmse_cm"]["naive"]);
@@ -95,16 +170,16 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
     l["beats_naive_from_pairs"] = beats;
     learners.push_back(l);
   }
-  // Against the baseline (the first learner), phase 4 and the test log.
-  for (auto& l : learners) {
-    const json& base = learners[0];
+  // Against the baseline (the first learner), seed by seed: every learner
+  // ran on the same seeds and start poses. vs_baseline marks phase 4.
+  for (std::size_t i = 0; i < learners.size(); ++i) {
+    auto& l = learners[i];
+    const json paired = paired_json(runs[i].second, runs[0].second);
     json vs;
-    for (Goal g : kAllGoals) {
-      const std::string goal = to_string(g);
-      vs[goal] = against(l["phases"].back()["goals"][goal], base["phases"].back()["goals"][goal]);
-    }
-    vs["direction_accuracy"] = against(l["direction_accuracy"], base["direction_accuracy"]);
+    for (Goal g : kAllGoals) vs[to_string(g)] = paired.empty() ? 0 : mark_of(paired.back()["goals"][to_string(g)]);
+    vs["direction_accuracy"] = paired.empty() ? 0 : mark_of(paired.back()["direction_accuracy"]);
     l["vs_baseline"] = vs;
+    l["paired"] = i == 0 ? json(nullptr) : paired;
   }
   json out{{"world", runs.empty() ? json() : runs[0].second.value("world", json())},
            {"seeds", runs.empty() ? json() : runs[0].second.value("seeds", json())},
@@ -124,7 +199,8 @@ std::string compare_markdown(const json& c) {
   };
   auto mark = [](int v) { return v > 0 ? " ▲" : (v < 0 ? " ▼" : ""); };
   o << "World " << c["world"].get<std::string>() << ", " << c["seeds"].size() << " seeds, phase 4; ± is the 95 % "
-    << "interval over seeds; ▲/▼: interval separated from " << c["baseline"].get<std::string>() << "'s.\n\n";
+    << "interval over seeds; ▲/▼: the seed-by-seed difference from " << c["baseline"].get<std::string>()
+    << " has its 95 % Student's t interval wholly above / below 0 (the paired table below).\n\n";
   o << "| learner | hold distance | maximize distances | keep forward distance | gain share h/m/k | direction % "
        "| RMSE cm (naive) | beats naive from | collisions /1000 | fwd blocked | plan µs | training s |\n";
   o << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -138,11 +214,13 @@ std::string compare_markdown(const json& c) {
     bool first = true;
     for (Goal g : kAllGoals) {
       const json& s = l["achievable_gain_share"][to_string(g)];
+      const json ci = l.value("achievable_gain_share_ci95", json::object()).value(to_string(g), json());
       o << (first ? "" : "/") << std::setprecision(2);
       if (s.is_null()) {
         o << "-";
       } else {
         o << s.get<double>();
+        if (ci.is_number()) o << " ± " << ci.get<double>();
       }
       first = false;
     }
@@ -162,6 +240,7 @@ std::string compare_markdown(const json& c) {
       o << " | " << std::setprecision(3) << c["oracle_level"][to_string(g)]["best"].get<double>();
     o << " | 1/1/1 | | | | | | | |\n";
   }
+  o << paired_markdown(c);
   return o.str();
 }
 

@@ -203,20 +203,67 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
   return log;
 }
 
-Eigen::MatrixXf noise_free_outputs(const ExplorationLog& log) {
+namespace {
+
+struct PairFrames {
+  std::size_t last = 0, next = 0;  // indices into log.frames and log.truth
+};
+
+// Where each pair of `log.data` came from.
+std::vector<PairFrames> pair_frames(const ExplorationLog& log) {
   std::unordered_map<std::int64_t, std::size_t> index;
   for (std::size_t i = 0; i < log.frames.size(); ++i) index[log.frames[i].frame.timestamp_ms] = i;
-  Eigen::MatrixXf out(kOutputSize, log.data.size());
+  std::vector<PairFrames> out;
+  out.reserve(static_cast<std::size_t>(log.data.size()));
   for (Eigen::Index k = 0; k < log.data.size(); ++k) {
-    std::size_t i = index.at(log.data.last_timestamp_ms[static_cast<std::size_t>(k)]);
+    const std::size_t i = index.at(log.data.last_timestamp_ms[static_cast<std::size_t>(k)]);
     const Distances& last = log.frames[i].frame.distances_m;
     // The pair's next frame is the next one the filter kept: it skips
     // exact repeats of the last reading.
     std::size_t next = i + 1;
     while (next + 1 < log.frames.size() && log.frames[next].frame.distances_m == last) ++next;
-    out.col(k) = encode_target(last, log.truth[next]);
+    out.push_back({i, next});
   }
   return out;
+}
+
+}  // namespace
+
+Eigen::MatrixXf noise_free_outputs(const ExplorationLog& log) {
+  const auto pairs = pair_frames(log);
+  Eigen::MatrixXf out(kOutputSize, log.data.size());
+  for (Eigen::Index k = 0; k < log.data.size(); ++k) {
+    const PairFrames& p = pairs[static_cast<std::size_t>(k)];
+    out.col(k) = encode_target(log.frames[p.last].frame.distances_m, log.truth[p.next]);
+  }
+  return out;
+}
+
+Eigen::MatrixXf true_changes_m(const ExplorationLog& log) {
+  const auto pairs = pair_frames(log);
+  Eigen::MatrixXf out(kOutputSize, log.data.size());
+  for (Eigen::Index k = 0; k < log.data.size(); ++k) {
+    const PairFrames& p = pairs[static_cast<std::size_t>(k)];
+    out.col(k) = log.truth[p.next] - log.truth[p.last];
+  }
+  return out;
+}
+
+void measure_yardstick(const ExplorationLog& test_log, SeedResult& result) {
+  const Dataset& data = test_log.data;
+  if (data.size() == 0) return;
+  const Eigen::MatrixXf ceiling = noise_free_outputs(test_log);
+  const Eigen::MatrixXf change_m = true_changes_m(test_log);
+  Eigen::MatrixXf true_change(change_m.rows(), change_m.cols());
+  for (Eigen::Index k = 0; k < change_m.cols(); ++k) {
+    true_change.col(k) = encode_target(Distances::Zero(), change_m.col(k));
+  }
+  result.oracle_test_log = evaluate_predictions(ceiling, data);
+  result.ceiling_test_log = evaluate_predictions(ceiling, data, ZeroPrediction::counts_half);
+  result.true_change_test_log = evaluate_predictions(true_change, data, ZeroPrediction::counts_half);
+  const Eigen::MatrixXf none = Eigen::MatrixXf::Zero(data.targets.rows(), data.size());
+  result.naive_by_change = direction_accuracy_by_change(none, data.targets, change_m, ZeroPrediction::counts_half);
+  result.ceiling_by_change = direction_accuracy_by_change(ceiling, data.targets, change_m, ZeroPrediction::counts_half);
 }
 
 SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uint64_t seed,
@@ -233,8 +280,9 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   // The fixed test set of 7.5, recorded before anything is learnt.
   const ExplorationLog test_log =
       record_exploration(world, config, stream_seed(seed, Stream::test_log), config.test_log_pairs, progress);
-  if (test_log.data.size() > 0)
-    result.oracle_test_log = evaluate_predictions(noise_free_outputs(test_log), test_log.data);
+  measure_yardstick(test_log, result);
+  const Eigen::MatrixXf test_changes_m =
+      test_log.data.size() > 0 ? true_changes_m(test_log) : Eigen::MatrixXf(kOutputSize, 0);
 
   Rig rig(world, config, seed);
   std::unique_ptr<Rig> twin;  // the oracles' robot: the same room, its own noise
@@ -345,7 +393,12 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     }
     const Dataset evaluation_pairs = pairs_of(phase_frames, true);
     pr.evaluation = evaluate_predictions(ensemble.predict_batch(evaluation_pairs.inputs), evaluation_pairs);
-    pr.test_log = evaluate_predictions(ensemble.predict_batch(test_log.data.inputs), test_log.data);
+    const Eigen::MatrixXf predicted = ensemble.predict_batch(test_log.data.inputs);
+    pr.test_log = evaluate_predictions(predicted, test_log.data);
+    // The model's outputs are never exactly 0 in practice: the thesis's
+    // rule and the ceiling's agree on them.
+    pr.test_log_by_change =
+        direction_accuracy_by_change(predicted, test_log.data.targets, test_changes_m, ZeroPrediction::counts_half);
     result.phases.push_back(std::move(pr));
   }
 

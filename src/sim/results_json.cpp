@@ -1,10 +1,11 @@
 #include "corvid/sim/results_json.hpp"
 
+#include "results_yardstick.hpp"
+
 #include <iomanip>
 #include <sstream>
 
 namespace corvid::sim {
-namespace {
 
 using nlohmann::json;
 
@@ -14,6 +15,8 @@ json aggregate(const std::vector<double>& values) {
   const SeedSummary s = summarize_seeds(values);
   return json{{"mean", s.mean}, {"ci95", s.ci95}, {"sd", s.sd}, {"n", s.n}, {"per_seed", values}};
 }
+
+namespace {
 
 template <typename Get>
 json across(const std::vector<SeedResult>& results, Get&& get) {
@@ -194,20 +197,25 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
     }
     out["oracle_level"] = limit;
   }
-  // (learned - untrained) / (limit - untrained), from the means over
-  // seeds; untrained is phase 1's model. Null where the limit is no gain.
-  for (auto& phase : phases) {
-    if (limit.is_null()) break;
-    json share;
-    for (const auto& [goal, m] : phase["goals"].items()) {
-      const double untrained = mean_of(phases[0]["goals"][goal]);
-      const double gain = limit[goal]["best"].get<double>() - untrained;
-      share[goal] = gain > 1e-9 ? json((mean_of(m) - untrained) / gain) : json(nullptr);
-    }
-    phase["achievable_gain_share"] = share;
+  // The yardstick (issue 23): the share of the achievable gain against
+  // each phase's own oracle, with its interval over seeds, and the
+  // direction accuracy by the size of the true change.
+  for (std::size_t p = 0; p < phases.size(); ++p) {
+    phases[p]["direction_accuracy_by_change"] = direction_by_change_json(results, p);
+    if (limit.is_null()) continue;
+    json share = gain_share_json(results, p);
+    json means;
+    for (const auto& [goal, s] : share.items()) means[goal] = s["mean"];
+    phases[p]["achievable_gain_share"] = means;
+    share["definition"] = gain_share_definition();
+    phases[p]["achievable_gain_share_over_seeds"] = share;
   }
   out["phases"] = phases;
   out["oracle_test_log"] = prediction_json(results, [](const SeedResult& r) { return r.oracle_test_log; });
+  out["ceiling"] = {
+      {"definition", ceiling_definition()},
+      {"next_from_last", prediction_json(results, [](const SeedResult& r) { return r.ceiling_test_log; })},
+      {"true_change", prediction_json(results, [](const SeedResult& r) { return r.true_change_test_log; })}};
 
   json generalization = json::array();
   const std::size_t n_sizes = results.empty() ? 0 : results[0].generalization.size();
@@ -290,12 +298,9 @@ void print_table(std::ostream& out, const json& r) {
     auto best = [&](const char* goal) { return o[goal]["best"].get<double>(); };
     out << "oracle (limit of the architecture):" << std::setw(7) << best("hold_distance") << std::setw(20)
         << best("maximize_distances") << std::setw(14) << best("keep_forward_distance") << std::setw(18)
-        << 100.0 * m(r["oracle_test_log"]["direction_accuracy"]["all"]) << "% (noise-free next reading)\n";
-    const json& last = r["phases"].back()["achievable_gain_share"];
-    auto share = [&](const char* goal) { return last[goal].is_null() ? 0.0 : last[goal].get<double>(); };
-    out << "phase-4 share of the achievable gain:" << std::setw(5) << share("hold_distance") << std::setw(20)
-        << share("maximize_distances") << std::setw(14) << share("keep_forward_distance") << "\n";
+        << 100.0 * m(r["ceiling"]["next_from_last"]["direction_accuracy"]["all"]) << "% (ceiling)\n";
   }
+  print_yardstick(out, r);
   out << "thesis (real robot, phase 4): hold -0.25, maximize 8.1 -> 8.65, keep forward -0.5, direction ~64 %\n";
   out.unsetf(std::ios::floatfield);
 }

@@ -1,5 +1,8 @@
 #include "corvid/sim/seed_json.hpp"
 
+#include <cmath>
+#include <limits>
+
 namespace corvid::sim {
 namespace {
 
@@ -29,6 +32,25 @@ PredictionMetrics metrics_from(const json& j) {
   m.naive_rmse_cm = m.clamped_cm.all.naive;
   m.mse = j.at("mse");
   return m;
+}
+
+// By change size: an empty bin's NaN is written as null and read back.
+json by_change_json(const DirectionByChange& d) {
+  json accuracy = json::array();
+  for (double a : d.accuracy) accuracy.push_back(std::isfinite(a) ? json(a) : json(nullptr));
+  return json{{"accuracy", accuracy}, {"outputs", d.outputs}};
+}
+
+DirectionByChange by_change_from(const json& j) {
+  DirectionByChange d;
+  if (j.at("accuracy").size() != kChangeBins || j.at("outputs").size() != kChangeBins)
+    throw std::invalid_argument("expected " + std::to_string(kChangeBins) + " change bins");
+  for (std::size_t b = 0; b < kChangeBins; ++b) {
+    const json& a = j.at("accuracy").at(b);
+    d.accuracy[b] = a.is_null() ? std::numeric_limits<double>::quiet_NaN() : a.get<double>();
+    d.outputs[b] = j.at("outputs").at(b).get<Eigen::Index>();
+  }
+  return d;
 }
 
 json goal_json(const GoalResult& g) {
@@ -85,7 +107,8 @@ json seed_json(const SeedResult& r) {
                       {"contact_steps_per_1000", p.contact_steps_per_1000},
                       {"standing_still_share", p.standing_still_share},
                       {"evaluation", metrics_json(p.evaluation)},
-                      {"test_log", metrics_json(p.test_log)}});
+                      {"test_log", metrics_json(p.test_log)},
+                      {"test_log_by_change", by_change_json(p.test_log_by_change)}});
   }
   json generalization = json::array();
   for (const auto& g : r.generalization) {
@@ -96,6 +119,10 @@ json seed_json(const SeedResult& r) {
               {"phases", phases},
               {"generalization", generalization},
               {"oracle_test_log", metrics_json(r.oracle_test_log)},
+              {"ceiling_test_log", metrics_json(r.ceiling_test_log)},
+              {"true_change_test_log", metrics_json(r.true_change_test_log)},
+              {"naive_by_change", by_change_json(r.naive_by_change)},
+              {"ceiling_by_change", by_change_json(r.ceiling_by_change)},
               {"wall_seconds", r.wall_seconds},
               {"training_seconds", r.training_seconds},
               {"plan_step_us", r.plan_step_us},
@@ -121,12 +148,17 @@ Result<SeedResult> seed_from_json(const json& j) {
       pr.standing_still_share = p.at("standing_still_share");
       pr.evaluation = metrics_from(p.at("evaluation"));
       pr.test_log = metrics_from(p.at("test_log"));
+      pr.test_log_by_change = by_change_from(p.at("test_log_by_change"));
       r.phases.push_back(std::move(pr));
     }
     for (const auto& g : j.at("generalization")) {
       r.generalization.push_back({g.at("training_pairs"), g.at("hidden"), metrics_from(g.at("test_log"))});
     }
     r.oracle_test_log = metrics_from(j.at("oracle_test_log"));
+    r.ceiling_test_log = metrics_from(j.at("ceiling_test_log"));
+    r.true_change_test_log = metrics_from(j.at("true_change_test_log"));
+    r.naive_by_change = by_change_from(j.at("naive_by_change"));
+    r.ceiling_by_change = by_change_from(j.at("ceiling_by_change"));
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
     r.plan_step_us = j.value("plan_step_us", 0.0);

@@ -16,8 +16,12 @@ namespace corvid::sim {
 
 // `runs`: each learner's name and its results.json. The oracle (the same
 // for every learner: it does not learn) is taken from the first run that
-// has one. Each learner is marked against the first (the baseline): a
-// figure whose 95 % interval lies wholly above or below the baseline's.
+// has one. Each learner is compared with the first (the baseline) seed by
+// seed, as all ran on the same seeds and start poses: `paired` has, per
+// phase and goal (and the test log's direction accuracy), the mean of the
+// per-seed differences with its Student's t interval and "better",
+// "worse" (the interval wholly above / below 0) or "n.s."; `vs_baseline`
+// marks phase 4's as +1 / -1 / 0.
 nlohmann::json compare_json(const std::vector<std::pair<std::string, nlohmann::json>>& runs);
 std::string compare_markdown(const nlohmann::json& comparison);
 

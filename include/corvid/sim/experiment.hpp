@@ -137,6 +137,8 @@ struct PhaseResult {
   double standing_still_share = 0.0;
   PredictionMetrics evaluation;  // the phase's model on its own goal-driven evaluation frames
   PredictionMetrics test_log;    // the phase's model on the seed's 10000-pair test log
+  // Its direction accuracy by the size of each reading's true change.
+  DirectionByChange test_log_by_change;
 };
 
 struct GeneralizationResult {
@@ -149,9 +151,27 @@ struct SeedResult {
   std::uint64_t seed = 0;
   std::vector<PhaseResult> phases;
   std::vector<GeneralizationResult> generalization;
-  // A perfect, noise-free reading of the next frame clamped to the model's
-  // output range, against the test log: the ceiling sensor noise leaves.
+  // The noise-free next reading from the noisy last one (what the model
+  // sees), scored by the thesis's rule: an output of exactly 0 - the next
+  // reading's truth equal to the last noisy reading, common with whole
+  // centimetres - scores nothing. Kept as it was; it is not a ceiling.
   PredictionMetrics oracle_test_log;
+  // The yardstick: what a predictor that also knows the noise-free
+  // readings can score against the noisy target the model is tested on.
+  // `ceiling_test_log` predicts truth[next] - noisy[last] (the best guess
+  // of the noisy change under zero-mean independent noise: the noisy next
+  // reading scatters around truth[next], and the change starts from the
+  // noisy last reading the model has as input) and counts a 0 half; no
+  // predictor of the noisy target does better on average.
+  // `true_change_test_log` knows both noise-free readings and predicts
+  // truth[next] - truth[last], 0 counting half: below the ceiling, as it
+  // ignores the noise already in the last reading.
+  PredictionMetrics ceiling_test_log;
+  PredictionMetrics true_change_test_log;
+  // By the size of the true change: "no change" (0, half right: chance) and
+  // the ceiling's predictor.
+  DirectionByChange naive_by_change;
+  DirectionByChange ceiling_by_change;
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
   double plan_step_us = 0.0;      // the last phase's model: one plan, on this machine
@@ -181,7 +201,13 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
                                   ExperimentProgress* progress = nullptr);
 
 // The outputs a perfect reader of the next frame would give for each pair
-// of `log.data` (8 x N, encoded as a model's).
+// of `log.data` (8 x N, encoded as a model's): truth[next] - noisy[last].
 Eigen::MatrixXf noise_free_outputs(const ExplorationLog& log);
+// Each pair's change between the noise-free readings, truth[next] -
+// truth[last], in metres (8 x N, unclamped).
+Eigen::MatrixXf true_changes_m(const ExplorationLog& log);
+// The seed's yardstick figures on its test log (SeedResult's ceiling,
+// true change, naive and ceiling by change).
+void measure_yardstick(const ExplorationLog& test_log, SeedResult& result);
 
 }  // namespace corvid::sim
