@@ -37,12 +37,25 @@ TEST_CASE("learner names: the thesis, each option, combinations, and clear error
   CHECK(planner_params(*combo).depth == 3);
   CHECK(step_options(*combo).fault_detection.enabled);
 
+  // The original implementation's planner as coded: the same as its two
+  // options spelt out, and it combines like them.
+  auto original = learner_from_name("original-planner");
+  auto spelt = learner_from_name("depth=3+weights=1:1:3");
+  REQUIRE(original);
+  REQUIRE(spelt);
+  CHECK(original->depth == 3);
+  CHECK(original->level_weights == spelt->level_weights);
+  CHECK(original->level_weights[1] == 1.0F);
+  CHECK(original->level_weights[2] == 3.0F);
+  CHECK(planner_params(*learner_from_name("original-planner+ensemble")).depth == 3);
+  CHECK_THAT(learner_options_help(), Catch::Contains("original-planner"));
+
   // A spread needs members: risk and disagreement bring an ensemble.
   CHECK(learner_from_name("risk")->ensemble == 5);
   CHECK(learner_from_name("disagreement")->ensemble == 5);
 
   for (const char* bad : {"depth=5", "depth=two", "ensemble=9", "ensemble=2.5", "risk=-1", "weights=1:x",
-                          "weights=1:1:1:1:1", "curious", "thesis=1"}) {
+                          "weights=1:1:1:1:1", "curious", "thesis=1", "original-planner=2"}) {
     auto r = learner_from_name(bad);
     REQUIRE_FALSE(r);
     CHECK_THAT(r.error(), Catch::Contains(bad));

@@ -27,6 +27,7 @@ const char* learner_options_help() {
          "  risk[=L]                           leaf reward - L x the members' spread (default 1)\n"
          "  depth=D                            look-ahead depth 1..4 (default 2)\n"
          "  weights=W1:W2:..                   equation 1's weights per level (default 1:2:3:4)\n"
+         "  original-planner                   the original implementation's planner as coded: depth=3+weights=1:1:3\n"
          "  faults                             residual sensor-fault detection\n"
          "  permute[=P0:..:P7]                 the learner sees the sonars in another order (thesis 8.2)\n"
          "  default                            corvid's default learner";
@@ -74,6 +75,11 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
         return bad("depth must be a whole number 1.." + std::to_string(kMaxPlanDepth));
       }
       c.depth = static_cast<int>(v);
+    } else if (key == "original-planner" && value.empty()) {
+      // The thesis describes two levels weighted 1, 2 (5.4.4); the
+      // original implementation's code searched three, weighted 1, 1, 3.
+      c.depth = 3;
+      c.level_weights = {1.0F, 1.0F, 3.0F, LearnerConfig{}.level_weights[3]};
     } else if (key == "weights") {
       std::stringstream ws(value);
       std::string w;
@@ -110,7 +116,7 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
     } else {
       return bad(
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
-          "depth=D, weights=W1:W2:.., faults)");
+          "depth=D, weights=W1:W2:.., original-planner, faults, permute[=P])");
     }
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;
