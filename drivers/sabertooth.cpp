@@ -137,11 +137,16 @@ SerialResult Sabertooth::packet(std::uint8_t command, std::uint8_t data) {
   return send(bytes, sizeof bytes);
 }
 
-std::uint8_t Sabertooth::scale(float power) const {
+std::uint8_t power_data(float power, const SabertoothConfig& config) {
   const float magnitude = std::fabs(power);
-  if (!(magnitude >= config_.deadband) || magnitude == 0.0F) return 0;  // also NaN -> 0
-  const long value = std::lround(std::min(magnitude, 1.0F) * config_.max_power * sabertooth::kMaxData);
+  if (!(magnitude >= config.deadband) || magnitude == 0.0F) return 0;  // also NaN -> 0
+  const long value = std::lround(std::min(magnitude, 1.0F) * config.max_power * sabertooth::kMaxData);
   return static_cast<std::uint8_t>(std::clamp<long>(value, 0, sabertooth::kMaxData));
+}
+
+float sent_power(float power, const SabertoothConfig& config) {
+  const float magnitude = static_cast<float>(power_data(power, config)) / static_cast<float>(sabertooth::kMaxData);
+  return power < 0.0F ? -magnitude : magnitude;
 }
 
 SerialResult Sabertooth::drive(MotorState motors) {

@@ -26,6 +26,7 @@ set(corvid_test_sources
   test_world.cpp
   test_sonar_cone.cpp
   test_oracle.cpp
+  test_oracle_timing.cpp
   test_experiment.cpp
   test_daemon.cpp
   test_faults_sonar.cpp

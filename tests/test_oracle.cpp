@@ -22,19 +22,20 @@ TEST_CASE("the oracle predicts what the simulated robot then reads") {
   SimulatedCorvid sim(w, config, 1);
   REQUIRE(sim.robot().set_pose({1.2, 2.5, kPi}));  // facing the west wall, about 1 m away
   const Srf02ArrayConfig sonars;
-  const OracleEngine oracle(sim.robot(), sonars, 0.3);
+  const OracleEngine oracle(sim.robot(), sonars, SabertoothConfig{}, 300'000'000);
   Frame last;
   last.distances_m = reported_readings(sim.robot(), sim.robot().pose(), sonars);
   CHECK(last.distances_m(0) == Approx(1.05F).margin(0.011F));
   OracleEngine::State next;
   const ModelOutput out = oracle.outcome(oracle.context(last, last, oracle.root()), {0.3F, 0.0F}, next);
-  // Full speed 0.4 m/s, acceleration 1.0/s: the speed ramps to 0.3 within
-  // the step, in the simulator's 10 ms ticks: 0.4 x 0.01 x 0.01 x (1 + ...
-  // + 30) = 1.86 cm towards the wall.
-  CHECK(next.pose.x == Approx(1.2 - 0.0186).margin(1e-6));
-  CHECK(next.forward == Approx(0.3).margin(1e-9));
-  CHECK(out(0) == Approx(-0.2F).margin(0.11F));  // 1.8 cm nearer (in 10 cm units, centimetre steps)
-  CHECK(out(3) == Approx(0.2F).margin(0.11F));   // and farther from the east wall
+  // Full speed 0.4 m/s, acceleration 1.0/s: the speed ramps to 0.3 (as
+  // the Sabertooth outputs it, 38/127) within the step, in the simulator's
+  // 10 ms ticks: about 1.86 cm towards the wall by the next command. (The
+  // readings come from where each group fires: test_oracle_timing.)
+  CHECK(next.pose.x == Approx(1.2 - 0.0186).margin(1e-5));
+  CHECK(next.forward == Approx(38.0 / 127.0).margin(1e-9));
+  CHECK(out(0) <= 0.0F);  // nearer the west wall
+  CHECK(out(3) >= 0.0F);  // and farther from the east one
   // The same command on the real simulator: the prediction comes true.
   sim.serial().open();
   Sabertooth tracks(sim.serial(), SabertoothConfig{});
@@ -48,9 +49,10 @@ TEST_CASE("the oracle predicts what the simulated robot then reads") {
   Frame far = last;
   far.distances_m(0) = 3.0F;
   const ModelOutput exact = oracle.outcome(oracle.context(far, far, oracle.root()), {0.0F, 0.0F}, next);
-  CHECK(exact(0) == Approx((reported_readings(sim.robot(), next.pose, sonars)(0) - 3.0F) / 0.1F));
+  Motion then;
+  CHECK(exact(0) == Approx((oracle.next_readings(oracle.root(), {0.0F, 0.0F}, then)(0) - 3.0F) / 0.1F));
   CHECK(exact(0) < -19.0F);
-  const OracleEngine clamped_oracle(sim.robot(), sonars, 0.3, true);
+  const OracleEngine clamped_oracle(sim.robot(), sonars, SabertoothConfig{}, 300'000'000, true);
   const ModelOutput clamped =
       clamped_oracle.outcome(clamped_oracle.context(far, far, clamped_oracle.root()), {0.0F, 0.0F}, next);
   CHECK(clamped(0) == -1.0F);

@@ -101,6 +101,15 @@ class Planner {
   Plan plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
                    float epsilon, Rng& rng) const;
 
+  // Not the thesis's tree: each of the five actions held for `steps` steps
+  // (1..kMaxPlanDepth), every path scored by equation 1 with the levels'
+  // weights, the first action of the best taken. As far ahead as depth
+  // `steps`, on 5 x steps predictions instead of 5^steps leaves (it sees
+  // no path that changes its action on the way).
+  template <typename Engine>
+  Plan plan_held(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+                 int steps, float epsilon, Rng& rng) const;
+
  private:
   struct Counts {
     int leaves = 0;
@@ -122,6 +131,14 @@ class Planner {
   float search(const Engine& engine, const typename Engine::Shared& shared, const Frame& last,
                const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
                Counts& counts) const;
+  // The plan from a root's scored children: the best finite path's first
+  // action (or, with probability `epsilon`, one at random).
+  template <typename Engine>
+  Plan choose(const Children<Engine>& children, const Counts& counts, const Frame& last, const Clearance& room,
+              Goal goal, float epsilon, Rng& rng) const;
+  // The frame a node's child stands for: the candidate's motors, the
+  // predicted distances, the parent's sensor status.
+  static Frame child_frame(const Frame& parent, MotorState candidate, const Distances& predicted_m, int step_ms);
   // A node's clearance: what its frame shows, but never more than its
   // parent's moved by the motion that led to it, so an obstacle a held
   // reading stands for does not vanish further down the tree.

@@ -169,6 +169,18 @@ inline bool same_candidate(MotorState a, MotorState b) {
   return a.forward == b.forward && a.turn == b.turn;
 }
 
+inline Frame Planner::child_frame(const Frame& parent, MotorState candidate, const Distances& predicted_m,
+                                  int step_ms) {
+  Frame next;
+  next.timestamp_ms = parent.timestamp_ms + step_ms;
+  next.motors = candidate;
+  next.distances_m = predicted_m;
+  // A sensor that is not ok now is not trusted in the prediction either,
+  // so the governor keeps treating it as an obstacle further down the tree.
+  next.status = parent.status;
+  return next;
+}
+
 template <typename Engine>
 void Planner::expand(const Engine& engine, const typename Engine::Context& context, const Frame& last,
                      const Clearance& room, int level, Goal goal, Counts& counts, Children<Engine>& out) const {
@@ -198,13 +210,7 @@ void Planner::expand(const Engine& engine, const typename Engine::Context& conte
                             params_.spread_penalty * detail::node_spread(out.states[slot], 0));
     const int leaves_before = counts.leaves;
     if (inner) {
-      Frame next;
-      next.timestamp_ms = last.timestamp_ms + params_.step_ms;
-      next.motors = candidate;
-      next.distances_m = out.predicted_m[slot];
-      // A sensor that is not ok now is not trusted in the prediction either,
-      // so the governor keeps treating it as an obstacle further down the tree.
-      next.status = last.status;
+      const Frame next = child_frame(last, candidate, out.predicted_m[slot], params_.step_ms);
       value += search(engine, *shared, next, out.states[slot], room, level + 1, goal, counts);
     } else {
       ++counts.leaves;
@@ -229,11 +235,58 @@ float Planner::search(const Engine& engine, const typename Engine::Shared& share
 template <typename Engine>
 Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room,
                           Goal goal, float epsilon, Rng& rng) const {
-  Plan result;
-  result.forward_blocked = params_.safety.enabled && govern({1.0F, 0.0F}, room, params_.safety).forward <= 0.0F;
   Children<Engine> children;
   Counts counts;
   expand(engine, engine.context(previous, last, engine.root()), last, room, 1, goal, counts, children);
+  return choose(children, counts, last, room, goal, epsilon, rng);
+}
+
+template <typename Engine>
+Plan Planner::plan_held(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room,
+                        Goal goal, int steps, float epsilon, Rng& rng) const {
+  steps = std::clamp(steps, 1, kMaxPlanDepth);
+  Children<Engine> children;
+  Counts counts;
+  const typename Engine::Context root = engine.context(previous, last, engine.root());
+  for (int i = 0; i < kActionCount; ++i) {
+    const auto slot = static_cast<std::size_t>(i);
+    // Each level governs the held action from its own node, as the tree
+    // governs every candidate.
+    Frame node = last;
+    Clearance room_here = room;
+    typename Engine::Context context = root;
+    float value = 0.0F;
+    for (int level = 1; level <= steps; ++level) {
+      const MotorState candidate =
+          govern(apply_action(node.motors, kAllActions[slot], params_.actions), room_here, params_.safety);
+      typename Engine::State state{};
+      const Distances predicted = decode_prediction(node.distances_m, engine.outcome(context, candidate, state));
+      ++counts.passes;
+      value += params_.level_weights[static_cast<std::size_t>(level - 1)] *
+               (reward(goal, predicted, params_.rewards) - params_.spread_penalty * detail::node_spread(state, 0));
+      if (level == 1) {
+        children.candidates[slot] = candidate;
+        children.predicted_m[slot] = predicted;
+        children.states[slot] = state;
+      }
+      if (level == steps) break;
+      const typename Engine::Shared older = engine.shared(node);
+      const Frame next = child_frame(node, candidate, predicted, params_.step_ms);
+      room_here = node_room(next, room_here);
+      context = engine.context(older, next, state);
+      node = next;
+    }
+    ++counts.leaves;
+    children.values[slot] = value;
+  }
+  return choose(children, counts, last, room, goal, epsilon, rng);
+}
+
+template <typename Engine>
+Plan Planner::choose(const Children<Engine>& children, const Counts& counts, const Frame& last, const Clearance& room,
+                     Goal goal, float epsilon, Rng& rng) const {
+  Plan result;
+  result.forward_blocked = params_.safety.enabled && govern({1.0F, 0.0F}, room, params_.safety).forward <= 0.0F;
   result.leaves = counts.leaves;
   result.passes = counts.passes;
   int best = -1;

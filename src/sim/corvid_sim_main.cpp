@@ -48,6 +48,7 @@ struct Options {
   // possibly uninitialised (-Wmaybe-uninitialized) where it is destroyed.
   int poses = kSurveyPoses;
   std::uint64_t survey_seed = 1;
+  std::vector<int> oracle_depths, oracle_held;
   std::string learner = "thesis";
   std::vector<std::string> compare;
 };
@@ -118,6 +119,8 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
     if (o.max_iterations > 0) config.selection.train.max_iterations = o.max_iterations;
   }
   config.oracle = oracle;
+  config.oracle_depths = o.oracle_depths;
+  config.oracle_held_steps = o.oracle_held;
   if (o.no_generalization) config.generalization_pairs.clear();
   config.sim.sonar.specular_deg = o.specular_deg;
   config.learner = *learner;
@@ -295,6 +298,16 @@ int main(int argc, char** argv) {
   exp->add_flag("--no-generalization", o.no_generalization,
                 "skip the generalisation analysis (most of a seed's training time)");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
+  exp->add_option("--oracle-depths", o.oracle_depths,
+                  "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; each "
+                  "625 leaves at 4 costs a minute per seed); depth 2 always runs, the gain share is against it")
+      ->delimiter(',')
+      ->check(CLI::Range(3, kMaxPlanDepth));
+  exp->add_option("--oracle-held", o.oracle_held,
+                  "also evaluate the exact oracle planning each action held for this many steps (comma-separated, "
+                  "1..4)")
+      ->delimiter(',')
+      ->check(CLI::Range(1, kMaxPlanDepth));
   exp->add_option("--memory-points", o.safety.memory_points,
                   "the governor's obstacle memory: points kept at most, 0 = off (safety.memory_points)")
       ->capture_default_str()

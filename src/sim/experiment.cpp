@@ -129,6 +129,26 @@ double time_plan_step(const Planner& planner, const PlanSource& source, const Fr
   return us / kPlans;
 }
 
+// The exact oracle's other planners for one goal from `start`: each depth
+// asked for, then each held-action length, into the phase's rows.
+void evaluate_oracle_rows(Rig& twin, const OracleEngine& oracle, const ExperimentConfig& config, Goal goal,
+                          const Pose& start, PhaseResult& pr, ExperimentProgress* progress) {
+  const auto slot = static_cast<std::size_t>(static_cast<int>(goal));
+  auto run = [&](std::vector<OracleRow>& rows, std::size_t k, int depth, int held_steps) {
+    if (rows.size() <= k) rows.push_back({depth, held_steps, {}});
+    twin.step.set_planner(oracle_planner(config, held_steps > 0 ? 2 : depth));
+    rows[k].goals[slot] =
+        twin.evaluate(OraclePlanSource(oracle, held_steps), goal, start, config.evaluation_steps, nullptr, progress);
+  };
+  for (std::size_t k = 0; k < config.oracle_depths.size(); ++k) run(pr.oracle_by_depth, k, config.oracle_depths[k], 0);
+  // Held actions are no tree (depth 0 in their rows): they look as far
+  // ahead as their length, its levels scored by equation 1's weights.
+  for (std::size_t k = 0; k < config.oracle_held_steps.size(); ++k) {
+    run(pr.oracle_held_action, k, 0, config.oracle_held_steps[k]);
+  }
+  twin.step.set_planner(oracle_planner(config, 2));
+}
+
 }  // namespace
 
 ExperimentConfig quick_experiment() {
@@ -153,6 +173,14 @@ ExperimentConfig thesis_experiment(int restarts, int max_iterations) {
   return c;
 }
 
+PlannerParams oracle_planner(const ExperimentConfig& config, int depth) {
+  LearnerConfig thesis;
+  thesis.safety = config.learner.safety;
+  PlannerParams p = planner_params(thesis);
+  p.depth = depth;
+  return p;
+}
+
 std::uint64_t protocol_steps(const ExperimentConfig& c) {
   const auto phases = static_cast<std::uint64_t>(c.phase_steps.size());
   const std::uint64_t evaluations = phases * kGoalCount * static_cast<std::uint64_t>(c.evaluation_steps);
@@ -162,7 +190,7 @@ std::uint64_t protocol_steps(const ExperimentConfig& c) {
   // steps than pairs.
   const auto exploration = static_cast<std::uint64_t>(1.03 * (c.test_log_pairs + largest));
   return static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
-         evaluations * (c.oracle ? 3U : 1U) + exploration;
+         evaluations * (c.oracle ? 3U + c.oracle_depths.size() + c.oracle_held_steps.size() : 1U) + exploration;
 }
 
 ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,
@@ -240,9 +268,17 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   std::unique_ptr<Rig> twin;  // the oracles' robot: the same room, its own noise
   std::unique_ptr<OracleEngine> oracle, oracle_clamped;
   if (config.oracle) {
-    twin = std::make_unique<Rig>(world, config, stream_seed(seed, Stream::oracle));
-    oracle = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), kPeriod_s);
-    oracle_clamped = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), kPeriod_s, true);
+    // The thesis's robot whatever the learner (its exploration and fault
+    // detection play no part in an evaluation, but they are not the
+    // oracle's), with the safety governor's settings of the run.
+    ExperimentConfig thesis = config;
+    thesis.learner = LearnerConfig{};
+    thesis.learner.safety = config.learner.safety;
+    twin = std::make_unique<Rig>(world, thesis, stream_seed(seed, Stream::oracle));
+    const SabertoothConfig& tracks = twin->tracks.config();
+    oracle = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), tracks, kPeriodNs);
+    oracle_clamped =
+        std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), tracks, kPeriodNs, true);
   }
   double training_seconds = 0.0;
   const auto& wiring = config.learner.sensor_wiring;
@@ -338,6 +374,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
             twin->evaluate(OraclePlanSource(*oracle), goal, start, config.evaluation_steps, nullptr, progress);
         pr.oracle_clamped[slot] =
             twin->evaluate(OraclePlanSource(*oracle_clamped), goal, start, config.evaluation_steps, nullptr, progress);
+        evaluate_oracle_rows(*twin, *oracle, config, goal, start, pr, progress);
       }
     }
     if (log) {

@@ -101,6 +101,8 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
               {"exploration_run_steps", c.exploration_run_steps},
               {"generalization_pairs", c.generalization_pairs},
               {"oracle", c.oracle},
+              {"oracle_depths", c.oracle_depths},
+              {"oracle_held_steps", c.oracle_held_steps},
               {"selection",
                {{"hidden_sizes", c.selection.hidden_sizes},
                 {"restarts", c.selection.restarts},
@@ -117,6 +119,37 @@ namespace {
 
 double mean_of(const json& aggregate) {
   return aggregate["mean"].get<double>();
+}
+
+// Each oracle row's level as `oracle_level` has it (the mean over the
+// phases, per goal): the planner's limit by depth and with held actions.
+json oracle_planner_levels(const json& phases) {
+  json levels = {{"depth", json::object()}, {"held_action", json::object()}};
+  for (const auto& [kind, key] : {std::pair<const char*, const char*>{"depth", "oracle_by_depth"},
+                                  std::pair<const char*, const char*>{"held_action", "oracle_held_action"}}) {
+    for (const auto& [row, first] : phases[0][key].items()) {
+      for (const auto& [goal, m] : first["goals"].items()) {
+        double level = 0.0;
+        for (const auto& phase : phases)
+          level += mean_of(phase[key][row]["goals"][goal]) / static_cast<double>(phases.size());
+        levels[kind][row][goal] = level;
+      }
+    }
+  }
+  return levels;
+}
+
+void print_oracle_planner_levels(std::ostream& out, const json& r) {
+  if (!r.contains("oracle_level_by_planner")) return;
+  auto line = [&](const std::string& what, const json& level) {
+    out << std::left << std::setw(36) << what << std::right << std::setw(6) << level["hold_distance"].get<double>()
+        << std::setw(20) << level["maximize_distances"].get<double>() << std::setw(14)
+        << level["keep_forward_distance"].get<double>() << "\n";
+  };
+  const json& levels = r["oracle_level_by_planner"];
+  for (const auto& [depth, level] : levels["depth"].items()) line("oracle, exact, depth " + depth + ":", level);
+  for (const auto& [steps, level] : levels["held_action"].items())
+    line("oracle, exact, held " + steps + " steps:", level);
 }
 
 }  // namespace
@@ -175,6 +208,23 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
       };
       phase["oracle"] = oracle_json([](const PhaseResult& r) -> const auto& { return r.oracle; });
       phase["oracle_clamped"] = oracle_json([](const PhaseResult& r) -> const auto& { return r.oracle_clamped; });
+      // The other planners' rows, keyed by depth and by held steps; depth 2
+      // is `oracle` itself, the gain share's yardstick.
+      auto rows_json = [&](auto rows_of, bool held) {
+        json rows = json::object();
+        const auto& first = rows_of(results[0].phases[p]);
+        for (std::size_t k = 0; k < first.size(); ++k) {
+          const int key = held ? first[k].held_steps : first[k].depth;
+          rows[std::to_string(key)] =
+              oracle_json([&](const PhaseResult& r) -> const auto& { return rows_of(r)[k].goals; });
+        }
+        return rows;
+      };
+      phase["oracle_by_depth"] = rows_json(
+          [](const PhaseResult& r) -> const auto& { return r.oracle_by_depth; }, false);
+      phase["oracle_by_depth"]["2"] = phase["oracle"];
+      phase["oracle_held_action"] = rows_json(
+          [](const PhaseResult& r) -> const auto& { return r.oracle_held_action; }, true);
     }
     phases.push_back(phase);
   }
@@ -194,6 +244,7 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
     }
     out["oracle_level"] = limit;
   }
+  if (!limit.is_null()) out["oracle_level_by_planner"] = oracle_planner_levels(phases);
   // (learned - untrained) / (limit - untrained), from the means over
   // seeds; untrained is phase 1's model. Null where the limit is no gain.
   for (auto& phase : phases) {
@@ -291,6 +342,7 @@ void print_table(std::ostream& out, const json& r) {
     out << "oracle (limit of the architecture):" << std::setw(7) << best("hold_distance") << std::setw(20)
         << best("maximize_distances") << std::setw(14) << best("keep_forward_distance") << std::setw(18)
         << 100.0 * m(r["oracle_test_log"]["direction_accuracy"]["all"]) << "% (noise-free next reading)\n";
+    print_oracle_planner_levels(out, r);
     const json& last = r["phases"].back()["achievable_gain_share"];
     auto share = [&](const char* goal) { return last[goal].is_null() ? 0.0 : last[goal].get<double>(); };
     out << "phase-4 share of the achievable gain:" << std::setw(5) << share("hold_distance") << std::setw(20)

@@ -68,6 +68,23 @@ std::array<GoalResult, kGoalCount> goals_from(const json& j) {
   return out;
 }
 
+json oracle_rows_json(const std::vector<OracleRow>& rows) {
+  json out = json::array();
+  for (const auto& row : rows) {
+    out.push_back({{"depth", row.depth}, {"held_steps", row.held_steps}, {"goals", goals_json(row.goals)}});
+  }
+  return out;
+}
+
+// Seeds written before the rows existed have none.
+std::vector<OracleRow> oracle_rows_from(const json& phase, const char* key) {
+  std::vector<OracleRow> rows;
+  if (!phase.contains(key)) return rows;
+  for (const auto& row : phase.at(key))
+    rows.push_back({row.at("depth"), row.at("held_steps"), goals_from(row.at("goals"))});
+  return rows;
+}
+
 }  // namespace
 
 json seed_json(const SeedResult& r) {
@@ -80,6 +97,8 @@ json seed_json(const SeedResult& r) {
                       {"goals", goals_json(p.goals)},
                       {"oracle", goals_json(p.oracle)},
                       {"oracle_clamped", goals_json(p.oracle_clamped)},
+                      {"oracle_by_depth", oracle_rows_json(p.oracle_by_depth)},
+                      {"oracle_held_action", oracle_rows_json(p.oracle_held_action)},
                       {"collisions_per_1000_steps", p.collisions_per_1000_steps},
                       {"forward_blocked_share", p.forward_blocked_share},
                       {"contact_steps_per_1000", p.contact_steps_per_1000},
@@ -115,6 +134,8 @@ Result<SeedResult> seed_from_json(const json& j) {
       pr.goals = goals_from(p.at("goals"));
       pr.oracle = goals_from(p.at("oracle"));
       pr.oracle_clamped = goals_from(p.at("oracle_clamped"));
+      pr.oracle_by_depth = oracle_rows_from(p, "oracle_by_depth");
+      pr.oracle_held_action = oracle_rows_from(p, "oracle_held_action");
       pr.collisions_per_1000_steps = p.at("collisions_per_1000_steps");
       pr.forward_blocked_share = p.at("forward_blocked_share");
       pr.contact_steps_per_1000 = p.at("contact_steps_per_1000");

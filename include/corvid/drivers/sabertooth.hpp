@@ -79,6 +79,12 @@ struct TrackPower {
 };
 TrackPower track_power(MotorState motors);
 
+// The data byte a packet carries for `power` (its magnitude: the deadband,
+// the maximum power, whole steps of 1/127), and the signed power the
+// Sabertooth then outputs in independent mode: what a track really gets.
+std::uint8_t power_data(float power, const SabertoothConfig& config);
+float sent_power(float power, const SabertoothConfig& config);
+
 // Mixed mode's two values (commands 8/9 and 10/11), each in [-1, 1] before
 // scaling.
 struct MixedDrive {
@@ -123,7 +129,7 @@ class Sabertooth {
   // What mixed mode sends so that each track turns as in independent mode,
   // whichever output drives it and whichever is inverted.
   MixedDrive mixed_drive(MotorState motors) const;
-  std::uint8_t scale(float power) const;
+  std::uint8_t scale(float power) const { return power_data(power, config_); }
   std::uint8_t timeout_units() const;
 
   SerialPort& port_;

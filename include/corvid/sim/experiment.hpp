@@ -78,6 +78,13 @@ struct ExperimentConfig {
   SelectionParams selection;                 // model selection after each phase
   SelectionParams generalization_selection;  // per training-set size
   bool oracle = true;                        // evaluate the oracles after each phase too
+  // More of the exact oracle, each its own row (PhaseResult): the
+  // thesis's planner with a perfect model is depth 2 (`oracle`, the one
+  // the gain share is measured against); these show what a better
+  // planner could reach with one. Trees deeper than 2, and each action
+  // held for H steps (Planner::plan_held).
+  std::vector<int> oracle_depths;
+  std::vector<int> oracle_held_steps;
   SimConfig sim;
   int initial_hidden = 8;
   std::string log_directory;  // empty: frames are not logged
@@ -86,6 +93,9 @@ struct ExperimentConfig {
 // The --quick protocol for tests and smoke runs: same phases, short
 // evaluations and logs, small model selections.
 ExperimentConfig quick_experiment();
+// The oracle's planner: the thesis's at `depth` (equation 1's weights
+// 1, 2, 3, 4), with the robot's safety governor (the learner's settings).
+PlannerParams oracle_planner(const ExperimentConfig& config, int depth);
 // The full protocol: the thesis's model selection (2, 4, ..., 16 hidden
 // units, three restarts, best on validation) after each phase and for each
 // generalisation size. restarts and max_iterations override when positive.
@@ -119,6 +129,14 @@ inline bool standing_still(const Pose& before, const Pose& after) {
          std::fabs(std::atan2(std::sin(turn), std::cos(turn))) < kStandingStill_rad;
 }
 
+// One of the exact oracle's planners: a tree of `depth` levels, or with
+// `held_steps` > 0 each action held for that many steps.
+struct OracleRow {
+  int depth = 2;
+  int held_steps = 0;
+  std::array<GoalResult, kGoalCount> goals;
+};
+
 struct PhaseResult {
   int phase = 0;
   int training_steps = 0;
@@ -128,8 +146,14 @@ struct PhaseResult {
   std::array<GoalResult, kGoalCount> goals;
   // From the same start poses: the oracle engine with exact predictions,
   // and with predictions clamped to the model's output range (+-10 cm).
+  // Both with the thesis's planner (depth 2, equation 1's weights 1, 2),
+  // whatever the learner's: one yardstick for every learner.
   std::array<GoalResult, kGoalCount> oracle;
   std::array<GoalResult, kGoalCount> oracle_clamped;
+  // The exact oracle with other planners (ExperimentConfig::oracle_depths,
+  // oracle_held_steps), in the order asked for; depth 2 is `oracle`.
+  std::vector<OracleRow> oracle_by_depth;
+  std::vector<OracleRow> oracle_held_action;
   // Means over the goals' evaluations (each goal's own are in `goals`).
   double collisions_per_1000_steps = 0.0;
   double forward_blocked_share = 0.0;
