@@ -120,7 +120,12 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   }
   config.oracle = oracle;
   config.oracle_depths = o.oracle_depths;
-  config.oracle_held_steps = o.oracle_held;
+  if (!o.oracle_held.empty()) {
+    config.oracle_held_steps.clear();
+    for (int h : o.oracle_held) {
+      if (h > 0) config.oracle_held_steps.push_back(h);
+    }
+  }
   if (o.no_generalization) config.generalization_pairs.clear();
   config.sim.sonar.specular_deg = o.specular_deg;
   config.learner = *learner;
@@ -299,15 +304,16 @@ int main(int argc, char** argv) {
                 "skip the generalisation analysis (most of a seed's training time)");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
   exp->add_option("--oracle-depths", o.oracle_depths,
-                  "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; each "
-                  "625 leaves at 4 costs a minute per seed); depth 2 always runs, the gain share is against it")
+                  "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; depth 4's "
+                  "625 leaves about double a seed without generalisation). Depth 2, the thesis's, always runs: the "
+                  "gain share is against it")
       ->delimiter(',')
       ->check(CLI::Range(3, kMaxPlanDepth));
   exp->add_option("--oracle-held", o.oracle_held,
-                  "also evaluate the exact oracle planning each action held for this many steps (comma-separated, "
-                  "1..4)")
+                  "the exact oracle planning each action held for this many steps, each a row (comma-separated, "
+                  "1..4; default 4, as far ahead as depth 4; 0: none)")
       ->delimiter(',')
-      ->check(CLI::Range(1, kMaxPlanDepth));
+      ->check(CLI::Range(0, kMaxPlanDepth));
   exp->add_option("--memory-points", o.safety.memory_points,
                   "the governor's obstacle memory: points kept at most, 0 = off (safety.memory_points)")
       ->capture_default_str()

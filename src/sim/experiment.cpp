@@ -105,7 +105,7 @@ Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation) {
 // Seeds of a seed's independent random streams: the protocol's own robot,
 // the oracle's twin, the test log and the generalisation log never share
 // one, so adding or removing one part changes none of the others.
-enum class Stream : std::uint64_t { test_log = 1, generalization_log = 2, oracle = 3 };
+enum class Stream : std::uint64_t { test_log = 1, generalization_log = 2, oracle = 3, oracle_rows = 4 };
 std::uint64_t stream_seed(std::uint64_t seed, Stream s) {
   return seed * 1'000'003U + static_cast<std::uint64_t>(s) * 7'777'777U + 11U;
 }
@@ -129,25 +129,59 @@ double time_plan_step(const Planner& planner, const PlanSource& source, const Fr
   return us / kPlans;
 }
 
-// The exact oracle's other planners for one goal from `start`: each depth
-// asked for, then each held-action length, into the phase's rows.
-void evaluate_oracle_rows(Rig& twin, const OracleEngine& oracle, const ExperimentConfig& config, Goal goal,
-                          const Pose& start, PhaseResult& pr, ExperimentProgress* progress) {
-  const auto slot = static_cast<std::size_t>(static_cast<int>(goal));
-  auto run = [&](std::vector<OracleRow>& rows, std::size_t k, int depth, int held_steps) {
-    if (rows.size() <= k) rows.push_back({depth, held_steps, {}});
-    twin.step.set_planner(oracle_planner(config, held_steps > 0 ? 2 : depth));
-    rows[k].goals[slot] =
-        twin.evaluate(OraclePlanSource(oracle, held_steps), goal, start, config.evaluation_steps, nullptr, progress);
-  };
-  for (std::size_t k = 0; k < config.oracle_depths.size(); ++k) run(pr.oracle_by_depth, k, config.oracle_depths[k], 0);
-  // Held actions are no tree (depth 0 in their rows): they look as far
-  // ahead as their length, its levels scored by equation 1's weights.
-  for (std::size_t k = 0; k < config.oracle_held_steps.size(); ++k) {
-    run(pr.oracle_held_action, k, 0, config.oracle_held_steps[k]);
-  }
-  twin.step.set_planner(oracle_planner(config, 2));
+// The thesis's robot whatever the learner (its exploration and fault
+// detection play no part in an evaluation, but they are not the oracle's),
+// with the safety governor's settings of the run.
+ExperimentConfig oracle_robot(const ExperimentConfig& config) {
+  ExperimentConfig thesis = config;
+  thesis.learner = LearnerConfig{};
+  thesis.learner.safety = config.learner.safety;
+  return thesis;
 }
+
+// The exact oracle's other planners (each depth asked for, then each
+// held-action length), each on a twin of its own with its own noise: a row
+// added or left out changes no other row, nor the depth-2 oracle's figures.
+class OracleRows {
+ public:
+  OracleRows(const World& world, const ExperimentConfig& config, std::uint64_t seed) : config_(config) {
+    const ExperimentConfig robot = oracle_robot(config);
+    auto add = [&](int depth, int held_steps) {
+      Row row{depth, held_steps, nullptr, nullptr};
+      const auto key = static_cast<std::uint64_t>(held_steps > 0 ? 100 + held_steps : depth);
+      row.rig = std::make_unique<Rig>(world, robot, stream_seed(seed, Stream::oracle_rows) + 7919U * key);
+      row.rig->step.set_planner(oracle_planner(config, held_steps > 0 ? 2 : depth));
+      row.engine = std::make_unique<OracleEngine>(row.rig->sim.robot(), Rig::sonar_config(config),
+                                                  row.rig->tracks.config(), kPeriodNs);
+      rows_.push_back(std::move(row));
+    };
+    for (int depth : config.oracle_depths) add(depth, 0);
+    for (int held : config.oracle_held_steps) add(0, held);
+  }
+
+  // One goal from `start`, into the phase's rows.
+  void evaluate(Goal goal, const Pose& start, PhaseResult& pr, ExperimentProgress* progress) {
+    const auto slot = static_cast<std::size_t>(static_cast<int>(goal));
+    std::size_t depths = 0, helds = 0;
+    for (Row& row : rows_) {
+      std::vector<OracleRow>& into = row.held_steps > 0 ? pr.oracle_held_action : pr.oracle_by_depth;
+      const std::size_t k = row.held_steps > 0 ? helds++ : depths++;
+      if (into.size() <= k) into.push_back({row.depth, row.held_steps, {}});
+      into[k].goals[slot] = row.rig->evaluate(OraclePlanSource(*row.engine, row.held_steps), goal, start,
+                                              config_.evaluation_steps, nullptr, progress);
+    }
+  }
+
+ private:
+  struct Row {
+    int depth;
+    int held_steps;  // > 0: no tree (depth 0 in its row), each action held
+    std::unique_ptr<Rig> rig;
+    std::unique_ptr<OracleEngine> engine;
+  };
+  const ExperimentConfig& config_;
+  std::vector<Row> rows_;
+};
 
 }  // namespace
 
@@ -266,15 +300,11 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
 
   Rig rig(world, config, seed);
   std::unique_ptr<Rig> twin;  // the oracles' robot: the same room, its own noise
+  std::unique_ptr<OracleRows> rows;
   std::unique_ptr<OracleEngine> oracle, oracle_clamped;
   if (config.oracle) {
-    // The thesis's robot whatever the learner (its exploration and fault
-    // detection play no part in an evaluation, but they are not the
-    // oracle's), with the safety governor's settings of the run.
-    ExperimentConfig thesis = config;
-    thesis.learner = LearnerConfig{};
-    thesis.learner.safety = config.learner.safety;
-    twin = std::make_unique<Rig>(world, thesis, stream_seed(seed, Stream::oracle));
+    twin = std::make_unique<Rig>(world, oracle_robot(config), stream_seed(seed, Stream::oracle));
+    rows = std::make_unique<OracleRows>(world, config, seed);
     const SabertoothConfig& tracks = twin->tracks.config();
     oracle = std::make_unique<OracleEngine>(twin->sim.robot(), Rig::sonar_config(config), tracks, kPeriodNs);
     oracle_clamped =
@@ -374,7 +404,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
             twin->evaluate(OraclePlanSource(*oracle), goal, start, config.evaluation_steps, nullptr, progress);
         pr.oracle_clamped[slot] =
             twin->evaluate(OraclePlanSource(*oracle_clamped), goal, start, config.evaluation_steps, nullptr, progress);
-        evaluate_oracle_rows(*twin, *oracle, config, goal, start, pr, progress);
+        rows->evaluate(goal, start, pr, progress);
       }
     }
     if (log) {

@@ -82,9 +82,12 @@ struct ExperimentConfig {
   // thesis's planner with a perfect model is depth 2 (`oracle`, the one
   // the gain share is measured against); these show what a better
   // planner could reach with one. Trees deeper than 2, and each action
-  // held for H steps (Planner::plan_held).
+  // held for H steps (Planner::plan_held). Depth 4 (625 leaves) costs
+  // about as much as the rest of a seed without generalisation: asked for.
+  // Held for 4 steps, as far ahead as depth 4 on 20 predictions a step,
+  // costs little: run by default.
   std::vector<int> oracle_depths;
-  std::vector<int> oracle_held_steps;
+  std::vector<int> oracle_held_steps{4};
   SimConfig sim;
   int initial_hidden = 8;
   std::string log_directory;  // empty: frames are not logged
