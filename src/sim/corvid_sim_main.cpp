@@ -48,6 +48,7 @@ struct Options {
   // possibly uninitialised (-Wmaybe-uninitialized) where it is destroyed.
   int poses = kSurveyPoses;
   std::uint64_t survey_seed = 1;
+  std::vector<int> oracle_depths, oracle_held;
   std::string learner = "thesis";
   std::vector<std::string> compare;
   std::string collision_log;
@@ -119,6 +120,13 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
     if (o.max_iterations > 0) config.selection.train.max_iterations = o.max_iterations;
   }
   config.oracle = oracle;
+  config.oracle_depths = o.oracle_depths;
+  if (!o.oracle_held.empty()) {
+    config.oracle_held_steps.clear();
+    for (int h : o.oracle_held) {
+      if (h > 0) config.oracle_held_steps.push_back(h);
+    }
+  }
   if (o.no_generalization) config.generalization_pairs.clear();
   config.sim.sonar.specular_deg = o.specular_deg;
   config.learner = *learner;
@@ -304,6 +312,17 @@ int main(int argc, char** argv) {
                   "diagnosis: a JSON line per evaluation collision in DIR/collisions-seed-N.jsonl (commands, room, "
                   "memory, contact)");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
+  exp->add_option("--oracle-depths", o.oracle_depths,
+                  "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; depth 4's "
+                  "625 leaves about double a seed without generalisation). Depth 2, the thesis's, always runs: the "
+                  "gain share is against it")
+      ->delimiter(',')
+      ->check(CLI::Range(3, kMaxPlanDepth));
+  exp->add_option("--oracle-held", o.oracle_held,
+                  "the exact oracle planning each action held for this many steps, each a row (comma-separated, "
+                  "1..4; default 4, as far ahead as depth 4; 0: none)")
+      ->delimiter(',')
+      ->check(CLI::Range(0, kMaxPlanDepth));
   exp->add_option("--memory-points", o.safety.memory_points,
                   "the governor's obstacle memory: points kept at most, 0 = off (safety.memory_points)")
       ->capture_default_str()
