@@ -16,6 +16,7 @@ set(corvid_test_sources
   test_dataset.cpp
   test_metrics.cpp
   test_trainer.cpp
+  test_rprop_variants.cpp
   test_corvid_train.cpp
   test_srf02.cpp
   test_sabertooth.cpp

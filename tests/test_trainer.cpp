@@ -6,6 +6,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -59,6 +60,7 @@ TEST_CASE("early stopping returns the best network seen, not the last") {
   const TrainOutcome out = train_network(train, validation, p);
   CHECK(out.iterations == out.best_iteration + p.validate_every * p.patience);
   CHECK(out.iterations < p.max_iterations);
+  CHECK(out.stop == StopReason::patience);
   // The returned model scores the best validation error recorded.
   const PredictionMetrics m = evaluate_model(out.model, validation);
   CHECK(m.mse == Approx(out.validation_mse).epsilon(1e-4));
@@ -171,8 +173,21 @@ TEST_CASE("cancellation is polled every iteration") {
   p.max_iterations = 10000;
   const TrainOutcome out = train_network(train, validation, p, control);
   CHECK(out.cancelled);
+  CHECK(out.stop == StopReason::cancelled);
   CHECK(out.iterations == 50);
   CHECK(out.best_iteration == 50);
+}
+
+TEST_CASE("a training that is still improving stops at the iteration cap and says so") {
+  const Dataset train = teacher_data(200, 11);
+  const Dataset validation = teacher_data(100, 12);
+  TrainParams p;
+  p.criterion = Criterion::mse;
+  p.max_iterations = 120;  // fewer than patience x validate_every: patience cannot end it
+  const TrainOutcome out = train_network(train, validation, p);
+  CHECK(out.stop == StopReason::iteration_cap);
+  CHECK(out.iterations == 120);
+  CHECK(std::string(to_string(out.stop)) == "cap");
 }
 
 namespace {

@@ -2,11 +2,22 @@
 // validation set, and the thesis's model selection over hidden sizes.
 //
 // Variant: iRPROP+ (Igel & Huesken 2000: "improved RPROP with weight
-// backtracking"). Encog's ResilientPropagation, which the original used,
-// defaults to this variant, and Igel & Huesken found it the best of the
-// four on their benchmarks. Constants are Riedmiller's: eta+ = 1.2,
-// eta- = 0.5, initial step 0.1, steps bounded to [1e-6, 50]. RPROP uses only
-// the sign of the gradient, so the error's scale does not matter.
+// backtracking") by default; Igel & Huesken found it the best of the four
+// on their benchmarks, and it is Encog's default from Encog 3.1 on. The
+// original is not quite this, in two ways:
+//  - It shipped an Encog whose ResilientPropagation has no variant choice
+//    and does iRPROP-: on a sign change the step shrinks and the weight
+//    does not move, and no weight is ever taken back (so Encog 2.6's
+//    TrainFlatNetworkResilient reads; issue #23 says the same of the 3.0
+//    the original shipped). RpropVariant::irprop_minus is that rule
+//    (corvid-sim's learner option `irprop-`). Encog also moved no weight
+//    in its first iteration and after a sign change by the remembered
+//    gradient, zero; irprop_minus moves by the step, as Igel & Huesken.
+//  - Its hidden units had no bias (issue #23); corvid's have one, as the
+//    output units do in both. Not an option here.
+// Constants are Riedmiller's: eta+ = 1.2, eta- = 0.5, initial step 0.1,
+// steps bounded to [1e-6, 50]. RPROP uses only the sign of the gradient,
+// so the error's scale does not matter.
 #pragma once
 
 #include "corvid/dataset.hpp"
@@ -25,7 +36,16 @@ namespace corvid {
 enum class Criterion : std::uint8_t { direction_error, mse };
 const char* to_string(Criterion criterion);
 
+// Why a training ended. There is no convergence test: RPROP runs until the
+// validation error has not improved for `patience` validations, the
+// iteration cap, or a cancel.
+enum class StopReason : std::uint8_t { patience, iteration_cap, cancelled };
+const char* to_string(StopReason reason);
+
+enum class RpropVariant : std::uint8_t { irprop_plus, irprop_minus };
+
 struct RpropConstants {
+  RpropVariant variant = RpropVariant::irprop_plus;
   float eta_plus = 1.2F;
   float eta_minus = 0.5F;
   float initial_step = 0.1F;
@@ -41,7 +61,16 @@ struct TrainParams {
   int max_iterations = 5000;
   Criterion criterion = Criterion::direction_error;
   RpropConstants rprop;
+  // Sets of at most this many pairs (and always of one chunk) are gathered
+  // out of their view once per training instead of once per pass: faster,
+  // bit for bit the same, but 30 floats a pair more held. Off beyond one
+  // chunk by default: corvidd trains inside 24 MiB (issue #13); the
+  // simulator has the room.
+  Eigen::Index resident_pairs = 0;
 };
+
+// Pairs a pass works on at a time (the chunk that bounds its buffers).
+inline constexpr Eigen::Index kPassChunkPairs = 2048;
 
 struct TrainProgress {
   int run = 0;  // 0-based index in a model selection, 0 for a single run
@@ -64,6 +93,7 @@ struct TrainOutcome {
   ForwardModel model;  // the best network seen on the validation set
   int iterations = 0;
   int best_iteration = 0;
+  StopReason stop = StopReason::iteration_cap;
   double validation_error = 0.0;  // by the chosen criterion
   double validation_direction_accuracy = 0.0;
   double validation_mse = 0.0;
@@ -96,12 +126,13 @@ class PairView {
   const std::vector<Eigen::Index>* columns_ = nullptr;
 };
 
-// One full-batch iRPROP+ training of a 22-H-8 network on a fixed set; each
+// One full-batch iRPROP+ (or iRPROP-) training of a 22-H-8 network on a fixed set; each
 // epoch() is one gradient pass and one weight update. train_network() drives
 // it with validation and early stopping; benchmarks drive it directly.
 class RpropRun {
  public:
-  RpropRun(const PairView& train, int hidden, std::uint64_t seed, const RpropConstants& constants = {});
+  RpropRun(const PairView& train, int hidden, std::uint64_t seed, const RpropConstants& constants = {},
+           Eigen::Index resident_pairs = 0);
   ~RpropRun();
   RpropRun(const RpropRun&) = delete;
   RpropRun& operator=(const RpropRun&) = delete;
@@ -144,6 +175,7 @@ struct SelectionEntry {
   std::uint64_t seed = 0;
   int iterations = 0;
   int best_iteration = 0;
+  StopReason stop = StopReason::iteration_cap;
   double validation_error = 0.0;
   double validation_direction_accuracy = 0.0;
   double validation_mse = 0.0;

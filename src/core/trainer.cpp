@@ -10,13 +10,14 @@
 namespace corvid {
 namespace {
 
-// All parameters of a 22-H-8 network in one vector, so one vectorised
+// All parameters of an I-H-8 network (I = 22 inputs today) in one vector, so one vectorised
 // expression performs the RPROP update. Layout: W1 (H x 22, column-major),
 // b1 (H), W2 (8 x H, column-major), b2 (8).
 struct Layout {
   int h;
+  Eigen::Index in;  // inputs per pair: the Dataset's rows
   Eigen::Index w1() const { return 0; }
-  Eigen::Index b1() const { return static_cast<Eigen::Index>(h) * kInputSize; }
+  Eigen::Index b1() const { return static_cast<Eigen::Index>(h) * in; }
   Eigen::Index w2() const { return b1() + h; }
   Eigen::Index b2() const { return w2() + static_cast<Eigen::Index>(kOutputSize) * h; }
   Eigen::Index size() const { return b2() + kOutputSize; }
@@ -27,61 +28,68 @@ using MapV = Eigen::Map<Eigen::VectorXf>;
 using CMapM = Eigen::Map<const Eigen::MatrixXf>;
 using CMapV = Eigen::Map<const Eigen::VectorXf>;
 
-// Pairs per chunk of a pass. A pass gathers the view's pairs a chunk at a
-// time into buffers kept between iterations, so a run allocates only at its
-// start and its buffers do not grow with the set: full-batch activations of
-// 20000 pairs at 16 hidden were 3.8 MB, and corvidd locks every page the
-// heap touches (issue #13). A set of at most kChunk pairs is one chunk, the
-// same arithmetic as one full-batch pass; more pairs add up per chunk.
-constexpr Eigen::Index kChunk = 2048;
+// A pass works a chunk of kPassChunkPairs at a time (trainer.hpp): a run
+// allocates only at its start, and its activation buffers do not grow
+// with the set: full-batch activations of 20000 pairs at 16 hidden were
+// 3.8 MB, and corvidd locks every page the heap touches (issue #13). A set
+// of at most one chunk is one full-batch pass; more pairs add up per chunk.
+constexpr Eigen::Index kChunk = kPassChunkPairs;
 
 struct PassResult {
   double mse = 0.0;
   double direction_accuracy = 0.0;  // only when asked for
 };
 
-// Forward and backward passes over a whole set.
+// Forward and backward passes over one set of pairs, the one it is made
+// for. The pairs' inputs and targets are gathered out of the view once
+// when they are at most `resident_pairs` (or one chunk), else a chunk at
+// a time in every pass: the gather is a random read of the Dataset and
+// cost a fifth of a pass. Either way the chunks hold the same pairs in
+// the same order, so the sums are the same bit for bit.
 class Network {
  public:
-  Network(const Layout& layout, Eigen::Index samples)
+  Network(const Layout& layout, const PairView& pairs, Eigen::Index resident_pairs)
       : layout_(layout),
-        inputs_(kInputSize, std::min(samples, kChunk)),
-        targets_(kOutputSize, std::min(samples, kChunk)),
-        hidden_(layout.h, std::min(samples, kChunk)),
-        output_(kOutputSize, std::min(samples, kChunk)),
-        delta_out_(kOutputSize, std::min(samples, kChunk)),
-        delta_hidden_(layout.h, std::min(samples, kChunk)) {}
+        pairs_(pairs),
+        resident_(pairs.size() <= std::max(kChunk, resident_pairs)),
+        inputs_(pairs.data().inputs.rows(), resident_ ? pairs.size() : kChunk),
+        targets_(kOutputSize, resident_ ? pairs.size() : kChunk),
+        hidden_(layout.h, std::min(pairs.size(), kChunk)),
+        output_(kOutputSize, std::min(pairs.size(), kChunk)),
+        delta_out_(kOutputSize, std::min(pairs.size(), kChunk)),
+        delta_hidden_(layout.h, std::min(pairs.size(), kChunk)) {
+    if (resident_) gather(0, pairs.size());
+  }
 
   // Mean squared error on the pairs' targets; fills the gradient (summed
   // over the pairs) and the direction accuracy when asked.
-  PassResult pass(const Eigen::VectorXf& theta, const PairView& pairs, Eigen::VectorXf* gradient,
-                  bool direction = false) {
+  PassResult pass(const Eigen::VectorXf& theta, Eigen::VectorXf* gradient, bool direction = false) {
     const int h = layout_.h;
-    const CMapM w1(theta.data() + layout_.w1(), h, kInputSize);
+    const Eigen::Index in = inputs_.rows();
+    const CMapM w1(theta.data() + layout_.w1(), h, in);
     const CMapV b1(theta.data() + layout_.b1(), h);
     const CMapM w2(theta.data() + layout_.w2(), kOutputSize, h);
     const CMapV b2(theta.data() + layout_.b2(), kOutputSize);
-    const Eigen::Index n = pairs.size();
+    const Eigen::Index n = pairs_.size();
     double squared = 0.0;
     double right = 0.0;
     for (Eigen::Index start = 0; start < n; start += kChunk) {
       const Eigen::Index m = std::min(kChunk, n - start);
-      for (Eigen::Index i = 0; i < m; ++i) {
-        const Eigen::Index c = pairs.column(start + i);
-        inputs_.col(i) = pairs.data().inputs.col(c);
-        targets_.col(i) = pairs.data().targets.col(c);
-      }
-      auto inputs = inputs_.leftCols(m);
-      auto targets = targets_.leftCols(m);
+      if (!resident_) gather(start, m);
+      const Eigen::Index first = resident_ ? start : 0;
+      auto inputs = inputs_.middleCols(first, m);
+      auto targets = targets_.middleCols(first, m);
       auto hidden = hidden_.leftCols(m);
       auto output = output_.leftCols(m);
       auto delta_out = delta_out_.leftCols(m);
       auto delta_hidden = delta_hidden_.leftCols(m);
-      hidden.noalias() = w1 * inputs;
-      hidden.colwise() += b1;
+      // The bias first, the product added to it: the same sum as adding
+      // the bias after, without Eigen zeroing the block for `=`.
+      hidden.colwise() = b1;
+      hidden.noalias() += w1 * inputs;
       hidden = hidden.array().tanh();
-      output.noalias() = w2 * hidden;
-      output.colwise() += b2;
+      output.colwise() = b2;
+      output.noalias() += w2 * hidden;
       output = output.array().tanh();
       delta_out = output - targets;
       squared += static_cast<double>(delta_out.squaredNorm());
@@ -90,7 +98,7 @@ class Network {
       delta_out.array() *= 1.0F - output.array().square();
       delta_hidden.noalias() = w2.transpose() * delta_out;
       delta_hidden.array() *= 1.0F - hidden.array().square();
-      MapM gw1(gradient->data() + layout_.w1(), h, kInputSize);
+      MapM gw1(gradient->data() + layout_.w1(), h, in);
       MapV gb1(gradient->data() + layout_.b1(), h);
       MapM gw2(gradient->data() + layout_.w2(), kOutputSize, h);
       MapV gb2(gradient->data() + layout_.b2(), kOutputSize);
@@ -111,13 +119,26 @@ class Network {
   }
 
  private:
+  // The view's pairs first..first+m-1 into the buffers: from column
+  // `first` when all are kept, else from column 0.
+  void gather(Eigen::Index first, Eigen::Index m) {
+    const Eigen::Index to = resident_ ? first : 0;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const Eigen::Index c = pairs_.column(first + i);
+      inputs_.col(to + i) = pairs_.data().inputs.col(c);
+      targets_.col(to + i) = pairs_.data().targets.col(c);
+    }
+  }
+
   Layout layout_;
+  PairView pairs_;
+  bool resident_;
   Eigen::MatrixXf inputs_, targets_, hidden_, output_, delta_out_, delta_hidden_;
 };
 
 ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
   ForwardModel model(layout.h);
-  model.input_weights().topRows(layout.h) = CMapM(theta.data() + layout.w1(), layout.h, kInputSize);
+  model.input_weights().topRows(layout.h) = CMapM(theta.data() + layout.w1(), layout.h, layout.in);
   model.hidden_bias().head(layout.h) = CMapV(theta.data() + layout.b1(), layout.h);
   model.output_weights().leftCols(layout.h) = CMapM(theta.data() + layout.w2(), kOutputSize, layout.h);
   model.output_bias() = CMapV(theta.data() + layout.b2(), kOutputSize);
@@ -131,7 +152,7 @@ ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
 Eigen::VectorXf initial_weights(const Layout& layout, std::uint64_t seed) {
   Rng rng(seed);
   Eigen::VectorXf theta(layout.size());
-  const float r1 = std::sqrt(3.0F / static_cast<float>(kInputSize + 1));
+  const float r1 = std::sqrt(3.0F / static_cast<float>(layout.in + 1));
   const float r2 = 0.2F;
   for (Eigen::Index i = 0; i < theta.size(); ++i) {
     const bool first_layer = i < layout.w2();
@@ -151,17 +172,26 @@ const char* to_string(Criterion criterion) {
   return criterion == Criterion::mse ? "mse" : "direction_error";
 }
 
+const char* to_string(StopReason reason) {
+  switch (reason) {
+    case StopReason::patience: return "patience";
+    case StopReason::iteration_cap: return "cap";
+    case StopReason::cancelled: return "cancelled";
+  }
+  return "?";
+}
+
 struct RpropRun::State {
-  State(const PairView& data, int h, std::uint64_t seed, const RpropConstants& constants)
+  State(const PairView& data, int h, std::uint64_t seed, const RpropConstants& constants, Eigen::Index resident)
       : train(data),
-        layout{h},
+        layout{h, data.data().inputs.rows()},
         k(constants),
         theta(initial_weights(layout, seed)),
         gradient(Eigen::VectorXf::Zero(layout.size())),
         previous_gradient(Eigen::VectorXf::Zero(layout.size())),
         step(Eigen::VectorXf::Constant(layout.size(), constants.initial_step)),
         last_change(Eigen::VectorXf::Zero(layout.size())),
-        net(layout, data.size()) {}
+        net(layout, data, resident) {}
 
   PairView train;
   Layout layout;
@@ -171,14 +201,33 @@ struct RpropRun::State {
   double previous_error = std::numeric_limits<double>::infinity();
 };
 
-RpropRun::RpropRun(const PairView& train, int hidden, std::uint64_t seed, const RpropConstants& constants)
-    : state_(std::make_unique<State>(train, hidden, seed, constants)) {}
+RpropRun::RpropRun(const PairView& train, int hidden, std::uint64_t seed, const RpropConstants& constants,
+                   Eigen::Index resident_pairs)
+    : state_(std::make_unique<State>(train, hidden, seed, constants, resident_pairs)) {}
 RpropRun::~RpropRun() = default;
 
 double RpropRun::epoch() {
   State& s = *state_;
   const RpropConstants& k = s.k;
-  const double error = s.net.pass(s.theta, s.train, &s.gradient).mse;
+  const double error = s.net.pass(s.theta, &s.gradient).mse;
+  if (k.variant == RpropVariant::irprop_minus) {
+    // iRPROP-: as iRPROP+ below, but a sign change only shrinks the step
+    // and skips the move; no weight is ever taken back.
+    for (Eigen::Index i = 0; i < s.theta.size(); ++i) {
+      float g = s.gradient(i);
+      const float product = g * s.previous_gradient(i);
+      if (product > 0.0F) {
+        s.step(i) = std::min(s.step(i) * k.eta_plus, k.max_step);
+      } else if (product < 0.0F) {
+        s.step(i) = std::max(s.step(i) * k.eta_minus, k.min_step);
+        g = 0.0F;
+      }
+      s.theta(i) += g > 0.0F ? -s.step(i) : (g < 0.0F ? s.step(i) : 0.0F);
+      s.previous_gradient(i) = g;
+    }
+    s.previous_error = error;
+    return error;
+  }
   // iRPROP+, elementwise: same sign -> grow the step and move against the
   // gradient; sign change -> shrink the step, undo the last move only if
   // the error went up, and skip the next adaptation (gradient := 0).
@@ -209,7 +258,7 @@ double RpropRun::epoch() {
 double RpropRun::error_gradient(Eigen::VectorXf& gradient) {
   State& s = *state_;
   gradient.resize(s.layout.size());
-  const double mse = s.net.pass(s.theta, s.train, &gradient).mse;
+  const double mse = s.net.pass(s.theta, &gradient).mse;
   return mse * static_cast<double>(s.train.size()) * kOutputSize / 2.0;
 }
 
@@ -228,9 +277,9 @@ int RpropRun::hidden() const {
 
 TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
                            const TrainControl& control, const TrainProgress& where) {
-  RpropRun run(train, params.hidden, params.seed, params.rprop);
-  const Layout layout{params.hidden};
-  Network check(layout, validation.size());
+  RpropRun run(train, params.hidden, params.seed, params.rprop, params.resident_pairs);
+  const Layout layout{params.hidden, train.data().inputs.rows()};
+  Network check(layout, validation, params.resident_pairs);
 
   TrainOutcome out;
   Eigen::VectorXf best = run.parameters();
@@ -242,6 +291,7 @@ TrainOutcome train_network(const PairView& train, const PairView& validation, co
   for (int iteration = 1; iteration <= params.max_iterations; ++iteration) {
     if (control.cancelled()) {
       out.cancelled = true;
+      out.stop = StopReason::cancelled;
       break;
     }
     out.train_mse = run.epoch();
@@ -249,7 +299,7 @@ TrainOutcome train_network(const PairView& train, const PairView& validation, co
     if (iteration % params.validate_every == 0 || iteration == params.max_iterations) {
       const Eigen::VectorXf& theta = run.parameters();
       const bool direction = params.criterion != Criterion::mse;
-      const double v_error = criterion_error(params.criterion, check.pass(theta, validation, nullptr, direction));
+      const double v_error = criterion_error(params.criterion, check.pass(theta, nullptr, direction));
       if (std::isfinite(v_error) && v_error < best_error && theta.allFinite()) {
         best_error = v_error;
         best = theta;
@@ -262,14 +312,17 @@ TrainOutcome train_network(const PairView& train, const PairView& validation, co
       progress.train_mse = out.train_mse;
       progress.best_validation_error = best_error;
       if (control.progress) control.progress(progress);
-      if (stale_validations >= params.patience) break;
+      if (stale_validations >= params.patience) {
+        out.stop = StopReason::patience;
+        break;
+      }
     }
   }
 
   // If training never validated (cancelled at once), the initial weights
   // are the best known.
   out.model = to_model(layout, best);
-  const PassResult final_pass = check.pass(best, validation, nullptr, true);
+  const PassResult final_pass = check.pass(best, nullptr, true);
   out.validation_mse = final_pass.mse;
   out.validation_direction_accuracy = final_pass.direction_accuracy;
   out.validation_error = criterion_error(params.criterion, final_pass);
@@ -329,7 +382,7 @@ Result<SelectionResult> select_model(const Dataset& data, const SelectionParams&
       tp.hidden = h;
       tp.seed = params.seed * 1000003ULL + static_cast<std::uint64_t>(where.run);
       TrainOutcome run = train_network(train, validation, tp, control, where);
-      result.table.push_back({h, r, tp.seed, run.iterations, run.best_iteration, run.validation_error,
+      result.table.push_back({h, r, tp.seed, run.iterations, run.best_iteration, run.stop, run.validation_error,
                               run.validation_direction_accuracy, run.validation_mse});
       if (run.cancelled) {
         result.cancelled = true;
