@@ -198,6 +198,24 @@ TEST_CASE("seed.json reads back to the same values, so merged shards aggregate e
   CHECK(results_json(run, read).dump() == results_json(run, seeds).dump());
   CHECK(read[1].phases[1].test_log.raw_cm.side.naive == seeds[1].phases[1].test_log.raw_cm.side.naive);
   CHECK(read[0].phases[1].oracle[2].start.heading == seeds[0].phases[1].oracle[2].start.heading);
+  // Each training's stopping iteration and reason, per selection.
+  REQUIRE(read[0].selections.size() == 2);
+  CHECK(read[0].selections[0].what == "phase 2");
+  CHECK(read[0].selections[1].what == "generalization 50");
+  for (std::size_t s = 0; s < 2; ++s) {
+    const SelectionRecord& a = read[0].selections[s];
+    const SelectionRecord& b = seeds[0].selections[s];
+    REQUIRE(a.runs.size() == 2);  // the quick selection: 4 and 8 hidden, one restart
+    REQUIRE(b.runs.size() == 2);
+    CHECK(a.hidden == b.hidden);
+    CHECK(a.train_pairs == b.train_pairs);
+    for (std::size_t i = 0; i < 2; ++i) {
+      CHECK(a.runs[i].iterations == b.runs[i].iterations);
+      CHECK(a.runs[i].best_iteration == b.runs[i].best_iteration);
+      CHECK(a.runs[i].stop == b.runs[i].stop);
+      CHECK(a.runs[i].iterations <= config.selection.train.max_iterations);
+    }
+  }
   // A file that is not a seed's result is refused with a reason.
   CHECK_THAT(seed_from_json(nlohmann::json{{"seed", 1}}).error(), Catch::Contains("not a seed result"));
   nlohmann::json two_goals = seed_json(seeds[0]);

@@ -24,6 +24,8 @@ TEST_CASE("learner names: the thesis, each option, combinations, and clear error
   CHECK(thesis->exploration.kind == ExplorationKind::uniform);
   CHECK(thesis->spread_penalty == 0.0F);
   CHECK_FALSE(thesis->fault_detection);
+  CHECK(thesis->rprop == RpropVariant::irprop_plus);
+  CHECK(learner_from_name("irprop-")->rprop == RpropVariant::irprop_minus);
 
   auto combo = learner_from_name("ensemble=3+risk=0.5+depth=3+weights=1:1:2+progress+faults");
   REQUIRE(combo);
@@ -42,7 +44,7 @@ TEST_CASE("learner names: the thesis, each option, combinations, and clear error
   CHECK(learner_from_name("disagreement")->ensemble == 5);
 
   for (const char* bad : {"depth=5", "depth=two", "ensemble=9", "ensemble=2.5", "risk=-1", "weights=1:x",
-                          "weights=1:1:1:1:1", "curious", "thesis=1"}) {
+                          "weights=1:1:1:1:1", "curious", "thesis=1", "irprop-=1"}) {
     auto r = learner_from_name(bad);
     REQUIRE_FALSE(r);
     CHECK_THAT(r.error(), Catch::Contains(bad));

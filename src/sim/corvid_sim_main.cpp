@@ -96,6 +96,8 @@ bool write_results(const std::string& out_dir, const RunDescription& run, const 
     }
   }
   print_table(std::cout, out);
+  std::cout << "trainings stopped by the iteration cap: " << out["iteration_cap"]["at_cap"] << " of "
+            << out["iteration_cap"]["trainings"] << "\n";
   std::cout << "wall time per seed: " << out["wall_seconds_per_seed"]["mean"].get<double>() << " s; wrote " << out_dir
             << "/results.json, summary.csv and seed-*/{log,paths.json,seed.json}\n";
   return true;

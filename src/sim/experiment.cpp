@@ -7,6 +7,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <ctime>
+#include <limits>
 #include <memory>
 #include <unordered_map>
 
@@ -129,7 +131,19 @@ double time_plan_step(const Planner& planner, const PlanSource& source, const Fr
   return us / kPlans;
 }
 
+double thread_cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
 }  // namespace
+
+int SelectionRecord::at_cap() const {
+  int n = 0;
+  for (const auto& e : runs) n += e.stop == StopReason::iteration_cap ? 1 : 0;
+  return n;
+}
 
 ExperimentConfig quick_experiment() {
   ExperimentConfig c;
@@ -247,12 +261,33 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   double training_seconds = 0.0;
   const auto& wiring = config.learner.sensor_wiring;
   // The learner trains on pairs in its own wiring (identity: the thesis's).
-  auto timed_selection = [&](const Dataset& data, const SelectionParams& params) {
+  // The simulator has the memory to gather each set's pairs once per
+  // training (bit for bit the same models as chunk by chunk, faster).
+  auto trainer_of = [&](TrainParams train) {
+    train.rprop.variant = config.learner.rprop;
+    train.resident_pairs = std::numeric_limits<Eigen::Index>::max();
+    return train;
+  };
+  auto timed_selection = [&](const Dataset& data, SelectionParams params, std::string what) {
     const auto start = std::chrono::steady_clock::now();
+    const double cpu_start = thread_cpu_seconds();
+    params.train = trainer_of(params.train);
     std::optional<Dataset> rewired;
     auto selected = select_model(in_wiring(data, wiring, rewired), params);
     if (selected) selected->model = unwired(selected->model, wiring);
-    training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    training_seconds += seconds;
+    SelectionRecord record;
+    record.what = std::move(what);
+    record.seconds = seconds;
+    record.cpu_seconds = thread_cpu_seconds() - cpu_start;
+    if (selected) {
+      record.train_pairs = selected->train_pairs;
+      record.validation_pairs = selected->validation_pairs;
+      record.hidden = selected->model.hidden();
+      record.runs = selected->table;
+    }
+    result.selections.push_back(std::move(record));
     return selected;
   };
   Rng model_rng(seed * 31U + 7U);
@@ -295,7 +330,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       const Dataset data = pairs_of(experience.frames, false);
       SelectionParams selection = config.selection;
       selection.seed = seed * 1000U + phase;
-      auto selected = timed_selection(data, selection);
+      auto selected = timed_selection(data, selection, "phase " + std::to_string(phase + 1));
       if (selected) {
         model = selected->model;
         hidden = model.hidden();
@@ -304,7 +339,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
           const auto start = std::chrono::steady_clock::now();
           EnsembleParams e;
           e.members = config.learner.ensemble;
-          e.train = config.selection.train;
+          e.train = trainer_of(config.selection.train);
           e.seed = selection.seed * 7U + 3U;
           std::optional<Dataset> rewired;
           const ForwardEnsemble trained = train_ensemble(model, in_wiring(data, wiring, rewired), e);
@@ -362,7 +397,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       SelectionParams s = config.generalization_selection;
       s.seed = seed * 100U + static_cast<std::uint64_t>(n);
       s.min_pairs = 4;
-      auto selected = timed_selection(training.data.subset(pick), s);
+      auto selected = timed_selection(training.data.subset(pick), s, "generalization " + std::to_string(n));
       if (!selected) continue;
       result.generalization.push_back({n, selected->model.hidden(), evaluate_model(selected->model, test_log.data)});
     }

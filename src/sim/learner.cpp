@@ -28,6 +28,7 @@ const char* learner_options_help() {
          "  depth=D                            look-ahead depth 1..4 (default 2)\n"
          "  weights=W1:W2:..                   equation 1's weights per level (default 1:2:3:4)\n"
          "  faults                             residual sensor-fault detection\n"
+         "  irprop-                            train with iRPROP- (no weight backtracking), the original's Encog\n"
          "  permute[=P0:..:P7]                 the learner sees the sonars in another order (thesis 8.2)\n"
          "  default                            corvid's default learner";
 }
@@ -107,10 +108,12 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       c.sensor_wiring = w;
     } else if (key == "faults" && value.empty()) {
       c.fault_detection = true;
+    } else if (key == "irprop-" && value.empty()) {
+      c.rprop = RpropVariant::irprop_minus;
     } else {
       return bad(
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
-          "depth=D, weights=W1:W2:.., faults)");
+          "depth=D, weights=W1:W2:.., faults, permute[=P0:..:P7], irprop-)");
     }
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;

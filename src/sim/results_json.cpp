@@ -233,6 +233,22 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
   out["wall_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.wall_seconds; });
   out["training_seconds_per_seed"] = across(results, [](const SeedResult& r) { return r.training_seconds; });
   out["plan_step_us"] = across(results, [](const SeedResult& r) { return r.plan_step_us; });
+  // How often the iteration cap, not early stopping, ended a training:
+  // per selection (summed over seeds) and in all.
+  json cap = json::object();
+  int trainings = 0;
+  int at_cap = 0;
+  for (const auto& r : results) {
+    for (const auto& s : r.selections) {
+      json& row = cap[s.what];
+      if (row.is_null()) row = {{"trainings", 0}, {"at_cap", 0}};
+      row["trainings"] = row["trainings"].get<int>() + static_cast<int>(s.runs.size());
+      row["at_cap"] = row["at_cap"].get<int>() + s.at_cap();
+      trainings += static_cast<int>(s.runs.size());
+      at_cap += s.at_cap();
+    }
+  }
+  out["iteration_cap"] = {{"trainings", trainings}, {"at_cap", at_cap}, {"by_selection", cap}};
   if (!run.survey.is_null()) out["survey"] = run.survey;
   return out;
 }

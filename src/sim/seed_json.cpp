@@ -68,6 +68,49 @@ std::array<GoalResult, kGoalCount> goals_from(const json& j) {
   return out;
 }
 
+// Each training as [hidden, restart, iterations, best_iteration, stop].
+json selection_json(const SelectionRecord& s) {
+  json runs = json::array();
+  for (const auto& e : s.runs) {
+    runs.push_back({e.hidden, e.restart, e.iterations, e.best_iteration, to_string(e.stop)});
+  }
+  return json{{"what", s.what},
+              {"train_pairs", s.train_pairs},
+              {"validation_pairs", s.validation_pairs},
+              {"hidden", s.hidden},
+              {"seconds", s.seconds},
+              {"cpu_seconds", s.cpu_seconds},
+              {"at_cap", s.at_cap()},
+              {"runs", runs}};
+}
+
+StopReason stop_from(const std::string& text) {
+  for (StopReason r : {StopReason::patience, StopReason::iteration_cap, StopReason::cancelled}) {
+    if (text == to_string(r)) return r;
+  }
+  throw std::invalid_argument("unknown stop reason '" + text + "'");
+}
+
+SelectionRecord selection_from(const json& j) {
+  SelectionRecord s;
+  s.what = j.at("what");
+  s.train_pairs = j.at("train_pairs");
+  s.validation_pairs = j.at("validation_pairs");
+  s.hidden = j.at("hidden");
+  s.seconds = j.at("seconds");
+  s.cpu_seconds = j.at("cpu_seconds");
+  for (const auto& r : j.at("runs")) {
+    SelectionEntry e;
+    e.hidden = r.at(0);
+    e.restart = r.at(1);
+    e.iterations = r.at(2);
+    e.best_iteration = r.at(3);
+    e.stop = stop_from(r.at(4));
+    s.runs.push_back(e);
+  }
+  return s;
+}
+
 }  // namespace
 
 json seed_json(const SeedResult& r) {
@@ -92,12 +135,15 @@ json seed_json(const SeedResult& r) {
     generalization.push_back(
         {{"training_pairs", g.training_pairs}, {"hidden", g.hidden}, {"test_log", metrics_json(g.test_log)}});
   }
+  json selections = json::array();
+  for (const auto& s : r.selections) selections.push_back(selection_json(s));
   return json{{"seed", r.seed},
               {"phases", phases},
               {"generalization", generalization},
               {"oracle_test_log", metrics_json(r.oracle_test_log)},
               {"wall_seconds", r.wall_seconds},
               {"training_seconds", r.training_seconds},
+              {"selections", selections},
               {"plan_step_us", r.plan_step_us},
               {"total_steps", r.total_steps}};
 }
@@ -129,6 +175,10 @@ Result<SeedResult> seed_from_json(const json& j) {
     r.oracle_test_log = metrics_from(j.at("oracle_test_log"));
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
+    // Seeds written before the selections were recorded have none.
+    if (j.contains("selections")) {
+      for (const auto& s : j.at("selections")) r.selections.push_back(selection_from(s));
+    }
     r.plan_step_us = j.value("plan_step_us", 0.0);
     r.total_steps = j.at("total_steps");
     return r;

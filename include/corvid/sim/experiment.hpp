@@ -43,6 +43,8 @@ struct LearnerConfig {
   std::array<int, kSensorCount> sensor_wiring{0, 1, 2, 3, 4, 5, 6, 7};
   // The safety governor's settings (corvid-sim's --memory-* options).
   SafetyParams safety;
+  // The RPROP rule of every training (`irprop-`: the original's Encog).
+  RpropVariant rprop = RpropVariant::irprop_plus;
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).
@@ -145,6 +147,19 @@ struct GeneralizationResult {
   PredictionMetrics test_log;
 };
 
+// One model selection of a seed: after a learning phase or for a
+// generalisation size, with every training's stopping iteration and reason.
+struct SelectionRecord {
+  std::string what;  // "phase 3", "generalization 500"
+  Eigen::Index train_pairs = 0;
+  Eigen::Index validation_pairs = 0;
+  int hidden = 0;            // the chosen size
+  double seconds = 0.0;      // wall
+  double cpu_seconds = 0.0;  // of this thread
+  std::vector<SelectionEntry> runs;
+  int at_cap() const;  // trainings the iteration cap stopped
+};
+
 struct SeedResult {
   std::uint64_t seed = 0;
   std::vector<PhaseResult> phases;
@@ -154,7 +169,8 @@ struct SeedResult {
   PredictionMetrics oracle_test_log;
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
-  double plan_step_us = 0.0;      // the last phase's model: one plan, on this machine
+  std::vector<SelectionRecord> selections;
+  double plan_step_us = 0.0;  // the last phase's model: one plan, on this machine
   std::uint64_t total_steps = 0;
 };
 
