@@ -45,6 +45,8 @@ bool is_default_learner(json protocol_learner) {
   }();
   if (!protocol_learner.is_object()) return false;
   protocol_learner.erase("name");
+  // Runs from before the RPROP rule was recorded all used iRPROP+.
+  if (!protocol_learner.contains("rprop")) protocol_learner["rprop"] = "irprop+";
   return protocol_learner == settings;
 }
 

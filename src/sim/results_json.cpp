@@ -87,7 +87,8 @@ json learner_json(const LearnerConfig& learner) {
               {"depth", learner.depth},
               {"level_weights", learner.level_weights},
               {"fault_detection", learner.fault_detection},
-              {"sensor_wiring", learner.sensor_wiring}};
+              {"sensor_wiring", learner.sensor_wiring},
+              {"rprop", learner.rprop == RpropVariant::irprop_minus ? "irprop-" : "irprop+"}};
 }
 
 json protocol_json(const ExperimentConfig& c, const std::string& name) {
