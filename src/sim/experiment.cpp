@@ -7,8 +7,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <fstream>
 #include <ctime>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <unordered_map>
