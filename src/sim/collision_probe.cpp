@@ -103,7 +103,7 @@ void CollisionProbe::after_step(const SimRobot& robot, const Pose& before, const
     const Past& past = history_[h];
     for (int k = 0; k < past.memory.shown; ++k) {
       const auto& q = past.memory.points_m[static_cast<std::size_t>(k)];
-      const Vec2 w = to_world(past.pose, {q[0], q[1]});
+      const Vec2 w = to_world(past.pose, {static_cast<double>(q[0]), static_cast<double>(q[1])});
       const double d = std::hypot(w.x - contact_w.x, w.y - contact_w.y);
       if (h + 1 == history_.size()) now_m = std::min(now_m, d);
       if (d < ever_m) ever_m = d;
