@@ -30,6 +30,12 @@ Frame only(std::initializer_list<std::pair<int, float>> readings, SensorStatus s
   return f;
 }
 
+int too_close_points(const ObstacleMemory& m) {
+  int n = 0;
+  for (int i = 0; i < m.size(); ++i) n += m.point(i).too_close ? 1 : 0;
+  return n;
+}
+
 Frame silent() {
   return only({});
 }
@@ -210,8 +216,10 @@ TEST_CASE("a point inside the circle the footprint sweeps limits turning towards
   const SafetyParams p;  // 0.03 m turn margin, 0.3 s lookahead, 1 rad/s
   ObstacleMemory m;
   // Sonar 6 (left side, front; at (0.075, 0.15)) hears something 5 cm
-  // away, below its minimum range: beside the front-left corner.
-  m.update(only({{6, 0.05F}}, SensorStatus::below_minimum), {}, 0.0F, p);
+  // away, beside the front-left corner. No SRF02 measures that near (it
+  // reads below its minimum, the next case); the memory takes the range
+  // as given, and this is the arc's geometry at it.
+  m.update(only({{6, 0.05F}}), {}, 0.0F, p);
   REQUIRE(m.size() == 5);
   const Clearance room = m.limit({3.0F, 3.0F}, p);
   // Binding: the point at bearing 74 degrees from sonar 6, (0.0888, 0.1981),
@@ -233,11 +241,73 @@ TEST_CASE("a point inside the circle the footprint sweeps limits turning towards
   // 10 cm away the points lie outside the swept circle (0.212 m + radius):
   // turning is free both ways.
   ObstacleMemory outside;
-  outside.update(only({{6, 0.10F}}, SensorStatus::below_minimum), {}, 0.0F, p);
+  outside.update(only({{6, 0.10F}}), {}, 0.0F, p);
   REQUIRE(outside.size() == 5);
   const Clearance free_room = outside.limit({3.0F, 3.0F}, p);
   CHECK(free_room.turn_left == 1.0F);
   CHECK(free_room.turn_right == 1.0F);
+}
+
+TEST_CASE("a below-minimum echo is placed where the nearest obstacle could be, and limits turning into it") {
+  const SafetyParams p;
+  const float minimum_m = 0.16F;
+  // Sonar 6 reads below its minimum range: something is nearer than
+  // 0.16 m, anywhere in its cone. One point on its axis 0.025 m out, at
+  // (0.075, 0.175): 0.1904 m from the centre, inside the 0.226 m circle the
+  // corners (grown by its 0.01 m radius) sweep. At 66.80 degrees it is 9.60
+  // degrees clockwise of where the front-left corner's arc ends
+  // (asin(0.16 / 0.1904) = 57.20), less the 0.03 / 0.1904 rad margin
+  // (9.03 degrees): 0.57 degrees = 0.0100 rad in 0.3 s, 0.033 of full turn
+  // speed. The other way the back-left corner is 56.0 degrees off.
+  ObstacleMemory m;
+  m.update(only({{6, minimum_m}}, SensorStatus::below_minimum), {}, 0.0F, p);
+  REQUIRE(m.size() == 1);
+  CHECK(m.point(0).x_m == Approx(0.075F).margin(1e-5));
+  CHECK(m.point(0).y_m == Approx(0.175F).margin(1e-5));
+  CHECK(m.point(0).too_close);
+  Clearance room = m.limit({3.0F, 3.0F}, p);
+  CHECK(room.turn_left == Approx(0.0332F).margin(2e-3));
+  CHECK(room.turn_right == 1.0F);
+  CHECK(room.ahead_m == 3.0F);  // beside the body, not in its path
+  CHECK(m.nearest_m() == Approx(0.015F).margin(1e-5));
+
+  // Sonar 5 (left side, rear) too: a face along the left side. Either turn
+  // swings a corner into it; driving out along it stays free.
+  m.update(only({{5, minimum_m}, {6, minimum_m}}, SensorStatus::below_minimum), {}, 0.0F, p);
+  REQUIRE(m.size() == 2);
+  room = m.limit({3.0F, 3.0F}, p);
+  CHECK(room.turn_left == Approx(0.0332F).margin(2e-3));
+  CHECK(room.turn_right == Approx(0.0332F).margin(2e-3));
+  CHECK(room.ahead_m == 3.0F);
+  CHECK(room.behind_m == 3.0F);
+
+  // Back sonar 4 (at (-0.15, 0.075), 165 degrees) below its minimum: the
+  // point at (-0.1741, 0.0815) stops a left turn, which swings the
+  // back-left corner into it, and backing up; a right turn stays free.
+  ObstacleMemory back;
+  back.update(only({{4, minimum_m}}, SensorStatus::below_minimum), {}, 0.0F, p);
+  REQUIRE(back.size() == 1);
+  room = back.limit({3.0F, 3.0F}, p);
+  CHECK(room.turn_left < 0.05F);
+  CHECK(room.turn_right == 1.0F);
+  CHECK(room.behind_m == Approx(0.0141F).margin(1e-3));
+
+  // The same sonar reading a range again has heard past it: gone, even
+  // though the point is not wholly inside its cone (an arc's point would be
+  // kept). Another sonar's reading does not clear it.
+  m.update(only({{5, 0.5F}}), {}, 0.0F, p);
+  REQUIRE(too_close_points(m) == 1);
+  CHECK(m.point(nearest_to(m, 0.075F, 0.175F)).too_close);
+  m.update(only({{6, 0.5F}}), {}, 0.0F, p);
+  CHECK(too_close_points(m) == 0);
+  // Still below its minimum while the robot creeps along: the point is
+  // refreshed where it was (the robot moved less than a point's width),
+  // not piled up.
+  ObstacleMemory creeping;
+  for (int k = 0; k < 20; ++k) {
+    creeping.update(only({{6, minimum_m}}, SensorStatus::below_minimum), {0.1F, 0.0F}, 0.3F, p);
+  }
+  CHECK(creeping.size() == 1);
 }
 
 TEST_CASE("exploration's babbling is held to the memory's turn limits") {

@@ -4,11 +4,13 @@
 // cones, a pillar beside a front corner, a wall the robot is turning into.
 // So every valid echo leaves points in the robot's frame, on its cone's
 // arc at the measured range and as wide as the cone (the echo came from
-// somewhere on that arc); the points move with the commanded motion (the
-// dead reckoning EchoHold uses), and are forgotten after a timeout or once
-// a sonar whose cone covers one hears past it. Like ArduPilot's
-// object-avoidance database, a fixed number of points, each with an age
-// and a radius; when it is full the farthest gives way to a nearer one.
+// somewhere on that arc; a below-minimum echo, from anywhere nearer, leaves
+// one point where the nearest such obstacle could be); the points move
+// with the commanded motion (the dead reckoning EchoHold uses), and are
+// forgotten after a timeout or once a sonar whose cone covers one hears
+// past it. Like ArduPilot's object-avoidance database, a fixed number of
+// points, each with an age and a radius; when it is full the farthest
+// gives way to a nearer one.
 //
 // The governor then limits forward and backward speed by the nearest point
 // in the footprint's path, and a turn on the spot by the points inside the
@@ -30,8 +32,9 @@ namespace corvid {
 struct RememberedPoint {
   float x_m = 0.0F;  // robot frame: x forward, y left, from the body's centre
   float y_m = 0.0F;
-  float radius_m = 0.0F;  // the stretch of arc it stands for, each side
-  float age_s = 0.0F;     // since the echo that placed it
+  float radius_m = 0.0F;   // the stretch of arc it stands for, each side
+  float age_s = 0.0F;      // since the echo that placed it
+  bool too_close = false;  // placed by a below-minimum echo, at the nearest it could be
 };
 
 // What the status shows of the memory: how many points, how near the
@@ -75,7 +78,7 @@ class ObstacleMemory {
   void snapshot(MemorySnapshot& out) const;
 
  private:
-  void place(float x_m, float y_m, float radius_m, float merge_m, int capacity);
+  void place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity);
   void forget(int i) { points_[static_cast<std::size_t>(i)] = points_[static_cast<std::size_t>(--count_)]; }
 
   // A sonar's position, axis and the two edges of its cone (unit vectors).

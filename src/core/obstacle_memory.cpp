@@ -23,6 +23,16 @@ constexpr float kMinRadius_m = 0.01F;
 // The points at a cone's edges reach exactly to it; float rounding must not
 // decide whether their own sonar can clear them.
 constexpr float kRounding_m = 1e-4F;
+// A below-minimum echo says only "nearer than the minimum range", and the
+// nearest the obstacle can be is what a turn on the spot hits first: its
+// point goes on the sonar's axis this far out, which with kMinRadius_m
+// keeps it just outside the footprint (a sonar sits on the body's edge,
+// and the front and back pairs are toed out 15 degrees). At the minimum
+// range itself (0.16 m) a side echo would lie 0.31 m from the centre,
+// outside the 0.21 m circle the corners sweep, and a turn into the thing
+// would never be limited. The cone is 0.017 m wide here: one point of
+// kMinRadius_m covers it.
+constexpr float kTooClosePlaced_m = 0.025F;
 
 bool carries_distance(SensorStatus s) {
   return s == SensorStatus::ok || s == SensorStatus::below_minimum;
@@ -52,7 +62,7 @@ ObstacleMemory::ObstacleMemory() {
   sin_point_half_ = std::sin(cone / (2.0F * kPointsPerEcho));
 }
 
-void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, int capacity) {
+void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity) {
   // The same obstacle seen again (within half the new point's stretch of
   // arc, `merge_m`) refreshes its point rather than taking another. A full memory gives up
   // its point farthest from the robot for a nearer one: the near points
@@ -64,7 +74,7 @@ void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, 
     RememberedPoint& q = points_[static_cast<std::size_t>(i)];
     const float dx = q.x_m - x_m, dy = q.y_m - y_m;
     if (dx * dx + dy * dy < merge_m * merge_m) {
-      q = {x_m, y_m, radius_m, 0.0F};
+      q = {x_m, y_m, radius_m, 0.0F, too_close};
       return;
     }
     const float d2 = q.x_m * q.x_m + q.y_m * q.y_m;
@@ -74,9 +84,9 @@ void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, 
     }
   }
   if (count_ < capacity) {
-    points_[static_cast<std::size_t>(count_++)] = {x_m, y_m, radius_m, 0.0F};
+    points_[static_cast<std::size_t>(count_++)] = {x_m, y_m, radius_m, 0.0F, too_close};
   } else if (x_m * x_m + y_m * y_m < farthest_d2) {
-    points_[static_cast<std::size_t>(farthest)] = {x_m, y_m, radius_m, 0.0F};
+    points_[static_cast<std::size_t>(farthest)] = {x_m, y_m, radius_m, 0.0F, too_close};
   }
 }
 
@@ -115,6 +125,13 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     const float range_m = frame.distances_m(i);
     if (!carries_distance(frame.status[slot]) || range_m > reach_m) continue;
     const Axis& a = sonars_[slot];
+    if (frame.status[slot] == SensorStatus::below_minimum) {
+      // Felt again after the robot crept less than a point's width: the
+      // same thing, refreshed, not a trail of points.
+      place(a.x_m + kTooClosePlaced_m * a.cos_a, a.y_m + kTooClosePlaced_m * a.sin_a, kMinRadius_m, 2.0F * kMinRadius_m,
+            true, capacity);
+      continue;
+    }
     // Points of one echo never merge with each other: their spacing is
     // twice `merge_m`, whatever the minimum radius.
     const float merge_m = range_m * sin_point_half_;
@@ -122,7 +139,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     for (std::size_t k = 0; k < cos_offset_.size(); ++k) {
       const float dx = a.cos_a * cos_offset_[k] - a.sin_a * sin_offset_[k];
       const float dy = a.sin_a * cos_offset_[k] + a.cos_a * sin_offset_[k];
-      place(a.x_m + range_m * dx, a.y_m + range_m * dy, radius_m, merge_m, capacity);
+      place(a.x_m + range_m * dx, a.y_m + range_m * dy, radius_m, merge_m, false, capacity);
     }
   }
 
@@ -130,7 +147,10 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   // whole (the point's stretch of arc included) and that is clearly nearer
   // than the reading is not there (any more). Its own new points lie at
   // its reading, so it never clears them; a point only partly inside a
-  // cone stays, since what it stands for may lie just outside.
+  // cone stays, since what it stands for may lie just outside. A
+  // below-minimum point stands for something inside the cone that heard
+  // it, not for a stretch of arc: its centre inside a cone is enough (so
+  // that its own sonar, reading a range again, clears it).
   for (int i = 0; i < kSensorCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     if (frame.status[slot] != SensorStatus::ok) continue;
@@ -144,7 +164,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       // How far inside each edge of the cone's wedge the point lies.
       const float in_from_left = a.left_y * dx - a.left_x * dy;
       const float in_from_right = a.right_x * dy - a.right_y * dx;
-      const float need_m = p.radius_m - kRounding_m;
+      const float need_m = p.too_close ? 0.0F : p.radius_m - kRounding_m;
       if (in_from_left >= need_m && in_from_right >= need_m && dx * a.cos_a + dy * a.sin_a > 0.0F) forget(j);
     }
   }
