@@ -15,7 +15,9 @@ class GovernorScene {
  public:
   GovernorScene() {
     frame_.distances_m = Distances::Constant(1.0F);
-    for (int i = 0; i < 200; ++i) step();  // fill the memory first
+    // Fill the memory first: it holds 85-100 points from the 30th step on
+    // (few, so that qemu's instruction count of a 0-step run stays short).
+    for (int i = 0; i < 30; ++i) step();
   }
   // One step of the governor: the held readings and the memory take the
   // frame, then the room and one governed candidate. Returns the latter's
