@@ -137,6 +137,44 @@ TEST_CASE("points are forgotten after memory_timeout_s") {
   CHECK(m.size() == 0);
 }
 
+TEST_CASE("a point beside the body that no cone covers outlives the timeout; one in a cone or far out does not") {
+  SafetyParams p;
+  p.memory_timeout_s = 1.0F;
+  // Sonar 6's below-minimum point, (0.075, 0.175), on its axis.
+  ObstacleMemory in_cone, blind, far;
+  for (ObstacleMemory* m : {&in_cone, &blind}) {
+    m->update(only({{6, 0.16F}}, SensorStatus::below_minimum), {}, 0.0F, p);
+  }
+  // Backing 0.05 m takes it to (0.125, 0.175), beside the front-left
+  // corner, 0.215 m from the centre (inside the 0.226 m circle the corners
+  // sweep): between sonar 7's cone (it lies 104 degrees off the forward
+  // axis from sonar 7, which sees -5 to 35) and sonar 6's (27 degrees from
+  // it; 70 to 110).
+  blind.update(silent(), {-0.125F, 0.0F}, 1.0F, p);
+  REQUIRE(blind.size() == 1);
+  CHECK(blind.point(0).x_m == Approx(0.125F).margin(1e-5));
+  // Sonar 1 hears a wall 0.3 m out on the right; backing 0.3 m puts its
+  // points around (0.375, -0.45), 0.59 m out, in the blind wedge between
+  // sonar 0 and sonar 1 too.
+  far.update(only({{1, 0.3F}}), {}, 0.0F, p);
+  far.update(silent(), {-0.75F, 0.0F}, 1.0F, p);
+  REQUIRE(far.size() == 5);
+  for (ObstacleMemory* m : {&in_cone, &blind, &far}) m->update(silent(), {}, 1.5F, p);
+  CHECK(in_cone.size() == 0);
+  CHECK(far.size() == 0);
+  CHECK(blind.size() == 1);
+  // Still kept much later, and still limiting a left turn into it.
+  for (int k = 0; k < 100; ++k) blind.update(silent(), {}, 0.3F, p);
+  REQUIRE(blind.size() == 1);
+  CHECK(blind.limit({3.0F, 3.0F}, p).turn_left < 1.0F);
+  // Driving 0.05 m forward brings it back onto sonar 6's axis; there it
+  // ages out (at the next frame: a point's age is judged where it was).
+  blind.update(silent(), {0.125F, 0.0F}, 1.0F, p);
+  REQUIRE(blind.size() == 1);
+  blind.update(silent(), {}, 0.3F, p);
+  CHECK(blind.size() == 0);
+}
+
 TEST_CASE("a sonar that hears past a point clears it; one whose cone does not cover the point does not") {
   const SafetyParams p;
   ObstacleMemory m;
@@ -213,7 +251,7 @@ TEST_CASE("a leg that went into the blind wedge between the front cones still st
 }
 
 TEST_CASE("a point inside the circle the footprint sweeps limits turning towards it, not away from it") {
-  const SafetyParams p;  // 0.03 m turn margin, 0.3 s lookahead, 1 rad/s
+  const SafetyParams p;  // 0.03 m turn margin, 0.7 s lookahead, 1 rad/s
   ObstacleMemory m;
   // Sonar 6 (left side, front; at (0.075, 0.15)) hears something 5 cm
   // away, beside the front-left corner. No SRF02 measures that near (it
@@ -228,11 +266,11 @@ TEST_CASE("a point inside the circle the footprint sweeps limits turning towards
   // asin(0.16 / 0.2171) = 47.49 degrees down in the first quadrant; the
   // point, at 65.86 degrees, is 18.37 degrees from it clockwise, less the
   // margin 0.03 / 0.2171 rad (7.92 degrees): 10.45 degrees = 0.1824 rad in
-  // 0.3 s, 0.608 of full turn speed. A left turn turns the front-left corner
+  // 0.7 s, 0.261 of full turn speed. A left turn turns the front-left corner
   // into it; a right turn takes it away.
-  CHECK(room.turn_left == Approx(0.6078F).margin(2e-3));
+  CHECK(room.turn_left == Approx(0.2606F).margin(2e-3));
   CHECK(room.turn_right == 1.0F);
-  CHECK(govern({0.0F, -1.0F}, room, p).turn == Approx(-0.6078F).margin(2e-3));
+  CHECK(govern({0.0F, -1.0F}, room, p).turn == Approx(-0.2606F).margin(2e-3));
   CHECK(govern({0.0F, 1.0F}, room, p).turn == 1.0F);
   // Beside the body, not in its path: straight motion is not limited.
   CHECK(room.ahead_m == 3.0F);
@@ -257,7 +295,7 @@ TEST_CASE("a below-minimum echo is placed where the nearest obstacle could be, a
   // corners (grown by its 0.01 m radius) sweep. At 66.80 degrees it is 9.60
   // degrees clockwise of where the front-left corner's arc ends
   // (asin(0.16 / 0.1904) = 57.20), less the 0.03 / 0.1904 rad margin
-  // (9.03 degrees): 0.57 degrees = 0.0100 rad in 0.3 s, 0.033 of full turn
+  // (9.03 degrees): 0.57 degrees = 0.0100 rad in 0.7 s, 0.014 of full turn
   // speed. The other way the back-left corner is 56.0 degrees off.
   ObstacleMemory m;
   m.update(only({{6, minimum_m}}, SensorStatus::below_minimum), {}, 0.0F, p);
@@ -266,7 +304,7 @@ TEST_CASE("a below-minimum echo is placed where the nearest obstacle could be, a
   CHECK(m.point(0).y_m == Approx(0.175F).margin(1e-5));
   CHECK(m.point(0).too_close);
   Clearance room = m.limit({3.0F, 3.0F}, p);
-  CHECK(room.turn_left == Approx(0.0332F).margin(2e-3));
+  CHECK(room.turn_left == Approx(0.0143F).margin(1e-3));
   CHECK(room.turn_right == 1.0F);
   CHECK(room.ahead_m == 3.0F);  // beside the body, not in its path
   CHECK(m.nearest_m() == Approx(0.015F).margin(1e-5));
@@ -276,8 +314,8 @@ TEST_CASE("a below-minimum echo is placed where the nearest obstacle could be, a
   m.update(only({{5, minimum_m}, {6, minimum_m}}, SensorStatus::below_minimum), {}, 0.0F, p);
   REQUIRE(m.size() == 2);
   room = m.limit({3.0F, 3.0F}, p);
-  CHECK(room.turn_left == Approx(0.0332F).margin(2e-3));
-  CHECK(room.turn_right == Approx(0.0332F).margin(2e-3));
+  CHECK(room.turn_left == Approx(0.0143F).margin(1e-3));
+  CHECK(room.turn_right == Approx(0.0143F).margin(1e-3));
   CHECK(room.ahead_m == 3.0F);
   CHECK(room.behind_m == 3.0F);
 

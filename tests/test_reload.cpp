@@ -41,7 +41,7 @@ std::string every_runtime_key_changed() {
       {"memory_points = 128", "memory_points = 96"},
       {"memory_side_margin_m = 0.05", "memory_side_margin_m = 0.06"},
       {"memory_turn_margin_m = 0.03", "memory_turn_margin_m = 0.04"},
-      {"turn_lookahead_s = 0.3", "turn_lookahead_s = 0.4"},
+      {"turn_lookahead_s = 0.7", "turn_lookahead_s = 0.8"},
       {"level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [1.0, 3.0]"},
       {"fault_detection = false", "fault_detection = true"},
       {"fault_warmup_steps = 300", "fault_warmup_steps = 200"},

@@ -7,8 +7,9 @@
 // somewhere on that arc; a below-minimum echo, from anywhere nearer, leaves
 // one point where the nearest such obstacle could be); the points move
 // with the commanded motion (the dead reckoning EchoHold uses), and are
-// forgotten after a timeout or once a sonar whose cone covers one hears
-// past it. Like ArduPilot's object-avoidance database, a fixed number of
+// forgotten after a timeout (unless it is beside the body where no cone
+// covers it: nothing could hear past it) or once a sonar whose cone
+// covers one hears past it. Like ArduPilot's object-avoidance database, a fixed number of
 // points, each with an age and a radius; when it is full the farthest
 // gives way to a nearer one.
 //
@@ -79,6 +80,8 @@ class ObstacleMemory {
 
  private:
   void place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity);
+  // Whether some sonar's cone (its wedge, from the sonar) holds the point.
+  bool in_a_cone(float x_m, float y_m) const;
   void forget(int i) { points_[static_cast<std::size_t>(i)] = points_[static_cast<std::size_t>(--count_)]; }
 
   // A sonar's position, axis and the two edges of its cone (unit vectors).

@@ -44,6 +44,7 @@ struct SafetyParams {
   // governed approach to an obstacle that went blind to end in a stop
   // (about 6 s from 0.86 m, where the front cones stop covering the
   // centre line); ArduPilot's object database keeps its points 10 s too.
+  // A point beside the body that no cone covers is kept past it.
   float memory_timeout_s = 10.0F;
   // How many points it keeps at most (the farthest gives way). 0 turns the
   // memory off: the governor sees this frame's readings only.
@@ -56,8 +57,12 @@ struct SafetyParams {
   // point inside the circle the footprint sweeps.
   float memory_turn_margin_m = 0.03F;
   // A turn on the spot may not bring the footprint nearer than the margin
-  // within this long at the governed speed (about one step).
-  float turn_lookahead_s = 0.3F;
+  // within this long at the governed speed: the rest of this step's frame
+  // under the last command (0.14 s), the step the new one holds (0.3 s),
+  // and the tracks' ramp down from a full turn (0.5 s at 2 /s, taken at
+  // half speed). At 0.3 s a full turn ran 0.39 rad past its limit: the
+  // corners swung into legs they had been kept clear of.
+  float turn_lookahead_s = 0.7F;
 };
 
 // Nearest obstacle ahead and behind, sides included with their offset;

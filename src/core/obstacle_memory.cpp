@@ -33,6 +33,13 @@ constexpr float kRounding_m = 1e-4F;
 // would never be limited. The cone is 0.017 m wide here: one point of
 // kMinRadius_m covers it.
 constexpr float kTooClosePlaced_m = 0.025F;
+// A point this near the centre that no cone covers outlives the timeout:
+// nothing can hear past it, and it is what the memory exists for (a leg
+// beside a corner the robot has stood next to for ten seconds is still
+// there). The circle the corners sweep plus a point's turn margin and
+// more; beyond it a point limits nothing a turn does, and drift is the
+// likelier story.
+constexpr float kBlindKept_m = 0.30F;
 
 bool carries_distance(SensorStatus s) {
   return s == SensorStatus::ok || s == SensorStatus::below_minimum;
@@ -60,6 +67,17 @@ ObstacleMemory::ObstacleMemory() {
     sin_offset_[static_cast<std::size_t>(k)] = std::sin(offset);
   }
   sin_point_half_ = std::sin(cone / (2.0F * kPointsPerEcho));
+}
+
+bool ObstacleMemory::in_a_cone(float x_m, float y_m) const {
+  for (const Axis& a : sonars_) {
+    const float dx = x_m - a.x_m, dy = y_m - a.y_m;
+    if (a.left_y * dx - a.left_x * dy >= 0.0F && a.right_x * dy - a.right_y * dx >= 0.0F &&
+        dx * a.cos_a + dy * a.sin_a > 0.0F) {
+      return true;
+    }
+  }
+  return false;
 }
 
 void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity) {
@@ -107,7 +125,8 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   for (int i = count_ - 1; i >= 0; --i) {
     RememberedPoint& p = points_[static_cast<std::size_t>(i)];
     p.age_s += dt_s;
-    if (p.age_s > params.memory_timeout_s) {
+    if (p.age_s > params.memory_timeout_s &&
+        (p.x_m * p.x_m + p.y_m * p.y_m > kBlindKept_m * kBlindKept_m || in_a_cone(p.x_m, p.y_m))) {
       forget(i);
       continue;
     }

@@ -174,7 +174,8 @@ const std::vector<Row>& rows() {
                        "The governor's obstacle memory: every echo leaves points on its cone's arc, kept in the "
                        "robot's frame and moved by its commanded motion, so that an obstacle in a blind spot "
                        "between two cones or beside a corner still limits driving and turning on the spot. A "
-                       "point is forgotten after this long, or once a sonar whose cone covers it hears past it.",
+                       "point is forgotten after this long (unless it lies beside the body where no cone covers it), "
+                       "or once a sonar whose cone covers it hears past it.",
                        step));
     t.push_back(integer("safety.memory_points", CORVID_AT(planner.safety.memory_points), 0, ObstacleMemory::kCapacity,
                         "points",
@@ -190,8 +191,8 @@ const std::vector<Row>& rows() {
                        "circle the footprint sweeps; turning away from it stays free.",
                        step));
     t.push_back(number("safety.turn_lookahead_s", CORVID_AT(planner.safety.turn_lookahead_s), {0.0}, {10.0}, "s",
-                       "A turn on the spot is allowed only as fast as keeps that margin for this long (about one "
-                       "step). 0 leaves turning unlimited.",
+                       "A turn on the spot is allowed only as fast as keeps that margin for this long: the step, "
+                       "the command's latency in it and the tracks' ramp down. 0 leaves turning unlimited.",
                        step));
     t.push_back(boolean("safety.fault_detection", CORVID_AT(fault_detection.enabled),
                         "Beyond the thesis (its robotic immune system, section 2.2): a sonar whose readings keep "
