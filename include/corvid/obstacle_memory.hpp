@@ -79,6 +79,10 @@ class ObstacleMemory {
   void snapshot(MemorySnapshot& out) const;
 
  private:
+  struct Axis;
+  // The points an echo of sonar `a` at `range_m` may merge with (a full
+  // scan per new point was most of the memory's cost).
+  void gather(const Axis& a, float range_m, float merge_m);
   void place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity);
   // Whether some sonar's cone (its wedge, from the sonar) holds the point.
   bool in_a_cone(float x_m, float y_m) const;
@@ -94,6 +98,8 @@ class ObstacleMemory {
   float sin_point_half_ = 0.0F;
   std::array<RememberedPoint, kCapacity> points_{};
   int count_ = 0;
+  std::array<int, kCapacity> candidates_{};
+  int candidates_count_ = 0;
 };
 
 // What the governor works from: this frame's clearance (held readings

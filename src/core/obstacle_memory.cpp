@@ -80,30 +80,52 @@ bool ObstacleMemory::in_a_cone(float x_m, float y_m) const {
   return false;
 }
 
+void ObstacleMemory::gather(const Axis& a, float range_m, float merge_m) {
+  // A point within merge_m of one on the arc lies within merge_m of the
+  // arc's radius from the sonar (the slack only widens the net).
+  const float lo = std::max(0.0F, range_m - merge_m - kRounding_m), hi = range_m + merge_m + kRounding_m;
+  candidates_count_ = 0;
+  for (int i = 0; i < count_; ++i) {
+    const RememberedPoint& q = points_[static_cast<std::size_t>(i)];
+    const float dx = q.x_m - a.x_m, dy = q.y_m - a.y_m;
+    const float d2 = dx * dx + dy * dy;
+    if (d2 >= lo * lo && d2 <= hi * hi) candidates_[static_cast<std::size_t>(candidates_count_++)] = i;
+  }
+}
+
 void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity) {
   // The same obstacle seen again (within half the new point's stretch of
-  // arc, `merge_m`) refreshes its point rather than taking another. A full memory gives up
-  // its point farthest from the robot for a nearer one: the near points
-  // are what limit the governor, and the old ones among them are the
-  // obstacles no sonar sees any more, the reason for the memory.
-  int farthest = 0;
-  float farthest_d2 = -1.0F;
-  for (int i = 0; i < count_; ++i) {
-    RememberedPoint& q = points_[static_cast<std::size_t>(i)];
+  // arc, `merge_m`) refreshes its point rather than taking another; only
+  // the echo's candidates (gather) can be it, in the order of the whole
+  // memory, so the first match is the one a full scan would find. The
+  // echo's own new points are no candidates, and never merge with each
+  // other anyway. A full memory gives up its point farthest from the robot
+  // for a nearer one: the near points are what limit the governor, and the
+  // old ones among them are the obstacles no sonar sees any more, the
+  // reason for the memory.
+  for (int c = 0; c < candidates_count_; ++c) {
+    RememberedPoint& q = points_[static_cast<std::size_t>(candidates_[static_cast<std::size_t>(c)])];
     const float dx = q.x_m - x_m, dy = q.y_m - y_m;
     if (dx * dx + dy * dy < merge_m * merge_m) {
       q = {x_m, y_m, radius_m, 0.0F, too_close};
       return;
     }
+  }
+  if (count_ < capacity) {
+    points_[static_cast<std::size_t>(count_++)] = {x_m, y_m, radius_m, 0.0F, too_close};
+    return;
+  }
+  int farthest = 0;
+  float farthest_d2 = -1.0F;
+  for (int i = 0; i < count_; ++i) {
+    const RememberedPoint& q = points_[static_cast<std::size_t>(i)];
     const float d2 = q.x_m * q.x_m + q.y_m * q.y_m;
     if (d2 > farthest_d2) {
       farthest_d2 = d2;
       farthest = i;
     }
   }
-  if (count_ < capacity) {
-    points_[static_cast<std::size_t>(count_++)] = {x_m, y_m, radius_m, 0.0F, too_close};
-  } else if (x_m * x_m + y_m * y_m < farthest_d2) {
+  if (x_m * x_m + y_m * y_m < farthest_d2) {
     points_[static_cast<std::size_t>(farthest)] = {x_m, y_m, radius_m, 0.0F, too_close};
   }
 }
@@ -147,6 +169,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     if (frame.status[slot] == SensorStatus::below_minimum) {
       // Felt again after the robot crept less than a point's width: the
       // same thing, refreshed, not a trail of points.
+      gather(a, kTooClosePlaced_m, 2.0F * kMinRadius_m);
       place(a.x_m + kTooClosePlaced_m * a.cos_a, a.y_m + kTooClosePlaced_m * a.sin_a, kMinRadius_m, 2.0F * kMinRadius_m,
             true, capacity);
       continue;
@@ -155,6 +178,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     // twice `merge_m`, whatever the minimum radius.
     const float merge_m = range_m * sin_point_half_;
     const float radius_m = std::max(kMinRadius_m, merge_m);
+    gather(a, range_m, merge_m);
     for (std::size_t k = 0; k < cos_offset_.size(); ++k) {
       const float dx = a.cos_a * cos_offset_[k] - a.sin_a * sin_offset_[k];
       const float dy = a.sin_a * cos_offset_[k] + a.cos_a * sin_offset_[k];
