@@ -205,6 +205,33 @@ TEST_CASE("a sonar that hears past a point clears it; one whose cone does not co
   CHECK(close.size() == 10);
 }
 
+TEST_CASE("only a sonar looking the way a point was heard clears it: a flat face is silent from the side") {
+  const SafetyParams p;
+  ObstacleMemory m;
+  // Sonar 7 (at (0.15, 0.075), looking 15 degrees left) hears something
+  // 1.0 m out; its cone's left point, 31 degrees, is at (1.007, 0.590).
+  m.update(only({{7, 1.0F}}), {}, 0.0F, p);
+  REQUIRE(m.size() == 5);
+  // Driving 0.93 m on brings that point beside sonar 6 (at (0.075, 0.15),
+  // looking left, 90 degrees): 0.44 m out on its axis. Sonar 6 hears 1.2 m,
+  // past it; but it looks 75 degrees away from the way the point was
+  // heard, and a face that echoed to sonar 7 need not echo to it.
+  m.update(silent(), {1.0F, 0.0F}, 0.93F / 0.4F, p);
+  const int left = nearest_to(m, 0.077F, 0.590F);
+  REQUIRE(left >= 0);
+  REQUIRE(std::hypot(m.point(left).x_m - 0.077F, m.point(left).y_m - 0.590F) < 2e-3F);
+  m.update(only({{6, 1.2F}}), {}, 0.0F, p);
+  const int kept = nearest_to(m, 0.077F, 0.590F);
+  CHECK(std::hypot(m.point(kept).x_m - 0.077F, m.point(kept).y_m - 0.590F) < 2e-3F);
+  // The same point heard by sonar 6 itself is cleared by its reading past it.
+  ObstacleMemory side;
+  side.update(only({{6, 0.44F}}), {}, 0.0F, p);
+  REQUIRE(side.size() == 5);
+  side.update(only({{6, 1.2F}}), {}, 0.0F, p);
+  CHECK(side.size() == 5);  // only the five new ones at 1.2 m
+  CHECK(side.point(nearest_to(side, 0.075F, 0.59F)).y_m > 1.0F);
+}
+
 TEST_CASE("a leg that went into the blind wedge between the front cones still stops the robot") {
   // The front pair's cones (15 degrees toed out, 40 wide) leave the centre
   // line unseen nearer than 0.075 m / tan 5 = 0.86 m from the front face.

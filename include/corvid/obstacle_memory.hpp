@@ -9,9 +9,10 @@
 // with the commanded motion (the dead reckoning EchoHold uses), and are
 // forgotten after a timeout (unless it is beside the body where no cone
 // covers it: nothing could hear past it) or once a sonar whose cone
-// covers one hears past it. Like ArduPilot's object-avoidance database, a fixed number of
-// points, each with an age and a radius; when it is full the farthest
-// gives way to a nearer one.
+// covers one, looking the way the point's echo was heard, hears past it.
+// Like ArduPilot's object-avoidance database, a fixed number of points,
+// each with an age and a radius; when it is full the farthest gives way
+// to a nearer one.
 //
 // The governor then limits forward and backward speed by the nearest point
 // in the footprint's path, and a turn on the spot by the points inside the
@@ -36,6 +37,10 @@ struct RememberedPoint {
   float radius_m = 0.0F;   // the stretch of arc it stands for, each side
   float age_s = 0.0F;      // since the echo that placed it
   bool too_close = false;  // placed by a below-minimum echo, at the nearest it could be
+  // The axis of the sonar that heard it (a unit vector, robot frame, turned
+  // with the robot): which sonars may hear past it.
+  float heard_x = 1.0F;
+  float heard_y = 0.0F;
 };
 
 // What the status shows of the memory: how many points, how near the
@@ -83,7 +88,7 @@ class ObstacleMemory {
   // The points an echo of sonar `a` at `range_m` may merge with (a full
   // scan per new point was most of the memory's cost).
   void gather(const Axis& a, float range_m, float merge_m);
-  void place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity);
+  void place(const RememberedPoint& fresh, float merge_m, int capacity);
   // Whether some sonar's cone (its wedge, from the sonar) holds the point.
   bool in_a_cone(float x_m, float y_m) const;
   void forget(int i) { points_[static_cast<std::size_t>(i)] = points_[static_cast<std::size_t>(--count_)]; }

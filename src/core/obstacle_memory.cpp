@@ -40,6 +40,14 @@ constexpr float kTooClosePlaced_m = 0.025F;
 // more; beyond it a point limits nothing a turn does, and drift is the
 // likelier story.
 constexpr float kBlindKept_m = 0.30F;
+// A sonar that hears past a point clears it only if it looks the way the
+// echo that placed it was heard, within this (cos 30 degrees): a flat
+// face echoes only to a sonar facing it within specular_deg (Fig. 11), so
+// one that looks at it from the side hears past it as if it were not
+// there. The front pair (30 degrees apart) clear each other's points, and
+// each side's pair, their own; a round thing is heard from anywhere, and
+// is cleared later than it could be.
+constexpr float kClearsAlong = 0.866F;
 
 bool carries_distance(SensorStatus s) {
   return s == SensorStatus::ok || s == SensorStatus::below_minimum;
@@ -93,7 +101,7 @@ void ObstacleMemory::gather(const Axis& a, float range_m, float merge_m) {
   }
 }
 
-void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, bool too_close, int capacity) {
+void ObstacleMemory::place(const RememberedPoint& fresh, float merge_m, int capacity) {
   // The same obstacle seen again (within half the new point's stretch of
   // arc, `merge_m`) refreshes its point rather than taking another; only
   // the echo's candidates (gather) can be it, in the order of the whole
@@ -105,14 +113,14 @@ void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, 
   // reason for the memory.
   for (int c = 0; c < candidates_count_; ++c) {
     RememberedPoint& q = points_[static_cast<std::size_t>(candidates_[static_cast<std::size_t>(c)])];
-    const float dx = q.x_m - x_m, dy = q.y_m - y_m;
+    const float dx = q.x_m - fresh.x_m, dy = q.y_m - fresh.y_m;
     if (dx * dx + dy * dy < merge_m * merge_m) {
-      q = {x_m, y_m, radius_m, 0.0F, too_close};
+      q = fresh;
       return;
     }
   }
   if (count_ < capacity) {
-    points_[static_cast<std::size_t>(count_++)] = {x_m, y_m, radius_m, 0.0F, too_close};
+    points_[static_cast<std::size_t>(count_++)] = fresh;
     return;
   }
   int farthest = 0;
@@ -125,8 +133,8 @@ void ObstacleMemory::place(float x_m, float y_m, float radius_m, float merge_m, 
       farthest = i;
     }
   }
-  if (x_m * x_m + y_m * y_m < farthest_d2) {
-    points_[static_cast<std::size_t>(farthest)] = {x_m, y_m, radius_m, 0.0F, too_close};
+  if (fresh.x_m * fresh.x_m + fresh.y_m * fresh.y_m < farthest_d2) {
+    points_[static_cast<std::size_t>(farthest)] = fresh;
   }
 }
 
@@ -155,6 +163,9 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     const float x = p.x_m - advance_m;
     p.x_m = c * x - s * p.y_m;
     p.y_m = s * x + c * p.y_m;
+    const float hx = p.heard_x;
+    p.heard_x = c * hx - s * p.heard_y;
+    p.heard_y = s * hx + c * p.heard_y;
   }
 
   // Farther than this an echo limits nothing (the governor allows full
@@ -170,8 +181,9 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       // Felt again after the robot crept less than a point's width: the
       // same thing, refreshed, not a trail of points.
       gather(a, kTooClosePlaced_m, 2.0F * kMinRadius_m);
-      place(a.x_m + kTooClosePlaced_m * a.cos_a, a.y_m + kTooClosePlaced_m * a.sin_a, kMinRadius_m, 2.0F * kMinRadius_m,
-            true, capacity);
+      place({a.x_m + kTooClosePlaced_m * a.cos_a, a.y_m + kTooClosePlaced_m * a.sin_a, kMinRadius_m, 0.0F, true,
+             a.cos_a, a.sin_a},
+            2.0F * kMinRadius_m, capacity);
       continue;
     }
     // Points of one echo never merge with each other: their spacing is
@@ -182,7 +194,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     for (std::size_t k = 0; k < cos_offset_.size(); ++k) {
       const float dx = a.cos_a * cos_offset_[k] - a.sin_a * sin_offset_[k];
       const float dy = a.sin_a * cos_offset_[k] + a.cos_a * sin_offset_[k];
-      place(a.x_m + range_m * dx, a.y_m + range_m * dy, radius_m, merge_m, false, capacity);
+      place({a.x_m + range_m * dx, a.y_m + range_m * dy, radius_m, 0.0F, false, a.cos_a, a.sin_a}, merge_m, capacity);
     }
   }
 
@@ -193,7 +205,8 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   // cone stays, since what it stands for may lie just outside. A
   // below-minimum point stands for something inside the cone that heard
   // it, not for a stretch of arc: its centre inside a cone is enough (so
-  // that its own sonar, reading a range again, clears it).
+  // that its own sonar, reading a range again, clears it). Only a sonar
+  // looking about the way the point was heard counts (kClearsAlong).
   for (int i = 0; i < kSensorCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     if (frame.status[slot] != SensorStatus::ok) continue;
@@ -208,7 +221,10 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       const float in_from_left = a.left_y * dx - a.left_x * dy;
       const float in_from_right = a.right_x * dy - a.right_y * dx;
       const float need_m = p.too_close ? 0.0F : p.radius_m - kRounding_m;
-      if (in_from_left >= need_m && in_from_right >= need_m && dx * a.cos_a + dy * a.sin_a > 0.0F) forget(j);
+      if (in_from_left >= need_m && in_from_right >= need_m && dx * a.cos_a + dy * a.sin_a > 0.0F &&
+          a.cos_a * p.heard_x + a.sin_a * p.heard_y >= kClearsAlong) {
+        forget(j);
+      }
     }
   }
 }
