@@ -49,6 +49,20 @@ void BM_PlanStep_FixedEigen_AtRest(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanStep_FixedEigen_AtRest);
 
+// The same step with the change inputs (issue 23): 8 more inputs, whose
+// share of the hidden layer is added once per node.
+void BM_PlanStep_FixedEigen_ChangeInputs(benchmark::State& state) {
+  Scene scene;
+  Rng weights(17);
+  scene.model = ForwardModel::random(kHidden, weights, 0.5F, InputLayout{true, 2});
+  const Planner planner;
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(planner.plan(scene.model, scene.previous, scene.last, Goal::hold_distance, 0.0F, rng));
+  }
+}
+BENCHMARK(BM_PlanStep_FixedEigen_ChangeInputs);
+
 // The learners beyond the thesis: five ensemble members with the spread
 // penalty, a look-ahead of three (125 leaves), and both.
 void plan_ensemble(benchmark::State& state, int members, int depth) {

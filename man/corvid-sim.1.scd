@@ -26,7 +26,10 @@ summary.csv and each seed's log and paths to _DIR_.
 
 *--learner* _NAME_ runs another learner than the thesis's: options joined
 by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,
-*depth=3*, *weights=1:2:3:4*, *faults*, *permute* (the help of
+*depth=3*, *weights=1:2:3:4*, *faults*, *permute*, *change-inputs* (the
+model also reads each sonar's change since the last frame),
+*hidden-max=32* (model selection grows past its grid's largest size while
+that size wins) (the help of
 *corvid-sim experiment* lists them). *--compare* _A_,_B_,... runs several on the same seeds
 into _DIR_/_learner_/ and writes one table, _DIR_/compare.md and
 compare.json, marking every figure whose 95 % interval is separated from

@@ -45,6 +45,11 @@ writes the same CSV as *corvid-log export --csv*.
 *--min-step-ms*, *--max-step-ms*, *--min-run*
 	The filter's limits.
 
+*--change-inputs*
+	(fit) Beyond the thesis: the model also reads each sonar's change since
+	the last frame, x10 and clamped, and is written as model file version 3.
+	*eval* reads the inputs the model's file records.
+
 # EXIT STATUS
 
 0 on success, 1 with one message on any error (nothing is overwritten), 2

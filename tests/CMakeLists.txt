@@ -12,6 +12,10 @@ set(corvid_test_sources
   test_planner.cpp
   test_planner_reference.cpp
   test_model_file.cpp
+  test_model_file_layout.cpp
+  test_change_inputs.cpp
+  test_daemon_change_inputs.cpp
+  test_selection_growth.cpp
   test_experience_log.cpp
   test_dataset.cpp
   test_metrics.cpp

@@ -87,13 +87,14 @@ class RawClient {
 };
 
 TEST_CASE("model load carries the largest ensemble the key table allows", "[control]") {
-  // 8 members of 16 hidden units, each 8 + 4 * (16*22 + 16 + 8*16 + 8) bytes,
-  // behind the 48-byte header and before the CRC.
-  CHECK(kMaxModelFileBytes == 48 + 8 * (8 + 4 * 504) + 4);
-  CHECK(kMaxModelFileBytes == 16244);
+  // 8 members of 16 hidden units with the change inputs (version 3), each
+  // 8 + 4 * (16*30 + 16 + 8*16 + 8) bytes, behind the 56-byte header and
+  // before the CRC.
+  CHECK(kMaxModelFileBytes == 56 + 8 * (8 + 4 * 632) + 4);
+  CHECK(kMaxModelFileBytes == 20348);
   Rng rng(24);
   ForwardEnsemble largest;
-  for (int k = 0; k < kMaxEnsemble; ++k) largest.add(ForwardModel::random(kMaxHidden, rng));
+  for (int k = 0; k < kMaxEnsemble; ++k) largest.add(ForwardModel::random(kMaxHidden, rng, 0.5F, InputLayout{true, 2}));
   const auto bytes = serialize_model(largest, {});
   REQUIRE(bytes.size() == kMaxModelFileBytes);
 

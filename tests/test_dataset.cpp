@@ -46,10 +46,10 @@ TEST_CASE("a gap outside 250-350 ms splits runs; short runs are dropped") {
 }
 
 TEST_CASE("bounds are inclusive and configurable") {
-  DatasetBuilder strict(FilterParams{290, 310, 10, true, true, true});
+  DatasetBuilder strict(FilterParams{290, 310, 10, true, true, true, {}});
   CHECK(build({0, 300, 600, 900, 1200, 1500, 1800, 2100, 2400, 2700, 3011, 3311}, strict).size() == 8);
   // The original code's 300 +/- 150 keeps it as one run.
-  DatasetBuilder loose(FilterParams{150, 450, 10, true, true, true});
+  DatasetBuilder loose(FilterParams{150, 450, 10, true, true, true, {}});
   CHECK(build({0, 300, 600, 900, 1200, 1500, 1800, 2100, 2400, 2700, 3011, 3311}, loose).size() == 10);
   DatasetBuilder edges;
   CHECK(build({0, 250, 600, 850, 1200, 1450, 1800, 2050, 2400, 2650}, edges).size() == 8);
@@ -88,7 +88,7 @@ TEST_CASE("invalid sensors and evaluation frames are dropped and counted") {
 }
 
 TEST_CASE("pairs are the encoded history, the next motors and the change") {
-  DatasetBuilder builder(FilterParams{250, 350, 3, true, true, true});
+  DatasetBuilder builder(FilterParams{250, 350, 3, true, true, true, {}});
   const Dataset d = build({0, 300, 600}, builder);
   REQUIRE(d.size() == 1);
   const ExperienceRecord a = record_at(0, 0), b = record_at(300, 1), c = record_at(600, 2);

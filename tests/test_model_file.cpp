@@ -103,9 +103,9 @@ TEST_CASE("model file errors say what is wrong") {
   CHECK_THAT(parse_model(magic.data(), magic.size(), "m").error(), Catch::Contains("bad magic"));
 
   auto version = bytes;
-  version[8] = 3;
+  version[8] = 4;
   CHECK_THAT(parse_model(version.data(), version.size(), "m").error(),
-             Catch::Contains("format version 3, this build reads versions 1 and 2"));
+             Catch::Contains("format version 4, this build reads versions 1 to 3"));
 
   auto payload = bytes;
   payload[100] ^= 0x10;

@@ -4,7 +4,8 @@
 // padded fixed size, no subtree shared between coinciding candidates). The
 // building blocks both use (apply_action, govern, clearance, moved,
 // encode_input, decode_prediction, reward) have tests of their own; this
-// one checks the search and the inference the planner builds from them.
+// one checks the search and the inference the planner builds from them,
+// in the thesis's input layout and with the change inputs.
 #include "corvid/ensemble.hpp"
 #include "corvid/planner.hpp"
 
@@ -21,11 +22,13 @@ using namespace corvid;
 
 namespace {
 
-ModelOutput reference_pass(const ForwardModel& m, const ModelInput& x) {
+ModelOutput reference_pass(const ForwardModel& m, const LayoutInput& x) {
   std::array<double, kMaxHidden> h{};
   for (int j = 0; j < m.hidden(); ++j) {
     double a = static_cast<double>(m.hidden_bias()(j));
-    for (int i = 0; i < kInputSize; ++i) a += static_cast<double>(m.input_weights()(j, i)) * static_cast<double>(x(i));
+    for (int i = 0; i < m.input_size(); ++i) {
+      a += static_cast<double>(m.input_weights()(j, i)) * static_cast<double>(x(i));
+    }
     h[static_cast<std::size_t>(j)] = std::tanh(a);
   }
   ModelOutput y;
@@ -46,7 +49,7 @@ struct Reference {
 
   // The members' mean output, and their spread in metres (the standard
   // deviation over members, averaged over the eight sonars).
-  ModelOutput predict(const ModelInput& x, double& spread_m) const {
+  ModelOutput predict(const LayoutInput& x, double& spread_m) const {
     std::vector<ModelOutput> y;
     for (const ForwardModel& m : members) y.push_back(reference_pass(m, x));
     const double n = static_cast<double>(members.size());
@@ -70,7 +73,7 @@ struct Reference {
               Distances* next_m = nullptr) const {
     const MotorState c = govern(apply_action(last.motors, action, params.actions), room, params.safety);
     double spread_m = 0.0;
-    const ModelOutput y = predict(encode_input(previous, last, c), spread_m);
+    const ModelOutput y = predict(encode_input(previous, last, c, members.front().layout()), spread_m);
     Frame next;
     next.timestamp_ms = last.timestamp_ms + params.step_ms;
     next.motors = c;
@@ -144,7 +147,11 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
     const int members = trial % 4 == 0 ? 2 + static_cast<int>(rng.below(4)) : 1;
     if (members > 1 && trial % 8 == 0) params.spread_penalty = rng.uniform(0.0F, 3.0F);
     std::vector<ForwardModel> models;
-    for (int k = 0; k < members; ++k) models.push_back(ForwardModel::random(hidden, rng, rng.uniform(0.2F, 2.0F)));
+    // A third of the trials read the change inputs too (issue 23).
+    const InputLayout layout{trial % 3 == 2, 2};
+    for (int k = 0; k < members; ++k) {
+      models.push_back(ForwardModel::random(hidden, rng, rng.uniform(0.2F, 2.0F), layout));
+    }
     ForwardEnsemble ensemble;
     for (const ForwardModel& m : models) REQUIRE(ensemble.add(m));
 

@@ -25,6 +25,8 @@ struct FilterParams {
   bool drop_invalid = true;
   // Evaluation frames are measurements of the learner, not experience.
   bool drop_evaluation = true;
+  // The inputs each pair is encoded with (the models to be trained on them).
+  InputLayout layout;
 };
 
 struct FilterReport {
@@ -41,7 +43,8 @@ struct FilterReport {
 
 // Training pairs as matrix columns, ready for full-batch training.
 struct Dataset {
-  Eigen::MatrixXf inputs;     // 22 x N
+  InputLayout layout;         // how `inputs` are encoded
+  Eigen::MatrixXf inputs;     // layout.input_size() x N
   Eigen::MatrixXf targets;    // 8 x N, encoded changes in [-1, 1]
   Eigen::MatrixXf changes_m;  // 8 x N, the measured change in metres (unclamped)
   // Timestamp of each pair's last frame (the one the change starts from),

@@ -14,13 +14,23 @@ inline constexpr float kMaxPredicted_m = 6.00F;
 
 // The 22 inputs from the last two frames and a candidate next motor state.
 ModelInput encode_input(const Frame& previous, const Frame& last, MotorState candidate);
+// A layout's inputs: the 22, then what the layout adds.
+LayoutInput encode_input(const Frame& previous, const Frame& last, MotorState candidate, const InputLayout& layout);
 
-// Same, written into a caller's column (for batches built without copies).
+// The thesis's 22, written into a caller's column (for batches built
+// without copies); a layout's change inputs go in with encode_change_into.
 template <typename Column>
 void encode_input_into(const Frame& previous, const Frame& last, MotorState candidate, Column&& out);
 
 // The 8 training targets: change from `last` to `next`, x10, clamped to [-1, 1].
 ModelOutput encode_target(const Distances& last_m, const Distances& next_m);
+
+// The change inputs: S(t) - S(t-1) in the targets' units (x10, clamped),
+// where a 1 cm step is 0.1 rather than the 0.003 that two frames over 3 m
+// show the network.
+inline ModelOutput encode_change(const Distances& previous_m, const Distances& last_m) {
+  return encode_target(previous_m, last_m);
+}
 
 // Predicted distances from the last distances and a model output.
 Distances decode_prediction(const Distances& last_m, const ModelOutput& output);

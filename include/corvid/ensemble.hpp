@@ -1,5 +1,5 @@
 // An ensemble of forward models (beyond the thesis): K networks of one
-// hidden size, each trained on its own bootstrap resample of the pairs.
+// hidden size and input layout, each trained on its own bootstrap resample of the pairs.
 // The planner plans on their mean; where they disagree the model does not
 // know, which the planner can avoid (a risk-averse leaf score, as PETS
 // does) and exploration can seek out (active learning, thesis 3.2).
@@ -23,16 +23,18 @@ class ForwardEnsemble {
   ForwardEnsemble() = default;
   explicit ForwardEnsemble(const ForwardModel& single) { add(single); }
 
-  // False (and nothing changes) when full or the hidden size differs.
+  // False (and nothing changes) when full or the hidden size or the input
+  // layout differs.
   bool add(const ForwardModel& member);
   int size() const { return size_; }
   bool empty() const { return size_ == 0; }
   const ForwardModel& member(int i) const { return members_[static_cast<std::size_t>(i)]; }
   int hidden() const { return size_ > 0 ? members_[0].hidden() : 0; }
+  InputLayout layout() const { return size_ > 0 ? members_[0].layout() : InputLayout{}; }
 
   // The members' mean output, for training metrics and tools (the planner
   // uses the split pass of its engine instead).
-  ModelOutput predict(const ModelInput& input) const;
+  ModelOutput predict(const LayoutInput& input) const;
   Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs) const;
 
  private:

@@ -1,13 +1,13 @@
 // The forward model of thesis 4.2 / 5.4.1: a one-hidden-layer perceptron
 // 22 -> H -> 8 with tanh units and biases (Encog's default network), which
 // predicts the change of the eight distances from two frames of history and
-// a candidate motor state.
+// a candidate motor state. Beyond the thesis, its InputLayout may add inputs
+// (types.hpp); the thesis's layout is the default.
 //
 // Representation: weights live in fixed-size Eigen matrices of the largest
-// hidden size model selection may pick (16); units beyond `hidden()` are
-// zero. Inference runs at a fixed size (FixedForwardModel, below), so it
-// neither allocates nor does more than a packet's worth of work on the
-// unused units.
+// hidden size model selection may pick and the largest layout; units beyond
+// `hidden()` and input columns beyond the layout's are zero. Inference runs at a fixed size (FixedForwardModel, below),
+// so it neither allocates nor does more than a packet's worth of work on the unused units.
 #pragma once
 
 #include "corvid/rng.hpp"
@@ -22,28 +22,33 @@ inline constexpr int kMinHidden = 1;
 
 class ForwardModel {
  public:
-  using InputWeights = Eigen::Matrix<float, kMaxHidden, kInputSize>;
   using HiddenBias = Eigen::Matrix<float, kMaxHidden, 1>;
   using OutputWeights = Eigen::Matrix<float, kOutputSize, kMaxHidden>;
   using OutputBias = Eigen::Matrix<float, kOutputSize, 1>;
 
+  using InputWeights = Eigen::Matrix<float, kMaxHidden, kMaxInputSize>;
   // All weights zero: predicts "no change" everywhere.
-  explicit ForwardModel(int hidden = 8);
+  explicit ForwardModel(int hidden = 8, const InputLayout& layout = {});
 
   // Uniform weights in [-range, range], as an untrained network starts.
-  static ForwardModel random(int hidden, Rng& rng, float range = 0.5F);
+  static ForwardModel random(int hidden, Rng& rng, float range = 0.5F, const InputLayout& layout = {});
 
   // Model selection tries 2, 4, ..., 16 (thesis 6.1); any size up to the
   // fixed maximum is accepted so a user can pin one.
   static bool valid_hidden(int hidden) { return hidden >= kMinHidden && hidden <= kMaxHidden; }
 
   int hidden() const { return hidden_; }
+  const InputLayout& layout() const { return layout_; }
+  int input_size() const { return layout_.input_size(); }
 
-  // One input at a time, through FixedForwardModel (below).
-  ModelOutput predict(const ModelInput& input) const;
+  // One input at a time, through FixedForwardModel (below); `input` has
+  // input_size() rows (std::invalid_argument otherwise).
+  ModelOutput predict(const LayoutInput& input) const;
 
-  // Many samples at once, one per column (22 x N -> 8 x N), for training and
-  // evaluation. Allocates its result.
+  // Many samples at once, one per column (inputs x N -> 8 x N), for
+  // training and evaluation; reads the first input_size() rows, so pairs
+  // encoded for a richer layout serve too (std::invalid_argument when
+  // there are fewer rows). Allocates its result.
   Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs) const;
 
   // Raw access for training and the model file. Writers must keep units
@@ -59,7 +64,7 @@ class ForwardModel {
   void zero_unused();
 
   // Number of trainable parameters for this hidden size.
-  int parameter_count() const { return hidden_ * (kInputSize + 1) + kOutputSize * (hidden_ + 1); }
+  int parameter_count() const { return hidden_ * (input_size() + 1) + kOutputSize * (hidden_ + 1); }
 
   // True when every weight is finite (a NaN must never reach a motor).
   bool finite() const;
@@ -69,6 +74,7 @@ class ForwardModel {
 
  private:
   int hidden_;
+  InputLayout layout_;
   InputWeights w1_;
   HiddenBias b1_;
   OutputWeights w2_;
@@ -85,7 +91,8 @@ class ForwardModel {
 // The pass is split as the planner needs it: the hidden layer's input from
 // the older history frame (with the bias) is shared by all children of a
 // node of the search tree, the newer frame's is added once per node, and
-// each of its candidates adds only its two motor inputs.
+// each of its candidates adds only its two motor inputs. A layout's change
+// inputs depend on both frames and are added per node with the newer one.
 inline constexpr int kHiddenPacket = 4;
 using FrameInputs = Eigen::Matrix<float, kFrameInputs, 1>;
 
@@ -97,6 +104,8 @@ class FixedForwardModel {
   using Hidden = Eigen::Matrix<float, P, 1>;
 
   explicit FixedForwardModel(const ForwardModel& model) : model_(model) {}
+
+  bool change_inputs() const { return model_.layout().change_inputs; }
 
   // Products are lazy (coefficient-based): Eigen's default for a 4..16 x 10
   // block is its general matrix-vector kernel, whose set-up costs several
@@ -110,6 +119,10 @@ class FixedForwardModel {
   Hidden newer(const Eigen::MatrixBase<Inputs>& x) const {
     return model_.input_weights().template block<P, kFrameInputs>(0, kFrameInputs).lazyProduct(x);
   }
+  template <typename Inputs>
+  Hidden change(const Eigen::MatrixBase<Inputs>& x) const {
+    return model_.input_weights().template block<P, kChangeInputs>(0, kChangeOffset).lazyProduct(x);
+  }
   ModelOutput predict_from(const Hidden& history, MotorState candidate) const {
     const auto& w1 = model_.input_weights();
     const Hidden h = (history + w1.template block<P, 1>(0, kInputSize - 2) * candidate.forward +
@@ -122,10 +135,12 @@ class FixedForwardModel {
         .tanh()
         .matrix();
   }
-  ModelOutput predict(const ModelInput& input) const {
-    return predict_from(
-        older(input.template head<kFrameInputs>()) + newer(input.template segment<kFrameInputs>(kFrameInputs)),
-        {input(kInputSize - 2), input(kInputSize - 1)});
+  template <typename Input>
+  ModelOutput predict(const Input& input) const {
+    Hidden history =
+        older(input.template head<kFrameInputs>()) + newer(input.template segment<kFrameInputs>(kFrameInputs));
+    if (change_inputs()) history += change(input.template segment<kChangeInputs>(kChangeOffset));
+    return predict_from(history, {input(kInputSize - 2), input(kInputSize - 1)});
   }
 
  private:

@@ -25,9 +25,19 @@
 //        f32[W]  weights in version 1's order
 //  48+K(8+4W) u32  CRC-32 of every byte before it (one CRC over all)
 //
-// The writer writes one model as version 1, byte for byte what corvid
-// 0.1 wrote, so that an older corvidd and every tool still read it; only
-// K >= 2 gets version 2. The reader takes both.
+// Layout (version 3: any input layout, beyond the thesis, issue 23). The
+// header records which inputs the members read (types.hpp, InputLayout):
+//   0..47      as version 2, version 3, offset 12 the layout's input size I
+//  48  u32     input flags: bit 0 = the change inputs; other bits 0
+//  52  u32     frames of history (2)
+//  56  K times, as version 2's members, with W = H*I + H + 8*H + 8 and the
+//              input weights row by row over I columns
+//  56+K(8+4W) u32  CRC-32 of every byte before it
+//
+// The writer writes a model of the thesis's layout as version 1 (one
+// member), byte for byte what corvid 0.1 wrote, so that an older corvidd
+// and every tool still read it, or version 2 (K >= 2); only another layout
+// gets version 3. The reader takes all three.
 #pragma once
 
 #include "corvid/ensemble.hpp"
@@ -42,21 +52,27 @@ namespace corvid {
 
 inline constexpr std::uint32_t kModelFormatVersion = 1;          // one model
 inline constexpr std::uint32_t kEnsembleModelFormatVersion = 2;  // K >= 2 members
+inline constexpr std::uint32_t kLayoutModelFormatVersion = 3;    // any input layout
 inline constexpr std::size_t kModelHeaderSize = 48;
+inline constexpr std::size_t kLayoutModelHeaderSize = 56;
+inline constexpr std::uint32_t kChangeInputsFlag = 1U;
 
 // The layout above as arithmetic, so that whatever must hold a model file
 // (the control socket's request line) is sized from it.
-constexpr std::uint32_t model_weight_count(std::uint32_t hidden) {
-  return hidden * kInputSize + hidden + kOutputSize * hidden + kOutputSize;
+constexpr std::uint32_t model_weight_count(std::uint32_t hidden, std::uint32_t inputs = kInputSize) {
+  return hidden * inputs + hidden + kOutputSize * hidden + kOutputSize;
 }
-constexpr std::size_t model_file_bytes(std::uint32_t hidden, std::uint32_t members) {
-  const std::size_t weights = 4U * std::size_t{model_weight_count(hidden)};
+constexpr std::size_t model_file_bytes(std::uint32_t hidden, std::uint32_t members, const InputLayout& layout = {}) {
+  const auto inputs = static_cast<std::uint32_t>(layout.input_size());
+  const std::size_t weights = 4U * std::size_t{model_weight_count(hidden, inputs)};
+  if (!layout.thesis()) return kLayoutModelHeaderSize + members * (8U + weights) + 4U;
   return kModelHeaderSize + (members == 1 ? weights : members * (8U + weights)) + 4U;
 }
 // The largest file this build loads: learning.hidden_sizes and
-// learning.ensemble_members at the top of their ranges in the key table.
-inline constexpr std::size_t kMaxModelFileBytes =
-    model_file_bytes(static_cast<std::uint32_t>(kMaxHidden), static_cast<std::uint32_t>(kMaxEnsemble));
+// learning.ensemble_members at the top of their ranges in the key table,
+// with the change inputs.
+inline constexpr std::size_t kMaxModelFileBytes = model_file_bytes(
+    static_cast<std::uint32_t>(kMaxHidden), static_cast<std::uint32_t>(kMaxEnsemble), InputLayout{true, 2});
 
 struct ModelMetadata {
   std::uint64_t sample_count = 0;
@@ -69,8 +85,9 @@ struct SavedModel {
   ModelMetadata metadata;
 };
 
-// Version 1 for one member, version 2 for more. An empty ensemble is the
-// caller's error (std::invalid_argument).
+// Version 1 for one member, version 2 for more, version 3 for a layout
+// other than the thesis's. An empty ensemble is the caller's error
+// (std::invalid_argument).
 std::vector<std::uint8_t> serialize_model(const ForwardEnsemble& ensemble, const ModelMetadata& metadata);
 std::vector<std::uint8_t> serialize_model(const ForwardModel& model, const ModelMetadata& metadata);
 // `name` (usually the path) is put in front of every error message.

@@ -29,7 +29,7 @@ struct NoState {};
 //                                   governed candidates coincide share one call.
 
 // Any function ModelInput -> ModelOutput: the context is the encoded
-// history, completed with each candidate.
+// history in the thesis's layout, completed with each candidate.
 template <typename Predict>
 struct FunctionEngine {
   const Predict& predict;
@@ -60,23 +60,32 @@ struct FunctionEngine {
 
 // The forward model at its padded fixed size: the older frame's share of
 // the hidden layer (with the bias) once per parent, the newer frame's once
-// per node, and each candidate adds only its two inputs.
+// per node, and each candidate adds only its two inputs. A layout's change
+// inputs need both frames' distances, so the share carries the older's.
+template <typename Hidden>
+struct ModelShare {
+  Hidden older;
+  Distances older_m;
+};
+
 template <typename Fixed>
 struct ModelEngine {
   Fixed model;
   using State = NoState;
-  using Shared = typename Fixed::Hidden;
+  using Shared = ModelShare<typename Fixed::Hidden>;
   using Context = typename Fixed::Hidden;
   State root() const { return {}; }
   Shared shared(const Frame& last) const {
     FrameInputs x;
     encode_frame(last, x);
-    return model.older(x);
+    return {model.older(x), last.distances_m};
   }
   Context context(const Shared& older, const Frame& last, const State&) const {
     FrameInputs x;
     encode_frame(last, x);
-    return older + model.newer(x);
+    Context h = older.older + model.newer(x);
+    if (model.change_inputs()) h += model.change(encode_change(older.older_m, last.distances_m));
+    return h;
   }
   Context context(const Frame& previous, const Frame& last, const State& state) const {
     return context(shared(previous), last, state);

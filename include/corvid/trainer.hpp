@@ -96,7 +96,8 @@ class PairView {
   const std::vector<Eigen::Index>* columns_ = nullptr;
 };
 
-// One full-batch iRPROP+ training of a 22-H-8 network on a fixed set; each
+// One full-batch iRPROP+ training of an I-H-8 network (I from the pairs' input
+// layout, 22 for the thesis's) on a fixed set; each
 // epoch() is one gradient pass and one weight update. train_network() drives
 // it with validation and early stopping; benchmarks drive it directly.
 class RpropRun {
@@ -163,6 +164,13 @@ struct SelectionResult {
 // best by the validation criterion.
 Result<SelectionResult> select_model(const Dataset& data, const SelectionParams& params,
                                      const TrainControl& control = {});
+
+// Beyond the thesis (issue 23): select_model, then, while the best network
+// has the largest size tried, the grid goes on in its own step (the last
+// two sizes' difference) up to `hidden_max`, one size at a time with the
+// same split and restarts; the best of all is kept. At most kMaxHidden.
+Result<SelectionResult> select_model_growing(const Dataset& data, const SelectionParams& params, int hidden_max,
+                                             const TrainControl& control = {});
 
 // Seeded shuffle of 0..n-1 (Fisher-Yates over corvid::Rng).
 std::vector<Eigen::Index> shuffled_indices(Eigen::Index n, std::uint64_t seed);

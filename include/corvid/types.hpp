@@ -15,9 +15,32 @@ inline constexpr int kSensorCount = 8;
 inline constexpr int kFrameInputs = 2 + kSensorCount;
 inline constexpr int kInputSize = 2 * kFrameInputs + 2;
 inline constexpr int kOutputSize = kSensorCount;
+// Beyond the thesis (issue 23): the per-sonar change S(t) - S(t-1) in the
+// output's units, after the thesis's 22 inputs.
+inline constexpr int kChangeInputs = kSensorCount;
+inline constexpr int kChangeOffset = kInputSize;
+inline constexpr int kMaxInputSize = kInputSize + kChangeInputs;
+
+// Which inputs a forward model reads. Layouts nest: each one's inputs
+// begin with the thesis's 22 in the thesis's order, so a set of pairs
+// encoded for the richer layout serves a model of the thesis's too (it
+// reads the first rows), and a model's weight columns are its input rows.
+struct InputLayout {
+  bool change_inputs = false;  // kChangeInputs more, at kChangeOffset
+  int frames = 2;              // frames of history; this build knows 2
+  constexpr int input_size() const { return kInputSize + (change_inputs ? kChangeInputs : 0); }
+  constexpr bool thesis() const { return !change_inputs && frames == 2; }
+  constexpr bool operator==(const InputLayout& o) const {
+    return change_inputs == o.change_inputs && frames == o.frames;
+  }
+  constexpr bool operator!=(const InputLayout& o) const { return !(*this == o); }
+};
 
 using Distances = Eigen::Matrix<float, kSensorCount, 1>;
+// The thesis layout's inputs, and any layout's (sized at run time, never
+// on the heap).
 using ModelInput = Eigen::Matrix<float, kInputSize, 1>;
+using LayoutInput = Eigen::Matrix<float, Eigen::Dynamic, 1, Eigen::ColMajor, kMaxInputSize, 1>;
 using ModelOutput = Eigen::Matrix<float, kOutputSize, 1>;
 
 // Sensor indices, clockwise seen from above (original implementation).

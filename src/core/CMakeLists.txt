@@ -14,6 +14,7 @@ add_library(corvid_core STATIC
   dataset.cpp
   metrics.cpp
   trainer.cpp
+  selection_growth.cpp
   ensemble.cpp
   exploration.cpp
   fault_detection.cpp

@@ -14,8 +14,9 @@ Eigen::MatrixXf columns_of(const std::vector<float>& values, int rows) {
 
 Dataset Dataset::subset(const std::vector<Eigen::Index>& columns) const {
   Dataset out;
+  out.layout = layout;
   const auto n = static_cast<Eigen::Index>(columns.size());
-  out.inputs.resize(kInputSize, n);
+  out.inputs.resize(inputs.rows(), n);
   out.targets.resize(kOutputSize, n);
   out.changes_m.resize(kOutputSize, n);
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -32,6 +33,7 @@ Dataset Dataset::subset(const std::vector<Eigen::Index>& columns) const {
 
 Dataset Dataset::head(Eigen::Index n) const {
   Dataset out;
+  out.layout = layout;
   n = std::min(n, size());
   out.inputs = inputs.leftCols(n);
   out.targets = targets.leftCols(n);
@@ -95,13 +97,12 @@ void DatasetBuilder::close_run() {
     return;
   }
   ++report_.runs;
-  ModelInput input;
   for (std::size_t i = 2; i < run_.size(); ++i) {
     const Frame& previous = run_[i - 2];
     const Frame& last = run_[i - 1];
     const Frame& next = run_[i];
-    encode_input_into(previous, last, next.motors, input);
-    inputs_.insert(inputs_.end(), input.data(), input.data() + kInputSize);
+    const LayoutInput input = encode_input(previous, last, next.motors, params_.layout);
+    inputs_.insert(inputs_.end(), input.data(), input.data() + input.size());
     const ModelOutput target = encode_target(last.distances_m, next.distances_m);
     targets_.insert(targets_.end(), target.data(), target.data() + kOutputSize);
     const Distances change = next.distances_m - last.distances_m;
@@ -115,9 +116,10 @@ void DatasetBuilder::close_run() {
 Dataset DatasetBuilder::finish() {
   close_run();
   Dataset out;
+  out.layout = params_.layout;
   // Each vector is freed as soon as its matrix is made: clear() keeps the
   // capacity, and corvidd locks every page the heap touches (issue #13).
-  out.inputs = columns_of(inputs_, kInputSize);
+  out.inputs = columns_of(inputs_, params_.layout.input_size());
   std::vector<float>().swap(inputs_);
   out.targets = columns_of(targets_, kOutputSize);
   std::vector<float>().swap(targets_);

@@ -8,6 +8,15 @@ ModelInput encode_input(const Frame& previous, const Frame& last, MotorState can
   return input;
 }
 
+LayoutInput encode_input(const Frame& previous, const Frame& last, MotorState candidate, const InputLayout& layout) {
+  LayoutInput input(layout.input_size());
+  encode_input_into(previous, last, candidate, input.head<kInputSize>());
+  if (layout.change_inputs) {
+    input.segment<kChangeInputs>(kChangeOffset) = encode_change(previous.distances_m, last.distances_m);
+  }
+  return input;
+}
+
 ModelOutput encode_target(const Distances& last_m, const Distances& next_m) {
   return ((next_m - last_m) / kOutputChangeScale_m).cwiseMax(-1.0F).cwiseMin(1.0F);
 }

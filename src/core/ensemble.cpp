@@ -7,12 +7,13 @@
 namespace corvid {
 
 bool ForwardEnsemble::add(const ForwardModel& member) {
-  if (size_ >= kMaxEnsemble || (size_ > 0 && member.hidden() != hidden())) return false;
+  if (size_ >= kMaxEnsemble || (size_ > 0 && (member.hidden() != hidden() || member.layout() != layout())))
+    return false;
   members_[static_cast<std::size_t>(size_++)] = member;
   return true;
 }
 
-ModelOutput ForwardEnsemble::predict(const ModelInput& input) const {
+ModelOutput ForwardEnsemble::predict(const LayoutInput& input) const {
   ModelOutput sum = ModelOutput::Zero();
   for (int i = 0; i < size_; ++i) sum += member(i).predict(input);
   return size_ > 0 ? ModelOutput(sum / static_cast<float>(size_)) : sum;

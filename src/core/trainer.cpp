@@ -10,13 +10,16 @@
 namespace corvid {
 namespace {
 
-// All parameters of a 22-H-8 network in one vector, so one vectorised
-// expression performs the RPROP update. Layout: W1 (H x 22, column-major),
-// b1 (H), W2 (8 x H, column-major), b2 (8).
+// All parameters of an I-H-8 network in one vector, so one vectorised
+// expression performs the RPROP update. Layout: W1 (H x I, column-major),
+// b1 (H), W2 (8 x H, column-major), b2 (8). I is the pairs' input layout's
+// (22 for the thesis's).
 struct Layout {
   int h;
+  InputLayout inputs;
+  Eigen::Index in() const { return inputs.input_size(); }
   Eigen::Index w1() const { return 0; }
-  Eigen::Index b1() const { return static_cast<Eigen::Index>(h) * kInputSize; }
+  Eigen::Index b1() const { return static_cast<Eigen::Index>(h) * in(); }
   Eigen::Index w2() const { return b1() + h; }
   Eigen::Index b2() const { return w2() + static_cast<Eigen::Index>(kOutputSize) * h; }
   Eigen::Index size() const { return b2() + kOutputSize; }
@@ -45,7 +48,7 @@ class Network {
  public:
   Network(const Layout& layout, Eigen::Index samples)
       : layout_(layout),
-        inputs_(kInputSize, std::min(samples, kChunk)),
+        inputs_(layout.in(), std::min(samples, kChunk)),
         targets_(kOutputSize, std::min(samples, kChunk)),
         hidden_(layout.h, std::min(samples, kChunk)),
         output_(kOutputSize, std::min(samples, kChunk)),
@@ -57,7 +60,7 @@ class Network {
   PassResult pass(const Eigen::VectorXf& theta, const PairView& pairs, Eigen::VectorXf* gradient,
                   bool direction = false) {
     const int h = layout_.h;
-    const CMapM w1(theta.data() + layout_.w1(), h, kInputSize);
+    const CMapM w1(theta.data() + layout_.w1(), h, layout_.in());
     const CMapV b1(theta.data() + layout_.b1(), h);
     const CMapM w2(theta.data() + layout_.w2(), kOutputSize, h);
     const CMapV b2(theta.data() + layout_.b2(), kOutputSize);
@@ -68,7 +71,7 @@ class Network {
       const Eigen::Index m = std::min(kChunk, n - start);
       for (Eigen::Index i = 0; i < m; ++i) {
         const Eigen::Index c = pairs.column(start + i);
-        inputs_.col(i) = pairs.data().inputs.col(c);
+        inputs_.col(i) = pairs.data().inputs.col(c).head(layout_.in());
         targets_.col(i) = pairs.data().targets.col(c);
       }
       auto inputs = inputs_.leftCols(m);
@@ -90,7 +93,7 @@ class Network {
       delta_out.array() *= 1.0F - output.array().square();
       delta_hidden.noalias() = w2.transpose() * delta_out;
       delta_hidden.array() *= 1.0F - hidden.array().square();
-      MapM gw1(gradient->data() + layout_.w1(), h, kInputSize);
+      MapM gw1(gradient->data() + layout_.w1(), h, layout_.in());
       MapV gb1(gradient->data() + layout_.b1(), h);
       MapM gw2(gradient->data() + layout_.w2(), kOutputSize, h);
       MapV gb2(gradient->data() + layout_.b2(), kOutputSize);
@@ -116,8 +119,8 @@ class Network {
 };
 
 ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
-  ForwardModel model(layout.h);
-  model.input_weights().topRows(layout.h) = CMapM(theta.data() + layout.w1(), layout.h, kInputSize);
+  ForwardModel model(layout.h, layout.inputs);
+  model.input_weights().topLeftCorner(layout.h, layout.in()) = CMapM(theta.data() + layout.w1(), layout.h, layout.in());
   model.hidden_bias().head(layout.h) = CMapV(theta.data() + layout.b1(), layout.h);
   model.output_weights().leftCols(layout.h) = CMapM(theta.data() + layout.w2(), kOutputSize, layout.h);
   model.output_bias() = CMapV(theta.data() + layout.b2(), kOutputSize);
@@ -131,7 +134,7 @@ ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
 Eigen::VectorXf initial_weights(const Layout& layout, std::uint64_t seed) {
   Rng rng(seed);
   Eigen::VectorXf theta(layout.size());
-  const float r1 = std::sqrt(3.0F / static_cast<float>(kInputSize + 1));
+  const float r1 = std::sqrt(3.0F / static_cast<float>(layout.in() + 1));
   const float r2 = 0.2F;
   for (Eigen::Index i = 0; i < theta.size(); ++i) {
     const bool first_layer = i < layout.w2();
@@ -154,7 +157,7 @@ const char* to_string(Criterion criterion) {
 struct RpropRun::State {
   State(const PairView& data, int h, std::uint64_t seed, const RpropConstants& constants)
       : train(data),
-        layout{h},
+        layout{h, data.data().layout},
         k(constants),
         theta(initial_weights(layout, seed)),
         gradient(Eigen::VectorXf::Zero(layout.size())),
@@ -229,7 +232,7 @@ int RpropRun::hidden() const {
 TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
                            const TrainControl& control, const TrainProgress& where) {
   RpropRun run(train, params.hidden, params.seed, params.rprop);
-  const Layout layout{params.hidden};
+  const Layout layout{params.hidden, train.data().layout};
   Network check(layout, validation.size());
 
   TrainOutcome out;

@@ -170,6 +170,7 @@ FilterParams training_filter(const DaemonConfig& c) {
   // The thesis's 250-350 ms at its 300 ms period: within a sixth of it.
   f.min_step_ms = c.period_ms - c.period_ms / 6;
   f.max_step_ms = c.period_ms + c.period_ms / 6;
+  f.layout.change_inputs = c.learning.change_inputs;
   return f;
 }
 

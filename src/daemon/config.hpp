@@ -37,7 +37,8 @@ struct LearningConfig {
   int verify_pairs = 300;
   int min_pairs = 100;
   int max_frames = 20000;
-  int ensemble_members = 1;  // 1: the thesis's one model
+  int ensemble_members = 1;    // 1: the thesis's one model
+  bool change_inputs = false;  // the models read the change inputs too (issue 23)
   // Pairs a training needs: min_pairs + verify_pairs, each of which may be
   // up to INT_MAX, so their sum is taken in 64 bits.
   std::int64_t pairs_needed() const { return std::int64_t{min_pairs} + std::int64_t{verify_pairs}; }

@@ -273,6 +273,13 @@ const std::vector<Row>& rows() {
                         "thesis's one model. Each extra member costs one training of the chosen size and one "
                         "more forward pass per node of the search.",
                         training));
+    t.push_back(boolean("learning.change_inputs", CORVID_AT(learning.change_inputs),
+                        "Beyond the thesis: the trained models read 8 more inputs, each sonar's change since the "
+                        "last frame in the output's units (x10, clamped to +-1), where the thesis's two frames "
+                        "over 3 m show a 1 cm change as 0.003. They are saved as model file version 3, which "
+                        "records the inputs; a model of either kind plans with its own inputs, whatever this "
+                        "says. Costs 8 more weights per hidden unit.",
+                        training));
 
     t.push_back(
         choice("logging.level", CORVID_AT(log_level),

@@ -67,6 +67,7 @@ std::string Daemon::model_json() {
   return json{{"ok", true},
               {"hidden", m.models->hidden()},
               {"members", m.models->size()},
+              {"change_inputs", m.models->layout().change_inputs},
               {"origin", m.origin},
               {"sample_count", m.metadata.sample_count},
               {"validation_direction_accuracy", m.metadata.validation_direction_accuracy},
@@ -126,7 +127,10 @@ std::string Daemon::status_json() {
                      {"rejected", models_rejected_.load()}};
   }
   const ModelStore::Entry m = models_.current();
-  j["model"] = {{"hidden", m.models->hidden()}, {"members", m.models->size()}, {"origin", m.origin}};
+  j["model"] = {{"hidden", m.models->hidden()},
+                {"members", m.models->size()},
+                {"change_inputs", m.models->layout().change_inputs},
+                {"origin", m.origin}};
   if (latest_seq_.load() > 0) {
     std::lock_guard<std::mutex> lock(latest_mutex_);
     j["last_step"] = step_json(latest_);

@@ -68,7 +68,10 @@ struct GateSplit {
   Dataset train;
   Dataset newest;
 };
-GateSplit split_for_gate(const Dataset& all, Eigen::Index verify);
+// `train` in `train_layout` (the pairs' own or a thinner one: layouts
+// nest), `newest` as loaded, so the model in force is judged on its own
+// inputs whatever the candidate reads.
+GateSplit split_for_gate(const Dataset& all, Eigen::Index verify, const InputLayout& train_layout);
 
 // What the loop takes from a reload at a step boundary: plain values, so
 // that taking them neither allocates nor frees.

@@ -51,14 +51,17 @@ std::string Daemon::load_model(const Request& r) {
   log_->info("model {} offered by {}: hidden {}, {} member{}, to be verified on the newest {} pairs", r.model_name,
              r.asked_by, offered->ensemble.hidden(), offered->ensemble.size(), offered->ensemble.size() == 1 ? "" : "s",
              verify);
-  auto loaded =
-      load_dataset(log_directory(), training_filter(config_), static_cast<std::uint64_t>(config_.learning.max_frames));
+  // Encoded with the change inputs, the richest layout: they serve the
+  // offered model and the one in force whichever inputs each reads.
+  FilterParams filter = training_filter(config_);
+  filter.layout.change_inputs = true;
+  auto loaded = load_dataset(log_directory(), filter, static_cast<std::uint64_t>(config_.learning.max_frames));
   if (!loaded) return refuse("cannot read the experience log to verify it: " + loaded.error());
   if (loaded->data.size() < verify) {
     return refuse("the experience log has " + std::to_string(loaded->data.size()) + " usable pairs, the gate needs " +
                   std::to_string(verify));
   }
-  const GateSplit split = split_for_gate(loaded->data, verify);
+  const GateSplit split = split_for_gate(loaded->data, verify, filter.layout);
 
   const std::unique_lock<std::mutex> gate_lock = models_.gate();
   const ModelStore::Entry in_force = models_.current();

@@ -44,11 +44,17 @@ GateDecision verify_candidate(const ForwardEnsemble& candidate, const ForwardEns
   return d;
 }
 
-GateSplit split_for_gate(const Dataset& all, Eigen::Index verify) {
+GateSplit split_for_gate(const Dataset& all, Eigen::Index verify, const InputLayout& train_layout) {
   const Eigen::Index n = all.size();
   std::vector<Eigen::Index> newest(static_cast<std::size_t>(verify));
   for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
-  return {all.head(n - verify), all.subset(newest)};
+  GateSplit split{all.head(n - verify), all.subset(newest)};
+  if (train_layout.input_size() < all.inputs.rows()) {
+    // The first rows are the thinner layout's inputs.
+    split.train.inputs.conservativeResize(train_layout.input_size(), Eigen::NoChange);
+    split.train.layout = train_layout;
+  }
+  return split;
 }
 
 void Daemon::trainer_thread() {
@@ -83,8 +89,15 @@ void Daemon::trainer_thread() {
       train_status_ = s;
     };
     set_status("loading the experience log");
-    auto loaded =
-        load_dataset(log_directory(), training_filter(config_), static_cast<std::uint64_t>(learning.max_frames));
+    FilterParams filter = training_filter(config_);
+    filter.layout.change_inputs = learning.change_inputs;
+    const InputLayout train_layout = filter.layout;
+    // The gate judges the model in force on the newest pairs: they carry
+    // its inputs too (a thinner layout reads the first rows).
+    if (const auto in_force = models_.current().models; in_force && in_force->layout().change_inputs) {
+      filter.layout.change_inputs = true;
+    }
+    auto loaded = load_dataset(log_directory(), filter, static_cast<std::uint64_t>(learning.max_frames));
     if (!loaded) {
       log_->error("training: {}", loaded.error());
       set_status("failed: " + loaded.error());
@@ -102,7 +115,7 @@ void Daemon::trainer_thread() {
       continue;
     }
     // The newest pairs verify; the candidate never sees them.
-    const GateSplit split = split_for_gate(loaded->data, verify);
+    const GateSplit split = split_for_gate(loaded->data, verify, train_layout);
     // The split holds copies; the whole set is not needed again, and its
     // megabytes are better reused by the selection and the members' resamples.
     loaded->data = Dataset();

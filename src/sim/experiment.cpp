@@ -94,9 +94,10 @@ GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start,
 
 namespace {
 
-Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation) {
+Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation, const InputLayout& layout) {
   FilterParams filter;
   filter.drop_evaluation = !evaluation;
+  filter.layout = layout;
   DatasetBuilder builder(filter);
   for (const auto& f : frames) builder.add(f);
   return builder.finish();
@@ -195,11 +196,12 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
     }
     rig.pause();
     counted += static_cast<int>(
-        pairs_of({collector.frames.begin() + static_cast<std::ptrdiff_t>(first), collector.frames.end()}, false)
+        pairs_of({collector.frames.begin() + static_cast<std::ptrdiff_t>(first), collector.frames.end()}, false, {})
             .size());
   }
   log.frames = std::move(collector.frames);
-  log.data = pairs_of(log.frames, false).head(pairs);
+  // The same pairs for every learner, encoded as its models read them.
+  log.data = pairs_of(log.frames, false, config.learner.inputs).head(pairs);
   return log;
 }
 
@@ -250,18 +252,19 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   auto timed_selection = [&](const Dataset& data, const SelectionParams& params) {
     const auto start = std::chrono::steady_clock::now();
     std::optional<Dataset> rewired;
-    auto selected = select_model(in_wiring(data, wiring, rewired), params);
+    auto selected = select_model_growing(in_wiring(data, wiring, rewired), params, config.learner.hidden_max);
     if (selected) selected->model = unwired(selected->model, wiring);
     training_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return selected;
   };
   Rng model_rng(seed * 31U + 7U);
-  ForwardModel model = ForwardModel::random(config.initial_hidden, model_rng);
+  const InputLayout& inputs = config.learner.inputs;
+  ForwardModel model = ForwardModel::random(config.initial_hidden, model_rng, 0.5F, inputs);
   // Before any training an ensemble is as many random networks: the first
   // is the single model's, so one member is exactly the thesis's learner.
   ForwardEnsemble ensemble(model);
   while (ensemble.size() < config.learner.ensemble) {
-    ensemble.add(ForwardModel::random(config.initial_hidden, model_rng));
+    ensemble.add(ForwardModel::random(config.initial_hidden, model_rng, 0.5F, inputs));
   }
   const EnsemblePlanSource learned(ensemble);
   Collector experience(log.get());
@@ -292,7 +295,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
         ++trained_steps;
         if (progress != nullptr) ++progress->steps;
       }
-      const Dataset data = pairs_of(experience.frames, false);
+      const Dataset data = pairs_of(experience.frames, false, config.learner.inputs);
       SelectionParams selection = config.selection;
       selection.seed = seed * 1000U + phase;
       auto selected = timed_selection(data, selection);
@@ -343,7 +346,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     if (log) {
       for (const auto& f : phase_frames) log->append(f);
     }
-    const Dataset evaluation_pairs = pairs_of(phase_frames, true);
+    const Dataset evaluation_pairs = pairs_of(phase_frames, true, config.learner.inputs);
     pr.evaluation = evaluate_predictions(ensemble.predict_batch(evaluation_pairs.inputs), evaluation_pairs);
     pr.test_log = evaluate_predictions(ensemble.predict_batch(test_log.data.inputs), test_log.data);
     result.phases.push_back(std::move(pr));

@@ -29,6 +29,9 @@ const char* learner_options_help() {
          "  weights=W1:W2:..                   equation 1's weights per level (default 1:2:3:4)\n"
          "  faults                             residual sensor-fault detection\n"
          "  permute[=P0:..:P7]                 the learner sees the sonars in another order (thesis 8.2)\n"
+         "  change-inputs                      8 more inputs: each sonar's change S(t) - S(t-1), x10, clamped\n"
+         "  hidden-max[=H]                     while the selection picks its largest size, try larger up to H\n"
+         "                                     (default 32)\n"
          "  default                            corvid's default learner";
 }
 
@@ -107,10 +110,20 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       c.sensor_wiring = w;
     } else if (key == "faults" && value.empty()) {
       c.fault_detection = true;
+    } else if (key == "change-inputs" && value.empty()) {
+      c.inputs.change_inputs = true;
+    } else if (key == "hidden-max") {
+      if (value.empty()) {
+        c.hidden_max = kMaxHidden;
+      } else if (!parse_float(value, v) || v < 1 || v > kMaxHidden || v != static_cast<float>(static_cast<int>(v))) {
+        return bad("the largest hidden size must be a whole number 1.." + std::to_string(kMaxHidden));
+      } else {
+        c.hidden_max = static_cast<int>(v);
+      }
     } else {
       return bad(
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
-          "depth=D, weights=W1:W2:.., faults)");
+          "depth=D, weights=W1:W2:.., faults, permute[=..], change-inputs, hidden-max[=H])");
     }
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;
@@ -131,6 +144,7 @@ Dataset wired(const Dataset& data, const std::array<int, kSensorCount>& wiring) 
   for (int i = 0; i < kSensorCount; ++i) {
     const int from = wiring[static_cast<std::size_t>(i)];
     for (int f = 0; f < 2; ++f) out.inputs.row(f * kFrameInputs + 2 + i) = data.inputs.row(f * kFrameInputs + 2 + from);
+    if (data.layout.change_inputs) out.inputs.row(kChangeOffset + i) = data.inputs.row(kChangeOffset + from);
     out.targets.row(i) = data.targets.row(from);
     out.changes_m.row(i) = data.changes_m.row(from);
   }
@@ -150,6 +164,7 @@ ForwardModel unwired(const ForwardModel& model, const std::array<int, kSensorCou
     for (int f = 0; f < 2; ++f) {
       out.input_weights().col(f * kFrameInputs + 2 + to) = model.input_weights().col(f * kFrameInputs + 2 + i);
     }
+    out.input_weights().col(kChangeOffset + to) = model.input_weights().col(kChangeOffset + i);
     out.output_weights().row(to) = model.output_weights().row(i);
     out.output_bias()(to) = model.output_bias()(i);
   }

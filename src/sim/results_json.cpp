@@ -80,14 +80,19 @@ const char* corvid_version() {
 }
 
 json learner_json(const LearnerConfig& learner) {
-  return json{{"name", learner.name},
-              {"exploration", to_string(learner.exploration.kind)},
-              {"ensemble", learner.ensemble},
-              {"spread_penalty", learner.spread_penalty},
-              {"depth", learner.depth},
-              {"level_weights", learner.level_weights},
-              {"fault_detection", learner.fault_detection},
-              {"sensor_wiring", learner.sensor_wiring}};
+  json j{{"name", learner.name},
+         {"exploration", to_string(learner.exploration.kind)},
+         {"ensemble", learner.ensemble},
+         {"spread_penalty", learner.spread_penalty},
+         {"depth", learner.depth},
+         {"level_weights", learner.level_weights},
+         {"fault_detection", learner.fault_detection},
+         {"sensor_wiring", learner.sensor_wiring}};
+  // Only when set: the results of runs from before issue 23 describe the
+  // same learner as they did.
+  if (learner.inputs.change_inputs) j["change_inputs"] = true;
+  if (learner.hidden_max > 0) j["hidden_max"] = learner.hidden_max;
+  return j;
 }
 
 json protocol_json(const ExperimentConfig& c, const std::string& name) {

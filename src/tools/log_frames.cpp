@@ -34,7 +34,7 @@ bool FrameRows::next(FrameRow& row) {
   row.predicted = model_ != nullptr && history;
   if (row.predicted) {
     const MotorState next_motors = apply_action(frame.motors, row.record.action, ActionParams{});
-    const ModelOutput out = model_->predict(encode_input(*previous_, frame, next_motors));
+    const ModelOutput out = model_->predict(encode_input(*previous_, frame, next_motors, model_->layout()));
     row.predicted_next_m = decode_prediction(frame.distances_m, out);
     row.predicted_reward = reward(row.record.goal, row.predicted_next_m, RewardParams{});
   } else {

@@ -29,6 +29,7 @@ struct FilterOptions {
   std::int64_t min_step_ms = 250;
   std::int64_t max_step_ms = 350;
   std::size_t min_run = 10;
+  bool change_inputs = false;
 
   void add_to(CLI::App& app) {
     app.add_option("--min-step-ms", min_step_ms, "shortest time step kept inside a run")->capture_default_str();
@@ -40,6 +41,7 @@ struct FilterOptions {
     p.min_step_ms = min_step_ms;
     p.max_step_ms = max_step_ms;
     p.min_run_frames = min_run;
+    p.layout.change_inputs = change_inputs;
     return p;
   }
 };
@@ -75,7 +77,8 @@ void print_metrics(std::ostream& out, const PredictionMetrics& m) {
 // ensemble, whose metrics are its members' mean's.
 std::string describe_members(const ForwardEnsemble& e) {
   return "hidden " + std::to_string(e.hidden()) +
-         (e.size() == 1 ? std::string() : ", " + std::to_string(e.size()) + " members");
+         (e.size() == 1 ? std::string() : ", " + std::to_string(e.size()) + " members") +
+         (e.layout().change_inputs ? ", change inputs" : "");
 }
 
 // One clear message and a non-zero exit.
@@ -213,7 +216,10 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
   if (!model) {
     return fail(err, model.error());
   }
-  auto data = load(log_dir, filter.params());
+  // The pairs carry the inputs the model reads.
+  FilterParams params = filter.params();
+  params.layout = model->ensemble.layout();
+  auto data = load(log_dir, params);
   if (!data) {
     return fail(err, data.error());
   }
@@ -315,6 +321,9 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxEnsemble));
   filter.add_to(*fit_cmd);
+  fit_cmd->add_flag("--change-inputs", filter.change_inputs,
+                    "beyond the thesis: the model also reads each sonar's change since the last frame "
+                    "(x10, clamped); written as model file version 3");
 
   CLI::App* eval_cmd = app.add_subcommand("eval", "metrics of a model on a log");
   eval_cmd->add_option("--model", model_path, "model file")->required();

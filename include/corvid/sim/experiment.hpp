@@ -43,6 +43,12 @@ struct LearnerConfig {
   std::array<int, kSensorCount> sensor_wiring{0, 1, 2, 3, 4, 5, 6, 7};
   // The safety governor's settings (corvid-sim's --memory-* options).
   SafetyParams safety;
+  // What the forward model reads (issue 23): the thesis's 22 inputs, or
+  // those and the per-sonar change S(t) - S(t-1) in the output's units.
+  InputLayout inputs;
+  // Beyond the thesis (issue 23): while model selection picks the largest
+  // size of its grid, it tries larger ones up to this; 0 keeps the grid.
+  int hidden_max = 0;
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).
