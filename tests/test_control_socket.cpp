@@ -87,11 +87,11 @@ class RawClient {
 };
 
 TEST_CASE("model load carries the largest ensemble the key table allows", "[control]") {
-  // 8 members of 16 hidden units with the change inputs (version 3), each
-  // 8 + 4 * (16*30 + 16 + 8*16 + 8) bytes, behind the 56-byte header and
+  // 8 members of 32 hidden units with the change inputs (version 3), each
+  // 8 + 4 * (32*30 + 32 + 8*32 + 8) bytes, behind the 56-byte header and
   // before the CRC.
-  CHECK(kMaxModelFileBytes == 56 + 8 * (8 + 4 * 632) + 4);
-  CHECK(kMaxModelFileBytes == 20348);
+  CHECK(kMaxModelFileBytes == 56 + 8 * (8 + 4 * 1256) + 4);
+  CHECK(kMaxModelFileBytes == 40316);
   Rng rng(24);
   ForwardEnsemble largest;
   for (int k = 0; k < kMaxEnsemble; ++k) largest.add(ForwardModel::random(kMaxHidden, rng, 0.5F, InputLayout{true, 2}));

@@ -77,9 +77,10 @@ TEST_CASE("a zero network predicts no change") {
   CHECK(ForwardModel(8).predict(ModelInput::Constant(0.7F)).isZero());
 }
 
-TEST_CASE("hidden sizes outside 1..16 are refused") {
+TEST_CASE("hidden sizes outside 1..32 are refused") {
   CHECK_THROWS_AS(ForwardModel(0), std::invalid_argument);
-  CHECK_THROWS_AS(ForwardModel(17), std::invalid_argument);
+  CHECK(ForwardModel(32).hidden() == 32);
+  CHECK_THROWS_AS(ForwardModel(33), std::invalid_argument);
 }
 
 TEST_CASE("non-finite weights are detected") {

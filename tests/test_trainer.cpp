@@ -103,8 +103,8 @@ TEST_CASE("model selection records the whole table and keeps the best") {
 TEST_CASE("too few pairs and bad parameters are errors") {
   SelectionParams s;
   CHECK_THAT(select_model(teacher_data(10, 1), s).error(), Catch::Contains("too few usable training pairs: 10"));
-  s.hidden_sizes = {20};
-  CHECK_THAT(select_model(teacher_data(100, 1), s).error(), Catch::Contains("hidden size 20"));
+  s.hidden_sizes = {40};
+  CHECK_THAT(select_model(teacher_data(100, 1), s).error(), Catch::Contains("hidden size 40"));
 }
 
 TEST_CASE("cancellation stops training within an iteration or two") {

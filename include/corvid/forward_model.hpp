@@ -17,7 +17,8 @@
 
 namespace corvid {
 
-inline constexpr int kMaxHidden = 16;
+// The thesis's selection tops out at 16; past it (issue 23), up to 32.
+inline constexpr int kMaxHidden = 32;
 inline constexpr int kMinHidden = 1;
 
 class ForwardModel {
@@ -33,8 +34,9 @@ class ForwardModel {
   // Uniform weights in [-range, range], as an untrained network starts.
   static ForwardModel random(int hidden, Rng& rng, float range = 0.5F, const InputLayout& layout = {});
 
-  // Model selection tries 2, 4, ..., 16 (thesis 6.1); any size up to the
-  // fixed maximum is accepted so a user can pin one.
+  // Model selection tries 2, 4, ..., 16 (thesis 6.1), and may grow past
+  // it (select_model_growing); any size up to the fixed maximum is
+  // accepted so a user can pin one.
   static bool valid_hidden(int hidden) { return hidden >= kMinHidden && hidden <= kMaxHidden; }
 
   int hidden() const { return hidden_; }
@@ -154,7 +156,12 @@ decltype(auto) with_fixed(const ForwardModel& model, F&& f) {
     case 1: return f(FixedForwardModel<4>(model));
     case 2: return f(FixedForwardModel<8>(model));
     case 3: return f(FixedForwardModel<12>(model));
-    default: return f(FixedForwardModel<16>(model));
+    case 4: return f(FixedForwardModel<16>(model));
+    // Past the thesis's sizes, two packets a step: fewer instantiations of
+    // the search, and a few zero units more.
+    case 5:
+    case 6: return f(FixedForwardModel<24>(model));
+    default: return f(FixedForwardModel<32>(model));
   }
 }
 
