@@ -10,14 +10,16 @@
 namespace corvid {
 namespace {
 
-// All parameters of an I-H-8 network (I = 22 inputs today) in one vector, so one vectorised
-// expression performs the RPROP update. Layout: W1 (H x 22, column-major),
-// b1 (H), W2 (8 x H, column-major), b2 (8).
+// All parameters of an I-H-8 network in one vector, so one vectorised
+// expression performs the RPROP update. Layout: W1 (H x I, column-major),
+// b1 (H), W2 (8 x H, column-major), b2 (8). I is the pairs' input layout's
+// (22 for the thesis's).
 struct Layout {
   int h;
-  Eigen::Index in;  // inputs per pair: the Dataset's rows
+  InputLayout inputs;
+  Eigen::Index in() const { return inputs.input_size(); }
   Eigen::Index w1() const { return 0; }
-  Eigen::Index b1() const { return static_cast<Eigen::Index>(h) * in; }
+  Eigen::Index b1() const { return static_cast<Eigen::Index>(h) * in(); }
   Eigen::Index w2() const { return b1() + h; }
   Eigen::Index b2() const { return w2() + static_cast<Eigen::Index>(kOutputSize) * h; }
   Eigen::Index size() const { return b2() + kOutputSize; }
@@ -52,7 +54,7 @@ class Network {
       : layout_(layout),
         pairs_(pairs),
         resident_(pairs.size() <= std::max(kChunk, resident_pairs)),
-        inputs_(pairs.data().inputs.rows(), resident_ ? pairs.size() : kChunk),
+        inputs_(layout.in(), resident_ ? pairs.size() : kChunk),
         targets_(kOutputSize, resident_ ? pairs.size() : kChunk),
         hidden_(layout.h, std::min(pairs.size(), kChunk)),
         output_(kOutputSize, std::min(pairs.size(), kChunk)),
@@ -65,7 +67,7 @@ class Network {
   // over the pairs) and the direction accuracy when asked.
   PassResult pass(const Eigen::VectorXf& theta, Eigen::VectorXf* gradient, bool direction = false) {
     const int h = layout_.h;
-    const Eigen::Index in = inputs_.rows();
+    const Eigen::Index in = layout_.in();
     const CMapM w1(theta.data() + layout_.w1(), h, in);
     const CMapV b1(theta.data() + layout_.b1(), h);
     const CMapM w2(theta.data() + layout_.w2(), kOutputSize, h);
@@ -125,7 +127,7 @@ class Network {
     const Eigen::Index to = resident_ ? first : 0;
     for (Eigen::Index i = 0; i < m; ++i) {
       const Eigen::Index c = pairs_.column(first + i);
-      inputs_.col(to + i) = pairs_.data().inputs.col(c);
+      inputs_.col(to + i) = pairs_.data().inputs.col(c).head(layout_.in());
       targets_.col(to + i) = pairs_.data().targets.col(c);
     }
   }
@@ -137,8 +139,8 @@ class Network {
 };
 
 ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
-  ForwardModel model(layout.h);
-  model.input_weights().topRows(layout.h) = CMapM(theta.data() + layout.w1(), layout.h, layout.in);
+  ForwardModel model(layout.h, layout.inputs);
+  model.input_weights().topLeftCorner(layout.h, layout.in()) = CMapM(theta.data() + layout.w1(), layout.h, layout.in());
   model.hidden_bias().head(layout.h) = CMapV(theta.data() + layout.b1(), layout.h);
   model.output_weights().leftCols(layout.h) = CMapM(theta.data() + layout.w2(), kOutputSize, layout.h);
   model.output_bias() = CMapV(theta.data() + layout.b2(), kOutputSize);
@@ -152,7 +154,7 @@ ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
 Eigen::VectorXf initial_weights(const Layout& layout, std::uint64_t seed) {
   Rng rng(seed);
   Eigen::VectorXf theta(layout.size());
-  const float r1 = std::sqrt(3.0F / static_cast<float>(layout.in + 1));
+  const float r1 = std::sqrt(3.0F / static_cast<float>(layout.in() + 1));
   const float r2 = 0.2F;
   for (Eigen::Index i = 0; i < theta.size(); ++i) {
     const bool first_layer = i < layout.w2();
@@ -184,7 +186,7 @@ const char* to_string(StopReason reason) {
 struct RpropRun::State {
   State(const PairView& data, int h, std::uint64_t seed, const RpropConstants& constants, Eigen::Index resident)
       : train(data),
-        layout{h, data.data().inputs.rows()},
+        layout{h, data.data().layout},
         k(constants),
         theta(initial_weights(layout, seed)),
         gradient(Eigen::VectorXf::Zero(layout.size())),
@@ -278,7 +280,7 @@ int RpropRun::hidden() const {
 TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
                            const TrainControl& control, const TrainProgress& where) {
   RpropRun run(train, params.hidden, params.seed, params.rprop, params.resident_pairs);
-  const Layout layout{params.hidden, train.data().inputs.rows()};
+  const Layout layout{params.hidden, train.data().layout};
   Network check(layout, validation, params.resident_pairs);
 
   TrainOutcome out;
