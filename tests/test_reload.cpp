@@ -65,6 +65,7 @@ std::string every_runtime_key_changed() {
       {"verify_pairs = 300", "verify_pairs = 200"},
       {"min_pairs = 100", "min_pairs = 80"},
       {"max_frames = 20000", "max_frames = 10000"},
+      {"change_inputs = false", "change_inputs = true"},
       {"ensemble_members = 1", "ensemble_members = 3"},
       {"spread_penalty = 0.0", "spread_penalty = 0.5"},
       {"level = \"info\"", "level = \"debug\""},
