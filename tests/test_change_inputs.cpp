@@ -144,3 +144,39 @@ TEST_CASE("change inputs: the learner option, and the switched-sensor wiring mov
   const Eigen::MatrixXf z = back.predict_batch(d.inputs);
   for (int i = 0; i < kSensorCount; ++i) CHECK(z.row(w[static_cast<std::size_t>(i)]).isApprox(y.row(i)));
 }
+
+TEST_CASE("change inputs: pairs gathered once per training give the same network bit for bit as chunk by chunk") {
+  // More pairs than a chunk, so the chunked passes gather several times
+  // while the resident set (the simulator's) gathers all 30 rows once.
+  Rng rng(17);
+  const Eigen::Index n = 2 * kPassChunkPairs + 301;
+  Dataset d;
+  d.layout = kChange;
+  d.inputs.resize(30, n);
+  d.targets.resize(kOutputSize, n);
+  d.changes_m.resize(kOutputSize, n);
+  for (Eigen::Index c = 0; c < n; ++c) {
+    for (int r = 0; r < 30; ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
+    for (int o = 0; o < kOutputSize; ++o) {
+      d.targets(o, c) = 0.8F * d.inputs(kChangeOffset + o, c);
+      d.changes_m(o, c) = d.targets(o, c) * kOutputChangeScale_m;
+    }
+  }
+  std::vector<Eigen::Index> train_idx, valid_idx;
+  for (Eigen::Index c = 0; c < n; ++c) (c % 5 == 0 ? valid_idx : train_idx).push_back(c);
+  TrainParams p;
+  p.hidden = 8;
+  p.max_iterations = 400;
+  const TrainOutcome chunked = train_network(PairView(d, train_idx), PairView(d, valid_idx), p);
+  p.resident_pairs = n;
+  const TrainOutcome resident = train_network(PairView(d, train_idx), PairView(d, valid_idx), p);
+  REQUIRE(resident.model.layout() == kChange);
+  CHECK(resident.iterations == chunked.iterations);
+  CHECK(resident.validation_error == chunked.validation_error);
+  CHECK(resident.model.input_weights() == chunked.model.input_weights());
+  CHECK(resident.model.output_weights() == chunked.model.output_weights());
+  CHECK(resident.model.hidden_bias() == chunked.model.hidden_bias());
+  CHECK(resident.model.output_bias() == chunked.model.output_bias());
+  // And the change inputs were read: only they show the targets.
+  CHECK(resident.validation_direction_accuracy > 0.9);
+}
