@@ -21,7 +21,8 @@
 // `turn_lookahead_s`. Turning away from an obstacle at a front corner moves
 // that corner away, so it stays allowed; turning into it does not.
 //
-// Fixed size, no heap, no throw; a few microseconds a step.
+// Fixed size, no heap, no throw; with about 100 points, 47,000
+// instructions a step (host or armhf; bench/README.md), 13 us on the host.
 #pragma once
 
 #include "corvid/safety.hpp"
