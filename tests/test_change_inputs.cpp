@@ -82,12 +82,13 @@ TEST_CASE("change inputs: pairs carry them as 8 more rows, and a thesis model re
   CHECK(change.predict(LayoutInput(rich.inputs.col(1))).isApprox(change.predict_batch(rich.inputs).col(1)));
 }
 
-TEST_CASE("change inputs: a model trained on such pairs reads them, and learns what only they show") {
-  // The targets continue each pair's change (a constant velocity): the
-  // thesis's inputs show it only as the difference of two distances over
-  // 3 m, the change inputs as itself.
-  Rng rng(9);
-  const Eigen::Index n = 400;
+namespace {
+
+// Random change-layout pairs whose targets continue each pair's change (a
+// constant velocity): the thesis's inputs show it only as the difference
+// of two distances over 3 m, the change inputs as itself.
+Dataset constant_velocity_pairs(Eigen::Index n, std::uint64_t seed) {
+  Rng rng(seed);
   Dataset d;
   d.layout = kChange;
   d.inputs.resize(30, n);
@@ -100,8 +101,15 @@ TEST_CASE("change inputs: a model trained on such pairs reads them, and learns w
       d.changes_m(o, c) = d.targets(o, c) * kOutputChangeScale_m;
     }
   }
+  return d;
+}
+
+}  // namespace
+
+TEST_CASE("change inputs: a model trained on such pairs reads them, and learns what only they show") {
+  const Dataset d = constant_velocity_pairs(400, 9);
   std::vector<Eigen::Index> train_idx, valid_idx;
-  for (Eigen::Index c = 0; c < n; ++c) (c % 4 == 0 ? valid_idx : train_idx).push_back(c);
+  for (Eigen::Index c = 0; c < d.inputs.cols(); ++c) (c % 4 == 0 ? valid_idx : train_idx).push_back(c);
   TrainParams p;
   p.hidden = 8;
   p.max_iterations = 400;
@@ -148,20 +156,8 @@ TEST_CASE("change inputs: the learner option, and the switched-sensor wiring mov
 TEST_CASE("change inputs: pairs gathered once per training give the same network bit for bit as chunk by chunk") {
   // More pairs than a chunk, so the chunked passes gather several times
   // while the resident set (the simulator's) gathers all 30 rows once.
-  Rng rng(17);
   const Eigen::Index n = 2 * kPassChunkPairs + 301;
-  Dataset d;
-  d.layout = kChange;
-  d.inputs.resize(30, n);
-  d.targets.resize(kOutputSize, n);
-  d.changes_m.resize(kOutputSize, n);
-  for (Eigen::Index c = 0; c < n; ++c) {
-    for (int r = 0; r < 30; ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
-    for (int o = 0; o < kOutputSize; ++o) {
-      d.targets(o, c) = 0.8F * d.inputs(kChangeOffset + o, c);
-      d.changes_m(o, c) = d.targets(o, c) * kOutputChangeScale_m;
-    }
-  }
+  const Dataset d = constant_velocity_pairs(n, 17);
   std::vector<Eigen::Index> train_idx, valid_idx;
   for (Eigen::Index c = 0; c < n; ++c) (c % 5 == 0 ? valid_idx : train_idx).push_back(c);
   TrainParams p;

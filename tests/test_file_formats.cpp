@@ -7,6 +7,7 @@
 #include "corvid/experience_log.hpp"
 #include "corvid/model_file.hpp"
 
+#include "hand_bytes.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -17,62 +18,10 @@
 #include <iterator>
 
 using namespace corvid;
-using corvid::test::scratch_dir;
+using namespace corvid::test;
 namespace fs = std::filesystem;
 
 namespace {
-
-using Bytes = std::vector<std::uint8_t>;
-
-// CRC-32 as in ISO-HDLC / zlib / PNG: reflected polynomial 0xEDB88320,
-// initial value and final xor 0xFFFFFFFF.
-std::uint32_t reference_crc32(const std::uint8_t* data, std::size_t size) {
-  std::uint32_t crc = 0xFFFFFFFFU;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1U) ^ ((crc & 1U) != 0U ? 0xEDB88320U : 0U);
-  }
-  return crc ^ 0xFFFFFFFFU;
-}
-
-void u32(Bytes& b, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-void u64(Bytes& b, std::uint64_t v) {
-  for (int i = 0; i < 8; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-// IEEE 754 binary32, little-endian.
-void f32(Bytes& b, float v) {
-  std::uint32_t bits = 0;
-  std::memcpy(&bits, &v, 4);
-  u32(b, bits);
-}
-void text(Bytes& b, const char* s) {
-  for (; *s != '\0'; ++s) b.push_back(static_cast<std::uint8_t>(*s));
-}
-void crc_of_all(Bytes& b) {
-  u32(b, reference_crc32(b.data(), b.size()));
-}
-
-Bytes file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return Bytes(std::istreambuf_iterator<char>(in), {});
-}
-
-// A two-unit model whose every weight says where it sits, so an order or
-// offset error shows as a wrong value.
-float w1(int r, int c) {
-  return static_cast<float>(r * 100 + c);
-}
-float b1(int r) {
-  return static_cast<float>(1000 + r);
-}
-float w2(int r, int c) {
-  return static_cast<float>(2000 + 10 * r + c);
-}
-float b2(int r) {
-  return static_cast<float>(3000 + r);
-}
 
 // Offsets in the comments are model_file.hpp's.
 Bytes hand_made_model() {

@@ -4,47 +4,16 @@
 // refusals of a layout this build does not know.
 #include "corvid/model_file.hpp"
 
+#include "hand_bytes.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cstring>
 
 using namespace corvid;
+using namespace corvid::test;
 
 namespace {
-
-using Bytes = std::vector<std::uint8_t>;
-
-// CRC-32 (ISO-HDLC / zlib) bit by bit, not by zlib as the library does.
-std::uint32_t reference_crc32(const std::uint8_t* data, std::size_t size) {
-  std::uint32_t crc = 0xFFFFFFFFU;
-  for (std::size_t i = 0; i < size; ++i) {
-    crc ^= data[i];
-    for (int bit = 0; bit < 8; ++bit) crc = (crc >> 1U) ^ ((crc & 1U) != 0U ? 0xEDB88320U : 0U);
-  }
-  return crc ^ 0xFFFFFFFFU;
-}
-void u32(Bytes& b, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) b.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
-}
-void f32(Bytes& b, float v) {
-  std::uint32_t bits = 0;
-  std::memcpy(&bits, &v, 4);
-  u32(b, bits);
-}
-
-// Every weight says where it sits; member 2 is member 1's negated.
-float w1(int r, int c) {
-  return static_cast<float>(r * 100 + c);
-}
-float b1(int r) {
-  return static_cast<float>(1000 + r);
-}
-float w2(int r, int c) {
-  return static_cast<float>(2000 + 10 * r + c);
-}
-float b2(int r) {
-  return static_cast<float>(3000 + r);
-}
 
 struct Header {
   std::uint32_t inputs = 30;
