@@ -101,16 +101,16 @@ echo "workstation test: a model that does not beat the current one refused: ok"
 python3 - "$work/model.bin" "$work" <<'PY'
 import struct, sys
 data = bytearray(open(sys.argv[1], "rb").read())
-v3 = bytearray(data); struct.pack_into("<I", v3, 8, 3)
-open(sys.argv[2] + "/v3.bin", "wb").write(v3)
+v4 = bytearray(data); struct.pack_into("<I", v4, 8, 4)
+open(sys.argv[2] + "/v4.bin", "wb").write(v4)
 shape = bytearray(data); struct.pack_into("<I", shape, 12, 24)
 open(sys.argv[2] + "/shape.bin", "wb").write(shape)
 PY
-if deploy --model "$work/v3.bin" >"$work/out" 2>&1; then fail "a version 3 model was taken"; fi
-grep -q "format version 3, this build reads versions 1 and 2" "$work/out" || { cat "$work/out"; fail "no version reason"; }
+if deploy --model "$work/v4.bin" >"$work/out" 2>&1; then fail "a version 4 model was taken"; fi
+grep -q "format version 4, this build reads versions 1 to 3" "$work/out" || { cat "$work/out"; fail "no version reason"; }
 if "$corvidctl" --socket "$sock" model load "$work/shape.bin" >"$work/out" 2>&1; then fail "a 24-input model was taken"; fi
 grep -q "network shape 24->8 does not match this build's 22->8" "$work/out" || { cat "$work/out"; fail "no shape reason"; }
-for bad in v3 shape; do
+for bad in v4 shape; do
   python3 - "$sock" "$work/$bad.bin" >"$work/reply" <<'PY'
 import base64, json, socket, sys
 s = socket.socket(socket.AF_UNIX); s.connect(sys.argv[1])
@@ -121,7 +121,7 @@ PY
   python3 - "$bad" "$(cat "$work/reply")" <<'PY' || fail "the daemon took or mis-answered the $bad file: $(cat "$work/reply")"
 import json, sys
 r = json.loads(sys.argv[2])
-want = {"v3": "format version 3", "shape": "network shape 24->8"}[sys.argv[1]]
+want = {"v4": "format version 4", "shape": "network shape 24->8"}[sys.argv[1]]
 assert r["ok"] is False and r["accepted"] is False and want in r["reason"], r
 PY
 done
