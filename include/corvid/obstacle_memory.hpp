@@ -90,6 +90,9 @@ class ObstacleMemory {
   // scan per new point was most of the memory's cost).
   void gather(const Axis& a, float range_m, float merge_m);
   void place(const RememberedPoint& fresh, float merge_m, int capacity);
+  // Whether (dx, dy) from sonar `a` lies inside its cone's wedge with
+  // `need_m` to spare from either edge.
+  static bool inside_wedge(const Axis& a, float dx, float dy, float need_m);
   // Whether some sonar's cone (its wedge, from the sonar) holds the point.
   bool in_a_cone(float x_m, float y_m) const;
   void forget(int i) { points_[static_cast<std::size_t>(i)] = points_[static_cast<std::size_t>(--count_)]; }

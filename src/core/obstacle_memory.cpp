@@ -77,13 +77,17 @@ ObstacleMemory::ObstacleMemory() {
   sin_point_half_ = std::sin(cone / (2.0F * kPointsPerEcho));
 }
 
+bool ObstacleMemory::inside_wedge(const Axis& a, float dx, float dy, float need_m) {
+  // How far inside each edge of the cone's wedge the point lies, and that
+  // it is in front of the sonar.
+  const float in_from_left = a.left_y * dx - a.left_x * dy;
+  const float in_from_right = a.right_x * dy - a.right_y * dx;
+  return in_from_left >= need_m && in_from_right >= need_m && dx * a.cos_a + dy * a.sin_a > 0.0F;
+}
+
 bool ObstacleMemory::in_a_cone(float x_m, float y_m) const {
   for (const Axis& a : sonars_) {
-    const float dx = x_m - a.x_m, dy = y_m - a.y_m;
-    if (a.left_y * dx - a.left_x * dy >= 0.0F && a.right_x * dy - a.right_y * dx >= 0.0F &&
-        dx * a.cos_a + dy * a.sin_a > 0.0F) {
-      return true;
-    }
+    if (inside_wedge(a, x_m - a.x_m, y_m - a.y_m, 0.0F)) return true;
   }
   return false;
 }
@@ -180,10 +184,11 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     if (frame.status[slot] == SensorStatus::below_minimum) {
       // Felt again after the robot crept less than a point's width: the
       // same thing, refreshed, not a trail of points.
-      gather(a, kTooClosePlaced_m, 2.0F * kMinRadius_m);
+      const float merge_m = 2.0F * kMinRadius_m;
+      gather(a, kTooClosePlaced_m, merge_m);
       place({a.x_m + kTooClosePlaced_m * a.cos_a, a.y_m + kTooClosePlaced_m * a.sin_a, kMinRadius_m, 0.0F, true,
              a.cos_a, a.sin_a},
-            2.0F * kMinRadius_m, capacity);
+            merge_m, capacity);
       continue;
     }
     // Points of one echo never merge with each other: their spacing is
@@ -217,12 +222,8 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       const RememberedPoint& p = points_[static_cast<std::size_t>(j)];
       const float dx = p.x_m - a.x_m, dy = p.y_m - a.y_m;
       if (dx * dx + dy * dy >= past_m * past_m) continue;
-      // How far inside each edge of the cone's wedge the point lies.
-      const float in_from_left = a.left_y * dx - a.left_x * dy;
-      const float in_from_right = a.right_x * dy - a.right_y * dx;
       const float need_m = p.too_close ? 0.0F : p.radius_m - kRounding_m;
-      if (in_from_left >= need_m && in_from_right >= need_m && dx * a.cos_a + dy * a.sin_a > 0.0F &&
-          a.cos_a * p.heard_x + a.sin_a * p.heard_y >= kClearsAlong) {
+      if (inside_wedge(a, dx, dy, need_m) && a.cos_a * p.heard_x + a.sin_a * p.heard_y >= kClearsAlong) {
         forget(j);
       }
     }
