@@ -1,7 +1,8 @@
 // The scene the governor's benchmarks share: a robot crossing a cluttered
 // room, readings between 0.2 and 1.5 m that change every step, driving and
 // turning on the spot in turn, so that the obstacle memory is full (the
-// default 128 points) and every sonar places and clears points each step.
+// default 128 points) and every sonar places and clears points each step;
+// the driven trail behind it is full too.
 #pragma once
 
 #include "corvid/obstacle_memory.hpp"
@@ -30,8 +31,10 @@ class GovernorScene {
     const MotorState commanded = (++n_ % 4 == 0) ? MotorState{0.0F, 0.6F} : MotorState{0.5F, 0.0F};
     hold_.update(frame_, commanded, 0.3F, params_);
     memory_.update(frame_, commanded, 0.3F, params_);
-    const Clearance room = governed_room(hold_, memory_, frame_, params_);
-    return govern({1.0F, 0.0F}, room, params_).forward + govern({0.0F, 1.0F}, room, params_).turn;
+    trail_.update(commanded, 0.3F, params_);
+    const Clearance room = governed_room(hold_, memory_, trail_, frame_, params_);
+    return govern({1.0F, 0.0F}, room, params_).forward + govern({0.0F, 1.0F}, room, params_).turn +
+           govern({-1.0F, 0.0F}, room, params_).forward;
   }
   int points() const { return memory_.size(); }
 
@@ -39,6 +42,7 @@ class GovernorScene {
   SafetyParams params_;
   EchoHold hold_;
   ObstacleMemory memory_;
+  DrivenTrail trail_;
   Frame frame_;
   std::uint32_t state_ = 12345U;
   std::uint32_t n_ = 0;

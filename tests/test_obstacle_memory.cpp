@@ -124,7 +124,8 @@ TEST_CASE("points are forgotten after memory_timeout_s") {
   SafetyParams p;
   p.memory_timeout_s = 1.0F;
   ObstacleMemory m;
-  m.update(only({{7, 1.0F}}), {}, 0.0F, p);
+  // Sonar 6 looks left: its points lie beside the path, in its cone.
+  m.update(only({{6, 1.0F}}), {}, 0.0F, p);
   for (int step = 1; step <= 3; ++step) {
     m.update(silent(), {}, 0.3F, p);
     CHECK(m.size() == 5);  // 0.9 s old at most
@@ -134,6 +135,32 @@ TEST_CASE("points are forgotten after memory_timeout_s") {
   // The governor off, or no points asked for: nothing is kept.
   p.memory_points = 0;
   m.update(only({{7, 1.0F}}), {}, 0.0F, p);
+  CHECK(m.size() == 0);
+}
+
+TEST_CASE("a point in the blind wedge ahead outlives the timeout until a turn takes it out of the path") {
+  SafetyParams p;
+  p.memory_timeout_s = 2.0F;  // longer than the turn that places the point
+  // Sonar 6 (0.075, 0.15), looking left, hears something 0.344 m out; its
+  // middle point, (0.075, 0.494), 0.5 m from the centre, turned 81.4
+  // degrees clockwise (the robot turning left) lands at (0.5, 0): ahead,
+  // between the front cones (12 degrees outside either's inner edge).
+  ObstacleMemory m;
+  m.update(only({{6, 0.344F}}), {}, 0.0F, p);
+  const float turn_s = std::atan2(0.494F, 0.075F);
+  m.update(silent(), {0.0F, -1.0F}, turn_s, p);
+  const int i = nearest_to(m, 0.5F, 0.0F);
+  REQUIRE(i >= 0);
+  REQUIRE(std::hypot(m.point(i).x_m - 0.5F, m.point(i).y_m) < 1e-3F);
+  // Five times the timeout later it is still there, the only point left,
+  // and holds the front face 0.326 m short of it.
+  for (int step = 0; step < 34; ++step) m.update(silent(), {}, 0.3F, p);
+  REQUIRE(m.size() == 1);
+  CHECK(m.limit({3.0F, 3.0F}, p).ahead_m == Approx(0.5F - 0.344F * std::sin(4.0F * kDeg) - 0.15F).margin(1e-3));
+  // Turning on 0.6 rad takes it out of the path (to (0.41, -0.28), still
+  // in no cone): then it ages out.
+  m.update(silent(), {0.0F, -1.0F}, 0.6F, p);
+  m.update(silent(), {}, 0.3F, p);
   CHECK(m.size() == 0);
 }
 
@@ -241,6 +268,7 @@ TEST_CASE("a leg that went into the blind wedge between the front cones still st
   const SafetyParams p;
   ObstacleMemory m;
   EchoHold hold;
+  DrivenTrail trail;
   float leg_x = 0.15F + 0.95F;
   MotorState commanded{};
   Clearance room{};
@@ -256,7 +284,8 @@ TEST_CASE("a leg that went into the blind wedge between the front cones still st
     }
     hold.update(f, commanded, step == 0 ? 0.0F : 0.3F, p);
     m.update(f, commanded, step == 0 ? 0.0F : 0.3F, p);
-    room = governed_room(hold, m, f, p);
+    trail.update(commanded, step == 0 ? 0.0F : 0.3F, p);
+    room = governed_room(hold, m, trail, f, p);
     // This frame alone allows full speed from the first unseen step on.
     if (step > 0) CHECK(govern({1.0F, 0.0F}, f, p).forward == 1.0F);
     commanded = {1.0F, 0.0F};
@@ -270,7 +299,9 @@ TEST_CASE("a leg that went into the blind wedge between the front cones still st
   const float heard_m = std::hypot(0.95F, 0.075F) - 0.015F;
   CHECK(room.ahead_m == Approx(heard_m * std::cos(1.0F * kDeg) - 0.72F - heard_m * std::sin(4.0F * kDeg)).margin(2e-3));
   CHECK(govern({1.0F, 0.0F}, room, p).forward == 0.0F);
-  CHECK(govern({-1.0F, 0.0F}, room, p).forward == -1.0F);  // backing away is free
+  // Backing away is free: the memory holds nothing behind, and the robot
+  // came 0.72 m the other way (the driven trail).
+  CHECK(govern({-1.0F, 0.0F}, room, p).forward == -1.0F);
   // The memory off: the same frames would let it drive on.
   SafetyParams off = p;
   off.memory_points = 0;

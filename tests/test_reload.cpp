@@ -42,6 +42,7 @@ std::string every_runtime_key_changed() {
       {"memory_side_margin_m = 0.05", "memory_side_margin_m = 0.06"},
       {"memory_turn_margin_m = 0.03", "memory_turn_margin_m = 0.04"},
       {"turn_lookahead_s = 0.7", "turn_lookahead_s = 0.8"},
+      {"back_over_trail_s = 0.0", "back_over_trail_s = 60.0"},
       {"level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [1.0, 3.0]"},
       {"fault_detection = false", "fault_detection = true"},
       {"fault_warmup_steps = 300", "fault_warmup_steps = 200"},

@@ -11,6 +11,7 @@
 #pragma once
 
 #include "corvid/clock.hpp"
+#include "corvid/driven_trail.hpp"
 #include "corvid/drivers/devices.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/exploration.hpp"
@@ -160,6 +161,7 @@ class ControlStep {
   std::int64_t applied_ns_ = 0;
   EchoHold echo_hold_;
   ObstacleMemory memory_;
+  DrivenTrail trail_;
   Explorer explorer_;
   ResidualMonitor monitor_;
   // The last step's prediction of this step's frame, for the residuals.

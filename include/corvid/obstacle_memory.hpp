@@ -7,9 +7,10 @@
 // somewhere on that arc; a below-minimum echo, from anywhere nearer, leaves
 // one point where the nearest such obstacle could be); the points move
 // with the commanded motion (the dead reckoning EchoHold uses), and are
-// forgotten after a timeout (unless it is beside the body where no cone
-// covers it: nothing could hear past it) or once a sonar whose cone
-// covers one, looking the way the point's echo was heard, hears past it.
+// forgotten after a timeout (unless no cone covers it beside the body or
+// in the path ahead or behind: nothing could hear past it) or once a
+// sonar whose cone covers one, looking the way the point's echo was
+// heard, hears past it.
 // Like ArduPilot's object-avoidance database, a fixed number of points,
 // each with an age and a radius; when it is full the farthest gives way
 // to a nearer one.
@@ -25,10 +26,12 @@
 // instructions a step (host or armhf; bench/README.md), 13 us on the host.
 #pragma once
 
+#include "corvid/driven_trail.hpp"
 #include "corvid/safety.hpp"
 #include "corvid/types.hpp"
 
 #include <array>
+#include <cstdint>
 
 namespace corvid {
 
@@ -44,14 +47,28 @@ struct RememberedPoint {
   float heard_y = 0.0F;
 };
 
+// Why a point was forgotten.
+enum class Forgotten : std::uint8_t {
+  timeout,      // older than memory_timeout_s, and a cone covers it
+  heard_past,   // a sonar looking its way heard past it
+  crowded_out,  // the memory was full and a nearer point took its place
+};
+const char* to_string(Forgotten why);
+
 // What the status shows of the memory: how many points, how near the
-// nearest is to the footprint, and up to kShown of the nearest points.
+// nearest is to the footprint, and up to kShown of the nearest points;
+// for the simulator's collision probe, up to kForgottenShown of the
+// points this frame forgot, where they were and why.
 struct MemorySnapshot {
   static constexpr int kShown = 64;
+  static constexpr int kForgottenShown = 32;
   int count = 0;
   float nearest_m = 1e9F;
   int shown = 0;
   std::array<std::array<float, 2>, kShown> points_m{};  // robot frame (x forward, y left)
+  int forgotten = 0;
+  std::array<std::array<float, 2>, kForgottenShown> forgotten_m{};
+  std::array<Forgotten, kForgottenShown> forgotten_why{};
 };
 
 class ObstacleMemory {
@@ -95,7 +112,8 @@ class ObstacleMemory {
   static bool inside_wedge(const Axis& a, float dx, float dy, float need_m);
   // Whether some sonar's cone (its wedge, from the sonar) holds the point.
   bool in_a_cone(float x_m, float y_m) const;
-  void forget(int i) { points_[static_cast<std::size_t>(i)] = points_[static_cast<std::size_t>(--count_)]; }
+  void forget(int i, Forgotten why, float x_m, float y_m);
+  void note_forgotten(Forgotten why, float x_m, float y_m);
 
   // A sonar's position, axis and the two edges of its cone (unit vectors).
   struct Axis {
@@ -109,13 +127,20 @@ class ObstacleMemory {
   int count_ = 0;
   std::array<int, kCapacity> candidates_{};
   int candidates_count_ = 0;
+  // This frame's forgotten points (the first kForgottenShown).
+  int forgotten_count_ = 0;
+  std::array<std::array<float, 2>, MemorySnapshot::kForgottenShown> forgotten_m_{};
+  std::array<Forgotten, MemorySnapshot::kForgottenShown> forgotten_why_{};
 };
 
 // What the governor works from: this frame's clearance (held readings
-// through no-echoes) and the memory's limits on top.
-inline Clearance governed_room(const EchoHold& hold, const ObstacleMemory& memory, const Frame& frame,
-                               const SafetyParams& params) {
-  return memory.limit(hold.clearance(frame, params), params);
+// through no-echoes), the memory's limits on top, and the driven trail's
+// cap on backing.
+inline Clearance governed_room(const EchoHold& hold, const ObstacleMemory& memory, const DrivenTrail& trail,
+                               const Frame& frame, const SafetyParams& params) {
+  Clearance room = memory.limit(hold.clearance(frame, params), params);
+  room.back_max = trail.back_limit(params);
+  return room;
 }
 
 }  // namespace corvid

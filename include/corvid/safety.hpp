@@ -63,18 +63,30 @@ struct SafetyParams {
   // half speed). At 0.3 s a full turn ran 0.39 rad past its limit: the
   // corners swung into legs they had been kept clear of.
   float turn_lookahead_s = 0.7F;
+  // Backing is allowed only over ground the footprint covered within this
+  // long (driven_trail.hpp), as fast as keeps the back face on it for
+  // turn_lookahead_s: the back cones leave a blind wedge behind the
+  // body's middle, and a corner pointing at the robot echoes to neither.
+  // 0, the default, turns the rule off: over 10 seeds it took cluttered's
+  // last backing collisions away, but stood the robot still for 10-16
+  // points more of its steps, and in corridor held distance worse
+  // (bench/README.md, "Backing over the driven trail").
+  float back_over_trail_s = 0.0F;
 };
 
 // Nearest obstacle ahead and behind, sides included with their offset;
 // failed sensors counted at `invalid_distance_m`, a no-echo as the range it
 // reports (its maximum: far). The obstacle memory lowers them by what it
 // remembers in the footprint's path and sets the turn limits: the largest
-// turn on the spot allowed to each side (fractions of full turn speed).
+// turn on the spot allowed to each side (fractions of full turn speed);
+// the driven trail caps backing.
 struct Clearance {
   float ahead_m;
   float behind_m;
   float turn_right = 1.0F;
   float turn_left = 1.0F;
+  // The largest backward speed the driven trail allows (fraction of full).
+  float back_max = 1.0F;
 };
 Clearance clearance(const Distances& distances_m, const std::array<SensorStatus, kSensorCount>& status,
                     const SafetyParams& params);

@@ -60,6 +60,7 @@ void ControlStep::reset() {
   applied_ = MotorState{};
   echo_hold_.reset();
   memory_.reset();
+  trail_.reset();
   have_prediction_ = false;
 }
 
@@ -116,6 +117,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
   echo_hold_.update(frame, applied_, dt_s, safety);
   memory_.update(frame, applied_, dt_s, safety);
+  trail_.update(applied_, dt_s, safety);
   if (!have_previous_) {
     previous_ = frame;
     have_previous_ = true;
@@ -126,7 +128,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   r.halted = sonars_.bus_down() || !any_sonar;
 
   bool predicted = false;  // the plan's next distances predict the chosen motion
-  const Clearance room = governed_room(echo_hold_, memory_, frame, safety);
+  const Clearance room = governed_room(echo_hold_, memory_, trail_, frame, safety);
   r.room = room;
   memory_.snapshot(r.memory);
   if (r.halted || command.mode == ControlMode::paused) {

@@ -6,6 +6,7 @@ add_library(corvid_core STATIC
   actions.cpp
   safety.cpp
   obstacle_memory.cpp
+  driven_trail.cpp
   reward.cpp
   planner.cpp
   model_file.cpp

@@ -37,8 +37,12 @@ constexpr float kTooClosePlaced_m = 0.025F;
 // nothing can hear past it, and it is what the memory exists for (a leg
 // beside a corner the robot has stood next to for ten seconds is still
 // there). The circle the corners sweep plus a point's turn margin and
-// more; beyond it a point limits nothing a turn does, and drift is the
-// likelier story.
+// more; beyond it a point limits no turn, and drift is the likelier story.
+// So does one that no cone covers in the path ahead or behind, wherever
+// it is (the wedges between the front cones and between the back cones
+// reach 0.86 m out): until a turn takes it out of the path or into a cone,
+// it holds the robot as it did. A box corner heard from afar timed out
+// while the robot crept towards it, and it drove into it.
 constexpr float kBlindKept_m = 0.30F;
 // A sonar that hears past a point clears it only if it looks the way the
 // echo that placed it was heard, within this (cos 30 degrees): a flat
@@ -51,6 +55,12 @@ constexpr float kClearsAlong = 0.866F;
 
 bool carries_distance(SensorStatus s) {
   return s == SensorStatus::ok || s == SensorStatus::below_minimum;
+}
+
+// In the path ahead or behind the footprint (its width plus the side
+// margin each side): where a point limits forward or backward speed.
+bool in_path(const RememberedPoint& p, float path_half_m) {
+  return std::abs(p.y_m) - p.radius_m <= path_half_m && std::abs(p.x_m) + p.radius_m > kHalfLength_m;
 }
 
 float wrap(float angle) {
@@ -75,6 +85,27 @@ ObstacleMemory::ObstacleMemory() {
     sin_offset_[static_cast<std::size_t>(k)] = std::sin(offset);
   }
   sin_point_half_ = std::sin(cone / (2.0F * kPointsPerEcho));
+}
+
+const char* to_string(Forgotten why) {
+  switch (why) {
+    case Forgotten::timeout: return "timeout";
+    case Forgotten::heard_past: return "heard_past";
+    case Forgotten::crowded_out: return "crowded_out";
+  }
+  return "?";
+}
+
+void ObstacleMemory::note_forgotten(Forgotten why, float x_m, float y_m) {
+  if (forgotten_count_ >= MemorySnapshot::kForgottenShown) return;
+  const auto k = static_cast<std::size_t>(forgotten_count_++);
+  forgotten_m_[k] = {x_m, y_m};
+  forgotten_why_[k] = why;
+}
+
+void ObstacleMemory::forget(int i, Forgotten why, float x_m, float y_m) {
+  note_forgotten(why, x_m, y_m);
+  points_[static_cast<std::size_t>(i)] = points_[static_cast<std::size_t>(--count_)];
 }
 
 bool ObstacleMemory::inside_wedge(const Axis& a, float dx, float dy, float need_m) {
@@ -138,11 +169,14 @@ void ObstacleMemory::place(const RememberedPoint& fresh, float merge_m, int capa
     }
   }
   if (fresh.x_m * fresh.x_m + fresh.y_m * fresh.y_m < farthest_d2) {
-    points_[static_cast<std::size_t>(farthest)] = fresh;
+    RememberedPoint& out = points_[static_cast<std::size_t>(farthest)];
+    note_forgotten(Forgotten::crowded_out, out.x_m, out.y_m);
+    out = fresh;
   }
 }
 
 void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s, const SafetyParams& params) {
+  forgotten_count_ = 0;
   const int capacity = std::min(params.memory_points, kCapacity);
   if (!params.enabled || capacity <= 0) {
     count_ = 0;
@@ -156,12 +190,16 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   const float advance_m = commanded.forward * params.full_speed_mps * dt_s;
   const float turned = commanded.turn * params.full_turn_rps * dt_s;
   const float c = std::cos(turned), s = std::sin(turned);
+  const float path_half_m = kHalfWidth_m + params.memory_side_margin_m;
   for (int i = count_ - 1; i >= 0; --i) {
     RememberedPoint& p = points_[static_cast<std::size_t>(i)];
     p.age_s += dt_s;
     if (p.age_s > params.memory_timeout_s &&
-        (p.x_m * p.x_m + p.y_m * p.y_m > kBlindKept_m * kBlindKept_m || in_a_cone(p.x_m, p.y_m))) {
-      forget(i);
+        (in_a_cone(p.x_m, p.y_m) ||
+         (p.x_m * p.x_m + p.y_m * p.y_m > kBlindKept_m * kBlindKept_m && !in_path(p, path_half_m)))) {
+      // Where it would have moved to, in this frame as the others are.
+      const float x = p.x_m - advance_m;
+      forget(i, Forgotten::timeout, c * x - s * p.y_m, s * x + c * p.y_m);
       continue;
     }
     const float x = p.x_m - advance_m;
@@ -224,7 +262,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       if (dx * dx + dy * dy >= past_m * past_m) continue;
       const float need_m = p.too_close ? 0.0F : p.radius_m - kRounding_m;
       if (inside_wedge(a, dx, dy, need_m) && a.cos_a * p.heard_x + a.sin_a * p.heard_y >= kClearsAlong) {
-        forget(j);
+        forget(j, Forgotten::heard_past, p.x_m, p.y_m);
       }
     }
   }
@@ -239,7 +277,7 @@ Clearance ObstacleMemory::limit(Clearance room, const SafetyParams& params) cons
     const float ax = std::abs(p.x_m), ay = std::abs(p.y_m), r = p.radius_m;
     // In the path ahead or behind: the gap to the front or back face
     // stands for a reading of the front or back sonars.
-    if (ay - r <= path_half_m && ax + r > kHalfLength_m) {
+    if (in_path(p, path_half_m)) {
       const float gap_m = std::max(0.0F, ax - r - kHalfLength_m);
       if (p.x_m > 0.0F) {
         room.ahead_m = std::min(room.ahead_m, gap_m);
@@ -288,6 +326,9 @@ float ObstacleMemory::nearest_m() const {
 
 void ObstacleMemory::snapshot(MemorySnapshot& out) const {
   out.count = count_;
+  out.forgotten = forgotten_count_;
+  out.forgotten_m = forgotten_m_;
+  out.forgotten_why = forgotten_why_;
   out.nearest_m = nearest_m();
   std::array<int, kCapacity> order{};
   for (int i = 0; i < count_; ++i) order[static_cast<std::size_t>(i)] = i;

@@ -115,7 +115,7 @@ MotorState govern(MotorState candidate, const Clearance& c, const SafetyParams& 
   if (governed.forward > 0.0F) {
     governed.forward = std::min(governed.forward, limit_for(c.ahead_m, params));
   } else if (governed.forward < 0.0F) {
-    governed.forward = std::max(governed.forward, -limit_for(c.behind_m, params));
+    governed.forward = std::max(governed.forward, -std::min(limit_for(c.behind_m, params), c.back_max));
   }
   // Positive turn turns right.
   governed.turn = std::clamp(governed.turn, -c.turn_left, c.turn_right);

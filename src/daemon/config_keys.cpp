@@ -194,6 +194,13 @@ const std::vector<Row>& rows() {
                        "A turn on the spot is allowed only as fast as keeps that margin for this long: the step, "
                        "the command's latency in it and the tracks' ramp down. 0 leaves turning unlimited.",
                        step));
+    t.push_back(number("safety.back_over_trail_s", CORVID_AT(planner.safety.back_over_trail_s), {0.0}, {600.0}, "s",
+                       "Backing is allowed only over ground the body itself covered within this long (its trail, "
+                       "moved by its commanded motion), as fast as keeps the back face on it for "
+                       "turn_lookahead_s: right behind the body's middle neither back cone hears, and a corner "
+                       "pointing at the robot echoes to none. 0 lets it back wherever the readings and the "
+                       "memory allow.",
+                       step));
     t.push_back(boolean("safety.fault_detection", CORVID_AT(fault_detection.enabled),
                         "Beyond the thesis (its robotic immune system, section 2.2): a sonar whose readings keep "
                         "missing the model's predictions by far more than its usual error is marked suspect, which "

@@ -36,6 +36,8 @@ json step_json(const StepResult& r) {
   const json memory{{"count", r.memory.count},
                     {"nearest_m", r.memory.count > 0 ? json(cm(r.memory.nearest_m)) : json(nullptr)},
                     {"turn_limits", {r.room.turn_left, r.room.turn_right}},
+                    // The driven trail's cap on backing (safety.back_over_trail_s).
+                    {"back_limit", r.room.back_max},
                     {"points_m", points}};
   return json{{"event", "step"},
               {"step", r.step},

@@ -117,7 +117,8 @@ void draw(const json& s, const json& status) {
     std::printf("memory: %d points", m->value("count", 0));
     if (m->contains("nearest_m") && (*m)["nearest_m"].is_number())
       std::printf(", nearest %.2f m from the body", (*m)["nearest_m"].get<double>());
-    std::printf("   turn allowed left %.2f right %.2f\n", limits[0].get<double>(), limits[1].get<double>());
+    std::printf("   turn allowed left %.2f right %.2f   back %.2f\n", limits[0].get<double>(), limits[1].get<double>(),
+                m->value("back_limit", 1.0));
   }
   if (!status.is_null()) {
     const auto& loop = status["loop"];

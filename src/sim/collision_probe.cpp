@@ -110,6 +110,19 @@ void CollisionProbe::after_step(const SimRobot& robot, const Pose& before, const
       if (d < 0.08) ever_steps_ago = static_cast<int>(history_.size() - 1 - h);
     }
   }
+  // And, if a point there was forgotten, when last and why.
+  int forgotten_steps_ago = -1;
+  const char* forgotten_why = "";
+  for (std::size_t h = 0; h < history_.size(); ++h) {
+    const Past& past = history_[h];
+    for (int k = 0; k < past.memory.forgotten; ++k) {
+      const auto& q = past.memory.forgotten_m[static_cast<std::size_t>(k)];
+      const Vec2 w = to_world(past.pose, {static_cast<double>(q[0]), static_cast<double>(q[1])});
+      if (std::hypot(w.x - contact_w.x, w.y - contact_w.y) >= 0.08) continue;
+      forgotten_steps_ago = static_cast<int>(history_.size() - 1 - h);
+      forgotten_why = to_string(past.memory.forgotten_why[static_cast<std::size_t>(k)]);
+    }
+  }
   // Which sonars had it in their cone at the step's start, and which heard
   // about its distance.
   nlohmann::json in_cone = nlohmann::json::array(), heard = nlohmann::json::array();
@@ -155,6 +168,8 @@ void CollisionProbe::after_step(const SimRobot& robot, const Pose& before, const
       {"remembered_now_m", now_m},
       {"remembered_ever_m", ever_m},
       {"remembered_steps_ago", ever_steps_ago},
+      {"forgotten_steps_ago", forgotten_steps_ago},
+      {"forgotten_why", forgotten_why},
       {"memory_count", r.memory.count},
       {"in_cone", in_cone},
       {"heard", heard},

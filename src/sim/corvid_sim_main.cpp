@@ -341,6 +341,10 @@ int main(int argc, char** argv) {
                   "how far short of a point a turn on the spot stops (safety.memory_turn_margin_m)")
       ->capture_default_str()
       ->check(CLI::Range(0.0F, 1.0F));
+  exp->add_option("--back-over-trail-s", o.safety.back_over_trail_s,
+                  "backing only over ground driven within this long, 0 = anywhere (safety.back_over_trail_s)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0F, 600.0F));
   exp->add_option("--specular-deg", o.specular_deg,
                   "a flat surface further than this from a sonar's axis gives no echo")
       ->capture_default_str()

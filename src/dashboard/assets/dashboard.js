@@ -171,7 +171,8 @@ function onStep(s) {
   if (s.memory) {
     text("memory", s.memory.count + " points" +
          (typeof s.memory.nearest_m === "number" ? ", nearest " + fixed(s.memory.nearest_m, 2) + " m from the body" : "") +
-         ", turns allowed left " + fixed(s.memory.turn_limits[0], 2) + " right " + fixed(s.memory.turn_limits[1], 2));
+         ", turns allowed left " + fixed(s.memory.turn_limits[0], 2) + " right " + fixed(s.memory.turn_limits[1], 2) +
+         (typeof s.memory.back_limit === "number" ? ", backing " + fixed(s.memory.back_limit, 2) : ""));
   }
   text("reward", fixed(s.reward, 3)); text("predicted-reward", fixed(s.predicted_reward, 3));
   state.rewards.push([s.timestamp_ms / 1000, s.reward, s.predicted_reward]);
