@@ -124,8 +124,7 @@ TEST_CASE("points are forgotten after memory_timeout_s") {
   SafetyParams p;
   p.memory_timeout_s = 1.0F;
   ObstacleMemory m;
-  // Sonar 6 looks left: its points lie beside the path, in its cone.
-  m.update(only({{6, 1.0F}}), {}, 0.0F, p);
+  m.update(only({{7, 1.0F}}), {}, 0.0F, p);
   for (int step = 1; step <= 3; ++step) {
     m.update(silent(), {}, 0.3F, p);
     CHECK(m.size() == 5);  // 0.9 s old at most
@@ -135,32 +134,6 @@ TEST_CASE("points are forgotten after memory_timeout_s") {
   // The governor off, or no points asked for: nothing is kept.
   p.memory_points = 0;
   m.update(only({{7, 1.0F}}), {}, 0.0F, p);
-  CHECK(m.size() == 0);
-}
-
-TEST_CASE("a point in the blind wedge ahead outlives the timeout until a turn takes it out of the path") {
-  SafetyParams p;
-  p.memory_timeout_s = 2.0F;  // longer than the turn that places the point
-  // Sonar 6 (0.075, 0.15), looking left, hears something 0.344 m out; its
-  // middle point, (0.075, 0.494), 0.5 m from the centre, turned 81.4
-  // degrees clockwise (the robot turning left) lands at (0.5, 0): ahead,
-  // between the front cones (12 degrees outside either's inner edge).
-  ObstacleMemory m;
-  m.update(only({{6, 0.344F}}), {}, 0.0F, p);
-  const float turn_s = std::atan2(0.494F, 0.075F);
-  m.update(silent(), {0.0F, -1.0F}, turn_s, p);
-  const int i = nearest_to(m, 0.5F, 0.0F);
-  REQUIRE(i >= 0);
-  REQUIRE(std::hypot(m.point(i).x_m - 0.5F, m.point(i).y_m) < 1e-3F);
-  // Five times the timeout later it is still there, the only point left,
-  // and holds the front face 0.326 m short of it.
-  for (int step = 0; step < 34; ++step) m.update(silent(), {}, 0.3F, p);
-  REQUIRE(m.size() == 1);
-  CHECK(m.limit({3.0F, 3.0F}, p).ahead_m == Approx(0.5F - 0.344F * std::sin(4.0F * kDeg) - 0.15F).margin(1e-3));
-  // Turning on 0.6 rad takes it out of the path (to (0.41, -0.28), still
-  // in no cone): then it ages out.
-  m.update(silent(), {0.0F, -1.0F}, 0.6F, p);
-  m.update(silent(), {}, 0.3F, p);
   CHECK(m.size() == 0);
 }
 

@@ -7,10 +7,9 @@
 // somewhere on that arc; a below-minimum echo, from anywhere nearer, leaves
 // one point where the nearest such obstacle could be); the points move
 // with the commanded motion (the dead reckoning EchoHold uses), and are
-// forgotten after a timeout (unless no cone covers it beside the body or
-// in the path ahead or behind: nothing could hear past it) or once a
-// sonar whose cone covers one, looking the way the point's echo was
-// heard, hears past it.
+// forgotten after a timeout (unless it is beside the body where no cone
+// covers it: nothing could hear past it) or once a sonar whose cone
+// covers one, looking the way the point's echo was heard, hears past it.
 // Like ArduPilot's object-avoidance database, a fixed number of points,
 // each with an age and a radius; when it is full the farthest gives way
 // to a nearer one.

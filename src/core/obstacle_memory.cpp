@@ -38,11 +38,9 @@ constexpr float kTooClosePlaced_m = 0.025F;
 // beside a corner the robot has stood next to for ten seconds is still
 // there). The circle the corners sweep plus a point's turn margin and
 // more; beyond it a point limits no turn, and drift is the likelier story.
-// So does one that no cone covers in the path ahead or behind, wherever
-// it is (the wedges between the front cones and between the back cones
-// reach 0.86 m out): until a turn takes it out of the path or into a cone,
-// it holds the robot as it did. A box corner heard from afar timed out
-// while the robot crept towards it, and it drove into it.
+// (Keeping one that no cone covers in the path ahead too, wherever it is,
+// held the robot in front of ghosts: over 10 seeds in cluttered it backed
+// into box corners three times as often; bench/README.md.)
 constexpr float kBlindKept_m = 0.30F;
 // A sonar that hears past a point clears it only if it looks the way the
 // echo that placed it was heard, within this (cos 30 degrees): a flat
@@ -190,13 +188,11 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   const float advance_m = commanded.forward * params.full_speed_mps * dt_s;
   const float turned = commanded.turn * params.full_turn_rps * dt_s;
   const float c = std::cos(turned), s = std::sin(turned);
-  const float path_half_m = kHalfWidth_m + params.memory_side_margin_m;
   for (int i = count_ - 1; i >= 0; --i) {
     RememberedPoint& p = points_[static_cast<std::size_t>(i)];
     p.age_s += dt_s;
     if (p.age_s > params.memory_timeout_s &&
-        (in_a_cone(p.x_m, p.y_m) ||
-         (p.x_m * p.x_m + p.y_m * p.y_m > kBlindKept_m * kBlindKept_m && !in_path(p, path_half_m)))) {
+        (p.x_m * p.x_m + p.y_m * p.y_m > kBlindKept_m * kBlindKept_m || in_a_cone(p.x_m, p.y_m))) {
       // Where it would have moved to, in this frame as the others are.
       const float x = p.x_m - advance_m;
       forget(i, Forgotten::timeout, c * x - s * p.y_m, s * x + c * p.y_m);
