@@ -72,15 +72,6 @@ target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CU
                                                CORVIDD_PATH="$<TARGET_FILE:corvidd>"
                                                CORVIDCTL_PATH="$<TARGET_FILE:corvidctl>")
 add_dependencies(corvid_tests corvidd corvidctl)
-# Every test file parses Catch2, Eigen, spdlog (through the daemon's headers)
-# and nlohmann's JSON; parsed once, they are most of a cold build's test
-# compile time. test_main.cpp is left out: it includes Catch2 with its
-# runner defined, which a header parsed before it would hide.
-target_precompile_headers(corvid_tests PRIVATE
-  <catch2/catch.hpp> <Eigen/Core> <spdlog/spdlog.h> <nlohmann/json.hpp>
-  <algorithm> <array> <atomic> <chrono> <cmath> <cstdint> <filesystem> <fstream>
-  <memory> <mutex> <optional> <sstream> <string> <thread> <vector>)
-set_source_files_properties(test_main.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
