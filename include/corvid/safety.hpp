@@ -74,6 +74,26 @@ struct SafetyParams {
   float back_over_trail_s = 0.0F;
 };
 
+// What the commanded motion over dt_s does to a fixed thing kept in the
+// robot's frame (the obstacle memory's points, the driven trail's poses):
+// it moves back by the advance, then turns against the robot's turn
+// (positive turn = right = clockwise, so the thing turns
+// counter-clockwise). Directions only turn.
+struct FrameMotion {
+  FrameMotion(MotorState commanded, float dt_s, const SafetyParams& params);
+  void move(float& x_m, float& y_m) const {
+    const float x = x_m - advance_m;
+    x_m = c * x - s * y_m;
+    y_m = s * x + c * y_m;
+  }
+  void turn(float& x, float& y) const {
+    const float x0 = x;
+    x = c * x0 - s * y;
+    y = s * x0 + c * y;
+  }
+  float advance_m, c, s;
+};
+
 // Nearest obstacle ahead and behind, sides included with their offset;
 // failed sensors counted at `invalid_distance_m`, a no-echo as the range it
 // reports (its maximum: far). The obstacle memory lowers them by what it

@@ -69,22 +69,14 @@ void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& p
     }
     poses_[static_cast<std::size_t>(count_++)] = {0.0F, 0.0F, 1.0F, 0.0F, 0.0F};
   }
-  // As the obstacle memory's points: back by the advance, then turned
-  // against the robot's turn (positive = right = clockwise).
-  const float advance_m = commanded.forward * params.full_speed_mps * dt_s;
-  const float turned = commanded.turn * params.full_turn_rps * dt_s;
-  const float c = std::cos(turned), s = std::sin(turned);
+  const FrameMotion motion(commanded, dt_s, params);
   int expired = 0;
   for (int i = 0; i < count_; ++i) {
     Pose& p = poses_[static_cast<std::size_t>(i)];
     p.age_s += dt_s;
     if (p.age_s > params.back_over_trail_s) expired = i + 1;
-    const float x = p.x_m - advance_m;
-    p.x_m = c * x - s * p.y_m;
-    p.y_m = s * x + c * p.y_m;
-    const float ch = p.cos_h;
-    p.cos_h = c * ch - s * p.sin_h;
-    p.sin_h = s * ch + c * p.sin_h;
+    motion.move(p.x_m, p.y_m);
+    motion.turn(p.cos_h, p.sin_h);
   }
   // Oldest first: the expired are a prefix.
   if (expired > 0) {

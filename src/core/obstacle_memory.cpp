@@ -182,28 +182,20 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   }
   count_ = std::min(count_, capacity);
 
-  // The world moves the other way in the robot's frame: back by the
-  // advance, then turned against the robot's turn (positive turn = right =
-  // clockwise, so a fixed point turns counter-clockwise).
-  const float advance_m = commanded.forward * params.full_speed_mps * dt_s;
-  const float turned = commanded.turn * params.full_turn_rps * dt_s;
-  const float c = std::cos(turned), s = std::sin(turned);
+  const FrameMotion motion(commanded, dt_s, params);
   for (int i = count_ - 1; i >= 0; --i) {
     RememberedPoint& p = points_[static_cast<std::size_t>(i)];
     p.age_s += dt_s;
     if (p.age_s > params.memory_timeout_s &&
         (p.x_m * p.x_m + p.y_m * p.y_m > kBlindKept_m * kBlindKept_m || in_a_cone(p.x_m, p.y_m))) {
       // Where it would have moved to, in this frame as the others are.
-      const float x = p.x_m - advance_m;
-      forget(i, Forgotten::timeout, c * x - s * p.y_m, s * x + c * p.y_m);
+      float x = p.x_m, y = p.y_m;
+      motion.move(x, y);
+      forget(i, Forgotten::timeout, x, y);
       continue;
     }
-    const float x = p.x_m - advance_m;
-    p.x_m = c * x - s * p.y_m;
-    p.y_m = s * x + c * p.y_m;
-    const float hx = p.heard_x;
-    p.heard_x = c * hx - s * p.heard_y;
-    p.heard_y = s * hx + c * p.heard_y;
+    motion.move(p.x_m, p.y_m);
+    motion.turn(p.heard_x, p.heard_y);
   }
 
   // Farther than this an echo limits nothing (the governor allows full

@@ -1,6 +1,7 @@
 #include "corvid/safety.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 namespace corvid {
@@ -65,6 +66,13 @@ Clearance moved(const Clearance& c, float forward, float dt_s, const SafetyParam
   m.ahead_m -= advance_m;
   m.behind_m += advance_m;
   return m;
+}
+
+FrameMotion::FrameMotion(MotorState commanded, float dt_s, const SafetyParams& params)
+    : advance_m(commanded.forward * params.full_speed_mps * dt_s) {
+  const float turned = commanded.turn * params.full_turn_rps * dt_s;
+  c = std::cos(turned);
+  s = std::sin(turned);
 }
 
 void EchoHold::reset() {
