@@ -154,3 +154,26 @@ TEST_CASE("every thread of corvidd blocks the stop and reload signals; one threa
   CHECK_THAT(d.log(), Catch::Contains("configuration reloaded"));
   CHECK(d.stop() == 0);
 }
+
+TEST_CASE("the status shows the driven trail's cap on backing: none with the rule off, no backing before a trail") {
+  // Paused: the robot never moves, so it never lays a trail.
+  std::string config = shipped_config();
+  const std::string curriculum = "mode = \"curriculum\"", off = "back_over_trail_s = 0.0";
+  REQUIRE(config.find(curriculum) != std::string::npos);
+  config.replace(config.find(curriculum), curriculum.size(), "mode = \"paused\"");
+  REQUIRE(config.find(off) != std::string::npos);
+  const auto stepped = [](const json& j) { return j.contains("last_step"); };
+  {
+    SimDaemon d(scratch_dir("lifecycle_trail_off"), config);
+    const json s = d.status_when(stepped);
+    CHECK(s["last_step"]["memory"]["back_limit"] == 1.0);
+    CHECK(d.stop() == 0);
+  }
+  config.replace(config.find(off), off.size(), "back_over_trail_s = 60.0");
+  {
+    SimDaemon d(scratch_dir("lifecycle_trail_on"), config);
+    const json s = d.status_when(stepped);
+    CHECK(s["last_step"]["memory"]["back_limit"] == 0.0);
+    CHECK(d.stop() == 0);
+  }
+}
