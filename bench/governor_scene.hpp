@@ -1,8 +1,9 @@
 // The scene the governor's benchmarks share: a robot crossing a cluttered
 // room, readings between 0.2 and 1.5 m that change every step, driving and
 // turning on the spot in turn, so that the obstacle memory is full (the
-// default 128 points) and every sonar places and clears points each step;
-// the driven trail behind it is full too.
+// default 128 points) and every sonar places and clears points each step.
+// The driven trail is off by default, as here; with it on (60 s) the step
+// costs about 9,700 instructions more (bench/README.md).
 #pragma once
 
 #include "corvid/obstacle_memory.hpp"

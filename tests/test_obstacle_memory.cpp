@@ -238,7 +238,8 @@ TEST_CASE("a leg that went into the blind wedge between the front cones still st
   // A leg 0.95 m ahead is heard at the cones' inner edges; driving on at
   // full speed (0.12 m a step) it is unseen from the next step on, and the
   // sonars hear the wall 3 m away.
-  const SafetyParams p;
+  SafetyParams p;
+  p.back_over_trail_s = 60.0F;  // backing only over the ground it came over
   ObstacleMemory m;
   EchoHold hold;
   DrivenTrail trail;

@@ -68,8 +68,8 @@ struct SafetyParams {
   // turn_lookahead_s: the back cones leave a blind wedge behind the
   // body's middle, and a corner pointing at the robot echoes to neither.
   // 0, the default, turns the rule off: over 10 seeds it took cluttered's
-  // last backing collisions away, but stood the robot still for 10-16
-  // points more of its steps, and in corridor held distance worse
+  // last backing collisions away, but (at 60 s) stood the robot still for
+  // 7-18 points more of its steps, and in corridor held distance worse
   // (bench/README.md, "Backing over the driven trail").
   float back_over_trail_s = 0.0F;
 };

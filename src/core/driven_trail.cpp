@@ -58,10 +58,11 @@ void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& p
     return;
   }
   // The pose before this motion is the origin of the previous frame.
-  const bool far = count_ == 0 || [this] {
+  bool far = true;
+  if (count_ > 0) {
     const Pose& newest = poses_[static_cast<std::size_t>(count_ - 1)];
-    return newest.x_m * newest.x_m + newest.y_m * newest.y_m > kSpacing_m * kSpacing_m || newest.cos_h < kCosSpacing;
-  }();
+    far = newest.x_m * newest.x_m + newest.y_m * newest.y_m > kSpacing_m * kSpacing_m || newest.cos_h < kCosSpacing;
+  }
   if (far) {
     if (count_ == kCapacity) {
       std::copy(poses_.begin() + 1, poses_.end(), poses_.begin());

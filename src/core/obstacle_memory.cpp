@@ -39,8 +39,8 @@ constexpr float kTooClosePlaced_m = 0.025F;
 // there). The circle the corners sweep plus a point's turn margin and
 // more; beyond it a point limits no turn, and drift is the likelier story.
 // (Keeping one that no cone covers in the path ahead too, wherever it is,
-// held the robot in front of ghosts: over 10 seeds in cluttered it backed
-// into box corners three times as often; bench/README.md.)
+// held the robot in front of ghosts: over 10 seeds in cluttered it hit
+// box corners 15 times against 7, 11 of them backing; bench/README.md.)
 constexpr float kBlindKept_m = 0.30F;
 // A sonar that hears past a point clears it only if it looks the way the
 // echo that placed it was heard, within this (cos 30 degrees): a flat

@@ -81,7 +81,7 @@ void EchoHold::reset() {
 }
 
 void EchoHold::update(const Frame& frame, MotorState commanded, float dt_s, const SafetyParams& params) {
-  const float advance_m = commanded.forward * params.full_speed_mps * dt_s;
+  const float advance_m = FrameMotion(commanded, dt_s, params).advance_m;
   for (int i = 0; i < kSensorCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     const SensorStatus s = frame.status[slot];

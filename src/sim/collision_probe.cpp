@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 
 namespace corvid::sim {
@@ -96,31 +97,30 @@ void CollisionProbe::after_step(const SimRobot& robot, const Pose& before, const
   const Vec2 contact = to_local(tick.from.pose, contact_w);
 
   // Was it remembered: the nearest remembered point to the contact, at this
-  // step's start and at any step of the run before, in the world frame.
+  // step's start and at any step of the run before, in the world frame;
+  // and, if a point near it was forgotten, when last and why.
+  constexpr double kNear_m = 0.08;
   double now_m = 1e9, ever_m = 1e9;
-  int ever_steps_ago = -1;
+  int ever_steps_ago = -1, forgotten_steps_ago = -1;
+  const char* forgotten_why = "";
+  const auto from_contact = [&](const Pose& pose, const std::array<float, 2>& q) {
+    const Vec2 w = to_world(pose, {static_cast<double>(q[0]), static_cast<double>(q[1])});
+    return std::hypot(w.x - contact_w.x, w.y - contact_w.y);
+  };
   for (std::size_t h = 0; h < history_.size(); ++h) {
     const Past& past = history_[h];
+    const int steps_ago = static_cast<int>(history_.size() - 1 - h);
     for (int k = 0; k < past.memory.shown; ++k) {
-      const auto& q = past.memory.points_m[static_cast<std::size_t>(k)];
-      const Vec2 w = to_world(past.pose, {static_cast<double>(q[0]), static_cast<double>(q[1])});
-      const double d = std::hypot(w.x - contact_w.x, w.y - contact_w.y);
+      const double d = from_contact(past.pose, past.memory.points_m[static_cast<std::size_t>(k)]);
       if (h + 1 == history_.size()) now_m = std::min(now_m, d);
       if (d < ever_m) ever_m = d;
-      if (d < 0.08) ever_steps_ago = static_cast<int>(history_.size() - 1 - h);
+      if (d < kNear_m) ever_steps_ago = steps_ago;
     }
-  }
-  // And, if a point there was forgotten, when last and why.
-  int forgotten_steps_ago = -1;
-  const char* forgotten_why = "";
-  for (std::size_t h = 0; h < history_.size(); ++h) {
-    const Past& past = history_[h];
     for (int k = 0; k < past.memory.forgotten; ++k) {
-      const auto& q = past.memory.forgotten_m[static_cast<std::size_t>(k)];
-      const Vec2 w = to_world(past.pose, {static_cast<double>(q[0]), static_cast<double>(q[1])});
-      if (std::hypot(w.x - contact_w.x, w.y - contact_w.y) >= 0.08) continue;
-      forgotten_steps_ago = static_cast<int>(history_.size() - 1 - h);
-      forgotten_why = to_string(past.memory.forgotten_why[static_cast<std::size_t>(k)]);
+      const auto slot = static_cast<std::size_t>(k);
+      if (from_contact(past.pose, past.memory.forgotten_m[slot]) >= kNear_m) continue;
+      forgotten_steps_ago = steps_ago;
+      forgotten_why = to_string(past.memory.forgotten_why[slot]);
     }
   }
   // Which sonars had it in their cone at the step's start, and which heard
