@@ -64,6 +64,13 @@ enum class SensorStatus : std::uint8_t {
   // wires. Treated like failed.
   suspect = 7,
 };
+
+// What the governor and its obstacle memory take as an echo off something
+// at the reading's distance: a below-minimum reading is something very
+// close (its distance is the minimum range), an obstacle like a valid one.
+constexpr bool carries_distance(SensorStatus s) {
+  return s == SensorStatus::ok || s == SensorStatus::below_minimum;
+}
 inline constexpr SensorStatus kLastSensorStatus = SensorStatus::suspect;
 
 const char* to_string(SensorStatus status);

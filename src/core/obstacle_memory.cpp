@@ -51,10 +51,6 @@ constexpr float kBlindKept_m = 0.30F;
 // is cleared later than it could be.
 constexpr float kClearsAlong = 0.866F;
 
-bool carries_distance(SensorStatus s) {
-  return s == SensorStatus::ok || s == SensorStatus::below_minimum;
-}
-
 // In the path ahead or behind the footprint (its width plus the side
 // margin each side): where a point limits forward or backward speed.
 bool in_path(const RememberedPoint& p, float path_half_m) {

@@ -22,12 +22,6 @@ float limit_for(float nearest_m, const SafetyParams& params) {
   return std::min(limit, 1.0F);
 }
 
-// A below-minimum reading is an echo from something very close (its
-// distance is the minimum range): an obstacle like any valid reading.
-bool carries_distance(SensorStatus s) {
-  return s == SensorStatus::ok || s == SensorStatus::below_minimum;
-}
-
 template <typename Seen>
 Clearance nearest(const Seen& seen, const SafetyParams& params) {
   Clearance c{1e9F, 1e9F};
