@@ -22,6 +22,7 @@ set(corvid_test_sources
   test_metrics.cpp
   test_trainer.cpp
   test_rprop_variants.cpp
+  test_warm_start.cpp
   test_training_loss.cpp
   test_corvid_train.cpp
   test_srf02.cpp
@@ -66,6 +67,16 @@ set(corvid_test_sources
   test_yardstick.cpp
 )
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
+# Compiled eight files to a unit: the test files instantiate the same
+# Catch2, Eigen, JSON and spdlog templates, and generating that code once
+# per unit instead of once per file cut the test binary's compile from 465
+# to about 200 CPU seconds a preset (four presets in scripts/test, on 2
+# cores). A file edited recompiles its unit (about 40 s): turn it off with
+# -DCORVID_UNITY_TESTS=OFF while iterating on one test.
+option(CORVID_UNITY_TESTS "Compile the test binary's files eight to a unit" ON)
+if(CORVID_UNITY_TESTS)
+  set_target_properties(corvid_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+endif()
 find_package(Threads REQUIRED)
 target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_log_cli corvid_srf02_tool corvid_dashboard corvid_render ZLIB::ZLIB Catch2::Catch2 Threads::Threads corvid_warnings)
 target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -95,6 +95,28 @@ TEST_CASE("end to end: 1000 steps of exploration and training predict better tha
     CHECK(std::isfinite(reward));
 }
 
+TEST_CASE("warm-start: once the model in use was chosen on enough pairs, each phase retrains it at its size") {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.phase_steps = {0, 50, 200, 300};
+  config.evaluation_steps = 20;
+  config.test_log_pairs = 100;
+  config.generalization_pairs = {};
+  config.oracle = false;
+  // Phase 2's pairs are fewer than 100, phase 3's more.
+  config.learner = *learner_from_name("warm-start=100");
+  const SeedResult r = run_seed(*world, config, 3);
+  REQUIRE(r.selections.size() == 3);
+  const std::size_t grid = config.selection.hidden_sizes.size();
+  REQUIRE(r.selections[0].train_pairs + r.selections[0].validation_pairs < 100);
+  CHECK(r.selections[0].runs.size() == grid);  // phase 2: the grid
+  REQUIRE(r.selections[1].train_pairs + r.selections[1].validation_pairs >= 100);
+  CHECK(r.selections[1].runs.size() == grid);  // phase 3: chosen on too few pairs before it
+  REQUIRE(r.selections[2].runs.size() == 1);   // phase 4: one training, of phase 3's model
+  CHECK(r.selections[2].hidden == r.selections[1].hidden);
+}
+
 TEST_CASE("exploration logs: their own start poses, exactly the pairs asked for, and a noise-free twin") {
   auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
@@ -184,6 +206,11 @@ TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable
   CHECK(j["oracle_level"]["maximize_distances"]["best"].get<double>() ==
         std::max(j["oracle_level"]["maximize_distances"]["exact"].get<double>(),
                  j["oracle_level"]["maximize_distances"]["clamped"].get<double>()));
+  // summary.csv has each held-action oracle's rewards per phase, and the
+  // deeper trees' when asked for (none here: depth 2 is `oracle` itself).
+  const std::string csv = csv_summary(j);
+  CHECK_THAT(csv, Catch::Contains("\n2,200,oracle_held4_reward_hold_distance,"));
+  CHECK_THAT(csv, !Catch::Contains("oracle_depth2"));
   // Every evaluation's path goes into paths.json, with the room.
   const nlohmann::json paths = paths_json(*world, seeds[0]);
   CHECK(paths["world"]["walls"].size() == 1);

@@ -63,10 +63,17 @@ TEST_CASE("learner names: the thesis, each option, combinations, and clear error
   CHECK(huber->loss.skip_no_echo);
   CHECK(learner_from_name("l1")->loss.kind == LossKind::absolute);
   CHECK(learner_from_name("thesis")->loss.kind == LossKind::squared);
+  CHECK(learner_from_name("warm-start+l1")->warm_start_pairs == 400);
+  CHECK(learner_from_name("warm-start=1000")->warm_start_pairs == 1000);
+  CHECK(learner_from_name("thesis")->warm_start_pairs == 0);
+  CHECK(learner_json(*learner_from_name("warm-start=50"))["warm_start_pairs"] == 50);
+  CHECK_FALSE(learner_json(*learner_from_name("thesis")).contains("warm_start_pairs"));
+  CHECK_THAT(learner_from_name("warm-start+permute").error(), Catch::Contains("does not combine with permute"));
 
   for (const char* bad :
        {"depth=5", "depth=two", "ensemble=9", "ensemble=2.5", "risk=-1", "weights=1:x", "weights=1:1:1:1:1", "curious",
-        "thesis=1", "original-planner=2", "irprop-=1", "huber=0", "huber=-0.02", "huber=x", "l1=1", "skip-no-echo=1"}) {
+        "thesis=1", "original-planner=2", "irprop-=1", "huber=0", "huber=-0.02", "huber=x", "l1=1", "skip-no-echo=1",
+        "warm-start=0", "warm-start=2.5", "warm-start=x"}) {
     auto r = learner_from_name(bad);
     REQUIRE_FALSE(r);
     CHECK_THAT(r.error(), Catch::Contains(bad));

@@ -222,3 +222,30 @@ TEST_CASE("compare.json pairs every learner with the baseline seed by seed, per 
   CHECK_THAT(table, Catch::Contains("-0.400 ± "));
   CHECK_THAT(table, Catch::Contains(" ▲ |"));
 }
+
+TEST_CASE("compare carries the first learner's oracle rows and ceilings, which --compare measures only once") {
+  const json base = run_with({-0.6, -0.5, -0.7, -0.4});
+  json with_oracle = base;
+  auto level = [](double hold, double maximize, double keep) {
+    return json{{"hold_distance", hold}, {"maximize_distances", maximize}, {"keep_forward_distance", keep}};
+  };
+  with_oracle["oracle_level_by_planner"] = {{"depth", {{"2", level(-0.3, 9.0, -0.2)}, {"3", level(-0.25, 9.5, -0.15)}}},
+                                            {"held_action", {{"4", level(-0.35, 9.25, -0.125)}}}};
+  auto accuracy = [](double all) { return json{{"direction_accuracy", {{"all", {{"mean", all}}}}}}; };
+  with_oracle["ceiling"] = {{"next_from_last", accuracy(0.713)}, {"true_change", accuracy(0.938)}};
+  // The baseline without them (an older run), the option with them: the
+  // yardstick is the world's, not the learner's.
+  const json c = compare_json({{"thesis", base}, {"ensemble", with_oracle}});
+  CHECK(c["oracle_level_by_planner"]["depth"]["3"]["maximize_distances"].get<double>() == 9.5);
+  CHECK(c["ceiling"]["true_change"]["direction_accuracy"]["all"]["mean"].get<double>() == 0.938);
+  const std::string table = compare_markdown(c);
+  CHECK_THAT(table, Catch::Contains("| oracle, exact, depth 2 | -0.300 | 9.000 | -0.200 |"));
+  CHECK_THAT(table, Catch::Contains("| oracle, exact, depth 3 | -0.250 | 9.500 | -0.150 |"));
+  CHECK_THAT(table, Catch::Contains("| oracle, exact, each action held 4 steps | -0.350 | 9.250 | -0.125 |"));
+  CHECK_THAT(table, Catch::Contains("71.3 % knowing the noise-free next reading"));
+  CHECK_THAT(table, Catch::Contains("93.8 % knowing both noise-free readings"));
+  // Without any, no rows.
+  const std::string plain = compare_markdown(compare_json({{"thesis", base}}));
+  CHECK_THAT(plain, !Catch::Contains("oracle, exact"));
+  CHECK_THAT(plain, !Catch::Contains("ceilings"));
+}

@@ -187,6 +187,14 @@ class RpropRun {
 TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
                            const TrainControl& control = {}, const TrainProgress& where = {});
 
+// Beyond the thesis (issue 23): a warm start. `start`'s weights are the
+// first iterate instead of seeded random ones (its hidden size; its input
+// layout must be the pairs'), and `start` is validated before the first
+// iteration, so the outcome is never worse than it on the validation set.
+TrainOutcome train_network_from(const ForwardModel& start, const PairView& train, const PairView& validation,
+                                const TrainParams& params, const TrainControl& control = {},
+                                const TrainProgress& where = {});
+
 struct SelectionParams {
   std::vector<int> hidden_sizes{2, 4, 6, 8, 10, 12, 14, 16};
   int restarts = 3;
@@ -229,6 +237,14 @@ Result<SelectionResult> select_model(const Dataset& data, const SelectionParams&
 // same split and restarts; the best of all is kept. At most kMaxHidden.
 Result<SelectionResult> select_model_growing(const Dataset& data, const SelectionParams& params, int hidden_max,
                                              const TrainControl& control = {});
+
+// Beyond the thesis (issue 23): the model in use retrained on the pairs,
+// split as select_model splits them, instead of a grid of fresh networks:
+// one training at its size from its weights (train_network_from), as a
+// robot that has learned for a month would take another hour's frames.
+// A table of one entry; refused when the model reads other inputs.
+Result<SelectionResult> retrain_model(const Dataset& data, const ForwardModel& start, const SelectionParams& params,
+                                      const TrainControl& control = {});
 
 // Seeded shuffle of 0..n-1 (Fisher-Yates over corvid::Rng).
 std::vector<Eigen::Index> shuffled_indices(Eigen::Index n, std::uint64_t seed);

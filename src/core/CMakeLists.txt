@@ -15,6 +15,7 @@ add_library(corvid_core STATIC
   dataset.cpp
   metrics.cpp
   trainer.cpp
+  model_selection.cpp
   selection_growth.cpp
   ensemble.cpp
   exploration.cpp

@@ -182,6 +182,16 @@ ForwardModel to_model(const Layout& layout, const Eigen::VectorXf& theta) {
   return model;
 }
 
+// The model's weights in the parameter layout (to_model's inverse).
+Eigen::VectorXf from_model(const Layout& layout, const ForwardModel& model) {
+  Eigen::VectorXf theta(layout.size());
+  MapM(theta.data() + layout.w1(), layout.h, layout.in()) = model.input_weights().topLeftCorner(layout.h, layout.in());
+  MapV(theta.data() + layout.b1(), layout.h) = model.hidden_bias().head(layout.h);
+  MapM(theta.data() + layout.w2(), kOutputSize, layout.h) = model.output_weights().leftCols(layout.h);
+  MapV(theta.data() + layout.b2(), kOutputSize) = model.output_bias();
+  return theta;
+}
+
 // Uniform weights: the hidden layer scaled by fan-in (LeCun), so tanh units
 // start in their linear range; the output layer small (+-0.2), so the
 // untrained network predicts changes near zero. On the benchmark pairs a
@@ -327,18 +337,27 @@ int RpropRun::hidden() const {
   return state_->layout.h;
 }
 
-TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
-                           const TrainControl& control, const TrainProgress& where) {
-  RpropRun run(train, params.hidden, params.seed, params.rprop, params.resident_pairs, params.loss);
-  const Layout layout{params.hidden, train.data().layout};
+namespace {
+
+// train_network, or with `start` a warm start from its weights, which are
+// then the first candidate (validated before the first iteration).
+TrainOutcome train_from(const ForwardModel* start, const PairView& train, const PairView& validation,
+                        const TrainParams& params, const TrainControl& control, const TrainProgress& where) {
+  const int hidden = start != nullptr ? start->hidden() : params.hidden;
+  RpropRun run(train, hidden, params.seed, params.rprop, params.resident_pairs, params.loss);
+  const Layout layout{hidden, train.data().layout};
   Network check(layout, validation, params.resident_pairs);
 
   TrainOutcome out;
-  Eigen::VectorXf best = run.parameters();
   double best_error = std::numeric_limits<double>::infinity();
+  if (start != nullptr) {
+    run.set_parameters(from_model(layout, *start));
+    best_error = criterion_error(params.criterion, check.pass(run.parameters(), nullptr, true));
+  }
+  Eigen::VectorXf best = run.parameters();
   int stale_validations = 0;
   TrainProgress progress = where;
-  progress.hidden = params.hidden;
+  progress.hidden = hidden;
 
   for (int iteration = 1; iteration <= params.max_iterations; ++iteration) {
     if (control.cancelled()) {
@@ -381,80 +400,16 @@ TrainOutcome train_network(const PairView& train, const PairView& validation, co
   return out;
 }
 
-std::vector<Eigen::Index> shuffled_indices(Eigen::Index n, std::uint64_t seed) {
-  std::vector<Eigen::Index> order(static_cast<std::size_t>(n));
-  std::iota(order.begin(), order.end(), Eigen::Index{0});
-  Rng rng(seed);
-  for (std::size_t i = order.size(); i > 1; --i) {
-    const std::size_t j = rng.below(static_cast<std::uint32_t>(i));
-    std::swap(order[i - 1], order[j]);
-  }
-  return order;
+}  // namespace
+
+TrainOutcome train_network(const PairView& train, const PairView& validation, const TrainParams& params,
+                           const TrainControl& control, const TrainProgress& where) {
+  return train_from(nullptr, train, validation, params, control, where);
 }
 
-Result<SelectionResult> select_model(const Dataset& data, const SelectionParams& params, const TrainControl& control) {
-  const auto n = static_cast<std::size_t>(data.size());
-  if (n < params.min_pairs) {
-    return Error{"too few usable training pairs: " + std::to_string(n) + ", need at least " +
-                 std::to_string(params.min_pairs)};
-  }
-  if (params.hidden_sizes.empty() || params.restarts < 1) {
-    return Error{"model selection needs at least one hidden size and one restart"};
-  }
-  for (int h : params.hidden_sizes) {
-    if (!ForwardModel::valid_hidden(h)) {
-      return Error{"hidden size " + std::to_string(h) + " is outside 1.." + std::to_string(kMaxHidden)};
-    }
-  }
-  if (!(params.validation_fraction > 0.0 && params.validation_fraction < 1.0)) {
-    return Error{"validation fraction must be between 0 and 1"};
-  }
-  const auto order = shuffled_indices(data.size(), params.seed);
-  auto validation_count = static_cast<std::size_t>(std::lround(params.validation_fraction * static_cast<double>(n)));
-  validation_count = std::clamp<std::size_t>(validation_count, 1, n - 1);
-  const std::vector<Eigen::Index> train_idx(order.begin(), order.end() - static_cast<std::ptrdiff_t>(validation_count));
-  const std::vector<Eigen::Index> valid_idx(order.end() - static_cast<std::ptrdiff_t>(validation_count), order.end());
-  // Views, not copies: the pairs are read in place (issue #13).
-  const PairView train(data, train_idx);
-  const PairView validation(data, valid_idx);
-
-  SelectionResult result;
-  result.train_pairs = train.size();
-  result.validation_pairs = validation.size();
-  double best_error = std::numeric_limits<double>::infinity();
-  TrainProgress where;
-  where.runs = static_cast<int>(params.hidden_sizes.size()) * params.restarts;
-  for (int h : params.hidden_sizes) {
-    for (int r = 0; r < params.restarts; ++r) {
-      if (control.cancelled()) {
-        result.cancelled = true;
-        break;
-      }
-      TrainParams tp = params.train;
-      tp.hidden = h;
-      tp.seed = params.seed * 1000003ULL + static_cast<std::uint64_t>(where.run);
-      TrainOutcome run = train_network(train, validation, tp, control, where);
-      result.table.push_back({h, r, tp.seed, run.iterations, run.best_iteration, run.stop, run.validation_error,
-                              run.validation_direction_accuracy, run.validation_mse});
-      if (run.cancelled) {
-        result.cancelled = true;
-        break;
-      }
-      if (run.validation_error < best_error && run.model.finite()) {
-        best_error = run.validation_error;
-        result.model = run.model;
-        result.best_index = result.table.size() - 1;
-      }
-      ++where.run;
-    }
-    if (result.cancelled) break;
-  }
-  if (!std::isfinite(best_error)) {
-    return Error{result.cancelled ? "model selection cancelled before any network finished"
-                                  : "no network finished training with a finite validation error"};
-  }
-  result.validation = evaluate_model(result.model, data.subset(valid_idx));
-  return result;
+TrainOutcome train_network_from(const ForwardModel& start, const PairView& train, const PairView& validation,
+                                const TrainParams& params, const TrainControl& control, const TrainProgress& where) {
+  return train_from(&start, train, validation, params, control, where);
 }
 
 }  // namespace corvid

@@ -60,9 +60,13 @@ int mark_of(const json& paired) {
   return v == "better" ? 1 : (v == "worse" ? -1 : 0);
 }
 
-json oracle_of(const std::vector<std::pair<std::string, json>>& runs) {
+// A yardstick that does not depend on the learner (the oracles plan from
+// the phases' start poses, the ceilings score the test log; both the same
+// for every learner on the same seeds), from the first run that has it:
+// `--compare` runs the oracles with the first learner only.
+json yardstick_of(const std::vector<std::pair<std::string, json>>& runs, const char* key) {
   for (const auto& [name, r] : runs) {
-    if (r.contains("oracle_level")) return r["oracle_level"];
+    if (r.contains(key)) return r[key];
   }
   return json();
 }
@@ -118,7 +122,7 @@ std::string paired_markdown(const json& c) {
 }  // namespace
 
 json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
-  const json oracle = oracle_of(runs);
+  const json oracle = yardstick_of(runs, "oracle_level");
   json learners = json::array();
   for (const auto& [name, r] : runs) {
     const json& phases = r["phases"];
@@ -187,6 +191,8 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
            {"seeds", runs.empty() ? json() : runs[0].second.value("seeds", json())},
            {"baseline", runs.empty() ? json() : json(runs[0].first)},
            {"oracle_level", oracle},
+           {"oracle_level_by_planner", yardstick_of(runs, "oracle_level_by_planner")},
+           {"ceiling", yardstick_of(runs, "ceiling")},
            {"learners", learners}};
   return out;
 }
@@ -241,6 +247,30 @@ std::string compare_markdown(const json& c) {
     for (Goal g : kAllGoals)
       o << " | " << std::setprecision(3) << c["oracle_level"][to_string(g)]["best"].get<double>();
     o << " | 1/1/1 | | | | | | | |\n";
+  }
+  // The planner's own limit: the exact oracle with deeper trees and with
+  // held actions (the gain share stays against depth 2, the thesis's).
+  const json planner = c.value("oracle_level_by_planner", json());
+  auto planner_row = [&](const std::string& what, const json& level) {
+    o << "| " << what;
+    for (Goal g : kAllGoals) o << " | " << std::setprecision(3) << level[to_string(g)].get<double>();
+    o << " | | | | | | | | |\n";
+  };
+  if (planner.is_object()) {
+    for (const auto& [depth, level] : planner["depth"].items()) planner_row("oracle, exact, depth " + depth, level);
+    for (const auto& [steps, level] : planner["held_action"].items())
+      planner_row("oracle, exact, each action held " + steps + " steps", level);
+  }
+  const json ceiling = c.value("ceiling", json());
+  if (ceiling.is_object()) {
+    auto pct = [](const json& figure) {
+      std::ostringstream s;
+      s << std::fixed << std::setprecision(1) << 100.0 * figure["direction_accuracy"]["all"]["mean"].get<double>();
+      return s.str();
+    };
+    o << "\nDirection ceilings on the test log: " << pct(ceiling["next_from_last"])
+      << " % knowing the noise-free next reading (from the noisy last), " << pct(ceiling["true_change"])
+      << " % knowing both noise-free readings.\n";
   }
   o << paired_markdown(c);
   return o.str();

@@ -394,12 +394,16 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     train.resident_pairs = std::numeric_limits<Eigen::Index>::max();
     return train;
   };
-  auto timed_selection = [&](const Dataset& data, SelectionParams params, std::string what) {
+  // A model selection, or with `from` the warm start from it.
+  auto timed_selection = [&](const Dataset& data, SelectionParams params, std::string what,
+                             const ForwardModel* from = nullptr) {
     const auto start = std::chrono::steady_clock::now();
     const double cpu_start = thread_cpu_seconds();
     params.train = trainer_of(params.train);
     std::optional<Dataset> rewired;
-    auto selected = select_model_growing(in_wiring(data, wiring, rewired), params, config.learner.hidden_max);
+    const Dataset& pairs = in_wiring(data, wiring, rewired);
+    auto selected = from != nullptr ? retrain_model(pairs, *from, params)
+                                    : select_model_growing(pairs, params, config.learner.hidden_max);
     if (selected) selected->model = unwired(selected->model, wiring);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     training_seconds += seconds;
@@ -430,6 +434,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   int trained_steps = 0;
   int hidden = config.initial_hidden;
   int pairs = 0;
+  int model_pairs = 0;  // the pairs `model` was trained on (warm-start retrains it past enough)
   rig.teleport();
 
   for (std::size_t phase = 0; phase < config.phase_steps.size(); ++phase) {
@@ -457,8 +462,11 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       const Dataset data = pairs_of(experience.frames, false, config.learner.inputs);
       SelectionParams selection = config.selection;
       selection.seed = seed * 1000U + phase;
-      auto selected = timed_selection(data, selection, "phase " + std::to_string(phase + 1));
+      const int warm_pairs = config.learner.warm_start_pairs;
+      const bool warm = warm_pairs > 0 && model_pairs >= warm_pairs;
+      auto selected = timed_selection(data, selection, "phase " + std::to_string(phase + 1), warm ? &model : nullptr);
       if (selected) {
+        model_pairs = static_cast<int>(data.size());
         model = selected->model;
         hidden = model.hidden();
         ensemble = ForwardEnsemble(model);

@@ -38,6 +38,8 @@ const char* learner_options_help() {
          "  skip-no-echo                       changes to or from no echo count for nothing in the loss\n"
          "  hidden-max[=H]                     while the selection picks its largest size, try larger up to H\n"
          "                                     (default 32)\n"
+         "  warm-start[=N]                     once the model in use was chosen on N pairs (default 400), retrain\n"
+         "                                     it from its weights at its size instead of selecting anew\n"
          "  default                            corvid's default learner";
 }
 
@@ -135,6 +137,14 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       c.loss.kind = LossKind::absolute;
     } else if (key == "skip-no-echo" && value.empty()) {
       c.loss.skip_no_echo = true;
+    } else if (key == "warm-start") {
+      if (value.empty()) {
+        c.warm_start_pairs = 400;
+      } else if (!parse_float(value, v) || v < 1 || v > 1e6F || v != static_cast<float>(static_cast<int>(v))) {
+        return bad("the pairs a model must have been chosen on: a whole number 1..1000000");
+      } else {
+        c.warm_start_pairs = static_cast<int>(v);
+      }
     } else if (key == "hidden-max") {
       if (value.empty()) {
         c.hidden_max = kMaxHidden;
@@ -147,8 +157,13 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       return bad(
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
           "depth=D, weights=W1:W2:.., original-planner, faults, permute[=P0:..:P7], irprop-, change-inputs, "
-          "huber[=M], l1, skip-no-echo, hidden-max[=H])");
+          "huber[=M], l1, skip-no-echo, hidden-max[=H], warm-start[=N])");
     }
+  }
+  // The model in use plans in the robot's order; retraining it on rewired
+  // pairs would need it rewired first, which nothing here does.
+  if (c.warm_start_pairs > 0 && c.sensor_wiring != LearnerConfig{}.sensor_wiring) {
+    return Error{"learner '" + name + "': warm-start does not combine with permute"};
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;
   return c;

@@ -99,6 +99,7 @@ json learner_json(const LearnerConfig& learner) {
   if (learner.loss.kind != LossKind::squared) j["loss"] = to_string(learner.loss.kind);
   if (learner.loss.kind == LossKind::huber) j["huber_delta_m"] = learner.loss.huber_delta_m;
   if (learner.loss.skip_no_echo) j["skip_no_echo"] = true;
+  if (learner.warm_start_pairs > 0) j["warm_start_pairs"] = learner.warm_start_pairs;
   return j;
 }
 
@@ -336,6 +337,14 @@ std::string csv_summary(const json& results) {
     if (phase.contains("oracle")) {
       for (const auto& [goal, m] : phase["oracle"]["goals"].items()) row("oracle_reward_" + goal, m);
       for (const auto& [goal, m] : phase["oracle_clamped"]["goals"].items()) row("oracle_clamped_reward_" + goal, m);
+      for (const auto& [key, prefix] : {std::pair<const char*, const char*>{"oracle_by_depth", "oracle_depth"},
+                                        std::pair<const char*, const char*>{"oracle_held_action", "oracle_held"}}) {
+        if (!phase.contains(key)) continue;
+        for (const auto& [row_key, o] : phase[key].items()) {
+          if (std::string(key) == "oracle_by_depth" && row_key == "2") continue;  // `oracle` itself
+          for (const auto& [goal, m] : o["goals"].items()) row(prefix + row_key + "_reward_" + goal, m);
+        }
+      }
     }
     row("collisions_per_1000_steps", phase["collisions_per_1000_steps"]);
     row("forward_blocked_share", phase["forward_blocked_share"]);

@@ -54,6 +54,12 @@ struct LearnerConfig {
   // Beyond the thesis (issue 23): while model selection picks the largest
   // size of its grid, it tries larger ones up to this; 0 keeps the grid.
   int hidden_max = 0;
+  // Beyond the thesis (issue 23): once the model in use was chosen on at
+  // least this many pairs, each phase retrains it (retrain_model: its
+  // size, from its weights) instead of selecting among fresh networks; 0:
+  // never. A size chosen on the first few dozen pairs is too small to
+  // keep for life (phase 2's 49 pairs chose 2 hidden units).
+  int warm_start_pairs = 0;
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).

@@ -1,0 +1,100 @@
+// Warm starts (issue 23): retraining the model in use from its weights
+// instead of selecting among fresh networks.
+#include "corvid/trainer.hpp"
+
+#include <catch2/catch.hpp>
+
+using namespace corvid;
+
+namespace {
+
+// A 22-4-8 teacher's mapping of uniform inputs (names unique among the
+// test files: they share compile units).
+Dataset warm_teacher_pairs(int n, std::uint64_t seed, const InputLayout& layout = {}) {
+  Rng teacher_rng(4321);
+  const ForwardModel teacher = ForwardModel::random(4, teacher_rng, 0.8F);
+  Rng rng(seed);
+  Dataset d;
+  d.layout = layout;
+  d.inputs.resize(layout.input_size(), n);
+  for (int c = 0; c < n; ++c)
+    for (int r = 0; r < layout.input_size(); ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
+  d.targets = teacher.predict_batch(Eigen::MatrixXf(d.inputs.topRows(kInputSize)));
+  d.changes_m = d.targets * kOutputChangeScale_m;
+  return d;
+}
+
+SelectionParams warm_selection() {
+  SelectionParams s;
+  s.hidden_sizes = {4, 6};
+  s.restarts = 1;
+  s.seed = 9;
+  s.train.max_iterations = 300;
+  s.train.criterion = Criterion::mse;
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("a warm start is validated first: an epoch that only makes it worse returns it unchanged") {
+  const Dataset train = warm_teacher_pairs(200, 1);
+  const Dataset validation = warm_teacher_pairs(200, 2);
+  TrainParams p;
+  p.hidden = 6;
+  p.criterion = Criterion::mse;
+  p.max_iterations = 400;
+  const TrainOutcome trained = train_network(train, validation, p);
+  // One epoch whose first steps are the largest RPROP allows: the weights
+  // jump far off the fitted ones.
+  TrainParams wreck = p;
+  wreck.max_iterations = 1;
+  wreck.rprop.initial_step = 5.0F;
+  const TrainOutcome again = train_network_from(trained.model, train, validation, wreck);
+  CHECK(again.iterations == 1);
+  CHECK(again.best_iteration == 0);
+  CHECK(again.model == trained.model);
+  CHECK(again.validation_mse == Approx(trained.validation_mse));
+}
+
+TEST_CASE("a warm start keeps its size and improves on a model that has not converged") {
+  const Dataset train = warm_teacher_pairs(300, 3);
+  const Dataset validation = warm_teacher_pairs(300, 4);
+  TrainParams p;
+  p.hidden = 5;
+  p.criterion = Criterion::mse;
+  p.max_iterations = 50;
+  const TrainOutcome early = train_network(train, validation, p);
+  p.max_iterations = 400;
+  const TrainOutcome warm = train_network_from(early.model, train, validation, p);
+  CHECK(warm.model.hidden() == 5);
+  CHECK(warm.best_iteration > 0);
+  CHECK(warm.validation_mse < 0.8 * early.validation_mse);
+  // From its weights, not from fresh ones: the same 400 iterations from the
+  // seed's random start end elsewhere.
+  const TrainOutcome cold = train_network(train, validation, p);
+  CHECK(cold.model != warm.model);
+}
+
+TEST_CASE("retrain_model: one training at the model's size on select_model's split, refused for other inputs") {
+  const Dataset data = warm_teacher_pairs(400, 5);
+  const SelectionParams s = warm_selection();
+  const auto selected = select_model(data, s);
+  REQUIRE(selected.ok());
+  const Dataset more = warm_teacher_pairs(600, 6);
+  const auto retrained = retrain_model(more, selected->model, s);
+  REQUIRE(retrained.ok());
+  REQUIRE(retrained->table.size() == 1);
+  CHECK(retrained->model.hidden() == selected->model.hidden());
+  CHECK(retrained->table[0].hidden == selected->model.hidden());
+  CHECK(retrained->train_pairs == 300);
+  CHECK(retrained->validation_pairs == 300);
+  CHECK(retrained->validation.pairs == 300);
+
+  InputLayout with_changes;
+  with_changes.change_inputs = true;
+  const auto refused = retrain_model(warm_teacher_pairs(400, 7, with_changes), selected->model, s);
+  REQUIRE_FALSE(refused.ok());
+  CHECK_THAT(refused.error(), Catch::Contains("reads other inputs"));
+  CHECK_THAT(retrain_model(warm_teacher_pairs(10, 8), selected->model, s).error(),
+             Catch::Contains("too few usable training pairs: 10"));
+}
