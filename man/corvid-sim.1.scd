@@ -31,12 +31,15 @@ training with iRPROP-), *change-inputs* (the model also reads each sonar's
 change since the last frame), *hidden-max=32* (model selection grows past
 its grid's largest size while that size wins), *huber=0.02* and *l1*
 (the Huber or the absolute loss instead of the squared error),
-*skip-no-echo* (changes to or from no echo count for nothing in the loss)
-(the help of
+*skip-no-echo* (changes to or from no echo count for nothing in the loss),
+*warm-start=400* (once the model in use was chosen on that many pairs,
+retrain it from its weights instead of selecting anew) (the help of
 *corvid-sim experiment* lists them). *--compare* _A_,_B_,... runs several on the same seeds
 into _DIR_/_learner_/ and writes one table, _DIR_/compare.md and
-compare.json, marking every figure whose 95 % interval is separated from
-the first learner's.
+compare.json, marking every figure whose seed-by-seed difference from the
+first learner's has its 95 % interval wholly above or below 0; the
+oracles run with the first learner only, and the table takes their rows
+and the direction ceilings from it.
 
 *compare* makes that table again from earlier experiments' directories,
 each named by the learner it ran; they must share the world and the seeds.

@@ -50,6 +50,12 @@ writes the same CSV as *corvid-log export --csv*.
 	the last frame, x10 and clamped, and is written as model file version 3.
 	*eval* reads the inputs the model's file records.
 
+*--from* _MODEL_
+	(fit) Beyond the thesis: retrain the file's (first) network from its
+	weights at its size, one training instead of the selection, as corvidd
+	does with learning.warm_start_pairs. Its inputs are the file's; not
+	with *--hidden*, *--restarts* or *--change-inputs*.
+
 # EXIT STATUS
 
 0 on success, 1 with one message on any error (nothing is overwritten), 2

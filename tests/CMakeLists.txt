@@ -69,9 +69,11 @@ set(corvid_test_sources
 add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 # Compiled eight files to a unit: the test files instantiate the same
 # Catch2, Eigen, JSON and spdlog templates, and generating that code once
-# per unit instead of once per file cut the test binary's compile from 465
-# to about 200 CPU seconds a preset (four presets in scripts/test, on 2
-# cores). A file edited recompiles its unit (about 40 s): turn it off with
+# per unit instead of once per file cut the test binary's compile from 463
+# to 213 CPU seconds (host preset, measured with `time ninja corvid_tests`
+# from cold; four presets in scripts/test, on 2 cores). Helpers in a test
+# file's anonymous namespace share a unit with seven other files: give
+# them names of their own. A file edited recompiles its unit (about 40 s):
 # -DCORVID_UNITY_TESTS=OFF while iterating on one test.
 option(CORVID_UNITY_TESTS "Compile the test binary's files eight to a unit" ON)
 if(CORVID_UNITY_TESTS)

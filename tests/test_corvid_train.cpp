@@ -74,6 +74,30 @@ TEST_CASE("corvid-train fit --members 3 writes an ensemble file that eval names"
   CHECK_THAT(nine.err, Catch::Contains("--members"));
 }
 
+TEST_CASE("corvid-train fit --from retrains a model file from its weights at its size") {
+  const auto dir = scratch_dir("train_from");
+  corvid::test::write_corridor_log(dir / "log", 300, 4);
+  const std::string first = (dir / "first.bin").string(), again = (dir / "again.bin").string();
+  const Run fit = run({"fit", "--log", (dir / "log").string(), "--out", first, "--hidden", "3", "--restarts", "1",
+                       "--max-iterations", "40", "--hold-out-newest", "50"});
+  REQUIRE(fit.code == 0);
+  const Run warm = run({"fit", "--log", (dir / "log").string(), "--out", again, "--from", first, "--max-iterations",
+                        "300", "--hold-out-newest", "50"});
+  INFO(warm.out << warm.err);
+  REQUIRE(warm.code == 0);
+  CHECK_THAT(warm.out, Catch::Contains("retraining " + first + " (hidden 3) from its weights"));
+  const auto before = load_model(first), after = load_model(again);
+  REQUIRE(before.ok());
+  REQUIRE(after.ok());
+  CHECK(after->ensemble.hidden() == 3);
+  // Forty iterations left room: three hundred more from there score better.
+  CHECK(after->metadata.validation_direction_accuracy > before->metadata.validation_direction_accuracy);
+  // The size and the inputs are the file's: asking for others is an error.
+  const Run sized = run({"fit", "--log", (dir / "log").string(), "--out", again, "--from", first, "--hidden", "4"});
+  CHECK(sized.code != 0);
+  CHECK_THAT(sized.err, Catch::Contains("--from") && Catch::Contains("--hidden"));
+}
+
 TEST_CASE("corvid-train error paths give one clear message and overwrite nothing") {
   const auto dir = scratch_dir("train_errors");
   const std::string out = (dir / "keep.bin").string();

@@ -425,6 +425,39 @@ TEST_CASE("corvidd configured for three ensemble members trains, saves and plans
   CHECK_THAT(daemon.log(), Catch::Contains("new model in use: hidden 4, 3 members"));
 }
 
+TEST_CASE("with learning.warm_start_pairs corvidd retrains a model trained on enough pairs from its weights") {
+  const auto dir = scratch_dir("daemon_warm_start");
+  corvid::test::write_corridor_log(dir / "state" / "experience", 400, 9);
+  std::string text = replace(small_training(200), "warm_start_pairs = 0", "warm_start_pairs = 100");
+  text = replace(text, "hidden_sizes = [4]", "hidden_sizes = [2, 4]");
+  SimDaemon daemon(dir, text, {}, {}, "20");
+  auto decided = [](int n) {
+    return [n](const json& j) {
+      return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() >= n;
+    };
+  };
+  // The random model in use was trained on no pairs: a selection.
+  REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);
+  json status = daemon.status_when(decided(1), std::chrono::seconds(30));
+  INFO(daemon.log());
+  REQUIRE(status["training"]["accepted"].get<int>() == 1);
+  const auto first = load_model((dir / "state" / "model.bin").string());
+  REQUIRE(first.ok());
+  REQUIRE(first->metadata.sample_count >= 100);
+  // The trained one was: retrained, once, at its size.
+  REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);
+  status = daemon.status_when(decided(2), std::chrono::seconds(30));
+  const std::string log = daemon.log();
+  CHECK(count_of(log, "from its weights") == 1);
+  CHECK_THAT(log, Catch::Contains("retraining the model in use (hidden " + std::to_string(first->ensemble.hidden()) +
+                                  ", trained on " + std::to_string(first->metadata.sample_count) + " pairs)"));
+  const auto second = load_model((dir / "state" / "model.bin").string());
+  REQUIRE(second.ok());
+  CHECK(second->ensemble.hidden() == first->ensemble.hidden());
+  daemon.child->signal(SIGTERM);
+  CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
+}
+
 TEST_CASE("addresses are checked before they are narrowed to a byte") {
   const std::string shipped = shipped_config();
   auto sonar = parse_config(replace(shipped, "0x70, 0x71", "0x170, 0x71"), "test.toml");

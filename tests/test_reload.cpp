@@ -70,6 +70,7 @@ std::string every_runtime_key_changed() {
       {"loss = \"squared\"", "loss = \"huber\""},
       {"huber_delta_m = 0.02", "huber_delta_m = 0.03"},
       {"skip_no_echo = false", "skip_no_echo = true"},
+      {"warm_start_pairs = 0", "warm_start_pairs = 500"},
       {"ensemble_members = 1", "ensemble_members = 3"},
       {"spread_penalty = 0.0", "spread_penalty = 0.5"},
       {"level = \"info\"", "level = \"debug\""},

@@ -1,5 +1,6 @@
 // Warm starts (issue 23): retraining the model in use from its weights
 // instead of selecting among fresh networks.
+#include "corvid/encoding.hpp"
 #include "corvid/trainer.hpp"
 
 #include <catch2/catch.hpp>

@@ -306,6 +306,13 @@ const std::vector<Row>& rows() {
                         "for a distance) counts for nothing in the training's loss; the verification still "
                         "scores every sonar.",
                         training));
+    t.push_back(integer("learning.warm_start_pairs", CORVID_AT(learning.warm_start_pairs), 0, kNoLimit, "pairs",
+                        "Beyond the thesis: once the model in use was trained on at least this many pairs (its "
+                        "file records them), a training retrains it from its weights at its size, one training "
+                        "instead of the selection's hidden_sizes x restarts, and the gate judges it as any "
+                        "candidate. 0 selects anew every time, as the thesis does. In the simulator it cost "
+                        "a twentieth of a selection's time (bench/README.md).",
+                        training));
 
     t.push_back(
         choice("logging.level", CORVID_AT(log_level),

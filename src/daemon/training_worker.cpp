@@ -133,8 +133,22 @@ void Daemon::trainer_thread() {
       set_status("training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
                  std::to_string(p.hidden) + ", iteration " + std::to_string(p.iteration) + ")");
     };
-    log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
-    auto selected = select_model(train, s, control);
+    // Beyond the thesis (issue 23): a model in use trained on enough pairs
+    // is retrained from its weights at its size, one training instead of
+    // the grid's; `in_use` holds it for the training's length.
+    const ModelStore::Entry in_use = models_.current();
+    const ForwardModel& in_use_model = in_use.models->member(0);
+    const bool warm = learning.warm_start_pairs > 0 &&
+                      in_use.metadata.sample_count >= static_cast<std::uint64_t>(learning.warm_start_pairs) &&
+                      in_use_model.layout() == train.layout;
+    if (warm) {
+      log_->info("training on {} pairs ({} held out for verification): retraining the model in use (hidden {}, "
+                 "trained on {} pairs) from its weights",
+                 train.size(), verify, in_use_model.hidden(), in_use.metadata.sample_count);
+    } else {
+      log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
+    }
+    auto selected = warm ? retrain_model(train, in_use_model, s, control) : select_model(train, s, control);
     if (!selected || selected->cancelled) {
       set_status(selected ? "cancelled" : "failed: " + selected.error());
       training_ = false;

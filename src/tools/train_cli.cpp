@@ -18,6 +18,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 namespace corvid {
@@ -107,7 +108,17 @@ Status check_writable(const std::string& path) {
 
 int fit(const std::string& log_dir, const std::string& out_path, const std::string& hidden, int restarts,
         std::uint64_t seed, int max_iterations, const std::string& criterion, double validation_fraction,
-        Eigen::Index hold_out_newest, int members, const FilterOptions& filter, std::ostream& out, std::ostream& err) {
+        Eigen::Index hold_out_newest, int members, const std::string& from_path, FilterOptions filter,
+        std::ostream& out, std::ostream& err) {
+  // A warm start (issue 23, corvidd's learning.warm_start_pairs): the
+  // pairs in the inputs the model reads.
+  std::optional<ForwardModel> from;
+  if (!from_path.empty()) {
+    auto loaded = load_model(from_path);
+    if (!loaded) return fail(err, loaded.error());
+    from = loaded->ensemble.member(0);
+    filter.change_inputs = from->layout().change_inputs;
+  }
   SelectionParams s;
   s.restarts = restarts;
   s.seed = seed;
@@ -160,7 +171,10 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
     }
     last_run = p.run;
   };
-  auto result = select_model(data->data, s, control);
+  if (from) {
+    out << "retraining " << from_path << " (hidden " << from->hidden() << ") from its weights\n";
+  }
+  auto result = from ? retrain_model(data->data, *from, s, control) : select_model(data->data, s, control);
   if (tty) out << "\n";
   if (!result) {
     err << "corvid-train: " << result.error() << " (log " << log_dir << ")\n";
@@ -321,9 +335,19 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxEnsemble));
   filter.add_to(*fit_cmd);
-  fit_cmd->add_flag("--change-inputs", filter.change_inputs,
-                    "beyond the thesis: the model also reads each sonar's change since the last frame "
-                    "(x10, clamped); written as model file version 3");
+  auto* change_inputs = fit_cmd->add_flag("--change-inputs", filter.change_inputs,
+                                          "beyond the thesis: the model also reads each sonar's change since the "
+                                          "last frame (x10, clamped); written as model file version 3");
+  std::string from_path;
+  fit_cmd
+      ->add_option("--from", from_path,
+                   "beyond the thesis: retrain this model file's (first) network from its weights at its size, "
+                   "one training instead of the selection, as corvidd's learning.warm_start_pairs; its inputs are "
+                   "the file's")
+      ->check(CLI::ExistingFile)
+      ->excludes(change_inputs)
+      ->excludes(fit_cmd->get_option("--hidden"))
+      ->excludes(fit_cmd->get_option("--restarts"));
 
   CLI::App* eval_cmd = app.add_subcommand("eval", "metrics of a model on a log");
   eval_cmd->add_option("--model", model_path, "model file")->required();
@@ -343,7 +367,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   try {
     if (fit_cmd->parsed()) {
       return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction,
-                 hold_out_newest, members, filter, out, err);
+                 hold_out_newest, members, from_path, filter, out, err);
     }
     if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
     return export_csv(log_dir, csv_path, out, err);
