@@ -142,9 +142,10 @@ void Daemon::trainer_thread() {
                       in_use.metadata.sample_count >= static_cast<std::uint64_t>(learning.warm_start_pairs) &&
                       in_use_model.layout() == train.layout;
     if (warm) {
-      log_->info("training on {} pairs ({} held out for verification): retraining the model in use (hidden {}, "
-                 "trained on {} pairs) from its weights",
-                 train.size(), verify, in_use_model.hidden(), in_use.metadata.sample_count);
+      log_->info(
+          "training on {} pairs ({} held out for verification): retraining the model in use (hidden {}, "
+          "trained on {} pairs) from its weights",
+          train.size(), verify, in_use_model.hidden(), in_use.metadata.sample_count);
     } else {
       log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
     }
