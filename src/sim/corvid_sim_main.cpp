@@ -39,7 +39,7 @@ struct Options {
   std::string out = "results";
   int seeds = 3, first_seed = 1, restarts = 0, max_iterations = 0;
   int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
-  bool quick = false, no_oracle = false, no_generalization = false;
+  bool quick = false, no_oracle = false, no_generalization = false, lifetime = false;
   double specular_deg = SonarParams{}.specular_deg;
   double edge_range_m = SonarParams{}.edge_range_m;
   // The governor's obstacle memory (corvid.toml's safety.memory_* keys).
@@ -132,6 +132,8 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
     }
   }
   if (o.no_generalization) config.generalization_pairs.clear();
+  // Issue 23: the robot does not stop at the thesis's 5000 steps.
+  if (o.lifetime) config.phase_steps.insert(config.phase_steps.end(), {20000, 50000});
   config.sim.sonar.specular_deg = o.specular_deg;
   config.sim.sonar.edge_range_m = o.edge_range_m;
   config.learner = *learner;
@@ -311,6 +313,9 @@ int main(int argc, char** argv) {
                   "and write OUT/compare.{json,md}")
       ->delimiter(',')
       ->excludes("--learner");
+  exp->add_flag("--lifetime", o.lifetime,
+                "two phases more, at 20000 and 50000 exploration steps: where accuracy and rewards stop growing "
+                "(a thesis-learner seed's training grows about tenfold)");
   exp->add_flag("--no-generalization", o.no_generalization,
                 "skip the generalisation analysis (most of a seed's training time)");
   exp->add_option("--collision-log", o.collision_log,
