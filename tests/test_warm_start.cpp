@@ -35,15 +35,20 @@ SelectionParams warm_selection() {
   return s;
 }
 
+TrainParams warm_training(int hidden, int iterations) {
+  TrainParams p;
+  p.hidden = hidden;
+  p.criterion = Criterion::mse;
+  p.max_iterations = iterations;
+  return p;
+}
+
 }  // namespace
 
 TEST_CASE("a warm start is validated first: an epoch that only makes it worse returns it unchanged") {
   const Dataset train = warm_teacher_pairs(200, 1);
   const Dataset validation = warm_teacher_pairs(200, 2);
-  TrainParams p;
-  p.hidden = 6;
-  p.criterion = Criterion::mse;
-  p.max_iterations = 400;
+  const TrainParams p = warm_training(6, 400);
   const TrainOutcome trained = train_network(train, validation, p);
   // One epoch whose first steps are the largest RPROP allows: the weights
   // jump far off the fitted ones.
@@ -60,10 +65,7 @@ TEST_CASE("a warm start is validated first: an epoch that only makes it worse re
 TEST_CASE("a warm start keeps its size and improves on a model that has not converged") {
   const Dataset train = warm_teacher_pairs(300, 3);
   const Dataset validation = warm_teacher_pairs(300, 4);
-  TrainParams p;
-  p.hidden = 5;
-  p.criterion = Criterion::mse;
-  p.max_iterations = 50;
+  TrainParams p = warm_training(5, 50);
   const TrainOutcome early = train_network(train, validation, p);
   p.max_iterations = 400;
   const TrainOutcome warm = train_network_from(early.model, train, validation, p);
