@@ -6,7 +6,7 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 
 # SYNOPSIS
 
-*corvid-sim experiment* [*--world* _FILE_] [*--seeds* _N_] [*--first-seed* _N_] [*--jobs* _N_] [*--quick*] [*--restarts* _N_] [*--no-generalization*] [*--learner* _NAME_|*--compare* _A_,_B_,...] *--out* _DIR_
+*corvid-sim experiment* [*--world* _FILE_] [*--seeds* _N_] [*--first-seed* _N_] [*--jobs* _N_] [*--quick*] [*--restarts* _N_] [*--no-generalization*] [*--lifetime*] [*--learner* _NAME_|*--compare* _A_,_B_,...] *--out* _DIR_
 
 *corvid-sim merge* _OUT_ _DIR_...
 
@@ -22,7 +22,8 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 
 *experiment* runs the thesis's protocol on the simulated robot: learning
 phases, evaluations of each goal, the oracle, and writes results.json,
-summary.csv and each seed's log and paths to _DIR_.
+summary.csv and each seed's log and paths to _DIR_. *--lifetime* adds two
+phases, at 20000 and 50000 exploration steps.
 
 *--learner* _NAME_ runs another learner than the thesis's: options joined
 by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,
