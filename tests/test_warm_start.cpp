@@ -5,6 +5,9 @@
 
 #include <catch2/catch.hpp>
 
+#include <cmath>
+#include <limits>
+
 using namespace corvid;
 
 namespace {
@@ -60,6 +63,18 @@ TEST_CASE("a warm start is validated first: an epoch that only makes it worse re
   CHECK(again.best_iteration == 0);
   CHECK(again.model == trained.model);
   CHECK(again.validation_mse == Approx(trained.validation_mse));
+}
+
+TEST_CASE("retrain_model refuses a model in use that scores no finite error, instead of returning it") {
+  const Dataset data = warm_teacher_pairs(300, 5);
+  const SelectionParams s = warm_selection();
+  auto selected = select_model(data, s);
+  REQUIRE(selected.ok());
+  ForwardModel broken = selected->model;
+  broken.output_bias()(0) = std::numeric_limits<float>::quiet_NaN();
+  const auto refused = retrain_model(data, broken, s);
+  REQUIRE_FALSE(refused.ok());
+  CHECK_THAT(refused.error(), Catch::Contains("without a finite validation error"));
 }
 
 TEST_CASE("a warm start keeps its size and improves on a model that has not converged") {

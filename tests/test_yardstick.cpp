@@ -244,6 +244,11 @@ TEST_CASE("compare carries the first learner's oracle rows and ceilings, which -
   CHECK_THAT(table, Catch::Contains("| oracle, exact, each action held 4 steps | -0.350 | 9.250 | -0.125 |"));
   CHECK_THAT(table, Catch::Contains("71.3 % knowing the noise-free next reading"));
   CHECK_THAT(table, Catch::Contains("93.8 % knowing both noise-free readings"));
+  CHECK_THAT(table, Catch::Contains(" seeds, phase 4; "));
+  // A lifetime's last phase is the one the table shows, and names.
+  json lifetime = base;
+  lifetime["phases"][1]["phase"] = 6;
+  CHECK_THAT(compare_markdown(compare_json({{"thesis", lifetime}})), Catch::Contains(" seeds, phase 6; "));
   // Without any, no rows.
   const std::string plain = compare_markdown(compare_json({{"thesis", base}}));
   CHECK_THAT(plain, !Catch::Contains("oracle, exact"));

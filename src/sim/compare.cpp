@@ -206,7 +206,12 @@ std::string compare_markdown(const json& c) {
     return s.str();
   };
   auto mark = [](int v) { return v > 0 ? " ▲" : (v < 0 ? " ▼" : ""); };
-  o << "World " << c["world"].get<std::string>() << ", " << c["seeds"].size() << " seeds, phase 4; ± is the 95 % "
+  // The last phase: the thesis's 4, or 6 with --lifetime.
+  const json& learners = c["learners"];
+  const json last_phase =
+      learners.empty() || learners[0]["phases"].empty() ? json(4) : learners[0]["phases"].back()["phase"];
+  o << "World " << c["world"].get<std::string>() << ", " << c["seeds"].size() << " seeds, phase " << last_phase.dump()
+    << "; ± is the 95 % "
     << "interval over seeds; ▲/▼: the seed-by-seed difference from " << c["baseline"].get<std::string>()
     << " has its 95 % Student's t interval wholly above / below 0 (the paired table below).\n\n";
   o << "| learner | hold distance | maximize distances | keep forward distance | gain share h/m/k | direction % "
