@@ -35,6 +35,13 @@ Result<Split> split_pairs(const Dataset& data, const SelectionParams& params) {
   return Split{{order.begin(), cut}, {cut, order.end()}};
 }
 
+// One training's row of the selection table.
+SelectionEntry entry_of(const TrainParams& trained, int restart, const TrainOutcome& run) {
+  return {trained.hidden,     restart,  trained.seed,         run.iterations,
+          run.best_iteration, run.stop, run.validation_error, run.validation_direction_accuracy,
+          run.validation_mse};
+}
+
 }  // namespace
 
 std::vector<Eigen::Index> shuffled_indices(Eigen::Index n, std::uint64_t seed) {
@@ -79,8 +86,7 @@ Result<SelectionResult> select_model(const Dataset& data, const SelectionParams&
       tp.hidden = h;
       tp.seed = params.seed * 1000003ULL + static_cast<std::uint64_t>(where.run);
       TrainOutcome run = train_network(train, validation, tp, control, where);
-      result.table.push_back({h, r, tp.seed, run.iterations, run.best_iteration, run.stop, run.validation_error,
-                              run.validation_direction_accuracy, run.validation_mse});
+      result.table.push_back(entry_of(tp, r, run));
       if (run.cancelled) {
         result.cancelled = true;
         break;
@@ -118,8 +124,7 @@ Result<SelectionResult> retrain_model(const Dataset& data, const ForwardModel& s
   SelectionResult result;
   result.train_pairs = train.size();
   result.validation_pairs = validation.size();
-  result.table.push_back({tp.hidden, 0, tp.seed, run.iterations, run.best_iteration, run.stop, run.validation_error,
-                          run.validation_direction_accuracy, run.validation_mse});
+  result.table.push_back(entry_of(tp, 0, run));
   result.cancelled = run.cancelled;
   if (!run.model.finite() || !std::isfinite(run.validation_error)) {
     return Error{"the warm start ended without a finite validation error"};

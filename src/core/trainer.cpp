@@ -348,11 +348,15 @@ TrainOutcome train_from(const ForwardModel* start, const PairView& train, const 
   const Layout layout{hidden, train.data().layout};
   Network check(layout, validation, params.resident_pairs);
 
+  const bool direction = params.criterion != Criterion::mse;
+  auto validation_error = [&](const Eigen::VectorXf& theta) {
+    return criterion_error(params.criterion, check.pass(theta, nullptr, direction));
+  };
   TrainOutcome out;
   double best_error = std::numeric_limits<double>::infinity();
   if (start != nullptr) {
     run.set_parameters(from_model(layout, *start));
-    best_error = criterion_error(params.criterion, check.pass(run.parameters(), nullptr, true));
+    best_error = validation_error(run.parameters());
   }
   Eigen::VectorXf best = run.parameters();
   int stale_validations = 0;
@@ -369,8 +373,7 @@ TrainOutcome train_from(const ForwardModel* start, const PairView& train, const 
     out.iterations = iteration;
     if (iteration % params.validate_every == 0 || iteration == params.max_iterations) {
       const Eigen::VectorXf& theta = run.parameters();
-      const bool direction = params.criterion != Criterion::mse;
-      const double v_error = criterion_error(params.criterion, check.pass(theta, nullptr, direction));
+      const double v_error = validation_error(theta);
       if (std::isfinite(v_error) && v_error < best_error && theta.allFinite()) {
         best_error = v_error;
         best = theta;

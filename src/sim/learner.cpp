@@ -18,6 +18,17 @@ bool parse_float(const std::string& text, float& out) {
   return true;
 }
 
+// A whole number lo..hi, written as parse_float reads it ("3", "3.0").
+bool parse_whole(const std::string& text, int lo, int hi, int& out) {
+  float v = 0.0F;
+  if (!parse_float(text, v) || v < static_cast<float>(lo) || v > static_cast<float>(hi) ||
+      v != static_cast<float>(static_cast<int>(v))) {
+    return false;
+  }
+  out = static_cast<int>(v);
+  return true;
+}
+
 }  // namespace
 
 const char* learner_options_help() {
@@ -66,10 +77,8 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
     } else if (key == "ensemble") {
       if (value.empty()) {
         c.ensemble = 5;
-      } else if (!parse_float(value, v) || v < 1 || v > kMaxEnsemble || v != static_cast<float>(static_cast<int>(v))) {
+      } else if (!parse_whole(value, 1, kMaxEnsemble, c.ensemble)) {
         return bad("members must be a whole number 1.." + std::to_string(kMaxEnsemble));
-      } else {
-        c.ensemble = static_cast<int>(v);
       }
     } else if (key == "risk") {
       if (value.empty()) {
@@ -81,10 +90,9 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       }
       if (c.ensemble < 2) c.ensemble = 5;  // a spread needs members
     } else if (key == "depth") {
-      if (!parse_float(value, v) || v < 1 || v > kMaxPlanDepth || v != static_cast<float>(static_cast<int>(v))) {
+      if (!parse_whole(value, 1, kMaxPlanDepth, c.depth)) {
         return bad("depth must be a whole number 1.." + std::to_string(kMaxPlanDepth));
       }
-      c.depth = static_cast<int>(v);
     } else if (key == "original-planner" && value.empty()) {
       // The thesis describes two levels weighted 1, 2 (5.4.4); the
       // original implementation's code searched three, weighted 1, 1, 3.
@@ -110,13 +118,13 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
         std::string x;
         std::size_t i = 0;
         std::array<bool, kSensorCount> seen{};
+        int sonar = 0;
         while (std::getline(ws, x, ':')) {
-          if (i >= w.size() || !parse_float(x, v) || v < 0 || v >= kSensorCount ||
-              v != static_cast<float>(static_cast<int>(v)) || seen[static_cast<std::size_t>(v)]) {
+          if (i >= w.size() || !parse_whole(x, 0, kSensorCount - 1, sonar) || seen[static_cast<std::size_t>(sonar)]) {
             return bad("a permutation of 0..7 separated by ':'");
           }
-          seen[static_cast<std::size_t>(v)] = true;
-          w[i++] = static_cast<int>(v);
+          seen[static_cast<std::size_t>(sonar)] = true;
+          w[i++] = sonar;
         }
         if (i != w.size()) return bad("a permutation of 0..7 separated by ':'");
       }
@@ -140,18 +148,14 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
     } else if (key == "warm-start") {
       if (value.empty()) {
         c.warm_start_pairs = 400;
-      } else if (!parse_float(value, v) || v < 1 || v > 1e6F || v != static_cast<float>(static_cast<int>(v))) {
+      } else if (!parse_whole(value, 1, 1000000, c.warm_start_pairs)) {
         return bad("the pairs a model must have been chosen on: a whole number 1..1000000");
-      } else {
-        c.warm_start_pairs = static_cast<int>(v);
       }
     } else if (key == "hidden-max") {
       if (value.empty()) {
         c.hidden_max = kMaxHidden;
-      } else if (!parse_float(value, v) || v < 1 || v > kMaxHidden || v != static_cast<float>(static_cast<int>(v))) {
+      } else if (!parse_whole(value, 1, kMaxHidden, c.hidden_max)) {
         return bad("the largest hidden size must be a whole number 1.." + std::to_string(kMaxHidden));
-      } else {
-        c.hidden_max = static_cast<int>(v);
       }
     } else {
       return bad(
