@@ -144,6 +144,32 @@ std::uint8_t power_data(float power, const SabertoothConfig& config) {
   return static_cast<std::uint8_t>(std::clamp<long>(value, 0, sabertooth::kMaxData));
 }
 
+namespace {
+
+// Simplified serial's signed level: 63 steps a direction instead of 127.
+long simplified_steps(float power, const SabertoothConfig& config) {
+  const long steps = std::lround(static_cast<float>(power_data(power, config)) * 63.0F / sabertooth::kMaxData);
+  return power < 0.0F ? -steps : steps;
+}
+
+}  // namespace
+
+bool stands_still(MotorState motors, const SabertoothConfig& config) {
+  // drive() sends a stop for these.
+  if (!std::isfinite(motors.forward) || !std::isfinite(motors.turn)) return true;
+  const auto none = [&](float power) {
+    return config.protocol == SabertoothProtocol::simplified ? simplified_steps(power, config) == 0
+                                                             : power_data(power, config) == 0;
+  };
+  // Mixed mode sends the forward and turn speeds themselves (swapped or
+  // signed by the inversions, which a zero does not care about).
+  if (config.protocol == SabertoothProtocol::packetized && config.mixed) {
+    return none(motors.forward) && none(motors.turn);
+  }
+  const TrackPower power = track_power(motors);
+  return none(power.left) && none(power.right);
+}
+
 float sent_power(float power, const SabertoothConfig& config) {
   const float magnitude = static_cast<float>(power_data(power, config)) / static_cast<float>(sabertooth::kMaxData);
   return power < 0.0F ? -magnitude : magnitude;
@@ -161,8 +187,7 @@ SerialResult Sabertooth::drive(MotorState motors) {
 
   if (config_.protocol == SabertoothProtocol::simplified) {
     auto level = [&](float p, std::uint8_t stop) {
-      const float s = p < 0.0F ? -static_cast<float>(scale(p)) : static_cast<float>(scale(p));
-      return static_cast<std::uint8_t>(stop + std::lround(s * 63.0F / sabertooth::kMaxData));
+      return static_cast<std::uint8_t>(stop + simplified_steps(p, config_));
     };
     const float m1 = config_.left_motor == 1 ? power.left : power.right;
     const float m2 = config_.left_motor == 1 ? power.right : power.left;

@@ -31,6 +31,16 @@ bool SabertoothLink::set_power_limits(float deadband, float max_power) {
   return true;
 }
 
+bool SabertoothLink::stands_still(MotorState motors) const {
+  // The limits the next drive() hands over; the rest of the configuration
+  // (protocol, mixing) never changes, so reading it while the supervisor
+  // owns the Sabertooth races with nothing.
+  SabertoothConfig next = tracks_.config();
+  next.deadband = deadband_;
+  next.max_power = max_power_;
+  return corvid::stands_still(motors, next);
+}
+
 bool SabertoothLink::drive(MotorState motors) {
   if (!up_.load(std::memory_order_acquire)) return false;
   if (limits_pending_) limits_pending_ = !tracks_.set_power_limits(deadband_, max_power_);

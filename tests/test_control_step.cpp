@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 using namespace corvid;
@@ -205,4 +206,66 @@ TEST_CASE("on a bus held low each transfer costs the adapter timeout, and the st
   // At most the eight triggers and eight reads of one cycle time out.
   CHECK(longest_ns <= (2 * 70 + 16 * 10) * kMs);
   WARN("longest step with the bus held low (10 ms adapter timeout): " << longest_ns / 1000 << " us");
+}
+
+namespace {
+
+// Plans as the planner does, then commands `creep` instead when it is set
+// (as a governor limit shrinking towards an obstacle does); remembers the
+// motor state each plan started from.
+class CreepingSource final : public PlanSource {
+ public:
+  explicit CreepingSource(const ForwardModel& model) : model_(model) {}
+  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
+            float epsilon, Rng& rng) const override {
+    planned_from = last.motors;
+    Plan p = planner.plan(model_, previous, last, room, goal, epsilon, rng);
+    if (creep) p.motors = *creep;
+    return p;
+  }
+  std::optional<MotorState> creep;
+  mutable MotorState planned_from;
+
+ private:
+  const ForwardModel& model_;
+};
+
+}  // namespace
+
+TEST_CASE(
+    "a command the tracks get no power from is a standstill: sent, recorded and planned on as one, so that the "
+    "robot can turn on the spot next") {
+  Rig rig;
+  CreepingSource source(rig.model);
+  rig.source = &source;
+  // The rig's Sabertooth: deadband 0.02, full power 1 (SabertoothConfig{}).
+  source.creep = MotorState{0.015F, 0.0F};
+  const StepResult& crept = rig.run(ControlMode::goal);
+  CHECK_FALSE(moving(crept.plan.motors));
+  CHECK_FALSE(moving(crept.applied));
+  CHECK(rig.serial.motor1() == 0.0F);
+  CHECK(rig.serial.motor2() == 0.0F);
+
+  source.creep.reset();
+  const StepResult& next = rig.run(ControlMode::goal);
+  CHECK_FALSE(moving(source.planned_from));
+  CHECK_FALSE(moving(next.record.frame.motors));
+  // From standstill the turn candidates turn (from any forward speed, the
+  // actions would keep the turn at zero).
+  const auto slot = [](Action a) {
+    return static_cast<std::size_t>(std::find(kAllActions.begin(), kAllActions.end(), a) - kAllActions.begin());
+  };
+  CHECK(next.plan.candidates[slot(Action::turn_right)].turn > 0.0F);
+  CHECK(next.plan.candidates[slot(Action::turn_left)].turn < 0.0F);
+
+  // At the deadband the tracks move: the command is kept as it is.
+  source.creep = MotorState{0.02F, 0.0F};
+  const StepResult& slow = rig.run(ControlMode::goal);
+  CHECK(slow.plan.motors.forward == 0.02F);
+  CHECK(slow.applied.forward == 0.02F);
+  CHECK(rig.serial.motor1() > 0.0F);
+  // A reload's deadband counts from the next command on.
+  REQUIRE(rig.link.set_power_limits(0.05F, 1.0F));
+  source.creep = MotorState{0.04F, 0.0F};
+  CHECK_FALSE(moving(rig.run(ControlMode::goal).applied));
 }

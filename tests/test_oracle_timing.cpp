@@ -95,7 +95,7 @@ TEST_CASE("the oracle's prediction of a step is what the noise-free simulator re
       continue;
     }
     ++compared;
-    moved += now.plan.motors.forward != 0.0F || now.plan.motors.turn != 0.0F ? 1 : 0;
+    moved += stands_still(now.plan.motors, robot.tracks.config()) ? 0 : 1;
     changed += (next.distances_m - now.record.frame.distances_m).cwiseAbs().maxCoeff() >= 0.01F ? 1 : 0;
     for (int i = 0; i < kSensorCount; ++i) {
       INFO("step " << k << ", sonar " << i);
@@ -103,10 +103,11 @@ TEST_CASE("the oracle's prediction of a step is what the noise-free simulator re
       CHECK(std::lround(now.plan.predicted_next_m(i) * 100.0F) == std::lround(next.distances_m(i) * 100.0F));
     }
   }
-  // Most steps compared, most of them moving, and many seeing the room
-  // change: a prediction of "no change" would not pass.
+  // Most steps compared, many of them with the tracks powered (183 of 394
+  // when written), and many seeing the room change: a prediction of "no
+  // change" would not pass.
   CHECK(compared > kSteps * 9 / 10);
-  CHECK(moved > compared / 2);
+  CHECK(moved > compared * 2 / 5);
   CHECK(changed > compared / 5);
 }
 

@@ -141,10 +141,13 @@ TEST_CASE("a reload applies every runtime key, each visible in status, and refus
     CHECK(later["epsilon"].get<double>() == Approx(0.2));
     CHECK(later["last_step"]["mode"] == "explore");
     CHECK(later["last_step"]["goal"] == "keep_forward_distance");
+    // Twenty steps, and on until the tracks move (exploration may hold
+    // still for a while), at most a hundred.
     double largest = 0.0;
-    for (int i = 0; i < 20; ++i) {
-      const json now =
-          d.status_when([&](const json& j) { return j["steps"].get<int>() > later["steps"].get<int>() + i; });
+    int seen = later["steps"].get<int>();
+    for (int i = 0; i < 20 || (largest == 0.0 && i < 100); ++i) {
+      const json now = d.status_when([&](const json& j) { return j["steps"].get<int>() > seen; });
+      seen = now["steps"].get<int>();
       for (const auto& m : now["devices"]["simulated_robot"]["motor_outputs"]) {
         largest = std::max(largest, std::abs(m.get<double>()));
       }

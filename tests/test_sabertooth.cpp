@@ -7,6 +7,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <limits>
 
 using namespace corvid;
 using corvid::sim::SimSabertooth;
@@ -112,6 +113,62 @@ TEST_CASE("mixed mode and simplified serial") {
   CHECK(port.take() == expect("simplified_full_reverse"));
   tracks.stop();
   CHECK(port.take() == expect("simplified_stop"));
+}
+
+TEST_CASE("stands_still says exactly when drive() sends neither track any power, in every protocol") {
+  // Literal points: full power, no deadband, 127 steps (0.5 / 127 = 0.0039).
+  SabertoothConfig config;
+  config.deadband = 0.0F;
+  CHECK(stands_still({0.0039F, 0.0F}, config));
+  CHECK_FALSE(stands_still({0.004F, 0.0F}, config));
+  CHECK_FALSE(stands_still({0.0F, -0.004F}, config));
+  CHECK(stands_still({std::numeric_limits<float>::quiet_NaN(), 0.0F}, config));
+  config.deadband = 0.05F;
+  CHECK(stands_still({0.049F, 0.0F}, config));
+  CHECK_FALSE(stands_still({0.05F, 0.0F}, config));
+  // Simplified serial: data 1 of 127 is level 0 of 63.
+  config.protocol = SabertoothProtocol::simplified;
+  config.deadband = 0.0F;
+  CHECK(stands_still({1.0F / 127.0F, 0.0F}, config));
+  CHECK_FALSE(stands_still({2.0F / 127.0F, 0.0F}, config));
+
+  // Against the bytes themselves, over protocols, limits and commands.
+  const float speeds[] = {0.0F, 0.001F, 0.0039F, 0.004F, 0.008F, 0.012F, 0.019F, 0.02F, 0.049F, 0.05F, 0.3F};
+  for (int protocol = 0; protocol < 3; ++protocol) {
+    for (float deadband : {0.0F, 0.02F, 0.05F}) {
+      for (float max_power : {1.0F, 0.3F, 0.1F}) {
+        SabertoothConfig c;
+        c.protocol = protocol == 2 ? SabertoothProtocol::simplified : SabertoothProtocol::packetized;
+        c.external_timeout = protocol == 2;
+        c.mixed = protocol == 1;
+        c.deadband = deadband;
+        c.max_power = max_power;
+        REQUIRE(validate(c).empty());
+        RecordingPort port;
+        port.open();
+        Sabertooth tracks(port, c);
+        REQUIRE(tracks.start().ok());
+        for (float forward : speeds) {
+          for (float turn : speeds) {
+            for (float sign : {1.0F, -1.0F}) {
+              port.take();
+              const MotorState m{sign * forward, turn};
+              REQUIRE(tracks.drive(m).ok());
+              const Bytes b = port.take();
+              // Simplified: two levels; packetized: the timeout packet, then
+              // two packets whose data bytes are 6 and 10.
+              const bool none = protocol == 2 ? b.size() == 2 && b[0] == sabertooth::kSimplifiedMotor1Stop &&
+                                                    b[1] == sabertooth::kSimplifiedMotor2Stop
+                                              : b.size() == 12 && b[6] == 0 && b[10] == 0;
+              INFO("protocol " << protocol << " deadband " << deadband << " max_power " << max_power << " motors "
+                               << m.forward << ", " << m.turn);
+              CHECK(stands_still(m, c) == none);
+            }
+          }
+        }
+      }
+    }
+  }
 }
 
 TEST_CASE("the destructor stops the tracks") {

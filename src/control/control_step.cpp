@@ -152,6 +152,17 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
       r.plan.motors = governed;
       predicted = false;
     }
+    // A command the driver gives no power to is a standstill, and the
+    // frame, the dead reckoning and the next plan must say so. The
+    // governor's limit shrinks with the room ahead, which the commanded
+    // creep keeps shrinking (the memory moves obstacles nearer by it,
+    // whether the tracks moved or not), so that speed never reaches zero
+    // by itself; and the actions turn only from standstill. The robot
+    // stood facing the obstacle, unable to turn away.
+    if ((r.plan.motors.forward != 0.0F || r.plan.motors.turn != 0.0F) && tracks_.stands_still(r.plan.motors)) {
+      r.plan.motors = MotorState{};
+      predicted = false;
+    }
   }
   r.drive_ok = tracks_.drive(r.plan.motors);
   if (r.drive_ok) {

@@ -47,6 +47,10 @@ class MotorDriver {
   // What drive() applies now (or from the next command on).
   virtual float deadband() const = 0;
   virtual float max_power() const = 0;
+  // True when drive(motors) would give neither track any power (below the
+  // deadband, rounded to zero): the robot stands still, whatever the
+  // command says. Under the limits drive() applies next; no heap.
+  virtual bool stands_still(MotorState motors) const = 0;
 };
 
 }  // namespace corvid

@@ -84,6 +84,10 @@ TrackPower track_power(MotorState motors);
 // Sabertooth then outputs in independent mode: what a track really gets.
 std::uint8_t power_data(float power, const SabertoothConfig& config);
 float sent_power(float power, const SabertoothConfig& config);
+// True when drive(motors) gives neither track any power (each below the
+// deadband, or rounded to zero in the protocol's steps): the robot stands
+// still however it was commanded. Non-finite motors are sent as a stop.
+bool stands_still(MotorState motors, const SabertoothConfig& config);
 
 // Mixed mode's two values (commands 8/9 and 10/11), each in [-1, 1] before
 // scaling.
@@ -155,6 +159,7 @@ class SabertoothMotorDriver final : public MotorDriver {
   }
   float deadband() const override { return tracks_.config().deadband; }
   float max_power() const override { return tracks_.config().max_power; }
+  bool stands_still(MotorState motors) const override { return corvid::stands_still(motors, tracks_.config()); }
 
  private:
   Sabertooth& tracks_;

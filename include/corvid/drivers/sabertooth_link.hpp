@@ -53,6 +53,7 @@ class SabertoothLink final : public MotorDriver {
   bool set_power_limits(float deadband, float max_power) override;
   float deadband() const override { return deadband_; }
   float max_power() const override { return max_power_; }
+  bool stands_still(MotorState motors) const override;
 
   // The supervisor's side. When the link is down and `now_ms` has reached
   // the backoff, one attempt: open, start, hand over. Returns true when the
