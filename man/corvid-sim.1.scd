@@ -23,7 +23,11 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 *experiment* runs the thesis's protocol on the simulated robot: learning
 phases, evaluations of each goal, the oracle, and writes results.json,
 summary.csv and each seed's log and paths to _DIR_. *--lifetime* adds two
-phases, at 20000 and 50000 exploration steps.
+phases, at 20000 and 50000 exploration steps. *--jobs* _N_ threads run
+the seeds in parallel, and what is left over once every seed has one
+runs each seed's model selections: *--seeds 1 --jobs 2* trains one seed's
+networks two at a time. The figures are the same on any number of
+threads; only the wall time changes.
 
 *--learner* _NAME_ runs another learner than the thesis's: options joined
 by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,

@@ -6,10 +6,15 @@
 #include "corvid/sim/results_json.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/seed_json.hpp"
+#include "corvid/sim/training_threads.hpp"
 #include "corvid/sim/world.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
+#include <stdexcept>
+#include <vector>
 
 using namespace corvid;
 using namespace corvid::sim;
@@ -115,6 +120,75 @@ TEST_CASE("warm-start: once the model in use was chosen on enough pairs, each ph
   CHECK(r.selections[1].runs.size() == grid);  // phase 3: chosen on too few pairs before it
   REQUIRE(r.selections[2].runs.size() == 1);   // phase 4: one training, of phase 3's model
   CHECK(r.selections[2].hidden == r.selections[1].hidden);
+}
+
+namespace {
+
+// A seed's file without its timings (seconds, the plan step's
+// microseconds), which differ from run to run.
+nlohmann::json untimed(nlohmann::json j) {
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end();) {
+      const std::string& key = it.key();
+      if (key.find("seconds") != std::string::npos || (key.size() > 3 && key.compare(key.size() - 3, 3, "_us") == 0)) {
+        it = j.erase(it);
+      } else {
+        *it = untimed(*it);
+        ++it;
+      }
+    }
+  } else if (j.is_array()) {
+    for (auto& e : j) e = untimed(e);
+  }
+  return j;
+}
+
+}  // namespace
+
+TEST_CASE("a seed whose model selections train on two threads gives the same seed.json, timings aside") {
+  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.phase_steps = {0, 150};
+  config.evaluation_steps = 40;
+  config.test_log_pairs = 200;
+  config.generalization_pairs = {100};
+  config.oracle = false;
+  config.selection.hidden_sizes = {2, 4, 6};
+  config.selection.restarts = 2;
+  const SeedResult one = run_seed(*world, config, 4);
+  config.selection_threads = 2;
+  const SeedResult two = run_seed(*world, config, 4);
+  REQUIRE(one.selections.size() == 2);
+  CHECK(one.selections[0].runs.size() == 6);
+  CHECK(untimed(seed_json(two)).dump() == untimed(seed_json(one)).dump());
+  // The helper thread's CPU counts with the seed's own: about the same
+  // CPU for the same trainings (half of it, were it left out).
+  double cpu_one = 0.0, cpu_two = 0.0;
+  for (const SelectionRecord& s : one.selections) cpu_one += s.cpu_seconds;
+  for (const SelectionRecord& s : two.selections) cpu_two += s.cpu_seconds;
+  INFO("CPU s on one thread " << cpu_one << ", on two " << cpu_two);
+  CHECK(cpu_two > 0.75 * cpu_one);
+}
+
+TEST_CASE("run_on_threads runs every index once, from the last down, and hands an exception back") {
+  std::vector<int> counts(50, 0);
+  std::mutex mutex;
+  std::vector<int> order;
+  run_on_threads(3, 50, [&](int i) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    ++counts[static_cast<std::size_t>(i)];
+    order.push_back(i);
+  });
+  CHECK(std::all_of(counts.begin(), counts.end(), [](int c) { return c == 1; }));
+  CHECK(order.front() >= 47);  // the three threads' first picks
+  CHECK(order.size() == 50);
+  run_on_threads(4, 0, [](int) { FAIL("nothing to run"); });
+  CHECK_THROWS_WITH(run_on_threads(2, 10,
+                                   [](int i) {
+                                     if (i == 4) throw std::runtime_error("training 4 failed");
+                                   }),
+                    "training 4 failed");
 }
 
 TEST_CASE("exploration logs: their own start poses, exactly the pairs asked for, and a noise-free twin") {

@@ -4,10 +4,13 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <functional>
 #include <mutex>
+#include <set>
 #include <string>
 #include <thread>
 #include <utility>
@@ -102,6 +105,60 @@ TEST_CASE("model selection records the whole table and keeps the best") {
   CHECK(r->table[r->best_index].validation_error == best);
   CHECK(r->model.hidden() == r->table[r->best_index].hidden);
   CHECK(r->validation.pairs == 150);
+}
+
+TEST_CASE("a model selection whose trainings run on two threads, last first, selects the same model bit for bit") {
+  const Dataset data = teacher_data(300, 9);
+  SelectionParams s;
+  s.hidden_sizes = {2, 4, 6};
+  s.restarts = 2;
+  s.seed = 5;
+  s.train.max_iterations = 300;
+  const auto in_order = select_model(data, s);
+  REQUIRE(in_order.ok());
+
+  std::mutex mutex;
+  std::vector<int> ran;
+  std::set<std::thread::id> threads;
+  TrainControl control;
+  control.parallel = [&](int count, const std::function<void(int)>& run) {
+    // Odd indices on a thread of their own, even ones here, each from the
+    // last down.
+    const auto half = [&](int parity) {
+      for (int i = count - 1; i >= 0; --i) {
+        if (i % 2 != parity) continue;
+        {
+          const std::lock_guard<std::mutex> lock(mutex);
+          ran.push_back(i);
+          threads.insert(std::this_thread::get_id());
+        }
+        run(i);
+      }
+    };
+    std::thread odd(half, 1);
+    half(0);
+    odd.join();
+  };
+  const auto parallel = select_model(data, s, control);
+  REQUIRE(parallel.ok());
+  std::sort(ran.begin(), ran.end());
+  CHECK(ran == std::vector<int>{0, 1, 2, 3, 4, 5});
+  CHECK(threads.size() == 2);
+  CHECK(parallel->model == in_order->model);
+  CHECK(parallel->best_index == in_order->best_index);
+  REQUIRE(parallel->table.size() == in_order->table.size());
+  for (std::size_t i = 0; i < in_order->table.size(); ++i) {
+    const SelectionEntry& a = parallel->table[i];
+    const SelectionEntry& b = in_order->table[i];
+    INFO("run " << i);
+    CHECK(a.hidden == b.hidden);
+    CHECK(a.restart == b.restart);
+    CHECK(a.seed == b.seed);
+    CHECK(a.iterations == b.iterations);
+    CHECK(a.validation_error == b.validation_error);
+  }
+  CHECK(parallel->table[5].hidden == 6);
+  CHECK(parallel->table[5].restart == 1);
 }
 
 TEST_CASE("too few pairs and bad parameters are errors") {

@@ -110,6 +110,14 @@ struct TrainProgress {
 struct TrainControl {
   const std::atomic<bool>* cancel = nullptr;
   std::function<void(const TrainProgress&)> progress;  // called at every validation
+  // How a model selection runs its trainings: calls run(0) .. run(count -
+  // 1), each once, in any order and on any threads, and returns when all
+  // have returned. Empty: one after another on the caller's thread. Each
+  // training is seeded by its index and reads the pairs only, so the
+  // selection is the same either way; `progress` is then called from those
+  // threads. The core starts no threads itself: a caller that has cores to
+  // spare (the simulator, a workstation) brings them.
+  std::function<void(int count, const std::function<void(int)>& run)> parallel;
   bool cancelled() const { return cancel != nullptr && cancel->load(std::memory_order_relaxed); }
 };
 

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 
@@ -70,35 +71,54 @@ Result<SelectionResult> select_model(const Dataset& data, const SelectionParams&
   const PairView train(data, split->train);
   const PairView validation(data, split->validation);
 
+  // Every training first, each into its own slot (the order and the
+  // threads they ran on do not matter), then the table in the grid's order.
+  struct Slot {
+    TrainParams params;
+    TrainOutcome run;
+    bool ran = false;
+  };
+  const int runs = static_cast<int>(params.hidden_sizes.size()) * params.restarts;
+  std::vector<Slot> slots(static_cast<std::size_t>(runs));
+  const std::function<void(int)> train_one = [&](int i) {
+    if (control.cancelled()) return;
+    Slot& slot = slots[static_cast<std::size_t>(i)];
+    slot.params = params.train;
+    slot.params.hidden = params.hidden_sizes[static_cast<std::size_t>(i / params.restarts)];
+    slot.params.seed = params.seed * 1000003ULL + static_cast<std::uint64_t>(i);
+    TrainProgress where;
+    where.run = i;
+    where.runs = runs;
+    slot.run = train_network(train, validation, slot.params, control, where);
+    slot.ran = true;
+  };
+  if (control.parallel) {
+    control.parallel(runs, train_one);
+  } else {
+    for (int i = 0; i < runs; ++i) train_one(i);
+  }
+
   SelectionResult result;
   result.train_pairs = train.size();
   result.validation_pairs = validation.size();
   double best_error = std::numeric_limits<double>::infinity();
-  TrainProgress where;
-  where.runs = static_cast<int>(params.hidden_sizes.size()) * params.restarts;
-  for (int h : params.hidden_sizes) {
-    for (int r = 0; r < params.restarts; ++r) {
-      if (control.cancelled()) {
-        result.cancelled = true;
-        break;
-      }
-      TrainParams tp = params.train;
-      tp.hidden = h;
-      tp.seed = params.seed * 1000003ULL + static_cast<std::uint64_t>(where.run);
-      TrainOutcome run = train_network(train, validation, tp, control, where);
-      result.table.push_back(entry_of(tp, r, run));
-      if (run.cancelled) {
-        result.cancelled = true;
-        break;
-      }
-      if (run.validation_error < best_error && run.model.finite()) {
-        best_error = run.validation_error;
-        result.model = run.model;
-        result.best_index = result.table.size() - 1;
-      }
-      ++where.run;
+  for (int i = 0; i < runs; ++i) {
+    const Slot& slot = slots[static_cast<std::size_t>(i)];
+    // A selection cancelled part way keeps what finished before it.
+    if (!slot.ran) {
+      result.cancelled = true;
+      break;
     }
-    if (result.cancelled) break;
+    result.table.push_back(entry_of(slot.params, i % params.restarts, slot.run));
+    if (slot.run.cancelled) {
+      result.cancelled = true;
+      break;
+    }
+    if (slot.run.validation_error < best_error && slot.run.model.finite()) {
+      best_error = slot.run.validation_error;
+      result.model = slot.run.model;
+      result.best_index = result.table.size() - 1;
+    }
   }
   if (!std::isfinite(best_error)) {
     return Error{result.cancelled ? "model selection cancelled before any network finished"

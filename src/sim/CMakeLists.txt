@@ -12,15 +12,15 @@ target_include_directories(corvid_sim PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(corvid_sim PUBLIC corvid_drivers PRIVATE tomlplusplus::tomlplusplus corvid_warnings)
 
 # The experiment runner drives the shared control step on the simulator.
-add_library(corvid_experiment STATIC experiment.cpp collision_probe.cpp learner.cpp compare.cpp fault_experiment.cpp oracle.cpp survey.cpp results_json.cpp results_yardstick.cpp seed_json.cpp)
+add_library(corvid_experiment STATIC experiment.cpp collision_probe.cpp learner.cpp compare.cpp fault_experiment.cpp oracle.cpp survey.cpp results_json.cpp results_yardstick.cpp seed_json.cpp training_threads.cpp)
 target_include_directories(corvid_experiment PUBLIC ${PROJECT_SOURCE_DIR}/include)
 find_package(nlohmann_json REQUIRED)
 target_compile_definitions(corvid_experiment PRIVATE CORVID_VERSION="${PROJECT_VERSION}")
-target_link_libraries(corvid_experiment PUBLIC corvid_sim corvid_control corvid_core nlohmann_json::nlohmann_json PRIVATE corvid_warnings)
+find_package(Threads REQUIRED)
+target_link_libraries(corvid_experiment PUBLIC corvid_sim corvid_control corvid_core nlohmann_json::nlohmann_json PRIVATE Threads::Threads corvid_warnings)
 
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)
-find_package(Threads REQUIRED)
 # `corvid-sim render`: worlds and reward surveys as PNG files.
 add_library(corvid_render STATIC render.cpp render_main.cpp png.cpp)
 target_include_directories(corvid_render PUBLIC ${PROJECT_SOURCE_DIR}/include)

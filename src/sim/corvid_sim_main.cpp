@@ -149,7 +149,12 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   ExperimentProgress progress;
   std::atomic<int> next{0};
   std::vector<std::thread> workers;
-  for (int j = 0; j < std::max(1, std::min(o.jobs, seeds)); ++j) {
+  // Seeds first; the threads left over go to each seed's model selections
+  // (--seeds 1 --jobs 2: one seed, its trainings on two threads). The
+  // figures are the same on any number of threads.
+  const int seed_workers = std::max(1, std::min(o.jobs, seeds));
+  config.selection_threads = std::max(1, o.jobs / seed_workers);
+  for (int j = 0; j < seed_workers; ++j) {
     workers.emplace_back([&] {
       for (int i = next++; i < seeds; i = next++) {
         ExperimentConfig c = config;
@@ -302,7 +307,9 @@ int main(int argc, char** argv) {
   exp->add_option("--world", o.world, "world file")->capture_default_str();
   exp->add_option("--seeds", o.seeds, "number of seeds")->capture_default_str()->check(CLI::Range(1, 1000));
   exp->add_option("--first-seed", o.first_seed, "first seed")->capture_default_str();
-  exp->add_option("--jobs", o.jobs, "seeds run in parallel")->capture_default_str()->check(CLI::Range(1, 256));
+  exp->add_option("--jobs", o.jobs, "threads: seeds run in parallel, a seed's trainings on what is left over")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 256));
   exp->add_option("--out", o.out, "output directory")->capture_default_str();
   exp->add_flag("--quick", o.quick, "short evaluations and logs, small model selections (tests)");
   exp->add_option("--restarts", o.restarts, "model selection restarts per hidden size (default 3)");

@@ -3,11 +3,11 @@
 #include "corvid/dataset.hpp"
 #include "corvid/encoding.hpp"
 #include "corvid/sim/oracle.hpp"
+#include "corvid/sim/training_threads.hpp"
 #include "experiment_rig.hpp"
 
 #include <chrono>
 #include <cmath>
-#include <ctime>
 #include <fstream>
 #include <limits>
 #include <memory>
@@ -188,12 +188,6 @@ class OracleRows {
   const ExperimentConfig& config_;
   std::vector<Row> rows_;
 };
-
-double thread_cpu_seconds() {
-  timespec t{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
-  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
 
 }  // namespace
 
@@ -402,15 +396,22 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     params.train = trainer_of(params.train);
     std::optional<Dataset> rewired;
     const Dataset& pairs = in_wiring(data, wiring, rewired);
-    auto selected = from != nullptr ? retrain_model(pairs, *from, params)
-                                    : select_model_growing(pairs, params, config.learner.hidden_max);
+    double helper_cpu_seconds = 0.0;
+    TrainControl control;
+    if (config.selection_threads > 1) {
+      control.parallel = [&](int count, const std::function<void(int)>& run) {
+        helper_cpu_seconds += run_on_threads(config.selection_threads, count, run);
+      };
+    }
+    auto selected = from != nullptr ? retrain_model(pairs, *from, params, control)
+                                    : select_model_growing(pairs, params, config.learner.hidden_max, control);
     if (selected) selected->model = unwired(selected->model, wiring);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     training_seconds += seconds;
     SelectionRecord record;
     record.what = std::move(what);
     record.seconds = seconds;
-    record.cpu_seconds = thread_cpu_seconds() - cpu_start;
+    record.cpu_seconds = thread_cpu_seconds() - cpu_start + helper_cpu_seconds;
     if (selected) {
       record.train_pairs = selected->train_pairs;
       record.validation_pairs = selected->validation_pairs;

@@ -96,7 +96,10 @@ struct ExperimentConfig {
   std::vector<int> generalization_pairs{50, 100, 200, 500, 1000, 2000, 5000, 10000};
   SelectionParams selection;                 // model selection after each phase
   SelectionParams generalization_selection;  // per training-set size
-  bool oracle = true;                        // evaluate the oracles after each phase too
+  // Threads a model selection's trainings run on (run_on_threads): the
+  // same models and figures on any number; one seed alone finishes sooner.
+  int selection_threads = 1;
+  bool oracle = true;  // evaluate the oracles after each phase too
   // More of the exact oracle, each its own row (PhaseResult): the
   // thesis's planner with a perfect model is depth 2 (`oracle`, the one
   // the gain share is measured against); these show what a better
