@@ -52,16 +52,22 @@ struct RealTimeBounds {
   // sanitizer's slowed step against a scaled period (15 ms at time scale
   // 20) misses now and then while training takes the other core.
   double wall_overrun_share;
+  // The largest start lateness over a simulated daemon's first steps: 2 ms
+  // natively, where a start paced from before the start-up measured 4-6 ms
+  // (test_daemon).
+  std::int64_t first_steps_jitter_us;
 };
 
 inline RealTimeBounds real_time_bounds() {
   // Said once per test binary: which bounds its timing checks use.
   static const RealTimeBounds bounds = [] {
-    RealTimeBounds b{true, "native", 20000, std::chrono::milliseconds(1000), 0.0};
+    RealTimeBounds b{true, "native", 20000, std::chrono::milliseconds(1000), 0.0, 2000};
     if (under_emulator()) {
-      b = {false, "under an emulator", 0, std::chrono::milliseconds(0), 1.0};
+      b = {false, "under an emulator", 0, std::chrono::milliseconds(0), 1.0, 0};
     } else if (kSanitized) {
-      b = {true, "under a sanitizer (bounds x3, 2 % of steps late)", 3 * 20000, std::chrono::milliseconds(3000), 0.02};
+      b = {true,      "under a sanitizer (bounds x3, 2 % of steps late)",
+           3 * 20000, std::chrono::milliseconds(3000),
+           0.02,      3 * 2000};
     }
     std::cout << "real-time checks: " << b.build << (b.asserted ? "" : ": NOT ASSERTED") << "\n";
     return b;

@@ -135,6 +135,22 @@ TEST_CASE("fault requests name the device, a fault it can have, and its paramete
              Catch::Contains("\"ms\": an integer in [1, 60000]"));
 }
 
+TEST_CASE("corvidd --sim: the first steps start on time, however long the start-up took") {
+  // The simulated robot's clock is paced against the wall clock from the
+  // loop's first step on. Paced from when the backend was made, the
+  // start-up after it (the threads, mlockall, the durable running mark)
+  // made the first step start 4-6 ms late here, and at time scale 20 (a
+  // 15 ms period) a loaded machine's first steps ended late.
+  const auto dir = scratch_dir("daemon_first_steps");
+  SimDaemon d(dir, shipped_config());
+  const json s = d.status_when([](const json& j) { return j["steps"].get<int>() >= 20; });
+  REQUIRE(s["steps"].get<int>() >= 20);
+  if (real_time_bounds().asserted) {
+    INFO("real-time bounds: " << real_time_bounds().build);
+    CHECK(s["loop"]["jitter_us"]["max"].get<std::int64_t>() < real_time_bounds().first_steps_jitter_us);
+  }
+}
+
 TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTERM stops the tracks") {
   const auto dir = scratch_dir("daemon_sim");
   SimDaemon d(dir, shipped_config());
@@ -432,9 +448,8 @@ TEST_CASE("with learning.warm_start_pairs corvidd retrains a model trained on en
   text = replace(text, "hidden_sizes = [4]", "hidden_sizes = [2, 4]");
   SimDaemon daemon(dir, text, {}, {}, "20");
   auto decided = [](int n) {
-    return [n](const json& j) {
-      return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() >= n;
-    };
+    return
+        [n](const json& j) { return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() >= n; };
   };
   // The random model in use was trained on no pairs: a selection.
   REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);

@@ -83,6 +83,7 @@ void Daemon::take_settings() {
 void Daemon::loop() {
   Clock& clock = robot_->clock();
   const std::int64_t period = static_cast<std::int64_t>(config_.period_ms) * 1'000'000;
+  robot_->loop_starting();
   std::int64_t deadline = clock.now_ns() + period;
   // systemd's watchdog runs on the wall clock, whatever the simulation's
   // time scale; feeding it at half the interval (sd_watchdog_enabled(3))

@@ -33,6 +33,10 @@ class RobotBackend {
   virtual SonarArray& sonars() = 0;
   virtual MotorDriver& motors() = 0;
 
+  // The loop's thread, once, just before its first step: a simulation's
+  // virtual time is paced against the wall clock from here, not from when
+  // the backend was made (the start-up in between is no step's lateness).
+  virtual void loop_starting() {}
   // The loop's thread, before each step: simulated faults and pacing; on the
   // hardware nothing.
   virtual void before_step() = 0;

@@ -30,6 +30,10 @@ class PacedClock final : public Clock {
   std::int64_t wall_for(std::int64_t sim_ns) const {
     return wall_origin_ + static_cast<std::int64_t>(static_cast<double>(sim_ns) / scale_);
   }
+  // From now on the simulation's present is the wall clock's present.
+  void restart_pacing() {
+    if (scale_ > 0.0) wall_origin_ = wall_.now_ns() - static_cast<std::int64_t>(static_cast<double>(now_ns()) / scale_);
+  }
   bool paced() const { return scale_ > 0.0; }
   std::int64_t wall_now_ns() const { return wall_.now_ns(); }
 
@@ -82,6 +86,11 @@ class SimulatedBackend final : public RobotBackend {
   Clock& clock() override { return clock_; }
   SonarArray& sonars() override { return devices_.sonars; }
   MotorDriver& motors() override { return devices_.link; }
+
+  // Made before the daemon opened its socket, started its threads and
+  // loaded its model: tens of milliseconds on a loaded machine, which at
+  // time scale 20 made the first steps late (a 15 ms period).
+  void loop_starting() override { clock_.restart_pacing(); }
 
   void before_step() override {
     apply_faults();
