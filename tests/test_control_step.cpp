@@ -251,12 +251,10 @@ TEST_CASE(
   CHECK_FALSE(moving(source.planned_from));
   CHECK_FALSE(moving(next.record.frame.motors));
   // From standstill the turn candidates turn (from any forward speed, the
-  // actions would keep the turn at zero).
-  const auto slot = [](Action a) {
-    return static_cast<std::size_t>(std::find(kAllActions.begin(), kAllActions.end(), a) - kAllActions.begin());
-  };
-  CHECK(next.plan.candidates[slot(Action::turn_right)].turn > 0.0F);
-  CHECK(next.plan.candidates[slot(Action::turn_left)].turn < 0.0F);
+  // actions would keep the turn at zero). A candidate's slot is its
+  // action's value, kAllActions' order.
+  CHECK(next.plan.candidates[static_cast<std::size_t>(Action::turn_right)].turn > 0.0F);
+  CHECK(next.plan.candidates[static_cast<std::size_t>(Action::turn_left)].turn < 0.0F);
 
   // At the deadband the tracks move: the command is kept as it is.
   source.creep = MotorState{0.02F, 0.0F};
