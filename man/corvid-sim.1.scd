@@ -33,7 +33,8 @@ threads; only the wall time changes.
 by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,
 *depth=3*, *weights=1:2:3:4*, *faults*, *permute*, *irprop-* (every
 training with iRPROP-), *change-inputs* (the model also reads each sonar's
-change since the last frame), *hidden-max=32* (model selection grows past
+change since the last frame), *three-frames* (the model also reads the
+frame before the last two), *hidden-max=32* (model selection grows past
 its grid's largest size while that size wins), *huber=0.02* and *l1*
 (the Huber or the absolute loss instead of the squared error),
 *skip-no-echo* (changes to or from no echo count for nothing in the loss),

@@ -50,11 +50,16 @@ writes the same CSV as *corvid-log export --csv*.
 	the last frame, x10 and clamped, and is written as model file version 3.
 	*eval* reads the inputs the model's file records.
 
+*--history-frames* _N_
+	(fit) Beyond the thesis: the frames of history the model reads, 2 (the
+	thesis's) or 3 (S(t-2) and M(t-2) too); 3 is written as model file
+	version 3. A run's first pair sees its oldest frame twice.
+
 *--from* _MODEL_
 	(fit) Beyond the thesis: retrain the file's (first) network from its
 	weights at its size, one training instead of the selection, as corvidd
 	does with learning.warm_start_pairs. Its inputs are the file's; not
-	with *--hidden*, *--restarts* or *--change-inputs*.
+	with *--hidden*, *--restarts*, *--change-inputs* or *--history-frames*.
 
 # EXIT STATUS
 

@@ -15,6 +15,7 @@ set(corvid_test_sources
   test_model_file.cpp
   test_model_file_layout.cpp
   test_change_inputs.cpp
+  test_three_frames.cpp
   test_daemon_change_inputs.cpp
   test_selection_growth.cpp
   test_experience_log.cpp

@@ -32,9 +32,9 @@ class KnowsTheRoom final : public PlanSource {
   explicit KnowsTheRoom(const ForwardModel& model) : model_(model) {
     for (int i = 0; i < kSensorCount; ++i) room_m_(i) = rig_room_m(i);
   }
-  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-            float epsilon, Rng& rng) const override {
-    Plan p = planner.plan(model_, previous, last, room, goal, epsilon, rng);
+  Plan plan(const Planner& planner, const History& history, const Clearance& room, Goal goal, float epsilon,
+            Rng& rng) const override {
+    Plan p = planner.plan(model_, history, room, goal, epsilon, rng);
     p.predicted_next_m = room_m_;
     p.predicted_m.fill(room_m_);
     return p;

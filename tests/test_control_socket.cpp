@@ -87,14 +87,14 @@ class RawClient {
 };
 
 TEST_CASE("model load carries the largest ensemble the key table allows", "[control]") {
-  // 8 members of 32 hidden units with the change inputs (version 3), each
-  // 8 + 4 * (32*30 + 32 + 8*32 + 8) bytes, behind the 56-byte header and
-  // before the CRC.
-  CHECK(kMaxModelFileBytes == 56 + 8 * (8 + 4 * 1256) + 4);
-  CHECK(kMaxModelFileBytes == 40316);
+  // 8 members of 32 hidden units with the change inputs and three frames
+  // (version 3, 40 inputs), each 8 + 4 * (32*40 + 32 + 8*32 + 8) bytes,
+  // behind the 56-byte header and before the CRC.
+  CHECK(kMaxModelFileBytes == 56 + 8 * (8 + 4 * 1576) + 4);
+  CHECK(kMaxModelFileBytes == 50556);
   Rng rng(24);
   ForwardEnsemble largest;
-  for (int k = 0; k < kMaxEnsemble; ++k) largest.add(ForwardModel::random(kMaxHidden, rng, 0.5F, InputLayout{true, 2}));
+  for (int k = 0; k < kMaxEnsemble; ++k) largest.add(ForwardModel::random(kMaxHidden, rng, 0.5F, InputLayout{true, 3}));
   const auto bytes = serialize_model(largest, {});
   REQUIRE(bytes.size() == kMaxModelFileBytes);
 

@@ -216,10 +216,10 @@ namespace {
 class CreepingSource final : public PlanSource {
  public:
   explicit CreepingSource(const ForwardModel& model) : model_(model) {}
-  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-            float epsilon, Rng& rng) const override {
-    planned_from = last.motors;
-    Plan p = planner.plan(model_, previous, last, room, goal, epsilon, rng);
+  Plan plan(const Planner& planner, const History& history, const Clearance& room, Goal goal, float epsilon,
+            Rng& rng) const override {
+    planned_from = history.last.motors;
+    Plan p = planner.plan(model_, history, room, goal, epsilon, rng);
     if (creep) p.motors = *creep;
     return p;
   }

@@ -313,7 +313,7 @@ TEST_CASE("the verification gate rejects a worse or broken candidate and accepts
   // The figure is the mean's, not a member's; one non-finite member
   // refuses the whole ensemble.
   const double mean_accuracy =
-      evaluate_predictions(trained_three.predict_batch(check.inputs), check).direction_accuracy;
+      evaluate_predictions(trained_three.predict_batch(check.inputs, check.layout), check).direction_accuracy;
   CHECK(ensemble_better.candidate_accuracy == mean_accuracy);
   ForwardEnsemble one_broken(trained);
   one_broken.add(trained_three.member(1));

@@ -122,5 +122,5 @@ TEST_CASE("ensemble members: the selected model first, the rest trained on boots
   ModelOutput mean = ModelOutput::Zero();
   for (int i = 0; i < e.size(); ++i) mean += e.member(i).predict(x) / 4.0F;
   CHECK((e.predict(x) - mean).norm() < 1e-5F);
-  CHECK((e.predict_batch(data.inputs).col(0) - mean).norm() < 1e-5F);
+  CHECK((e.predict_batch(data.inputs, data.layout).col(0) - mean).norm() < 1e-5F);
 }

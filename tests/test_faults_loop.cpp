@@ -1,5 +1,6 @@
 // What the loop survives: a stall that the systemd watchdog must see, and
 // a flood of clients and malformed or endless requests on the control socket.
+#include "control_protocol.hpp"
 #include "fault_support.hpp"
 
 using namespace corvid;
@@ -85,7 +86,7 @@ TEST_CASE("a flood of clients and malformed or endless requests leaves memory bo
       if (!c.connected()) continue;
       if (i % 4 == 0) {
         // An endless line: answered once and hung up on.
-        const json reply = c.ask(std::string(64 * 1024, '{'));
+        const json reply = c.ask(std::string(kMaxRequestBytes + 1024, '{'));
         if (reply.is_object() && reply.value("error", "").find("longer than") != std::string::npos) ++cut_off;
         continue;
       }

@@ -23,8 +23,9 @@ struct Header {
 };
 
 // Two hidden units over the 30 inputs of the change layout: W = 2*30 + 2
-// + 8*2 + 8 = 86 per member.
+// + 8*2 + 8 = 86 per member (2*I + 26 for I inputs).
 Bytes hand_made(const Header& h = {}) {
+  const std::uint32_t weights = 2 * h.inputs + 26;
   Bytes b;
   for (char c : std::string("CVDMODEL")) b.push_back(static_cast<std::uint8_t>(c));  // 0 magic
   b.insert(b.end(), {3, 0, 0, 0});                                                   // 8 format version 3
@@ -40,29 +41,30 @@ Bytes hand_made(const Header& h = {}) {
   REQUIRE(b.size() == 56);
   for (std::uint32_t k = 0; k < h.members; ++k) {
     const float sign = k == 0 ? 1.0F : -1.0F;
-    b.insert(b.end(), {2, 0, 0, 0});   // member hidden units
-    b.insert(b.end(), {86, 0, 0, 0});  // its weight count
+    b.insert(b.end(), {2, 0, 0, 0});  // member hidden units
+    u32(b, weights);                  // its weight count
     for (int r = 0; r < 2; ++r)
-      for (int c = 0; c < 30; ++c) f32(b, sign * w1(r, c));
+      for (int c = 0; c < static_cast<int>(h.inputs); ++c) f32(b, sign * w1(r, c));
     for (int r = 0; r < 2; ++r) f32(b, sign * b1(r));
     for (int r = 0; r < 8; ++r)
       for (int c = 0; c < 2; ++c) f32(b, sign * w2(r, c));
     for (int r = 0; r < 8; ++r) f32(b, sign * b2(r));
   }
   if (h.members == 1) {
-    REQUIRE(b.size() == 56 + 8 + 4 * 86);
-    // The first change input's weight, w1(0, 22) = 22.0 (41b00000), sits
-    // after the 22 thesis inputs' at 64 + 4 * 22 = 152.
-    CHECK(Bytes(b.begin() + 152, b.begin() + 156) == Bytes{0x00, 0x00, 0xb0, 0x41});
+    REQUIRE(b.size() == 56 + 8 + 4 * weights);
+    // The first input past the thesis's 22 (a change input or the oldest
+    // frame's forward motor), w1(0, 22) = 22.0 (41b00000), sits after the
+    // 22 thesis inputs' at 64 + 4 * 22 = 152.
+    if (h.inputs > 22) CHECK(Bytes(b.begin() + 152, b.begin() + 156) == Bytes{0x00, 0x00, 0xb0, 0x41});
   }
   u32(b, reference_crc32(b.data(), b.size()));
   return b;
 }
 
-ForwardModel positional(float sign = 1.0F) {
-  ForwardModel m(2, InputLayout{true, 2});
+ForwardModel positional(float sign = 1.0F, const InputLayout& layout = {true, 2}) {
+  ForwardModel m(2, layout);
   for (int r = 0; r < 2; ++r) {
-    for (int c = 0; c < 30; ++c) m.input_weights()(r, c) = sign * w1(r, c);
+    for (int c = 0; c < layout.input_size(); ++c) m.input_weights()(r, c) = sign * w1(r, c);
     m.hidden_bias()(r) = sign * b1(r);
   }
   for (int r = 0; r < 8; ++r) {
@@ -111,6 +113,30 @@ TEST_CASE("model file version 3: the writer produces exactly the hand-made bytes
   CHECK(back->ensemble.member(1) == positional(-1.0F));
 }
 
+TEST_CASE("model file version 3: three frames of history, with the change inputs and without, both ways") {
+  // The oldest frame's 10 inputs follow the change inputs (40 inputs,
+  // W = 106) or the thesis's 22 (32 inputs, W = 90).
+  const Header with_change{40, 1, 3, 1};
+  const Header frames_only{32, 0, 3, 1};
+  const Bytes a = hand_made(with_change);
+  const Bytes b = hand_made(frames_only);
+  CHECK(a.size() == 56 + 8 + 4 * 106 + 4);
+  CHECK(b.size() == 56 + 8 + 4 * 90 + 4);
+  // The oldest frame's first weight, w1(0, 30) = 30.0 (41f00000), after
+  // the change inputs' at 64 + 4 * 30 = 184.
+  CHECK(Bytes(a.begin() + 184, a.begin() + 188) == Bytes{0x00, 0x00, 0xf0, 0x41});
+  for (const auto& [bytes, layout] : {std::pair{a, InputLayout{true, 3}}, std::pair{b, InputLayout{false, 3}}}) {
+    INFO("inputs " << layout.input_size());
+    auto parsed = parse_model(bytes.data(), bytes.size(), "v3.bin");
+    REQUIRE(parsed.ok());
+    CHECK(parsed->ensemble.layout() == layout);
+    CHECK(parsed->ensemble.member(0) == positional(1.0F, layout));
+    require_same(serialize_model(positional(1.0F, layout), kMeta), bytes);
+    CHECK(model_file_bytes(2, 1, layout) == bytes.size());
+  }
+  CHECK(kMaxModelFileBytes == model_file_bytes(kMaxHidden, kMaxEnsemble, InputLayout{true, 3}));
+}
+
 TEST_CASE("an ensemble's members share one input layout") {
   ForwardEnsemble e(positional());
   CHECK_FALSE(e.add(ForwardModel(2)));
@@ -128,8 +154,15 @@ TEST_CASE("model file version 3: an unknown or inconsistent layout is refused fo
   flag.flags = 3;
   CHECK_THAT(error(flag), Catch::Contains("unknown input layout (flags 3"));
   Header frames;
-  frames.frames = 3;
-  CHECK_THAT(error(frames), Catch::Contains("unknown input layout") && Catch::Contains("3 frames"));
+  frames.frames = 4;
+  CHECK_THAT(error(frames), Catch::Contains("unknown input layout") && Catch::Contains("4 frames"));
+  Header one;
+  one.frames = 1;
+  CHECK_THAT(error(one), Catch::Contains("unknown input layout") && Catch::Contains("1 frames"));
+  Header thin;
+  thin.frames = 3;  // the 30 inputs of two frames and the change inputs
+  CHECK_THAT(error(thin),
+             Catch::Contains("network shape 30->8 does not match this build's 40->8 for its input layout"));
   Header shape;
   shape.inputs = 22;
   CHECK_THAT(error(shape),

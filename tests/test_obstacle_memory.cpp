@@ -423,7 +423,7 @@ namespace {
 // A source of plans that ignores the governor: full speed ahead, always.
 class Reckless final : public PlanSource {
  public:
-  Plan plan(const Planner&, const Frame&, const Frame&, const Clearance&, Goal, float, Rng&) const override {
+  Plan plan(const Planner&, const History&, const Clearance&, Goal, float, Rng&) const override {
     Plan p;
     p.motors = {1.0F, 0.0F};
     p.action = Action::accelerate;

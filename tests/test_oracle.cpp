@@ -27,7 +27,7 @@ TEST_CASE("the oracle predicts what the simulated robot then reads") {
   last.distances_m = reported_readings(sim.robot(), sim.robot().pose(), sonars);
   CHECK(last.distances_m(0) == Approx(1.05F).margin(0.011F));
   OracleEngine::State next;
-  const ModelOutput out = oracle.outcome(oracle.context(last, last, oracle.root()), {0.3F, 0.0F}, next);
+  const ModelOutput out = oracle.outcome(oracle.context(History{last, last, last}, oracle.root()), {0.3F, 0.0F}, next);
   // Full speed 0.4 m/s, acceleration 1.0/s: the speed ramps to 0.3 (as
   // the Sabertooth outputs it, 38/127) within the step, in the simulator's
   // 10 ms ticks: about 1.86 cm towards the wall by the next command. (The
@@ -48,13 +48,13 @@ TEST_CASE("the oracle predicts what the simulated robot then reads") {
   // or clamped like a model's output when asked to.
   Frame far = last;
   far.distances_m(0) = 3.0F;
-  const ModelOutput exact = oracle.outcome(oracle.context(far, far, oracle.root()), {0.0F, 0.0F}, next);
+  const ModelOutput exact = oracle.outcome(oracle.context(History{far, far, far}, oracle.root()), {0.0F, 0.0F}, next);
   Motion then;
   CHECK(exact(0) == Approx((oracle.next_readings(oracle.root(), {0.0F, 0.0F}, then)(0) - 3.0F) / 0.1F));
   CHECK(exact(0) < -19.0F);
   const OracleEngine clamped_oracle(sim.robot(), sonars, SabertoothConfig{}, 300'000'000, true);
   const ModelOutput clamped =
-      clamped_oracle.outcome(clamped_oracle.context(far, far, clamped_oracle.root()), {0.0F, 0.0F}, next);
+      clamped_oracle.outcome(clamped_oracle.context(History{far, far, far}, clamped_oracle.root()), {0.0F, 0.0F}, next);
   CHECK(clamped(0) == -1.0F);
 }
 

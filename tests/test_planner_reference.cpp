@@ -5,7 +5,8 @@
 // building blocks both use (apply_action, govern, clearance, moved,
 // encode_input, decode_prediction, reward) have tests of their own; this
 // one checks the search and the inference the planner builds from them,
-// in the thesis's input layout and with the change inputs.
+// in the thesis's input layout, with the change inputs and with a third
+// frame of history.
 #include "corvid/ensemble.hpp"
 #include "corvid/planner.hpp"
 
@@ -69,11 +70,12 @@ struct Reference {
 
   // w_level x (r - lambda x spread) of taking `action` at a node, plus the
   // best of the paths below it.
-  double path(const Frame& previous, const Frame& last, const Clearance& room, int level, Action action,
-              Distances* next_m = nullptr) const {
+  // `before` is the frame ahead of `previous`: a node's grandparent.
+  double path(const Frame& before, const Frame& previous, const Frame& last, const Clearance& room, int level,
+              Action action, Distances* next_m = nullptr) const {
     const MotorState c = govern(apply_action(last.motors, action, params.actions), room, params.safety);
     double spread_m = 0.0;
-    const ModelOutput y = predict(encode_input(previous, last, c, members.front().layout()), spread_m);
+    const ModelOutput y = predict(encode_input(before, previous, last, c, members.front().layout()), spread_m);
     Frame next;
     next.timestamp_ms = last.timestamp_ms + params.step_ms;
     next.motors = c;
@@ -90,7 +92,7 @@ struct Reference {
       const Clearance kept = moved(room, c.forward, params.actions.step_s, params.safety);
       const Clearance child{std::min(seen.ahead_m, kept.ahead_m), std::min(seen.behind_m, kept.behind_m)};
       double best = -std::numeric_limits<double>::infinity();
-      for (Action a : kAllActions) best = std::max(best, path(last, next, child, level + 1, a));
+      for (Action a : kAllActions) best = std::max(best, path(previous, last, next, child, level + 1, a));
       value += best;
     }
     return value;
@@ -147,8 +149,9 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
     const int members = trial % 4 == 0 ? 2 + static_cast<int>(rng.below(4)) : 1;
     if (members > 1 && trial % 8 == 0) params.spread_penalty = rng.uniform(0.0F, 3.0F);
     std::vector<ForwardModel> models;
-    // A third of the trials read the change inputs too (issue 23).
-    const InputLayout layout{trial % 3 == 2, 2};
+    // A third of the trials read the change inputs too, two in five a third
+    // frame (issue 23).
+    const InputLayout layout{trial % 3 == 2, trial % 5 >= 3 ? 3 : 2};
     for (int k = 0; k < members; ++k) {
       models.push_back(ForwardModel::random(hidden, rng, rng.uniform(0.2F, 2.0F), layout));
     }
@@ -164,17 +167,23 @@ TEST_CASE("the planner's scores and choice equal a straightforward evaluation of
     if (trial % 5 == 0) room.ahead_m = std::min(room.ahead_m, rng.uniform(0.2F, 1.5F));
     const Goal goal = kAllGoals[static_cast<std::size_t>(trial % kGoalCount)];
 
+    // Its own stream, so the other draws stay the trials they were.
+    Rng oldest_rng(static_cast<std::uint64_t>(trial) + 7U);
+    Frame before = random_frame(oldest_rng, random_motors(oldest_rng));
+    before.timestamp_ms = -300;
+
     const Planner planner(params);
     Rng unused(1);
-    const Plan plan = members > 1 ? planner.plan(ensemble, previous, last, room, goal, 0.0F, unused)
-                                  : planner.plan(models[0], previous, last, room, goal, 0.0F, unused);
+    const History history{before, previous, last};
+    const Plan plan = members > 1 ? planner.plan(ensemble, history, room, goal, 0.0F, unused)
+                                  : planner.plan(models[0], history, room, goal, 0.0F, unused);
     const Reference reference{models, params, goal};
     std::array<double, kActionCount> expected{};
     int best = 0;
     for (int a = 0; a < kActionCount; ++a) {
       const auto slot = static_cast<std::size_t>(a);
       Distances next_m;
-      expected[slot] = reference.path(previous, last, room, 1, kAllActions[slot], &next_m);
+      expected[slot] = reference.path(before, previous, last, room, 1, kAllActions[slot], &next_m);
       const double error = std::fabs(static_cast<double>(plan.action_totals[slot]) - expected[slot]);
       worst = std::max(worst, error / (1.0 + std::fabs(expected[slot])));
       CHECK(plan.action_totals[slot] == Approx(expected[slot]).epsilon(kScoreTolerance).margin(kScoreTolerance));

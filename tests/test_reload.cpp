@@ -67,6 +67,7 @@ std::string every_runtime_key_changed() {
       {"min_pairs = 100", "min_pairs = 80"},
       {"max_frames = 20000", "max_frames = 10000"},
       {"change_inputs = false", "change_inputs = true"},
+      {"history_frames = 2", "history_frames = 3"},
       {"loss = \"squared\"", "loss = \"huber\""},
       {"huber_delta_m = 0.02", "huber_delta_m = 0.03"},
       {"skip_no_echo = false", "skip_no_echo = true"},

@@ -56,8 +56,8 @@ struct StepResult {
 class PlanSource {
  public:
   virtual ~PlanSource() = default;
-  virtual Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-                    float epsilon, Rng& rng) const = 0;
+  virtual Plan plan(const Planner& planner, const History& history, const Clearance& room, Goal goal, float epsilon,
+                    Rng& rng) const = 0;
 };
 
 // A learned model as a source of plans: one forward model (the thesis's)
@@ -67,9 +67,9 @@ template <typename Model>
 class LearnedPlanSource final : public PlanSource {
  public:
   explicit LearnedPlanSource(const Model& model) : model_(model) {}
-  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-            float epsilon, Rng& rng) const override {
-    return planner.plan(model_, previous, last, room, goal, epsilon, rng);
+  Plan plan(const Planner& planner, const History& history, const Clearance& room, Goal goal, float epsilon,
+            Rng& rng) const override {
+    return planner.plan(model_, history, room, goal, epsilon, rng);
   }
 
  private:
@@ -150,6 +150,9 @@ class ControlStep {
   Clock& clock_;
   Planner planner_;
   Rng rng_;
+  // The two frames before this step's: a model with three frames of
+  // history reads both (the first plans see the first frame twice).
+  Frame before_;
   Frame previous_;
   bool have_previous_ = false;
   // What the planner ramps from: this step's command, zero once one failed

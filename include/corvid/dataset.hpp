@@ -1,7 +1,8 @@
 // The thesis's data filter (5.5, SensorModel): frames are split into runs
 // wherever the time step is off, duplicate readings are dropped, short runs
 // are dropped, and each run of n frames yields n - 2 training pairs (two
-// frames of history and the next frame).
+// frames of history and the next frame; a layout with a third frame gets
+// the same pairs, its first with `previous` as the oldest).
 #pragma once
 
 #include "corvid/experience_log.hpp"
@@ -60,6 +61,9 @@ struct Dataset {
   bool has_echoed() const { return echoed.cols() == size(); }
   // The columns listed, in that order.
   Dataset subset(const std::vector<Eigen::Index>& columns) const;
+  // The same pairs with the inputs `thinner` reads, in its order
+  // (std::invalid_argument unless this layout covers it).
+  Dataset rows_for(const InputLayout& thinner) const;
   Dataset head(Eigen::Index n) const;
 };
 

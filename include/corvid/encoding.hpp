@@ -14,7 +14,11 @@ inline constexpr float kMaxPredicted_m = 6.00F;
 
 // The 22 inputs from the last two frames and a candidate next motor state.
 ModelInput encode_input(const Frame& previous, const Frame& last, MotorState candidate);
-// A layout's inputs: the 22, then what the layout adds.
+// A layout's inputs: the 22, then what the layout adds. `oldest` is the
+// frame before `previous`, read by a layout with three frames; the
+// two-frame form gives such a layout `previous` again (a run's first pair).
+LayoutInput encode_input(const Frame& oldest, const Frame& previous, const Frame& last, MotorState candidate,
+                         const InputLayout& layout);
 LayoutInput encode_input(const Frame& previous, const Frame& last, MotorState candidate, const InputLayout& layout);
 
 // The thesis's 22, written into a caller's column (for batches built

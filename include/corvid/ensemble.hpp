@@ -35,7 +35,8 @@ class ForwardEnsemble {
   // The members' mean output, for training metrics and tools (the planner
   // uses the split pass of its engine instead).
   ModelOutput predict(const LayoutInput& input) const;
-  Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs) const;
+  // Pairs encoded for `encoded`, which carries the members' inputs.
+  Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs, const InputLayout& encoded) const;
 
  private:
   std::array<ForwardModel, kMaxEnsemble> members_;

@@ -48,10 +48,13 @@ class ForwardModel {
   ModelOutput predict(const LayoutInput& input) const;
 
   // Many samples at once, one per column (inputs x N -> 8 x N), for
-  // training and evaluation; reads the first input_size() rows, so pairs
-  // encoded for a richer layout serve too (std::invalid_argument when
-  // there are fewer rows). Allocates its result.
+  // training and evaluation. Pairs encoded for a richer layout serve too:
+  // the second form reads this layout's rows from pairs encoded for
+  // `encoded`; the first reads its first input_size() rows, the pairs'
+  // layout taken to be its own (std::invalid_argument when `encoded` lacks
+  // an input this layout reads). Allocates its result.
   Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs) const;
+  Eigen::MatrixXf predict_batch(const Eigen::MatrixXf& inputs, const InputLayout& encoded) const;
 
   // Raw access for training and the model file. Writers must keep units
   // beyond hidden() zero; zero_unused() restores that.
@@ -94,7 +97,8 @@ class ForwardModel {
 // the older history frame (with the bias) is shared by all children of a
 // node of the search tree, the newer frame's is added once per node, and
 // each of its candidates adds only its two motor inputs. A layout's change
-// inputs depend on both frames and are added per node with the newer one.
+// inputs depend on both frames and are added per node with the newer one;
+// its oldest frame is the grandparent's, shared with the older frame.
 inline constexpr int kHiddenPacket = 4;
 using FrameInputs = Eigen::Matrix<float, kFrameInputs, 1>;
 
@@ -108,6 +112,7 @@ class FixedForwardModel {
   explicit FixedForwardModel(const ForwardModel& model) : model_(model) {}
 
   bool change_inputs() const { return model_.layout().change_inputs; }
+  bool oldest_frame() const { return model_.layout().oldest_frame(); }
 
   // Products are lazy (coefficient-based): Eigen's default for a 4..16 x 10
   // block is its general matrix-vector kernel, whose set-up costs several
@@ -124,6 +129,10 @@ class FixedForwardModel {
   template <typename Inputs>
   Hidden change(const Eigen::MatrixBase<Inputs>& x) const {
     return model_.input_weights().template block<P, kChangeInputs>(0, kChangeOffset).lazyProduct(x);
+  }
+  template <typename Inputs>
+  Hidden oldest(const Eigen::MatrixBase<Inputs>& x) const {
+    return model_.input_weights().template block<P, kFrameInputs>(0, model_.layout().oldest_offset()).lazyProduct(x);
   }
   ModelOutput predict_from(const Hidden& history, MotorState candidate) const {
     const auto& w1 = model_.input_weights();
@@ -142,6 +151,7 @@ class FixedForwardModel {
     Hidden history =
         older(input.template head<kFrameInputs>()) + newer(input.template segment<kFrameInputs>(kFrameInputs));
     if (change_inputs()) history += change(input.template segment<kChangeInputs>(kChangeOffset));
+    if (oldest_frame()) history += oldest(input.template segment<kFrameInputs>(model_.layout().oldest_offset()));
     return predict_from(history, {input(kInputSize - 2), input(kInputSize - 1)});
   }
 

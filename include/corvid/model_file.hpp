@@ -29,7 +29,8 @@
 // header records which inputs the members read (types.hpp, InputLayout):
 //   0..47      as version 2, version 3, offset 12 the layout's input size I
 //  48  u32     input flags: bit 0 = the change inputs; other bits 0
-//  52  u32     frames of history (2)
+//  52  u32     frames of history: 2, or 3 with the oldest frame's 10 inputs
+//              after the change inputs (types.hpp, InputLayout)
 //  56  K times, as version 2's members, with W = H*I + H + 8*H + 8 and the
 //              input weights row by row over I columns
 //  56+K(8+4W) u32  CRC-32 of every byte before it
@@ -70,9 +71,10 @@ constexpr std::size_t model_file_bytes(std::uint32_t hidden, std::uint32_t membe
 }
 // The largest file this build loads: learning.hidden_sizes and
 // learning.ensemble_members at the top of their ranges in the key table,
-// with the change inputs.
-inline constexpr std::size_t kMaxModelFileBytes = model_file_bytes(
-    static_cast<std::uint32_t>(kMaxHidden), static_cast<std::uint32_t>(kMaxEnsemble), InputLayout{true, 2});
+// with the richest layout.
+inline constexpr std::size_t kMaxModelFileBytes =
+    model_file_bytes(static_cast<std::uint32_t>(kMaxHidden), static_cast<std::uint32_t>(kMaxEnsemble),
+                     InputLayout{true, kMaxHistoryFrames});
 
 struct ModelMetadata {
   std::uint64_t sample_count = 0;

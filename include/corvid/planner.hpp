@@ -45,6 +45,15 @@ struct PlannerParams {
 // boundary use; a static string, so the loop may call it.
 const char* planner_params_error(const PlannerParams& params);
 
+// The measured frames a plan starts from. `before` is the frame ahead of
+// `previous`: only a model with three frames of history reads it, and the
+// two-frame calls below pass `previous` for it (as a run's first pair has).
+struct History {
+  const Frame& before;
+  const Frame& previous;
+  const Frame& last;
+};
+
 struct Plan {
   Action action = Action::hold;
   MotorState motors;              // governed motor state to command
@@ -86,6 +95,11 @@ class Planner {
   // On an ensemble's mean, with the spread penalty.
   Plan plan(const ForwardEnsemble& ensemble, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
             float epsilon, Rng& rng) const;
+  // From three frames, for a model of any layout.
+  Plan plan(const ForwardModel& model, const History& history, const Clearance& room, Goal goal, float epsilon,
+            Rng& rng) const;
+  Plan plan(const ForwardEnsemble& ensemble, const History& history, const Clearance& room, Goal goal, float epsilon,
+            Rng& rng) const;
 
   // The same search over any inference engine: `predict` maps a ModelInput
   // to a ModelOutput. plan() uses the forward model; the benchmarks plug in
@@ -98,8 +112,13 @@ class Planner {
   // the simulator's oracle plugs in here, carrying the true state of each
   // node of the tree.
   template <typename Engine>
+  Plan plan_engine(const Engine& engine, const History& history, const Clearance& room, Goal goal, float epsilon,
+                   Rng& rng) const;
+  template <typename Engine>
   Plan plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-                   float epsilon, Rng& rng) const;
+                   float epsilon, Rng& rng) const {
+    return plan_engine(engine, History{previous, previous, last}, room, goal, epsilon, rng);
+  }
 
   // Not the thesis's tree: each of the five actions held for `steps` steps
   // (1..kMaxPlanDepth), every path scored by equation 1 with the levels'
@@ -107,8 +126,13 @@ class Planner {
   // `steps`, on 5 x steps predictions instead of 5^steps leaves (it sees
   // no path that changes its action on the way).
   template <typename Engine>
+  Plan plan_held(const Engine& engine, const History& history, const Clearance& room, Goal goal, int steps,
+                 float epsilon, Rng& rng) const;
+  template <typename Engine>
   Plan plan_held(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-                 int steps, float epsilon, Rng& rng) const;
+                 int steps, float epsilon, Rng& rng) const {
+    return plan_held(engine, History{previous, previous, last}, room, goal, steps, epsilon, rng);
+  }
 
  private:
   struct Counts {
@@ -124,11 +148,13 @@ class Planner {
     std::array<typename Engine::State, kActionCount> states{};
     std::array<float, kActionCount> values{};
   };
+  // A node's children, from its context; `previous` is the node's parent
+  // frame, which its grandchildren's oldest frame is.
   template <typename Engine>
-  void expand(const Engine& engine, const typename Engine::Context& context, const Frame& last, const Clearance& room,
-              int level, Goal goal, Counts& counts, Children<Engine>& out) const;
+  void expand(const Engine& engine, const typename Engine::Context& context, const Frame& previous, const Frame& last,
+              const Clearance& room, int level, Goal goal, Counts& counts, Children<Engine>& out) const;
   template <typename Engine>
-  float search(const Engine& engine, const typename Engine::Shared& shared, const Frame& last,
+  float search(const Engine& engine, const typename Engine::Shared& shared, const Frame& parent, const Frame& last,
                const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
                Counts& counts) const;
   // The plan from a root's scored children: the best finite path's first

@@ -19,9 +19,10 @@ struct NoState {};
 // The engine protocol. `State` is whatever an engine knows about a node
 // beyond its frames (nothing, for a model; the simulator's true pose, for
 // the oracle), `root()` the state now.
-//   context(previous, last, state)  the root's context, from its two frames;
-//   shared(last)                    what all children of a node with frame
-//                                   `last` share (their older frame);
+//   context(history, state)         the root's context, from its frames;
+//   shared(previous, last)          what all children of a node with frame
+//                                   `last` and parent frame `previous` share
+//                                   (their older frame and oldest frame);
 //   context(shared, last, state)    a child's context, from that share;
 //   outcome(context, candidate, next)  one candidate's output; it fills in
 //                                   the child's state. It must be a pure
@@ -37,7 +38,7 @@ struct FunctionEngine {
   using Shared = FrameInputs;
   using Context = ModelInput;
   State root() const { return {}; }
-  Shared shared(const Frame& last) const {
+  Shared shared(const Frame&, const Frame& last) const {
     FrameInputs x;
     encode_frame(last, x);
     return x;
@@ -48,8 +49,8 @@ struct FunctionEngine {
     encode_frame(last, input.template segment<kFrameInputs>(kFrameInputs));
     return input;
   }
-  Context context(const Frame& previous, const Frame& last, const State& state) const {
-    return context(shared(previous), last, state);
+  Context context(const History& h, const State& state) const {
+    return context(shared(h.before, h.previous), h.last, state);
   }
   ModelOutput outcome(Context input, MotorState candidate, State&) const {
     input(kInputSize - 2) = candidate.forward;
@@ -61,7 +62,8 @@ struct FunctionEngine {
 // The forward model at its padded fixed size: the older frame's share of
 // the hidden layer (with the bias) once per parent, the newer frame's once
 // per node, and each candidate adds only its two inputs. A layout's change
-// inputs need both frames' distances, so the share carries the older's.
+// inputs need both frames' distances, so the share carries the older's;
+// its oldest frame is the parent's parent, so the share adds its part too.
 template <typename Hidden>
 struct ModelShare {
   Hidden older;
@@ -75,10 +77,15 @@ struct ModelEngine {
   using Shared = ModelShare<typename Fixed::Hidden>;
   using Context = typename Fixed::Hidden;
   State root() const { return {}; }
-  Shared shared(const Frame& last) const {
+  Shared shared(const Frame& previous, const Frame& last) const {
     FrameInputs x;
     encode_frame(last, x);
-    return {model.older(x), last.distances_m};
+    Shared out{model.older(x), last.distances_m};
+    if (model.oldest_frame()) {
+      encode_frame(previous, x);
+      out.older += model.oldest(x);
+    }
+    return out;
   }
   Context context(const Shared& older, const Frame& last, const State&) const {
     FrameInputs x;
@@ -87,8 +94,8 @@ struct ModelEngine {
     if (model.change_inputs()) h += model.change(encode_change(older.older_m, last.distances_m));
     return h;
   }
-  Context context(const Frame& previous, const Frame& last, const State& state) const {
-    return context(shared(previous), last, state);
+  Context context(const History& h, const State& state) const {
+    return context(shared(h.before, h.previous), h.last, state);
   }
   ModelOutput outcome(const Context& history, MotorState candidate, State&) const {
     return model.predict_from(history, candidate);
@@ -111,9 +118,9 @@ struct EnsembleEngine {
   using Context = std::array<typename Member::Context, kMaxEnsemble>;
   State root() const { return {}; }
   Member member(int i) const { return Member{FixedForwardModel<P>(ensemble.member(i))}; }
-  Shared shared(const Frame& last) const {
+  Shared shared(const Frame& previous, const Frame& last) const {
     Shared out;
-    for (int i = 0; i < ensemble.size(); ++i) out[static_cast<std::size_t>(i)] = member(i).shared(last);
+    for (int i = 0; i < ensemble.size(); ++i) out[static_cast<std::size_t>(i)] = member(i).shared(previous, last);
     return out;
   }
   Context context(const Shared& older, const Frame& last, const State&) const {
@@ -124,8 +131,8 @@ struct EnsembleEngine {
     }
     return out;
   }
-  Context context(const Frame& previous, const Frame& last, const State& state) const {
-    return context(shared(previous), last, state);
+  Context context(const History& h, const State& state) const {
+    return context(shared(h.before, h.previous), h.last, state);
   }
   ModelOutput outcome(const Context& history, MotorState candidate, State& next) const {
     const int n = ensemble.size();
@@ -191,13 +198,14 @@ inline Frame Planner::child_frame(const Frame& parent, MotorState candidate, con
 }
 
 template <typename Engine>
-void Planner::expand(const Engine& engine, const typename Engine::Context& context, const Frame& last,
-                     const Clearance& room, int level, Goal goal, Counts& counts, Children<Engine>& out) const {
+void Planner::expand(const Engine& engine, const typename Engine::Context& context, const Frame& previous,
+                     const Frame& last, const Clearance& room, int level, Goal goal, Counts& counts,
+                     Children<Engine>& out) const {
   const float weight = params_.level_weights[static_cast<std::size_t>(level - 1)];
   const bool inner = level < params_.depth;
   // Only a node with grandchildren needs what its children share.
   std::optional<typename Engine::Shared> shared;
-  if (inner) shared.emplace(engine.shared(last));
+  if (inner) shared.emplace(engine.shared(previous, last));
   std::array<int, kActionCount> subtree_leaves{};
   for (int i = 0; i < kActionCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
@@ -220,7 +228,7 @@ void Planner::expand(const Engine& engine, const typename Engine::Context& conte
     const int leaves_before = counts.leaves;
     if (inner) {
       const Frame next = child_frame(last, candidate, out.predicted_m[slot], params_.step_ms);
-      value += search(engine, *shared, next, out.states[slot], room, level + 1, goal, counts);
+      value += search(engine, *shared, last, next, out.states[slot], room, level + 1, goal, counts);
     } else {
       ++counts.leaves;
     }
@@ -230,37 +238,40 @@ void Planner::expand(const Engine& engine, const typename Engine::Context& conte
 }
 
 template <typename Engine>
-float Planner::search(const Engine& engine, const typename Engine::Shared& shared, const Frame& last,
-                      const typename Engine::State& state, const Clearance& parent_room, int level, Goal goal,
-                      Counts& counts) const {
+float Planner::search(const Engine& engine, const typename Engine::Shared& shared, const Frame& parent,
+                      const Frame& last, const typename Engine::State& state, const Clearance& parent_room, int level,
+                      Goal goal, Counts& counts) const {
   const Clearance room = node_room(last, parent_room);
   Children<Engine> children;
-  expand(engine, engine.context(shared, last, state), last, room, level, goal, counts, children);
+  expand(engine, engine.context(shared, last, state), parent, last, room, level, goal, counts, children);
   float best = -std::numeric_limits<float>::infinity();
   for (float value : children.values) best = std::max(best, value);
   return best;
 }
 
 template <typename Engine>
-Plan Planner::plan_engine(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room,
-                          Goal goal, float epsilon, Rng& rng) const {
+Plan Planner::plan_engine(const Engine& engine, const History& history, const Clearance& room, Goal goal, float epsilon,
+                          Rng& rng) const {
   Children<Engine> children;
   Counts counts;
-  expand(engine, engine.context(previous, last, engine.root()), last, room, 1, goal, counts, children);
-  return choose(children, counts, last, room, goal, epsilon, rng);
+  expand(engine, engine.context(history, engine.root()), history.previous, history.last, room, 1, goal, counts,
+         children);
+  return choose(children, counts, history.last, room, goal, epsilon, rng);
 }
 
 template <typename Engine>
-Plan Planner::plan_held(const Engine& engine, const Frame& previous, const Frame& last, const Clearance& room,
-                        Goal goal, int steps, float epsilon, Rng& rng) const {
+Plan Planner::plan_held(const Engine& engine, const History& history, const Clearance& room, Goal goal, int steps,
+                        float epsilon, Rng& rng) const {
   steps = std::clamp(steps, 1, kMaxPlanDepth);
   Children<Engine> children;
   Counts counts;
-  const typename Engine::Context root = engine.context(previous, last, engine.root());
+  const Frame& last = history.last;
+  const typename Engine::Context root = engine.context(history, engine.root());
   for (int i = 0; i < kActionCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     // Each level governs the held action from its own node, as the tree
     // governs every candidate.
+    Frame parent = history.previous;
     Frame node = last;
     Clearance room_here = room;
     typename Engine::Context context = root;
@@ -279,10 +290,11 @@ Plan Planner::plan_held(const Engine& engine, const Frame& previous, const Frame
         children.states[slot] = state;
       }
       if (level == steps) break;
-      const typename Engine::Shared older = engine.shared(node);
+      const typename Engine::Shared older = engine.shared(parent, node);
       const Frame next = child_frame(node, candidate, predicted, params_.step_ms);
       room_here = node_room(next, room_here);
       context = engine.context(older, next, state);
+      parent = node;
       node = next;
     }
     ++counts.leaves;

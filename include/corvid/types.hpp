@@ -16,20 +16,31 @@ inline constexpr int kFrameInputs = 2 + kSensorCount;
 inline constexpr int kInputSize = 2 * kFrameInputs + 2;
 inline constexpr int kOutputSize = kSensorCount;
 // Beyond the thesis (issue 23): the per-sonar change S(t) - S(t-1) in the
-// output's units, after the thesis's 22 inputs.
+// output's units, after the thesis's 22 inputs; and a third frame of
+// history, S(t-2) and M(t-2), after those.
 inline constexpr int kChangeInputs = kSensorCount;
 inline constexpr int kChangeOffset = kInputSize;
-inline constexpr int kMaxInputSize = kInputSize + kChangeInputs;
+inline constexpr int kThesisHistoryFrames = 2;
+inline constexpr int kMaxHistoryFrames = 3;
+inline constexpr int kMaxInputSize = kInputSize + kChangeInputs + kFrameInputs;
 
 // Which inputs a forward model reads. Layouts nest: each one's inputs
-// begin with the thesis's 22 in the thesis's order, so a set of pairs
-// encoded for the richer layout serves a model of the thesis's too (it
-// reads the first rows), and a model's weight columns are its input rows.
+// begin with the thesis's 22 in the thesis's order, then the change
+// inputs, then the oldest frame, each part present or not. A set of pairs
+// encoded for a richer layout serves a thinner one through its rows
+// (layout_rows); where the thinner one reads a prefix, the first rows.
 struct InputLayout {
-  bool change_inputs = false;  // kChangeInputs more, at kChangeOffset
-  int frames = 2;              // frames of history; this build knows 2
-  constexpr int input_size() const { return kInputSize + (change_inputs ? kChangeInputs : 0); }
-  constexpr bool thesis() const { return !change_inputs && frames == 2; }
+  bool change_inputs = false;         // kChangeInputs more, at kChangeOffset
+  int frames = kThesisHistoryFrames;  // frames of history: 2, or 3 with the oldest at oldest_offset()
+  constexpr bool oldest_frame() const { return frames == kMaxHistoryFrames; }
+  constexpr int oldest_offset() const { return kInputSize + (change_inputs ? kChangeInputs : 0); }
+  constexpr int input_size() const { return oldest_offset() + (oldest_frame() ? kFrameInputs : 0); }
+  constexpr bool valid() const { return frames == kThesisHistoryFrames || frames == kMaxHistoryFrames; }
+  constexpr bool thesis() const { return !change_inputs && frames == kThesisHistoryFrames; }
+  // Whether pairs encoded for this layout carry every input of `thinner`.
+  constexpr bool covers(const InputLayout& thinner) const {
+    return (change_inputs || !thinner.change_inputs) && frames >= thinner.frames;
+  }
   constexpr bool operator==(const InputLayout& o) const {
     return change_inputs == o.change_inputs && frames == o.frames;
   }

@@ -119,6 +119,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   memory_.update(frame, applied_, dt_s, safety);
   trail_.update(applied_, dt_s, safety);
   if (!have_previous_) {
+    before_ = frame;
     previous_ = frame;
     have_previous_ = true;
   }
@@ -141,7 +142,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     // failed one, whatever the tracks still coast on.
     Frame from = frame;
     from.motors = commanded_;
-    r.plan = source.plan(planner_, previous_, from, room, command.goal, epsilon, rng_);
+    r.plan = source.plan(planner_, History{before_, previous_, from}, room, command.goal, epsilon, rng_);
     predicted = explorer_.choose(r.plan, frame, room, safety, rng_);
     // The governor has the last word over whatever chose the motors (the
     // planner and babbling govern their own already; any other source of
@@ -192,6 +193,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   r.step = ++steps_;
   if (recorder != nullptr) recorder->record(r);
 
+  before_ = previous_;
   previous_ = frame;
   commanded_ = r.plan.motors;
   return r;

@@ -2,6 +2,9 @@
 
 #include "corvid/encoding.hpp"
 
+#include <stdexcept>
+#include <string>
+
 namespace corvid {
 namespace {
 
@@ -30,6 +33,23 @@ Dataset Dataset::subset(const std::vector<Eigen::Index>& columns) const {
   }
   if (static_cast<Eigen::Index>(last_timestamp_ms.size()) == size()) {
     for (Eigen::Index c : columns) out.last_timestamp_ms.push_back(last_timestamp_ms[static_cast<std::size_t>(c)]);
+  }
+  return out;
+}
+
+Dataset Dataset::rows_for(const InputLayout& thinner) const {
+  if (!layout.covers(thinner)) {
+    throw std::invalid_argument("dataset: pairs of " + std::to_string(layout.input_size()) +
+                                " inputs do not carry the " + std::to_string(thinner.input_size()) +
+                                " another layout reads");
+  }
+  Dataset out = *this;
+  out.layout = thinner;
+  const int prefix = thinner.oldest_offset();
+  out.inputs.resize(thinner.input_size(), size());
+  out.inputs.topRows(prefix) = inputs.topRows(prefix);
+  if (thinner.oldest_frame()) {
+    out.inputs.bottomRows(kFrameInputs) = inputs.middleRows(layout.oldest_offset(), kFrameInputs);
   }
   return out;
 }
@@ -105,7 +125,11 @@ void DatasetBuilder::close_run() {
     const Frame& previous = run_[i - 2];
     const Frame& last = run_[i - 1];
     const Frame& next = run_[i];
-    const LayoutInput input = encode_input(previous, last, next.motors, params_.layout);
+    // A run's first pair has no frame before `previous`: a layout with
+    // three frames sees `previous` twice there, as the control step's
+    // first plan does, so every layout gets the same pairs.
+    const Frame& oldest = i >= 3 ? run_[i - 3] : previous;
+    const LayoutInput input = encode_input(oldest, previous, last, next.motors, params_.layout);
     inputs_.insert(inputs_.end(), input.data(), input.data() + input.size());
     const ModelOutput target = encode_target(last.distances_m, next.distances_m);
     targets_.insert(targets_.end(), target.data(), target.data() + kOutputSize);

@@ -8,13 +8,19 @@ ModelInput encode_input(const Frame& previous, const Frame& last, MotorState can
   return input;
 }
 
-LayoutInput encode_input(const Frame& previous, const Frame& last, MotorState candidate, const InputLayout& layout) {
+LayoutInput encode_input(const Frame& oldest, const Frame& previous, const Frame& last, MotorState candidate,
+                         const InputLayout& layout) {
   LayoutInput input(layout.input_size());
   encode_input_into(previous, last, candidate, input.head<kInputSize>());
   if (layout.change_inputs) {
     input.segment<kChangeInputs>(kChangeOffset) = encode_change(previous.distances_m, last.distances_m);
   }
+  if (layout.oldest_frame()) detail::encode_frame(oldest, input.segment<kFrameInputs>(layout.oldest_offset()));
   return input;
+}
+
+LayoutInput encode_input(const Frame& previous, const Frame& last, MotorState candidate, const InputLayout& layout) {
+  return encode_input(previous, previous, last, candidate, layout);
 }
 
 ModelOutput encode_target(const Distances& last_m, const Distances& next_m) {

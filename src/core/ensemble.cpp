@@ -19,9 +19,9 @@ ModelOutput ForwardEnsemble::predict(const LayoutInput& input) const {
   return size_ > 0 ? ModelOutput(sum / static_cast<float>(size_)) : sum;
 }
 
-Eigen::MatrixXf ForwardEnsemble::predict_batch(const Eigen::MatrixXf& inputs) const {
+Eigen::MatrixXf ForwardEnsemble::predict_batch(const Eigen::MatrixXf& inputs, const InputLayout& encoded) const {
   Eigen::MatrixXf sum = Eigen::MatrixXf::Zero(kOutputSize, inputs.cols());
-  for (int i = 0; i < size_; ++i) sum += member(i).predict_batch(inputs);
+  for (int i = 0; i < size_; ++i) sum += member(i).predict_batch(inputs, encoded);
   if (size_ > 0) sum /= static_cast<float>(size_);
   return sum;
 }

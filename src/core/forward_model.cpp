@@ -17,9 +17,9 @@ ForwardModel::ForwardModel(int hidden, const InputLayout& layout)
     throw std::invalid_argument("forward model: hidden size " + std::to_string(hidden) + " is outside 1.." +
                                 std::to_string(kMaxHidden));
   }
-  if (layout.frames != 2) {
+  if (!layout.valid()) {
     throw std::invalid_argument("forward model: " + std::to_string(layout.frames) +
-                                " frames of history, this build knows 2");
+                                " frames of history, this build knows 2 and 3");
   }
 }
 
@@ -69,15 +69,22 @@ ModelOutput ForwardModel::predict(const LayoutInput& input) const {
 }
 
 Eigen::MatrixXf ForwardModel::predict_batch(const Eigen::MatrixXf& inputs) const {
-  if (inputs.rows() < input_size()) {
+  return predict_batch(inputs, layout_);
+}
+
+Eigen::MatrixXf ForwardModel::predict_batch(const Eigen::MatrixXf& inputs, const InputLayout& encoded) const {
+  if (!encoded.covers(layout_) || inputs.rows() < encoded.input_size()) {
     throw std::invalid_argument("forward model: pairs of " + std::to_string(inputs.rows()) +
-                                " inputs, its layout reads " + std::to_string(input_size()));
+                                " inputs do not carry the " + std::to_string(input_size()) + " its layout reads");
   }
-  const Eigen::MatrixXf hidden =
-      ((w1_.topLeftCorner(hidden_, input_size()) * inputs.topRows(input_size())).colwise() + b1_.head(hidden_))
-          .array()
-          .tanh()
-          .matrix();
+  // The thesis's 22 and the change inputs are a prefix of every layout
+  // that has them; the oldest frame sits after whatever `encoded` has.
+  const int prefix = layout_.oldest_offset();
+  Eigen::MatrixXf pre = w1_.topLeftCorner(hidden_, prefix) * inputs.topRows(prefix);
+  if (layout_.oldest_frame()) {
+    pre += w1_.block(0, prefix, hidden_, kFrameInputs) * inputs.middleRows(encoded.oldest_offset(), kFrameInputs);
+  }
+  const Eigen::MatrixXf hidden = (pre.colwise() + b1_.head(hidden_)).array().tanh().matrix();
   return ((w2_.leftCols(hidden_) * hidden).colwise() + b2_).array().tanh().matrix();
 }
 

@@ -94,7 +94,7 @@ RmseBySensors rmse_by_sensors(const Eigen::ArrayXXd& predicted_cm, const Eigen::
 
 PredictionMetrics evaluate_model(const ForwardModel& model, const Dataset& data) {
   if (data.size() == 0) return {};
-  return evaluate_predictions(model.predict_batch(data.inputs), data);
+  return evaluate_predictions(model.predict_batch(data.inputs, data.layout), data);
 }
 
 PredictionMetrics evaluate_predictions(const Eigen::MatrixXf& predicted, const Dataset& data, ZeroPrediction zero) {

@@ -36,20 +36,29 @@ Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame
 
 Plan Planner::plan(const ForwardModel& model, const Frame& previous, const Frame& last, const Clearance& room,
                    Goal goal, float epsilon, Rng& rng) const {
-  // The hidden size is dispatched here, once per step, not once per pass.
-  return with_fixed(model, [&](const auto& fixed) {
-    return plan_engine(detail::ModelEngine<std::decay_t<decltype(fixed)>>{fixed}, previous, last, room, goal, epsilon,
-                       rng);
-  });
+  return plan(model, History{previous, previous, last}, room, goal, epsilon, rng);
 }
 
 Plan Planner::plan(const ForwardEnsemble& ensemble, const Frame& previous, const Frame& last, const Clearance& room,
                    Goal goal, float epsilon, Rng& rng) const {
+  return plan(ensemble, History{previous, previous, last}, room, goal, epsilon, rng);
+}
+
+Plan Planner::plan(const ForwardModel& model, const History& history, const Clearance& room, Goal goal, float epsilon,
+                   Rng& rng) const {
+  // The hidden size is dispatched here, once per step, not once per pass.
+  return with_fixed(model, [&](const auto& fixed) {
+    return plan_engine(detail::ModelEngine<std::decay_t<decltype(fixed)>>{fixed}, history, room, goal, epsilon, rng);
+  });
+}
+
+Plan Planner::plan(const ForwardEnsemble& ensemble, const History& history, const Clearance& room, Goal goal,
+                   float epsilon, Rng& rng) const {
   // One member is the thesis's model: the cheaper engine, the same plan.
-  if (ensemble.size() == 1) return plan(ensemble.member(0), previous, last, room, goal, epsilon, rng);
+  if (ensemble.size() == 1) return plan(ensemble.member(0), history, room, goal, epsilon, rng);
   return with_fixed(ensemble.member(0), [&](const auto& fixed) {
-    return plan_engine(detail::EnsembleEngine<std::decay_t<decltype(fixed)>::kHidden>{ensemble}, previous, last, room,
-                       goal, epsilon, rng);
+    return plan_engine(detail::EnsembleEngine<std::decay_t<decltype(fixed)>::kHidden>{ensemble}, history, room, goal,
+                       epsilon, rng);
   });
 }
 

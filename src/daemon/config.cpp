@@ -171,6 +171,7 @@ FilterParams training_filter(const DaemonConfig& c) {
   f.min_step_ms = c.period_ms - c.period_ms / 6;
   f.max_step_ms = c.period_ms + c.period_ms / 6;
   f.layout.change_inputs = c.learning.change_inputs;
+  f.layout.frames = c.learning.history_frames;
   return f;
 }
 

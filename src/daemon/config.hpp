@@ -40,6 +40,7 @@ struct LearningConfig {
   int max_frames = 20000;
   int ensemble_members = 1;    // 1: the thesis's one model
   bool change_inputs = false;  // the models read the change inputs too (issue 23)
+  int history_frames = 2;      // frames of history the models read: the thesis's 2, or 3 (issue 23)
   Loss loss;                   // what the trainings minimise (issue 23): the thesis's squared error
   int warm_start_pairs = 0;    // retrain the model in use once it was trained on this many pairs; 0: never
   // Pairs a training needs: min_pairs + verify_pairs, each of which may be

@@ -288,6 +288,14 @@ const std::vector<Row>& rows() {
                         "records the inputs; a model of either kind plans with its own inputs, whatever this "
                         "says. Costs 8 more weights per hidden unit.",
                         training));
+    t.push_back(integer("learning.history_frames", CORVID_AT(learning.history_frames), kThesisHistoryFrames,
+                        kMaxHistoryFrames, "",
+                        "Beyond the thesis: the frames of history the trained models read. 2 is the thesis's "
+                        "S(t-1), M(t-1), S(t), M(t); 3 adds S(t-2) and M(t-2), so that a model can see how a "
+                        "change itself changes. Like change_inputs, saved in model file version 3, and a model "
+                        "of either kind plans with its own frames. Costs 10 more weights per hidden unit; a "
+                        "run's first pair sees its oldest frame twice.",
+                        training));
     t.push_back(
         choice("learning.loss", CORVID_AT(learning.loss.kind),
                std::vector<std::pair<std::string, LossKind>>{

@@ -70,6 +70,7 @@ std::string Daemon::model_json() {
               {"hidden", m.models->hidden()},
               {"members", m.models->size()},
               {"change_inputs", m.models->layout().change_inputs},
+              {"history_frames", m.models->layout().frames},
               {"origin", m.origin},
               {"sample_count", m.metadata.sample_count},
               {"validation_direction_accuracy", m.metadata.validation_direction_accuracy},
@@ -132,6 +133,7 @@ std::string Daemon::status_json() {
   j["model"] = {{"hidden", m.models->hidden()},
                 {"members", m.models->size()},
                 {"change_inputs", m.models->layout().change_inputs},
+                {"history_frames", m.models->layout().frames},
                 {"origin", m.origin}};
   if (latest_seq_.load() > 0) {
     std::lock_guard<std::mutex> lock(latest_mutex_);

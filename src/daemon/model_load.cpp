@@ -51,10 +51,11 @@ std::string Daemon::load_model(const Request& r) {
   log_->info("model {} offered by {}: hidden {}, {} member{}, to be verified on the newest {} pairs", r.model_name,
              r.asked_by, offered->ensemble.hidden(), offered->ensemble.size(), offered->ensemble.size() == 1 ? "" : "s",
              verify);
-  // Encoded with the change inputs, the richest layout: they serve the
-  // offered model and the one in force whichever inputs each reads.
+  // Encoded in the richest layout: it serves the offered model and the one
+  // in force whichever inputs each reads.
   FilterParams filter = training_filter(config_);
   filter.layout.change_inputs = true;
+  filter.layout.frames = kMaxHistoryFrames;
   auto loaded = load_dataset(log_directory(), filter, static_cast<std::uint64_t>(config_.learning.max_frames));
   if (!loaded) return refuse("cannot read the experience log to verify it: " + loaded.error());
   if (loaded->data.size() < verify) {

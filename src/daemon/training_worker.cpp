@@ -9,6 +9,7 @@
 #include <pthread.h>
 #include <sched.h>
 #include <sys/resource.h>
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <stdexcept>
@@ -20,7 +21,7 @@ namespace {
 // An ensemble is judged by what the planner plans on: its members' mean.
 double direction_accuracy_on(const ForwardEnsemble& models, const Dataset& pairs) {
   if (pairs.size() == 0) return 0.0;
-  return evaluate_predictions(models.predict_batch(pairs.inputs), pairs).direction_accuracy;
+  return evaluate_predictions(models.predict_batch(pairs.inputs, pairs.layout), pairs).direction_accuracy;
 }
 
 }  // namespace
@@ -49,11 +50,7 @@ GateSplit split_for_gate(const Dataset& all, Eigen::Index verify, const InputLay
   std::vector<Eigen::Index> newest(static_cast<std::size_t>(verify));
   for (Eigen::Index i = 0; i < verify; ++i) newest[static_cast<std::size_t>(i)] = n - verify + i;
   GateSplit split{all.head(n - verify), all.subset(newest)};
-  if (train_layout.input_size() < all.inputs.rows()) {
-    // The first rows are the thinner layout's inputs.
-    split.train.inputs.conservativeResize(train_layout.input_size(), Eigen::NoChange);
-    split.train.layout = train_layout;
-  }
+  if (train_layout != all.layout) split.train = split.train.rows_for(train_layout);
   return split;
 }
 
@@ -91,11 +88,14 @@ void Daemon::trainer_thread() {
     set_status("loading the experience log");
     FilterParams filter = training_filter(config_);
     filter.layout.change_inputs = learning.change_inputs;
+    filter.layout.frames = learning.history_frames;
     const InputLayout train_layout = filter.layout;
     // The gate judges the model in force on the newest pairs: they carry
-    // its inputs too (a thinner layout reads the first rows).
-    if (const auto in_force = models_.current().models; in_force && in_force->layout().change_inputs) {
-      filter.layout.change_inputs = true;
+    // its inputs too (Dataset::rows_for gives each layout its own).
+    if (const auto in_force = models_.current().models) {
+      const InputLayout force = in_force->layout();
+      filter.layout.change_inputs = filter.layout.change_inputs || force.change_inputs;
+      filter.layout.frames = std::max(filter.layout.frames, force.frames);
     }
     auto loaded = load_dataset(log_directory(), filter, static_cast<std::uint64_t>(learning.max_frames));
     if (!loaded) {

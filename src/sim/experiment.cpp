@@ -125,7 +125,9 @@ double time_plan_step(const Planner& planner, const PlanSource& source, const Fr
   float sink = 0.0F;
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; i < kPlans; ++i) {
-    sink += source.plan(planner, last, last, room, kAllGoals[static_cast<std::size_t>(i % kGoalCount)], 0.0F, rng)
+    sink += source
+                .plan(planner, History{last, last, last}, room, kAllGoals[static_cast<std::size_t>(i % kGoalCount)],
+                      0.0F, rng)
                 .predicted_total;
   }
   const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count();
@@ -517,8 +519,9 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
       for (const auto& f : phase_frames) log->append(f);
     }
     const Dataset evaluation_pairs = pairs_of(phase_frames, true, config.learner.inputs);
-    pr.evaluation = evaluate_predictions(ensemble.predict_batch(evaluation_pairs.inputs), evaluation_pairs);
-    const Eigen::MatrixXf predicted = ensemble.predict_batch(test_log.data.inputs);
+    pr.evaluation = evaluate_predictions(ensemble.predict_batch(evaluation_pairs.inputs, evaluation_pairs.layout),
+                                         evaluation_pairs);
+    const Eigen::MatrixXf predicted = ensemble.predict_batch(test_log.data.inputs, test_log.data.layout);
     pr.test_log = evaluate_predictions(predicted, test_log.data);
     // The model's outputs are never exactly 0 in practice: the thesis's
     // rule and the ceiling's agree on them.

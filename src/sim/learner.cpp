@@ -43,6 +43,7 @@ const char* learner_options_help() {
          "  irprop-                            train with iRPROP- (no weight backtracking), the original's Encog\n"
          "  permute[=P0:..:P7]                 the learner sees the sonars in another order (thesis 8.2)\n"
          "  change-inputs                      8 more inputs: each sonar's change S(t) - S(t-1), x10, clamped\n"
+         "  three-frames                       10 more inputs: the frame before the last two, S(t-2) and M(t-2)\n"
          "  huber[=M]                          train on the Huber loss: squared within M metres of error,\n"
          "                                     absolute beyond (default 0.02)\n"
          "  l1                                 train on the absolute error\n"
@@ -135,6 +136,8 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       c.rprop = RpropVariant::irprop_minus;
     } else if (key == "change-inputs" && value.empty()) {
       c.inputs.change_inputs = true;
+    } else if (key == "three-frames" && value.empty()) {
+      c.inputs.frames = kMaxHistoryFrames;
     } else if (key == "huber") {
       c.loss.kind = LossKind::huber;
       if (!value.empty()) {
@@ -161,6 +164,7 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       return bad(
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
           "depth=D, weights=W1:W2:.., original-planner, faults, permute[=P0:..:P7], irprop-, change-inputs, "
+          "three-frames, "
           "huber[=M], l1, skip-no-echo, hidden-max[=H], warm-start[=N])");
     }
   }
@@ -194,6 +198,10 @@ Dataset wired(const Dataset& data, const std::array<int, kSensorCount>& wiring) 
     const int from = wiring[static_cast<std::size_t>(i)];
     for (int f = 0; f < 2; ++f) out.inputs.row(f * kFrameInputs + 2 + i) = data.inputs.row(f * kFrameInputs + 2 + from);
     if (data.layout.change_inputs) out.inputs.row(kChangeOffset + i) = data.inputs.row(kChangeOffset + from);
+    if (data.layout.oldest_frame()) {
+      const int oldest = data.layout.oldest_offset() + 2;
+      out.inputs.row(oldest + i) = data.inputs.row(oldest + from);
+    }
     out.targets.row(i) = data.targets.row(from);
     out.changes_m.row(i) = data.changes_m.row(from);
     if (data.has_echoed()) out.echoed.row(i) = data.echoed.row(from);
@@ -214,7 +222,13 @@ ForwardModel unwired(const ForwardModel& model, const std::array<int, kSensorCou
     for (int f = 0; f < 2; ++f) {
       out.input_weights().col(f * kFrameInputs + 2 + to) = model.input_weights().col(f * kFrameInputs + 2 + i);
     }
-    out.input_weights().col(kChangeOffset + to) = model.input_weights().col(kChangeOffset + i);
+    if (model.layout().change_inputs) {
+      out.input_weights().col(kChangeOffset + to) = model.input_weights().col(kChangeOffset + i);
+    }
+    if (model.layout().oldest_frame()) {
+      const int oldest = model.layout().oldest_offset() + 2;
+      out.input_weights().col(oldest + to) = model.input_weights().col(oldest + i);
+    }
     out.output_weights().row(to) = model.output_weights().row(i);
     out.output_bias()(to) = model.output_bias()(i);
   }

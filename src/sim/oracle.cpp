@@ -33,8 +33,8 @@ OracleEngine::OracleEngine(const SimRobot& robot, const Srf02ArrayConfig& sonars
                            std::int64_t period_ns, bool clamped)
     : robot_(robot), sonars_(sonars), tracks_(tracks), timing_(period_ns, sonars), clamped_(clamped) {}
 
-OracleEngine::Context OracleEngine::context(const Frame&, const Frame& last, const State& state) const {
-  return {state, last.distances_m};
+OracleEngine::Context OracleEngine::context(const History& history, const State& state) const {
+  return {state, history.last.distances_m};
 }
 
 OracleEngine::Context OracleEngine::context(const Shared&, const Frame& last, const State& state) const {
@@ -102,10 +102,10 @@ ModelOutput OracleEngine::outcome(const Context& context, MotorState candidate, 
   return (reading - context.last_m) / kOutputChangeScale_m;
 }
 
-Plan OraclePlanSource::plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room,
-                            Goal goal, float epsilon, Rng& rng) const {
-  if (held_steps_ > 0) return planner.plan_held(engine_, previous, last, room, goal, held_steps_, epsilon, rng);
-  return planner.plan_engine(engine_, previous, last, room, goal, epsilon, rng);
+Plan OraclePlanSource::plan(const Planner& planner, const History& history, const Clearance& room, Goal goal,
+                            float epsilon, Rng& rng) const {
+  if (held_steps_ > 0) return planner.plan_held(engine_, history, room, goal, held_steps_, epsilon, rng);
+  return planner.plan_engine(engine_, history, room, goal, epsilon, rng);
 }
 
 }  // namespace corvid::sim

@@ -95,6 +95,7 @@ json learner_json(const LearnerConfig& learner) {
   // Only when set: the results of runs from before issue 23 describe the
   // same learner as they did.
   if (learner.inputs.change_inputs) j["change_inputs"] = true;
+  if (learner.inputs.oldest_frame()) j["history_frames"] = learner.inputs.frames;
   if (learner.hidden_max > 0) j["hidden_max"] = learner.hidden_max;
   if (learner.loss.kind != LossKind::squared) j["loss"] = to_string(learner.loss.kind);
   if (learner.loss.kind == LossKind::huber) j["huber_delta_m"] = learner.loss.huber_delta_m;

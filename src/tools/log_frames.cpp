@@ -28,18 +28,26 @@ bool FrameRows::next(FrameRow& row) {
   // Two frames of history, as the robot's planner had them: the previous
   // one must be a step before (the training filter's gap), else a run
   // starts here and there is nothing to predict from.
+  // A model with three frames sees the previous one twice where the run
+  // starts, as the filter and the planner give it.
   const FilterParams gap;
   const bool history = previous_ && frame.timestamp_ms - previous_->timestamp_ms >= gap.min_step_ms &&
                        frame.timestamp_ms - previous_->timestamp_ms <= gap.max_step_ms;
   row.predicted = model_ != nullptr && history;
   if (row.predicted) {
     const MotorState next_motors = apply_action(frame.motors, row.record.action, ActionParams{});
-    const ModelOutput out = model_->predict(encode_input(*previous_, frame, next_motors, model_->layout()));
+    const Frame& oldest = before_ ? *before_ : *previous_;
+    const ModelOutput out = model_->predict(encode_input(oldest, *previous_, frame, next_motors, model_->layout()));
     row.predicted_next_m = decode_prediction(frame.distances_m, out);
     row.predicted_reward = reward(row.record.goal, row.predicted_next_m, RewardParams{});
   } else {
     row.predicted_next_m.setZero();
     row.predicted_reward = 0.0F;
+  }
+  if (history) {
+    before_ = previous_;
+  } else {
+    before_.reset();
   }
   previous_ = frame;
   return true;

@@ -41,6 +41,7 @@ class FrameRows {
   ExperienceLogReader reader_;
   std::shared_ptr<const ForwardEnsemble> model_;
   std::optional<Frame> previous_;
+  std::optional<Frame> before_;  // the frame before previous_, when it is a step before it
   std::uint64_t step_ = 0;
 };
 

@@ -31,6 +31,7 @@ struct FilterOptions {
   std::int64_t max_step_ms = 350;
   std::size_t min_run = 10;
   bool change_inputs = false;
+  int history_frames = kThesisHistoryFrames;
 
   void add_to(CLI::App& app) {
     app.add_option("--min-step-ms", min_step_ms, "shortest time step kept inside a run")->capture_default_str();
@@ -43,6 +44,7 @@ struct FilterOptions {
     p.max_step_ms = max_step_ms;
     p.min_run_frames = min_run;
     p.layout.change_inputs = change_inputs;
+    p.layout.frames = history_frames;
     return p;
   }
 };
@@ -79,7 +81,8 @@ void print_metrics(std::ostream& out, const PredictionMetrics& m) {
 std::string describe_members(const ForwardEnsemble& e) {
   return "hidden " + std::to_string(e.hidden()) +
          (e.size() == 1 ? std::string() : ", " + std::to_string(e.size()) + " members") +
-         (e.layout().change_inputs ? ", change inputs" : "");
+         (e.layout().change_inputs ? ", change inputs" : "") +
+         (e.layout().oldest_frame() ? ", " + std::to_string(e.layout().frames) + " frames" : std::string());
 }
 
 // One clear message and a non-zero exit.
@@ -118,6 +121,7 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
     if (!loaded) return fail(err, loaded.error());
     from = loaded->ensemble.member(0);
     filter.change_inputs = from->layout().change_inputs;
+    filter.history_frames = from->layout().frames;
   }
   SelectionParams s;
   s.restarts = restarts;
@@ -244,7 +248,8 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
   }
   out << "model " << model_path << " (" << describe_members(model->ensemble) << ", trained on "
       << model->metadata.sample_count << " pairs):\n";
-  print_metrics(out, evaluate_predictions(model->ensemble.predict_batch(data->data.inputs), data->data));
+  print_metrics(out,
+                evaluate_predictions(model->ensemble.predict_batch(data->data.inputs, data->data.layout), data->data));
   return 0;
 }
 
@@ -338,6 +343,13 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   auto* change_inputs = fit_cmd->add_flag("--change-inputs", filter.change_inputs,
                                           "beyond the thesis: the model also reads each sonar's change since the "
                                           "last frame (x10, clamped); written as model file version 3");
+  auto* history_frames =
+      fit_cmd
+          ->add_option("--history-frames", filter.history_frames,
+                       "beyond the thesis: frames of history the model reads, 2 (the thesis's) or 3 (S(t-2) and "
+                       "M(t-2) too); 3 is written as model file version 3")
+          ->capture_default_str()
+          ->check(CLI::Range(kThesisHistoryFrames, kMaxHistoryFrames));
   std::string from_path;
   fit_cmd
       ->add_option("--from", from_path,
@@ -346,6 +358,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
                    "the file's")
       ->check(CLI::ExistingFile)
       ->excludes(change_inputs)
+      ->excludes(history_frames)
       ->excludes(fit_cmd->get_option("--hidden"))
       ->excludes(fit_cmd->get_option("--restarts"));
 

@@ -71,8 +71,8 @@ class OracleEngine {
   struct Shared {};
 
   State root() const { return robot_.motion(); }
-  Context context(const Frame& previous, const Frame& last, const State& state) const;
-  Shared shared(const Frame&) const { return {}; }
+  Context context(const History& history, const State& state) const;
+  Shared shared(const Frame&, const Frame&) const { return {}; }
   Context context(const Shared&, const Frame& last, const State& state) const;
   ModelOutput outcome(const Context& context, MotorState candidate, State& next) const;
 
@@ -105,8 +105,8 @@ class OraclePlanSource final : public PlanSource {
  public:
   explicit OraclePlanSource(const OracleEngine& engine, int held_steps = 0)
       : engine_(engine), held_steps_(held_steps) {}
-  Plan plan(const Planner& planner, const Frame& previous, const Frame& last, const Clearance& room, Goal goal,
-            float epsilon, Rng& rng) const override;
+  Plan plan(const Planner& planner, const History& history, const Clearance& room, Goal goal, float epsilon,
+            Rng& rng) const override;
 
  private:
   const OracleEngine& engine_;
