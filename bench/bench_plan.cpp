@@ -63,6 +63,31 @@ void BM_PlanStep_FixedEigen_ChangeInputs(benchmark::State& state) {
 }
 BENCHMARK(BM_PlanStep_FixedEigen_ChangeInputs);
 
+// A third frame of history (issue 23): its 10 inputs are the grandparent's,
+// added to the share each node computes once for its children.
+void plan_three_frames(benchmark::State& state, const InputLayout& layout) {
+  Scene scene;
+  Rng weights(17);
+  scene.model = ForwardModel::random(kHidden, weights, 0.5F, layout);
+  Frame before = scene.previous;
+  before.distances_m.array() += 0.02F;
+  const Planner planner;
+  const Clearance room = clearance(scene.last.distances_m, scene.last.status, planner.params().safety);
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(
+        planner.plan(scene.model, History{before, scene.previous, scene.last}, room, Goal::hold_distance, 0.0F, rng));
+  }
+}
+void BM_PlanStep_FixedEigen_ThreeFrames(benchmark::State& state) {
+  plan_three_frames(state, InputLayout{false, 3});
+}
+void BM_PlanStep_FixedEigen_ThreeFramesChangeInputs(benchmark::State& state) {
+  plan_three_frames(state, InputLayout{true, 3});
+}
+BENCHMARK(BM_PlanStep_FixedEigen_ThreeFrames);
+BENCHMARK(BM_PlanStep_FixedEigen_ThreeFramesChangeInputs);
+
 // The learners beyond the thesis: five ensemble members with the spread
 // penalty, a look-ahead of three (125 leaves), and both.
 void plan_ensemble(benchmark::State& state, int members, int depth) {

@@ -2,25 +2,41 @@
 // so that an instruction count of `plan_steps N` minus `plan_steps 0`,
 // divided by N, is the cost of one plan step. scripts/bench counts it for
 // armhf under qemu-arm, where timings mean nothing.
-// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] [FORWARD] (default
-// 1000 1 2 0.3: the thesis's learner, moving; MEMBERS > 1 plans on an
-// ensemble with the spread penalty; FORWARD 0 plans from rest, where no
-// two candidates coincide and the step makes the most forward passes).
+// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] [FORWARD] [INPUTS]
+// (default 1000 1 2 0.3 thesis: the thesis's learner, moving; MEMBERS > 1
+// plans on an ensemble with the spread penalty; FORWARD 0 plans from rest,
+// where no two candidates coincide and the step makes the most forward
+// passes; INPUTS is the models' layout: thesis, change, three or
+// three+change, the learner options' inputs).
 #include "corvid/planner.hpp"
 
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 
 int main(int argc, char** argv) {
   using namespace corvid;
   const long steps = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 1000;
+  const std::string inputs = argc > 5 ? argv[5] : "thesis";
+  InputLayout layout;
+  layout.change_inputs = inputs == "change" || inputs == "three+change";
+  layout.frames = inputs == "three" || inputs == "three+change" ? kMaxHistoryFrames : kThesisHistoryFrames;
+  if (layout.thesis() && inputs != "thesis") {
+    std::fprintf(stderr, "corvid_plan_steps: INPUTS is thesis, change, three or three+change, not %s\n",
+                 inputs.c_str());
+    return 2;
+  }
   Rng rng(17);
-  const ForwardModel model = ForwardModel::random(8, rng);
+  const ForwardModel model = ForwardModel::random(8, rng, 0.5F, layout);
   const int members = argc > 2 ? static_cast<int>(std::strtol(argv[2], nullptr, 10)) : 1;
   ForwardEnsemble ensemble(model);
-  while (ensemble.size() < members && ensemble.size() < kMaxEnsemble) ensemble.add(ForwardModel::random(8, rng));
-  Frame previous, last;
+  while (ensemble.size() < members && ensemble.size() < kMaxEnsemble) {
+    ensemble.add(ForwardModel::random(8, rng, 0.5F, layout));
+  }
+  Frame before, previous, last;
   previous.distances_m << 1.2F, 0.9F, 1.4F, 2.0F, 2.1F, 0.7F, 0.8F, 1.1F;
+  before = previous;
+  before.distances_m.array() += 0.02F;
   last = previous;
   last.distances_m.array() -= 0.02F;
   last.motors = {argc > 4 ? std::strtof(argv[4], nullptr) : 0.3F, 0.0F};
@@ -31,8 +47,9 @@ int main(int argc, char** argv) {
   const Clearance room = clearance(last.distances_m, last.status, params.safety);
   float sum = 0.0F;
   for (long i = 0; i < steps; ++i) {
-    const Plan plan = members > 1 ? planner.plan(ensemble, previous, last, room, Goal::keep_forward_distance, 0.0F, rng)
-                                  : planner.plan(model, previous, last, room, Goal::keep_forward_distance, 0.0F, rng);
+    const History history{before, previous, last};
+    const Plan plan = members > 1 ? planner.plan(ensemble, history, room, Goal::keep_forward_distance, 0.0F, rng)
+                                  : planner.plan(model, history, room, Goal::keep_forward_distance, 0.0F, rng);
     sum += plan.predicted_total;
   }
   // Printed so the loop cannot be optimised away.

@@ -43,8 +43,12 @@ Dataset Dataset::rows_for(const InputLayout& thinner) const {
                                 " inputs do not carry the " + std::to_string(thinner.input_size()) +
                                 " another layout reads");
   }
-  Dataset out = *this;
+  Dataset out;
   out.layout = thinner;
+  out.targets = targets;
+  out.changes_m = changes_m;
+  out.echoed = echoed;
+  out.last_timestamp_ms = last_timestamp_ms;
   const int prefix = thinner.oldest_offset();
   out.inputs.resize(thinner.input_size(), size());
   out.inputs.topRows(prefix) = inputs.topRows(prefix);
