@@ -8,6 +8,8 @@
 #include "corvid/sim/experiment.hpp"
 #include "corvid/trainer.hpp"
 
+#include "layout_pairs.hpp"
+
 #include <catch2/catch.hpp>
 
 using namespace corvid;
@@ -88,42 +90,21 @@ namespace {
 // constant velocity): the thesis's inputs show it only as the difference
 // of two distances over 3 m, the change inputs as itself.
 Dataset constant_velocity_pairs(Eigen::Index n, std::uint64_t seed) {
-  Rng rng(seed);
-  Dataset d;
-  d.layout = kChange;
-  d.inputs.resize(30, n);
-  d.targets.resize(kOutputSize, n);
-  d.changes_m.resize(kOutputSize, n);
-  for (Eigen::Index c = 0; c < n; ++c) {
-    for (int r = 0; r < 30; ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
-    for (int o = 0; o < kOutputSize; ++o) {
-      d.targets(o, c) = 0.8F * d.inputs(kChangeOffset + o, c);
-      d.changes_m(o, c) = d.targets(o, c) * kOutputChangeScale_m;
-    }
-  }
-  return d;
+  return test::pairs_shown_by(kChange, kChangeOffset, n, seed);
 }
 
 }  // namespace
 
 TEST_CASE("change inputs: a model trained on such pairs reads them, and learns what only they show") {
-  const Dataset d = constant_velocity_pairs(400, 9);
-  std::vector<Eigen::Index> train_idx, valid_idx;
-  for (Eigen::Index c = 0; c < d.inputs.cols(); ++c) (c % 4 == 0 ? valid_idx : train_idx).push_back(c);
-  TrainParams p;
-  p.hidden = 8;
-  p.max_iterations = 400;
-  const TrainOutcome out = train_network(PairView(d, train_idx), PairView(d, valid_idx), p);
-  CHECK(out.model.layout() == kChange);
-  CHECK(out.model.parameter_count() == 8 * 31 + 8 * 9);
-  CHECK(out.validation_direction_accuracy > 0.9);
+  const auto trained = test::train_on_shown(constant_velocity_pairs(400, 9), kChangeOffset, kChangeInputs);
+  CHECK(trained.outcome.model.layout() == kChange);
+  CHECK(trained.outcome.model.parameter_count() == 8 * 31 + 8 * 9);
+  CHECK(trained.outcome.validation_direction_accuracy > 0.9);
   // Zeroing the change inputs' weights leaves the model guessing.
-  ForwardModel blind = out.model;
-  blind.input_weights().middleCols<kChangeInputs>(kChangeOffset).setZero();
-  CHECK(evaluate_model(blind, d.subset(valid_idx)).direction_accuracy < 0.7);
+  CHECK(trained.blind_accuracy < 0.7);
 }
 
-TEST_CASE("change inputs: the learner option, and the switched-sensor wiring moves them with the sonars") {
+TEST_CASE("change inputs: the learner option") {
   const auto learner = sim::learner_from_name("change-inputs+ensemble=2");
   REQUIRE(learner);
   CHECK(learner->inputs == kChange);
@@ -131,26 +112,8 @@ TEST_CASE("change inputs: the learner option, and the switched-sensor wiring mov
   CHECK(sim::learner_from_name("thesis")->inputs == InputLayout{});
   CHECK_FALSE(sim::learner_from_name("change-inputs=2"));
   CHECK_THAT(std::string(sim::learner_options_help()), Catch::Contains("change-inputs"));
-
-  Rng rng(3);
-  Dataset d;
-  d.layout = kChange;
-  d.inputs.resize(30, 2);
-  for (Eigen::Index c = 0; c < 2; ++c)
-    for (int r = 0; r < 30; ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
-  d.targets = Eigen::MatrixXf::Zero(kOutputSize, 2);
-  d.changes_m = d.targets;
-  const std::array<int, kSensorCount> w{5, 2, 7, 4, 1, 6, 3, 0};
-  const Dataset p = sim::wired(d, w);
-  for (int i = 0; i < kSensorCount; ++i) {
-    CHECK(p.inputs(kChangeOffset + i, 1) == d.inputs(kChangeOffset + w[static_cast<std::size_t>(i)], 1));
-  }
-  // A network on the wired pairs, read back, is the same function.
-  const ForwardModel m = ForwardModel::random(3, rng, 0.5F, kChange);
-  const ForwardModel back = sim::unwired(m, w);
-  const Eigen::MatrixXf y = m.predict_batch(p.inputs);
-  const Eigen::MatrixXf z = back.predict_batch(d.inputs);
-  for (int i = 0; i < kSensorCount; ++i) CHECK(z.row(w[static_cast<std::size_t>(i)]).isApprox(y.row(i)));
+  // The switched-sensor wiring of every layout beyond the thesis's is
+  // checked in test_three_frames.cpp.
 }
 
 TEST_CASE("change inputs: pairs gathered once per training give the same network bit for bit as chunk by chunk") {

@@ -6,6 +6,7 @@
 // is checked against the reference in test_planner_reference, the file
 // format in test_model_file_layout, corvidd's key in
 // test_daemon_change_inputs.
+#include "layout_pairs.hpp"
 #include "step_rig.hpp"
 
 #include "corvid/dataset.hpp"
@@ -149,46 +150,17 @@ TEST_CASE("three frames: every layout gets the same pairs; a run's first sees it
   CHECK(evaluate_model(m, with_all).direction_accuracy == evaluate_model(m, with_three).direction_accuracy);
 }
 
-namespace {
-
-// Random pairs whose targets follow the oldest frame's distances, which
-// no other input shows.
-Dataset oldest_frame_pairs(Eigen::Index n, std::uint64_t seed) {
-  Rng rng(seed);
-  Dataset d;
-  d.layout = kThree;
-  d.inputs.resize(32, n);
-  d.targets.resize(kOutputSize, n);
-  d.changes_m.resize(kOutputSize, n);
-  for (Eigen::Index c = 0; c < n; ++c) {
-    for (int r = 0; r < 32; ++r) d.inputs(r, c) = rng.uniform(-1.0F, 1.0F);
-    for (int o = 0; o < kOutputSize; ++o) {
-      d.targets(o, c) = 0.8F * d.inputs(22 + 2 + o, c);
-      d.changes_m(o, c) = d.targets(o, c) * kOutputChangeScale_m;
-    }
-  }
-  return d;
-}
-
-}  // namespace
-
 TEST_CASE("three frames: a model trained on such pairs reads the oldest frame, and learns what only it shows") {
-  const Dataset d = oldest_frame_pairs(400, 5);
-  std::vector<Eigen::Index> train_idx, valid_idx;
-  for (Eigen::Index c = 0; c < d.size(); ++c) (c % 4 == 0 ? valid_idx : train_idx).push_back(c);
-  TrainParams p;
-  p.hidden = 8;
-  p.max_iterations = 400;
-  const TrainOutcome out = train_network(PairView(d, train_idx), PairView(d, valid_idx), p);
-  CHECK(out.model.layout() == kThree);
-  CHECK(out.model.parameter_count() == 8 * 33 + 8 * 9);
-  CHECK(out.validation_direction_accuracy > 0.9);
-  ForwardModel blind = out.model;
-  blind.input_weights().middleCols<kFrameInputs>(22).setZero();
-  CHECK(evaluate_model(blind, d.subset(valid_idx)).direction_accuracy < 0.7);
+  // The targets follow the oldest frame's distances, which no other input
+  // shows; zeroing its weights leaves the model guessing.
+  const auto trained = test::train_on_shown(test::pairs_shown_by(kThree, 22 + 2, 400, 5), 22, kFrameInputs);
+  CHECK(trained.outcome.model.layout() == kThree);
+  CHECK(trained.outcome.model.parameter_count() == 8 * 33 + 8 * 9);
+  CHECK(trained.outcome.validation_direction_accuracy > 0.9);
+  CHECK(trained.blind_accuracy < 0.7);
 }
 
-TEST_CASE("three frames: the learner option, and the switched-sensor wiring moves the oldest frame with the sonars") {
+TEST_CASE("three frames: the learner option, and the switched-sensor wiring moves every layout's sonar inputs") {
   const auto learner = sim::learner_from_name("three-frames+change-inputs");
   REQUIRE(learner);
   CHECK(learner->inputs == kThreeAndChange);
@@ -197,7 +169,7 @@ TEST_CASE("three frames: the learner option, and the switched-sensor wiring move
   CHECK_THAT(std::string(sim::learner_options_help()), Catch::Contains("three-frames"));
 
   Rng rng(3);
-  for (const InputLayout layout : {kThree, kThreeAndChange}) {
+  for (const InputLayout layout : {InputLayout{true, 2}, kThree, kThreeAndChange}) {
     INFO("inputs " << layout.input_size());
     Dataset d;
     d.layout = layout;
@@ -209,10 +181,13 @@ TEST_CASE("three frames: the learner option, and the switched-sensor wiring move
     const std::array<int, kSensorCount> w{5, 2, 7, 4, 1, 6, 3, 0};
     const Dataset p = sim::wired(d, w);
     const int oldest = layout.oldest_offset();
-    CHECK(p.inputs.row(oldest) == d.inputs.row(oldest));  // the motors stay
     for (int i = 0; i < kSensorCount; ++i) {
-      CHECK(p.inputs(oldest + 2 + i, 1) == d.inputs(oldest + 2 + w[static_cast<std::size_t>(i)], 1));
+      const int from = w[static_cast<std::size_t>(i)];
+      if (layout.change_inputs) CHECK(p.inputs(kChangeOffset + i, 1) == d.inputs(kChangeOffset + from, 1));
+      if (layout.oldest_frame()) CHECK(p.inputs(oldest + 2 + i, 1) == d.inputs(oldest + 2 + from, 1));
     }
+    if (layout.oldest_frame()) CHECK(p.inputs.row(oldest) == d.inputs.row(oldest));  // the motors stay
+    // A network on the wired pairs, read back, is the same function.
     const ForwardModel m = ForwardModel::random(3, rng, 0.5F, layout);
     const ForwardModel back = sim::unwired(m, w);
     const Eigen::MatrixXf y = m.predict_batch(p.inputs);
