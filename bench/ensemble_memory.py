@@ -6,11 +6,13 @@ with corvid-train fit on the same log (the daemon's trainer runs at idle
 priority behind the simulation, so its wall time is not the training's).
 
   bench/ensemble_memory.py BUILD_DIR SOURCE_DIR [--frames N] [--members K] [--idle-seconds S]
+                           [--set KEY=VALUE ...]
 
 The log is recorded first by corvidd --sim as fast as it runs, with
 training off; then corvidd restarts on it with learning.ensemble_members =
-K and is asked to train once. The issue's budget: 24 MiB while training,
-16 MiB otherwise.
+K and is asked to train once; `--set` changes more keys of the shipped
+file for that run (learning.history_frames=3, say). The issue's budget:
+24 MiB while training, 16 MiB otherwise.
 """
 import argparse
 import json
@@ -44,6 +46,8 @@ def main():
     p.add_argument("--training-timeout", type=int, default=1800)
     p.add_argument("--work", default="/tmp/corvid-ensemble-memory")
     p.add_argument("--no-fit", action="store_true", help="skip the corvid-train timings")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="another key of the shipped file for the training run (its name without the table)")
     a = p.parse_args()
     corvidd = os.path.join(a.build_dir, "src/daemon/corvidd")
     train = os.path.join(a.build_dir, "src/tools/corvid-train")
@@ -67,12 +71,17 @@ def main():
 
     # 2. Real time, K members, one training, then idle.
     cfg = set_key(set_key(shipped, "ensemble_members", a.members), "train_every_frames", 100000000)
+    for assignment in a.set:
+        key, sep, value = assignment.partition("=")
+        if not sep:
+            sys.exit(f"ensemble_memory: --set {assignment}: not KEY=VALUE")
+        cfg = set_key(cfg, key.strip(), value.strip())
     with open(os.path.join(a.work, "corvid.toml"), "w") as f:
         f.write(cfg)
     daemon = subprocess.Popen([corvidd, "--config", os.path.join(a.work, "corvid.toml"), "--sim", world,
                                "--time-scale", "1", "--state-dir", state, "--socket", sock],
                               stdout=subprocess.DEVNULL, stderr=open(os.path.join(a.work, "corvidd.log"), "w"))
-    result = {"frames": a.frames, "members": a.members}
+    result = {"frames": a.frames, "members": a.members, "set": a.set}
     try:
         if not wait_for_socket(sock):
             sys.exit("ensemble_memory: corvidd did not come up")

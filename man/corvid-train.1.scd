@@ -42,6 +42,11 @@ writes the same CSV as *corvid-log export --csv*.
 *--hold-out-newest* _N_
 	Newest pairs left out of training (300, the shipped learning.verify_pairs).
 
+*--jobs* _N_
+	(fit) The selection's trainings run N at a time, one a thread (1). The
+	model is the same on any number of threads; on a workstation's cores it
+	comes sooner.
+
 *--min-step-ms*, *--max-step-ms*, *--min-run*
 	The filter's limits.
 

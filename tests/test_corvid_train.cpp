@@ -74,6 +74,32 @@ TEST_CASE("corvid-train fit --members 3 writes an ensemble file that eval names"
   CHECK_THAT(nine.err, Catch::Contains("--members"));
 }
 
+TEST_CASE("corvid-train fit --jobs trains the selection on threads and writes the same model; three frames too") {
+  const auto dir = scratch_dir("train_jobs");
+  corvid::test::write_corridor_log(dir / "log", 300, 3);
+  auto fit = [&](const std::string& name, const std::string& jobs) {
+    const std::string model = (dir / name).string();
+    const Run r = run({"fit", "--log", (dir / "log").string(), "--out", model, "--hidden", "auto", "--restarts", "2",
+                       "--max-iterations", "150", "--hold-out-newest", "50", "--history-frames", "3", "--jobs", jobs});
+    INFO(r.out << r.err);
+    REQUIRE(r.code == 0);
+    // Every training announced once, whichever thread ran it.
+    for (int k = 1; k <= 16; ++k) {
+      CHECK_THAT(r.out, Catch::Contains("training run " + std::to_string(k) + "/16 "));
+    }
+    auto saved = load_model(model);
+    REQUIRE(saved.ok());
+    return saved->ensemble;
+  };
+  const ForwardEnsemble one = fit("one.bin", "1");
+  const ForwardEnsemble three = fit("three.bin", "3");
+  CHECK(one.layout() == InputLayout{false, 3});
+  CHECK(three.member(0) == one.member(0));
+  const Run none = run({"fit", "--log", (dir / "log").string(), "--out", (dir / "x.bin").string(), "--jobs", "0"});
+  CHECK(none.code != 0);
+  CHECK_THAT(none.err, Catch::Contains("--jobs"));
+}
+
 TEST_CASE("corvid-train fit --from retrains a model file from its weights at its size") {
   const auto dir = scratch_dir("train_from");
   corvid::test::write_corridor_log(dir / "log", 300, 4);

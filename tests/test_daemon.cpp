@@ -199,9 +199,12 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
   }
   REQUIRE(client.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
   REQUIRE(client.ask(R"({"request":"set_goal","goal":"maximize_distances"})")["ok"] == true);
-  // Steps after the change pursue the new goal.
-  status = d.status_when(
-      [](const json& j) { return j["last_step"]["goal"] == "maximize_distances" && j["last_step"]["mode"] == "goal"; });
+  // Steps after the change pursue the new goal; a few of them, for the
+  // period's check (the change may come within the first steps).
+  status = d.status_when([](const json& j) {
+    return j["last_step"]["goal"] == "maximize_distances" && j["last_step"]["mode"] == "goal" &&
+           j["steps"].get<int>() > 3;
+  });
   CHECK(status["goal"] == "maximize_distances");
   CHECK(status["last_step"]["goal"] == "maximize_distances");
   CHECK(status["last_step"]["mode"] == "goal");

@@ -247,7 +247,6 @@ void Daemon::socket_thread() {
         }
       }
     }
-    if ((fds[0].revents & POLLIN) != 0) accept_all();
     const auto now = Steady::now();
     for (std::size_t i = 0; i < polled; ++i) {
       Client& c = clients[i];
@@ -282,6 +281,11 @@ void Daemon::socket_thread() {
         if (c.fd >= 0) start_closing(c, now);
       }
     }
+    // Newcomers after the hang-ups: a client that has gone frees its slot
+    // for one that connected in the same wakeup (a script that reconnects at
+    // once, a flood's next wave), which would otherwise count it as taken
+    // and be given a spare slot, one answer, and the door.
+    if ((fds[0].revents & POLLIN) != 0) accept_all();
     const std::uint64_t seq = latest_seq_.load(std::memory_order_acquire);
     if (seq != sent_seq) {
       sent_seq = seq;

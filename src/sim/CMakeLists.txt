@@ -11,13 +11,19 @@ find_package(tomlplusplus REQUIRED)
 target_include_directories(corvid_sim PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(corvid_sim PUBLIC corvid_drivers PRIVATE tomlplusplus::tomlplusplus corvid_warnings)
 
+# A model selection's trainings on threads: the simulator's seeds and a
+# workstation's corvid-train fit --jobs (the robot has one core).
+find_package(Threads REQUIRED)
+add_library(corvid_training_threads STATIC training_threads.cpp)
+target_include_directories(corvid_training_threads PUBLIC ${PROJECT_SOURCE_DIR}/include)
+target_link_libraries(corvid_training_threads PUBLIC Threads::Threads PRIVATE corvid_warnings)
+
 # The experiment runner drives the shared control step on the simulator.
-add_library(corvid_experiment STATIC experiment.cpp collision_probe.cpp learner.cpp compare.cpp fault_experiment.cpp oracle.cpp survey.cpp results_json.cpp results_yardstick.cpp seed_json.cpp training_threads.cpp)
+add_library(corvid_experiment STATIC experiment.cpp collision_probe.cpp learner.cpp compare.cpp fault_experiment.cpp oracle.cpp survey.cpp results_json.cpp results_yardstick.cpp seed_json.cpp)
 target_include_directories(corvid_experiment PUBLIC ${PROJECT_SOURCE_DIR}/include)
 find_package(nlohmann_json REQUIRED)
 target_compile_definitions(corvid_experiment PRIVATE CORVID_VERSION="${PROJECT_VERSION}")
-find_package(Threads REQUIRED)
-target_link_libraries(corvid_experiment PUBLIC corvid_sim corvid_control corvid_core nlohmann_json::nlohmann_json PRIVATE Threads::Threads corvid_warnings)
+target_link_libraries(corvid_experiment PUBLIC corvid_sim corvid_control corvid_core corvid_training_threads nlohmann_json::nlohmann_json PRIVATE Threads::Threads corvid_warnings)
 
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json REQUIRED)

@@ -2,7 +2,7 @@ find_package(CLI11 REQUIRED)
 
 add_library(corvid_train_cli STATIC train_cli.cpp)
 target_include_directories(corvid_train_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(corvid_train_cli PUBLIC corvid_core PRIVATE corvid_log_cli CLI11::CLI11 corvid_warnings)
+target_link_libraries(corvid_train_cli PUBLIC corvid_core PRIVATE corvid_log_cli corvid_training_threads CLI11::CLI11 corvid_warnings)
 
 add_executable(corvid-train corvid_train.cpp)
 target_link_libraries(corvid-train PRIVATE corvid_train_cli corvid_warnings)

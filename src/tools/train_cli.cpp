@@ -6,6 +6,7 @@
 #include "corvid/ensemble.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/model_file.hpp"
+#include "corvid/sim/training_threads.hpp"
 #include "corvid/trainer.hpp"
 
 #include <CLI/CLI.hpp>
@@ -17,8 +18,11 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
+#include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 
 namespace corvid {
@@ -111,7 +115,7 @@ Status check_writable(const std::string& path) {
 
 int fit(const std::string& log_dir, const std::string& out_path, const std::string& hidden, int restarts,
         std::uint64_t seed, int max_iterations, const std::string& criterion, double validation_fraction,
-        Eigen::Index hold_out_newest, int members, const std::string& from_path, FilterOptions filter,
+        Eigen::Index hold_out_newest, int members, const std::string& from_path, int jobs, FilterOptions filter,
         std::ostream& out, std::ostream& err) {
   // A warm start (issue 23, corvidd's learning.warm_start_pairs): the
   // pairs in the inputs the model reads.
@@ -162,24 +166,32 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
         << " pairs (the robot's gate verifies on them): " << data->data.size() << " pairs left for training\n";
   }
 
-  const bool tty = ::isatty(STDOUT_FILENO) == 1 && &out == &std::cout;
+  // Several trainings at once report from their threads, interleaved: a
+  // line as each starts, and no live counter.
+  const bool live = ::isatty(STDOUT_FILENO) == 1 && &out == &std::cout && jobs == 1;
   TrainControl control;
-  int last_run = -1;
+  std::mutex progress_mutex;
+  std::set<int> started;
   control.progress = [&](const TrainProgress& p) {
-    if (tty) {
+    const std::lock_guard<std::mutex> lock(progress_mutex);
+    if (live) {
       out << "\r  run " << (p.run + 1) << "/" << p.runs << "  hidden " << std::setw(2) << p.hidden << "  iteration "
           << std::setw(5) << p.iteration << "  train mse " << std::setprecision(4) << p.train_mse
           << "  best validation " << p.best_validation_error << "   " << std::flush;
-    } else if (p.run != last_run) {
+    } else if (started.insert(p.run).second) {
       out << "  training run " << (p.run + 1) << "/" << p.runs << " (hidden " << p.hidden << ")\n";
     }
-    last_run = p.run;
   };
+  if (jobs > 1) {
+    control.parallel = [jobs](int count, const std::function<void(int)>& run) {
+      sim::run_on_threads(jobs, count, run);
+    };
+  }
   if (from) {
     out << "retraining " << from_path << " (hidden " << from->hidden() << ") from its weights\n";
   }
   auto result = from ? retrain_model(data->data, *from, s, control) : select_model(data->data, s, control);
-  if (tty) out << "\n";
+  if (live) out << "\n";
   if (!result) {
     err << "corvid-train: " << result.error() << " (log " << log_dir << ")\n";
     return 1;
@@ -308,6 +320,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   double validation_fraction = 0.5;
   int hold_out_newest = kDefaultHoldOutNewest;
   int members = 1;
+  int jobs = 1;
   FilterOptions filter;
 
   CLI::App* fit_cmd = app.add_subcommand("fit", "filter a log, train with model selection, write the best model");
@@ -339,6 +352,12 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
                    "bootstrap resamples (a version 2 model file)")
       ->capture_default_str()
       ->check(CLI::Range(1, kMaxEnsemble));
+  fit_cmd
+      ->add_option("--jobs", jobs,
+                   "trainings of the selection run at once, one a thread: the same model on any number, sooner "
+                   "on a workstation's cores")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 64));
   filter.add_to(*fit_cmd);
   auto* change_inputs = fit_cmd->add_flag("--change-inputs", filter.change_inputs,
                                           "beyond the thesis: the model also reads each sonar's change since the "
@@ -380,7 +399,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   try {
     if (fit_cmd->parsed()) {
       return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction,
-                 hold_out_newest, members, from_path, filter, out, err);
+                 hold_out_newest, members, from_path, jobs, filter, out, err);
     }
     if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
     return export_csv(log_dir, csv_path, out, err);
