@@ -28,7 +28,7 @@ inline constexpr int kMaxInputSize = kInputSize + kChangeInputs + kFrameInputs;
 // begin with the thesis's 22 in the thesis's order, then the change
 // inputs, then the oldest frame, each part present or not. A set of pairs
 // encoded for a richer layout serves a thinner one through its rows
-// (layout_rows); where the thinner one reads a prefix, the first rows.
+// (Dataset::rows_for); where the thinner one reads a prefix, the first rows.
 struct InputLayout {
   bool change_inputs = false;         // kChangeInputs more, at kChangeOffset
   int frames = kThesisHistoryFrames;  // frames of history: 2, or 3 with the oldest at oldest_offset()

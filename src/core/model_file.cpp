@@ -99,12 +99,12 @@ Result<SavedModel> parse_model(const std::uint8_t* data, std::size_t size, const
   if (layered) {
     const std::uint32_t flags = get_u32(data + 48);
     const std::uint32_t frames = get_u32(data + 52);
-    if ((flags & ~kChangeInputsFlag) != 0U || (frames != 2U && frames != 3U)) {
+    layout.change_inputs = (flags & kChangeInputsFlag) != 0U;
+    layout.frames = static_cast<int>(frames);
+    if ((flags & ~kChangeInputsFlag) != 0U || !layout.valid()) {
       return fail("unknown input layout (flags " + std::to_string(flags) + ", " + std::to_string(frames) +
                   " frames of history; this build reads the change inputs, flag 1, and 2 or 3 frames)");
     }
-    layout.change_inputs = (flags & kChangeInputsFlag) != 0U;
-    layout.frames = static_cast<int>(frames);
   }
   const auto inputs = static_cast<std::uint32_t>(layout.input_size());
   // The shape before the layout that depends on it: a model trained for
