@@ -61,9 +61,13 @@ per line each way. Errors from the daemon are printed and exit 1.
 *dashboard* [*--listen* _ADDR:PORT_] [*--read-only*] [*--world* _FILE_] [*--allow-host* _NAME_]
 	Serve the browser dashboard (loopback only unless *--listen-any*). It
 	prints its address with a token made at each start (_#token=..._):
-	open that one. Requests without the token, from another origin, for a
-	Host other than loopback, the listen address or an *--allow-host*
-	name, or not JSON are refused.
+	open that one. The page trades the token for a session cookie, which
+	opens the page's script, style, configuration and event stream; every
+	command also needs the token in its X-Corvid-Token header. Requests
+	without them, from another origin, for a Host other than loopback, the
+	listen address or an *--allow-host* name, or not JSON are refused. One
+	client holds at most 6 connections (its commands are admitted beyond
+	that), and a connection idle for 2 s is closed.
 
 *fault* _DEVICE_ _FAULT_ [*--position* _N_] [*--cm* _N_] [*--ms* _N_]
 	Simulated robot only: inject a fault (none clears it).

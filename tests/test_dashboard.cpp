@@ -89,7 +89,8 @@ struct Dashboard {
     const auto until = std::chrono::steady_clock::now() + timeout;
     std::string seen;
     httplib::Client stream("127.0.0.1", port);
-    stream.Get("/events?token=" + token, [&](const char* data, std::size_t size) {
+    stream.set_default_headers({{"X-Corvid-Token", token}});
+    stream.Get("/events", [&](const char* data, std::size_t size) {
       seen.append(data, size);
       return seen.find(needle) == std::string::npos && std::chrono::steady_clock::now() < until;
     });
@@ -100,6 +101,50 @@ struct Dashboard {
   std::string token;
   std::unique_ptr<Child> child;
 };
+
+// One TCP connection to a dashboard, spoken to byte by byte as a browser or
+// a stray client would, without cpp-httplib's client: many of those in one
+// process share its regexes, which ThreadSanitizer cannot see synchronised
+// inside the uninstrumented library.
+struct RawConnection {
+  explicit RawConnection(int port) : fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0)) {
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(static_cast<std::uint16_t>(port));
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    connected = ::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
+  }
+  ~RawConnection() { ::close(fd); }
+  RawConnection(const RawConnection&) = delete;
+  RawConnection& operator=(const RawConnection&) = delete;
+  bool send(const std::string& request) const {
+    return connected &&
+           ::send(fd, request.data(), request.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(request.size());
+  }
+  // Reads until `ends` is in what came, the peer closed or `timeout` passed;
+  // all that came.
+  std::string read_until(const std::string& ends, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (received.find(ends) == std::string::npos && !closed) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
+      pollfd p{fd, POLLIN, 0};
+      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) break;
+      char buffer[4096];
+      const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+      if (n <= 0) closed = true;
+      if (n > 0) received.append(buffer, static_cast<std::size_t>(n));
+    }
+    return received;
+  }
+  int fd;
+  bool connected = false;
+  bool closed = false;
+  std::string received;
+};
+
+std::string get_request(const std::string& path, int port, const std::string& headers = "") {
+  return "GET " + path + " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(port) + "\r\n" + headers + "\r\n";
+}
 
 TEST_CASE("corvidctl dashboard refuses bad input with a reason", "[dashboard]") {
   const auto dir = scratch_dir("dashboard_refusals");
@@ -223,7 +268,7 @@ TEST_CASE("the dashboard refuses what a page of another origin can send, and its
   // A DNS-rebinding name reads nothing and sends nothing.
   const httplib::Headers rebound{{"Host", "attacker.example:" + std::to_string(d.port)}};
   CHECK(status_of(d.http.Post("/api/request", rebound, explore, "application/json")) == 403);
-  CHECK(status_of(d.http.Get("/events?token=" + d.token, rebound)) == 403);
+  CHECK(status_of(d.http.Get("/events", rebound)) == 403);
   CHECK(status_of(d.http.Get("/", rebound)) == 403);
   CHECK(status_of(bare.Get("/events")) == 403);
   // A body no button sends is not read.
@@ -252,39 +297,23 @@ TEST_CASE("open pages cannot take the threads the buttons need", "[dashboard]") 
   std::atomic<bool> done{false};
   std::atomic<int> streaming{0}, turned_away{0};
   std::vector<std::thread> pages;
-  // Eight tabs: as many as cpp-httplib's default pool has threads. Each is
-  // a plain socket rather than an httplib::Client: eight clients in one
-  // process share cpp-httplib's regexes, which ThreadSanitizer cannot see
-  // synchronised inside the uninstrumented library.
+  // Eight tabs, all from 127.0.0.1 as through ssh -L: four stream, the
+  // others are turned away by the stream cap or the per-client limit.
   for (int i = 0; i < 8; ++i) {
     pages.emplace_back([&] {
-      const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-      sockaddr_in addr{};
-      addr.sin_family = AF_INET;
-      addr.sin_port = htons(static_cast<std::uint16_t>(d.port));
-      addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-      std::string answer;
-      if (::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0) {
-        const std::string request = "GET /events?token=" + d.token +
-                                    " HTTP/1.1\r\nHost: 127.0.0.1:" + std::to_string(d.port) +
-                                    "\r\nAccept: text/event-stream\r\n\r\n";
-        if (::send(fd, request.data(), request.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(request.size())) {
-          // The status line, then hold the stream open as a tab would.
-          char buffer[256];
-          while (answer.find("\r\n") == std::string::npos) {
-            pollfd p{fd, POLLIN, 0};
-            if (::poll(&p, 1, 10000) <= 0) break;
-            const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
-            if (n <= 0) break;
-            answer.append(buffer, static_cast<std::size_t>(n));
-          }
-        }
-      }
+      RawConnection page(d.port);
+      page.send(get_request("/events", d.port, "X-Corvid-Token: " + d.token + "\r\nAccept: text/event-stream\r\n"));
+      // The status line, then hold the stream open as a tab would.
+      const std::string answer = page.read_until("\r\n", std::chrono::seconds(10));
       const bool ok = answer.rfind("HTTP/1.1 200", 0) == 0;
       if (ok) ++streaming;
-      if (answer.rfind("HTTP/1.1 503", 0) == 0) ++turned_away;
+      // Counted once the dashboard has closed it, so the pause below does
+      // not race a connection that is still going away.
+      if (answer.rfind("HTTP/1.1 503", 0) == 0 && page.read_until("never sent", std::chrono::seconds(10)).size() > 0 &&
+          page.closed) {
+        ++turned_away;
+      }
       while (ok && !done.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      ::close(fd);
     });
   }
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
@@ -299,6 +328,99 @@ TEST_CASE("open pages cannot take the threads the buttons need", "[dashboard]") 
   CHECK(daemon.status()["mode"] == "paused");
   done = true;
   for (auto& p : pages) p.join();
+}
+
+TEST_CASE("every route but the page needs the token or the session it is traded for", "[dashboard]") {
+  const auto dir = scratch_dir("dashboard_session");
+  SimDaemon daemon(dir, shipped_config());
+  Dashboard d(dir, {});
+  httplib::Client bare("127.0.0.1", d.port);
+  auto status_of = [](const httplib::Result& r) { return r ? r->status : -1; };
+  auto r = bare.Get("/");
+  REQUIRE(status_of(r) == 200);
+  CHECK_THAT(r->body, Catch::Contains("/api/session"));
+  for (const char* path : {"/dashboard.js", "/dashboard.css", "/api/config", "/events"}) {
+    r = bare.Get(path);
+    CHECK(status_of(r) == 403);
+    CHECK_THAT(r->body, Catch::Contains("no session"));
+  }
+  // The token no longer opens anything from a URL.
+  CHECK(status_of(bare.Get("/events?token=" + d.token)) == 403);
+  CHECK(status_of(bare.Post("/api/session", "", "application/json")) == 403);
+  CHECK(status_of(bare.Post("/api/session", {{"X-Corvid-Token", std::string(32, '0')}}, "", "application/json")) ==
+        403);
+
+  r = d.http.Post("/api/session", "", "application/json");
+  REQUIRE(status_of(r) == 200);
+  const std::string set = r->get_header_value("Set-Cookie");
+  const std::string name = "corvid_session_" + std::to_string(d.port) + "=";
+  REQUIRE(set.rfind(name, 0) == 0);
+  const std::string session = set.substr(name.size(), 32);
+  CHECK(set == name + session + "; Path=/; HttpOnly; SameSite=Strict");
+  CHECK(session != d.token);
+  const httplib::Headers cookie{{"Cookie", "other=1; " + name + session}};
+  r = bare.Get("/api/config", cookie);
+  REQUIRE(status_of(r) == 200);
+  CHECK(json::parse(r->body)["read_only"] == false);
+  CHECK(status_of(bare.Get("/dashboard.js", cookie)) == 200);
+  std::string streamed;
+  bare.Get("/events", cookie, [&](const char* data, std::size_t size) {
+    streamed.append(data, size);
+    return streamed.find("event: history") == std::string::npos;
+  });
+  CHECK_THAT(streamed, Catch::Contains("event: history"));
+  // Another dashboard's cookie on the same host, or an old one, opens nothing.
+  r = bare.Get("/api/config", {{"Cookie", "corvid_session_1=" + session}});
+  CHECK(status_of(r) == 403);
+  r = bare.Get("/api/config", {{"Cookie", name + std::string(32, '0')}});
+  CHECK(status_of(r) == 403);
+  CHECK_THAT(r->body, Catch::Contains("restarted since"));
+  // A command needs the token's header, which no other page can send; the
+  // cookie, which the browser adds by itself, is not enough.
+  r = bare.Post("/api/request", cookie, R"({"request":"pause"})", "application/json");
+  CHECK(status_of(r) == 403);
+  CHECK(daemon.status()["mode"] != "paused");
+}
+
+TEST_CASE("idle connections give their thread back, and one client holds at most six", "[dashboard]") {
+  const auto dir = scratch_dir("dashboard_clients");
+  SimDaemon daemon(dir, shipped_config());
+  REQUIRE(daemon.ask(R"({"request":"set_mode","mode":"goal"})")["ok"] == true);
+  Dashboard d(dir, {});
+  {
+    // Connected, never a byte sent: closed by the dashboard, not held.
+    RawConnection idle(d.port);
+    REQUIRE(idle.connected);
+    const auto since = std::chrono::steady_clock::now();
+    idle.read_until("never sent", std::chrono::seconds(10));
+    const auto held_ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now() - since).count();
+    CHECK(idle.closed);
+    CHECK(held_ms >= 1500);
+    CHECK(held_ms < 4000);
+    std::cout << "idle connection closed by the dashboard after " << held_ms << " ms\n";
+  }
+  // Six kept-alive connections with a request each: a seventh is refused,
+  // the operator's pause is not.
+  std::vector<std::unique_ptr<RawConnection>> held;
+  for (int i = 0; i < 6; ++i) {
+    held.push_back(std::make_unique<RawConnection>(d.port));
+    REQUIRE(held.back()->send(get_request("/", d.port)));
+    CHECK(held.back()->read_until("</html>", std::chrono::seconds(5)).rfind("HTTP/1.1 200", 0) == 0);
+  }
+  RawConnection seventh(d.port);
+  REQUIRE(seventh.send(get_request("/", d.port)));
+  const std::string refused = seventh.read_until("close a page", std::chrono::seconds(5));
+  CHECK(refused.rfind("HTTP/1.1 503", 0) == 0);
+  CHECK_THAT(refused, Catch::Contains("127.0.0.1 already holds 6 connections"));
+  const auto r = d.post({{"request", "pause"}});
+  CHECK((r && r->status == 200));
+  CHECK(daemon.status()["mode"] == "paused");
+  // Once they idle out, the client is welcome again.
+  for (auto& c : held) c->read_until("never sent", std::chrono::seconds(10));
+  RawConnection later(d.port);
+  REQUIRE(later.send(get_request("/", d.port)));
+  CHECK(later.read_until("\r\n", std::chrono::seconds(5)).rfind("HTTP/1.1 200", 0) == 0);
 }
 
 }  // namespace

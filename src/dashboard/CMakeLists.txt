@@ -19,7 +19,7 @@ add_custom_command(
   VERBATIM)
 
 add_library(corvid_dashboard STATIC
-  dashboard.cpp daemon_link.cpp listen_address.cpp page_data.cpp request_guard.cpp ${CMAKE_CURRENT_BINARY_DIR}/assets.cpp)
+  connection_pool.cpp dashboard.cpp daemon_link.cpp listen_address.cpp page_data.cpp request_guard.cpp ${CMAKE_CURRENT_BINARY_DIR}/assets.cpp)
 target_include_directories(corvid_dashboard PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(corvid_dashboard
   PUBLIC corvid_sim nlohmann_json::nlohmann_json CLI11::CLI11

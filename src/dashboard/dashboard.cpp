@@ -1,6 +1,7 @@
 #include "dashboard.hpp"
 
 #include "assets.hpp"
+#include "connection_pool.hpp"
 #include "daemon_link.hpp"
 #include "listen_address.hpp"
 #include "page_data.hpp"
@@ -36,10 +37,16 @@ const std::set<std::string> kQueries{"model_info"};
 constexpr milliseconds kKeepAlive{10000};
 constexpr milliseconds kCommandTimeout{5000};
 // Each open page holds one event stream and, while it streams, one of the
-// server's threads; beyond this many a page is told to close a tab, and the
-// threads left over answer the buttons, so a pause always gets through.
+// server's threads; beyond this many a page is told to close a tab. A client
+// (an address: every page through ssh -L is 127.0.0.1) may hold as many
+// connections as a browser opens to one host; the operator's commands, which
+// carry the token, are admitted beyond that. An idle connection gives its
+// thread back after kIdleSeconds. So the threads left over answer the
+// buttons, and a pause always gets through.
 constexpr int kMaxEventStreams = 4;
-constexpr int kButtonThreads = 4;
+constexpr int kButtonThreads = 8;
+constexpr std::size_t kConnectionsPerClient = 6;
+constexpr time_t kIdleSeconds = 2;
 // The page's requests are a few dozen bytes; anything near this is not one.
 constexpr std::size_t kMaxBodyBytes = 4096;
 
@@ -81,14 +88,20 @@ void forward(const Options& options, const RequestGuard& guard, const httplib::R
   res.set_content(*reply, "application/json");
 }
 
+// What the page loads by itself: the session cookie, or the token's header.
+bool in_session(const RequestGuard& guard, const httplib::Request& req, httplib::Response& res) {
+  const std::string refused = guard.check_session(req.get_header_value("Cookie"), req.get_header_value(kTokenHeader));
+  if (refused.empty()) return true;
+  reply_json(res, 403, {{"ok", false}, {"error", refused}});
+  return false;
+}
+
 void serve_events(DaemonLink& link, const RequestGuard& guard, std::atomic<int>& streams, const httplib::Request& req,
                   httplib::Response& res) {
-  if (const std::string refused = guard.check_token(req.get_param_value("token")); !refused.empty()) {
-    reply_json(res, 403, {{"ok", false}, {"error", refused}});
-    return;
-  }
+  if (!in_session(guard, req, res)) return;
   if (streams.fetch_add(1) >= kMaxEventStreams) {
     --streams;
+    res.set_header("Connection", "close");
     reply_json(res, 503,
                {{"ok", false},
                 {"error", "already " + std::to_string(kMaxEventStreams) + " pages open on this dashboard; close one"}});
@@ -185,29 +198,66 @@ int run(const Options& options) {
     std::cerr << "corvidctl dashboard: " << token.error() << "\n";
     return 1;
   }
-  RequestGuard guard{*token, options.allow_hosts};
+  auto session = new_token();
+  if (!session) {
+    std::cerr << "corvidctl dashboard: " << session.error() << "\n";
+    return 1;
+  }
+  RequestGuard guard{*token, options.allow_hosts, *session};
   guard.hosts.push_back(address->host);
   DaemonLink link(options.socket);
   httplib::Server server;
-  server.new_task_queue = [] { return new httplib::ThreadPool(kMaxEventStreams + kButtonThreads); };
+  // Made by the listening thread before it accepts; read by the handlers.
+  std::atomic<ConnectionPool*> pool{nullptr};
+  server.new_task_queue = [&pool] {
+    auto* made = new ConnectionPool(kMaxEventStreams + kButtonThreads, kConnectionsPerClient);
+    pool = made;
+    return made;
+  };
   server.set_payload_max_length(kMaxBodyBytes);
-  server.set_pre_routing_handler([&guard](const httplib::Request& req, httplib::Response& res) {
+  server.set_keep_alive_timeout(kIdleSeconds);
+  server.set_read_timeout(kIdleSeconds, 0);
+  server.set_pre_routing_handler([&guard, &pool](const httplib::Request& req, httplib::Response& res) {
     const std::string host = req.get_header_value("Host");
     std::string refused = guard.check_host(host);
     if (refused.empty()) refused = guard.check_origin(req.get_header_value("Origin"), host);
-    if (refused.empty()) return httplib::Server::HandlerResponse::Unhandled;
-    reply_json(res, 403, {{"ok", false}, {"error", refused}});
+    if (!refused.empty()) {
+      reply_json(res, 403, {{"ok", false}, {"error", refused}});
+      return httplib::Server::HandlerResponse::Handled;
+    }
+    const bool command = req.method == "POST" && req.path == "/api/request" &&
+                         guard.check_token(req.get_header_value(kTokenHeader)).empty();
+    if (pool.load()->admit(req.remote_addr, command)) return httplib::Server::HandlerResponse::Unhandled;
+    res.set_header("Connection", "close");
+    reply_json(res, 503,
+               {{"ok", false},
+                {"error", req.remote_addr + " already holds " + std::to_string(kConnectionsPerClient) +
+                              " connections to this dashboard; close a page"}});
     return httplib::Server::HandlerResponse::Handled;
   });
   const json config{{"read_only", options.read_only}, {"robot", robot_json()}, {"world", world}};
   for (std::size_t i = 0; i < kAssetCount; ++i) {
     const Asset& a = kAssets[i];
-    server.Get(a.path, [&a](const httplib::Request&, httplib::Response& res) {
+    // The page itself is open to all: it holds nothing but the code that
+    // trades the token for a session.
+    const bool open = std::strcmp(a.path, "/") == 0;
+    server.Get(a.path, [&a, &guard, open](const httplib::Request& req, httplib::Response& res) {
+      if (!open && !in_session(guard, req, res)) return;
+      res.set_header("Cache-Control", "no-store");
       res.set_content(reinterpret_cast<const char*>(a.data), a.size, a.content_type);
     });
   }
-  server.Get("/api/config", [&config](const httplib::Request&, httplib::Response& res) {
-    res.set_content(config.dump(), "application/json");
+  server.Get("/api/config", [&config, &guard](const httplib::Request& req, httplib::Response& res) {
+    if (in_session(guard, req, res)) res.set_content(config.dump(), "application/json");
+  });
+  server.Post("/api/session", [&guard](const httplib::Request& req, httplib::Response& res) {
+    if (const std::string refused = guard.check_token(req.get_header_value(kTokenHeader)); !refused.empty()) {
+      reply_json(res, 403, {{"ok", false}, {"error", refused}});
+      return;
+    }
+    res.set_header("Set-Cookie", guard.session_set_cookie());
+    res.set_header("Cache-Control", "no-store");
+    reply_json(res, 200, {{"ok", true}});
   });
   std::atomic<int> streams{0};
   server.Get("/events", [&](const httplib::Request& req, httplib::Response& res) {
@@ -235,6 +285,7 @@ int run(const Options& options) {
               << (errno != 0 ? std::strerror(errno) : "bind failed") << "\n";
     return 1;
   }
+  guard.session_cookie = "corvid_session_" + std::to_string(port);
   // The token goes in the fragment, which the browser keeps to itself: it
   // reaches neither a proxy's log nor another site as a Referer.
   std::cout << "corvidctl dashboard: " << url_of(*address, port) << "#token=" << guard.token << " bridging "

@@ -25,6 +25,31 @@ bool is_loopback_name(const std::string& name) {
   return inet_pton(AF_INET6, name.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
 }
 
+// Every byte compared, so the time taken does not tell how much matched.
+bool same_secret(const std::string& secret, const std::string& given) {
+  unsigned diff = given.size() == secret.size() ? 0U : 1U;
+  for (std::size_t i = 0; i < secret.size(); ++i) {
+    diff |= static_cast<unsigned char>(secret[i]) ^ static_cast<unsigned char>(i < given.size() ? given[i] : 0);
+  }
+  return diff == 0U && !secret.empty();
+}
+
+// The value of cookie `name` in a Cookie header ("a=1; b=2"), or "".
+std::string cookie_value(const std::string& header, const std::string& name) {
+  std::size_t at = 0;
+  while (at < header.size()) {
+    const std::size_t end = std::min(header.find(';', at), header.size());
+    std::size_t start = at;
+    while (start < end && header[start] == ' ') ++start;
+    const std::string pair = header.substr(start, end - start);
+    if (pair.size() > name.size() && pair.compare(0, name.size(), name) == 0 && pair[name.size()] == '=') {
+      return pair.substr(name.size() + 1);
+    }
+    at = end + 1;
+  }
+  return "";
+}
+
 }  // namespace
 
 std::string host_name_of(const std::string& host_header) {
@@ -50,14 +75,21 @@ std::string RequestGuard::check_origin(const std::string& origin_header, const s
 }
 
 std::string RequestGuard::check_token(const std::string& given) const {
-  // Every byte compared, so the time taken does not tell how much matched.
-  unsigned diff = given.size() == token.size() ? 0U : 1U;
-  for (std::size_t i = 0; i < token.size(); ++i) {
-    diff |= static_cast<unsigned char>(token[i]) ^ static_cast<unsigned char>(i < given.size() ? given[i] : 0);
-  }
-  if (diff == 0U) return "";
+  if (same_secret(token, given)) return "";
   return given.empty() ? "no token: open the address corvidctl dashboard printed (it ends in #token=...)"
                        : "wrong token: this dashboard has been restarted since; open the address it printed";
+}
+
+std::string RequestGuard::check_session(const std::string& cookie_header, const std::string& token_header) const {
+  if (same_secret(session, cookie_value(cookie_header, session_cookie))) return "";
+  if (!token_header.empty()) return check_token(token_header);
+  return cookie_header.find(session_cookie + "=") == std::string::npos
+             ? "no session: open the address corvidctl dashboard printed (it ends in #token=...)"
+             : "stale session: this dashboard has been restarted since; open the address it printed";
+}
+
+std::string RequestGuard::session_set_cookie() const {
+  return session_cookie + "=" + session + "; Path=/; HttpOnly; SameSite=Strict";
 }
 
 Result<std::string> new_token() {

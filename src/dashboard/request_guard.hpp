@@ -8,8 +8,13 @@
 //     no CORS preflight, so the browser would deliver them);
 //   - a token made at start and printed in the address, sent back in a
 //     header (X-Corvid-Token, which no form can set and a cross-origin
-//     fetch cannot send without a preflight we never grant) or, for the
-//     EventSource that cannot set headers, in the query.
+//     fetch cannot send without a preflight we never grant). Every command
+//     needs it.
+// What a page loads by itself (its script, style, configuration and event
+// stream) cannot carry a header, and a token in their URLs would be kept in
+// the browser's history and the dashboard's logs: the page trades the token
+// once for a session cookie (HttpOnly, SameSite=Strict, named for the port
+// because cookies are shared by every port of a host) that opens only those.
 #pragma once
 
 #include "corvid/result.hpp"
@@ -27,11 +32,18 @@ struct RequestGuard {
   // the loopback ones, which are always allowed: ssh -L forwards from any
   // local port.
   std::vector<std::string> hosts;
+  // The session cookie's value, also made at start, and its name.
+  std::string session{};
+  std::string session_cookie = "corvid_session";
 
   // Each returns why the request is refused, or "" when it may pass.
   std::string check_host(const std::string& host_header) const;
   std::string check_origin(const std::string& origin_header, const std::string& host_header) const;
   std::string check_token(const std::string& given) const;
+  // A Cookie header holding this dashboard's session, or the token's header.
+  std::string check_session(const std::string& cookie_header, const std::string& token_header) const;
+  // The Set-Cookie value that hands out the session.
+  std::string session_set_cookie() const;
 };
 
 // 128 random bits in hex, from the kernel.

@@ -125,8 +125,19 @@ async function main() {
     await page.setViewport({width: 1400, height: 1000});
     const pageErrors = [];
     page.on("pageerror", (e) => pageErrors.push(e.message));
+    // The token reaches the dashboard in a header only: no URL the page
+    // loads holds it, and the address bar drops it once it is kept.
+    const token = url.slice(url.indexOf("#token=") + 7);
+    const tokenUrls = [];
+    // (puppeteer shows the navigation with its fragment, which is never sent.)
+    page.on("request", (r) => { if (r.url().split("#")[0].includes(token)) tokenUrls.push(r.url()); });
     await page.goto(url);
     await untilText(page, "#link", "live", 10000);
+    if (page.url() !== origin) fail("the address bar still holds the token: " + page.url());
+    if (tokenUrls.length) fail("the page loaded URLs holding the token: " + tokenUrls.join(" "));
+    await page.reload();
+    await untilText(page, "#link", "live", 10000);
+    console.log("token kept out of every URL, the page live again after a reload");
 
     // The ring's numbers against the daemon's own, for one step seen by both.
     const compared = await until("the ring showing the distances of a step the daemon reports", 20000, async () => {

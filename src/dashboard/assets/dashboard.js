@@ -12,9 +12,9 @@ const MAX_REWARD_POINTS = 2000;  // 10 minutes of 0.3 s steps
 const MAX_PATH_POSES = 600;
 
 const $ = (id) => document.getElementById(id);
-// corvidctl dashboard prints its address with a token made at its start,
-// after the "#" so the browser never sends it but where this page asks.
-const TOKEN = new URLSearchParams(location.hash.slice(1)).get("token") || "";
+// The token corvidctl dashboard printed, kept by index.html for this tab;
+// every command carries it in a header no other page can send.
+const TOKEN = sessionStorage.getItem("corvid-token") || "";
 const state = {config: null, step: null, status: null, rewards: [], path: []};
 
 function fixed(x, digits) { return typeof x === "number" ? x.toFixed(digits) : "-"; }
@@ -270,7 +270,12 @@ async function start() {
     showLink(false, "no token: open the address corvidctl dashboard printed (it ends in #token=...)");
     return;
   }
-  state.config = await (await fetch("/api/config")).json();
+  const config = await fetch("/api/config");
+  if (!config.ok) {
+    showLink(false, (await config.json()).error);
+    return;
+  }
+  state.config = await config.json();
   setUpButtons();
   if (state.config.world) {
     $("room-panel").hidden = false;
@@ -278,7 +283,8 @@ async function start() {
     drawRoom();
   }
   drawRing();
-  const events = new EventSource("/events?token=" + encodeURIComponent(TOKEN));
+  // The session cookie opens the stream: no token in a URL.
+  const events = new EventSource("/events");
   events.addEventListener("history", (e) => {
     const h = JSON.parse(e.data);
     state.rewards = h.rewards; state.path = h.path;
