@@ -4,16 +4,20 @@
 // probes once a cycle until the bus answers in time; the step stays near
 // one second and systemd's watchdog stays fed.
 #include "daemon_harness.hpp"
+#include "robot_backend.hpp"
+#include "sabertooth_golden.hpp"
 #include "step_rig.hpp"
 #include "test_support.hpp"
 
 #include "corvid/drivers/srf02.hpp"
 #include "corvid/sim/fake_srf02_bus.hpp"
 
+#include <spdlog/sinks/null_sink.h>
 #include <catch2/catch.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <optional>
 
 using namespace corvid;
 using corvid::test::StepRig;
@@ -128,6 +132,61 @@ TEST_CASE("start-up probing stops at the first timeout") {
   CHECK(rig.bus.transfers().size() == 1);
   CHECK(std::none_of(found.begin(), found.end(), [](const ProbeResult& r) { return r.answered; }));
   CHECK(rig.array.bus_stuck());
+}
+
+// The bus as DeviceStack sees it, noting what the Sabertooth had been sent
+// when the first transfer began.
+class StartOrderBus final : public I2cBus {
+ public:
+  StartOrderBus(I2cBus& bus, const test::RecordingPort& port) : bus_(bus), port_(port) {}
+  I2cResult write(std::uint8_t a, const std::uint8_t* d, std::size_t n) override { return note(bus_.write(a, d, n)); }
+  I2cResult read(std::uint8_t a, std::uint8_t* d, std::size_t n) override { return note(bus_.read(a, d, n)); }
+  I2cResult write_read(std::uint8_t a, const std::uint8_t* t, std::size_t tn, std::uint8_t* r,
+                       std::size_t rn) override {
+    return note(bus_.write_read(a, t, tn, r, rn));
+  }
+  I2cResult reopen() override { return bus_.reopen(); }
+  const std::string& name() const override { return bus_.name(); }
+  // The port's bytes when the first transfer started; nullopt before one.
+  std::optional<test::Bytes> sent_before_first;
+
+ private:
+  I2cResult note(I2cResult r) {
+    if (!sent_before_first) sent_before_first = port_.bytes;
+    return r;
+  }
+  I2cBus& bus_;
+  const test::RecordingPort& port_;
+};
+
+TEST_CASE("start-up stops the tracks before its first transfer on a held bus") {
+  ManualClock clock;
+  sim::FakeSrf02Bus fake{clock};
+  for (int i = 0; i < kSensorCount; ++i) fake.add(static_cast<std::uint8_t>(0x70 + i), 100.0);
+  fake.set_fixed_adapter_block(&clock);
+  fake.set_stuck(true);
+  test::RecordingPort port;
+  StartOrderBus bus(fake, port);
+  const auto config = parse_config(test::shipped_config(), "shipped");
+  REQUIRE(config);
+  auto log = std::make_shared<spdlog::logger>("start_order", std::make_shared<spdlog::sinks::null_sink_mt>());
+  DeviceStack devices(
+      bus, port, *config, [](Severity, const char*) {}, [](Severity, const char*) {}, log);
+  const std::int64_t before_ns = clock.now_ns();
+  devices.start(clock.now_ms());
+  REQUIRE(bus.sent_before_first);
+  // The link's start-up (its serial timeout), then the stop, all written
+  // before the probe met the held bus.
+  const test::Bytes expected = [] {
+    test::Bytes b = test::expect("serial_timeout_1s");
+    const test::Bytes stop = test::expect("stop");
+    b.insert(b.end(), stop.begin(), stop.end());
+    return b;
+  }();
+  CHECK(*bus.sent_before_first == expected);
+  // The probe gave up at its first held transfer: one second, not eight.
+  CHECK(fake.transfers().size() == 1);
+  CHECK(clock.now_ns() - before_ns == kOmapI2cTimeoutMs * kMs);
 }
 
 TEST_CASE("with omap-i2c's real one-second block the longest step stays under the watchdog's interval") {
