@@ -12,7 +12,11 @@
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <future>
+#include <iostream>
 #include <thread>
 #include <vector>
 
@@ -112,4 +116,53 @@ TEST_CASE("pipelined rollbacks and training requests from several clients never 
   CHECK(s.value("steps", std::int64_t{0}) > start + 200);
   CHECK(d.stop() == 0);
   CHECK_THAT(d.log(), Catch::Contains("rolled back to the previous model"));
+}
+
+TEST_CASE("a pause is answered at once while a rollback waits for the trainer's model gate") {
+  const auto dir = scratch_dir("threads_pause_rollback");
+  fs::create_directories(dir / "state");
+  Rng rng(7);
+  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
+  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  SimDaemon d(dir, explore_config());
+  constexpr int kGateHeldMs = 4000;
+  REQUIRE(d.ask(R"({"request":"fault","device":"trainer","fault":"stall","ms":)" + std::to_string(kGateHeldMs) +
+                "}")["ok"] == true);
+  REQUIRE(d.status_when([](const json& s) {
+             return s["training"]["state"].get<std::string>().find("injected stall") != std::string::npos;
+           })["training"]["state"]
+              .get<std::string>()
+              .find("injected stall") != std::string::npos);
+  // The rollback on a client of its own: it waits for the gate.
+  const auto asked = std::chrono::steady_clock::now();
+  auto rollback = std::async(std::launch::async, [&] {
+    Client client(dir / "control.sock");
+    const json reply = client.ask(R"({"request":"model_rollback"})");
+    return std::make_pair(reply, std::chrono::steady_clock::now() - asked);
+  });
+  // Pauses and resumes from another client while it waits: each answered
+  // long before the gate is given back.
+  Client operator_client(dir / "control.sock");
+  std::chrono::steady_clock::duration slowest{};
+  int asked_while_waiting = 0;
+  while (rollback.wait_for(std::chrono::milliseconds(100)) == std::future_status::timeout) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const json reply =
+        operator_client.ask(asked_while_waiting % 2 == 0 ? R"({"request":"pause"})" : R"({"request":"resume"})");
+    slowest = std::max(slowest, std::chrono::steady_clock::now() - t0);
+    CHECK(reply["ok"] == true);
+    ++asked_while_waiting;
+  }
+  const auto [reply, waited] = rollback.get();
+  CHECK(reply["ok"] == true);
+  const auto ms = [](std::chrono::steady_clock::duration t) {
+    return std::chrono::duration_cast<std::chrono::milliseconds>(t).count();
+  };
+  // The rollback did wait for the gate, so the pauses were asked while it did.
+  CHECK(ms(waited) >= kGateHeldMs / 2);
+  CHECK(asked_while_waiting >= 10);
+  CHECK(ms(slowest) < 1000);
+  std::cout << "pause/resume while a rollback waited " << ms(waited) << " ms for the gate: " << asked_while_waiting
+            << " answered, slowest " << ms(slowest) << " ms\n";
+  CHECK(d.stop() == 0);
 }

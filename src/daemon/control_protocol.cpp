@@ -46,7 +46,7 @@ bool applies(FaultDevice device, FaultKind kind) {
     case FaultDevice::bus: return kind == FaultKind::none || kind == FaultKind::stuck;
     case FaultDevice::motor_driver: return kind == FaultKind::none || kind == FaultKind::unplugged;
     case FaultDevice::loop: return kind == FaultKind::stall;
-    case FaultDevice::trainer: return kind == FaultKind::crash;
+    case FaultDevice::trainer: return kind == FaultKind::crash || kind == FaultKind::stall;
     case FaultDevice::socket: return kind == FaultKind::stall;
   }
   return false;
@@ -81,7 +81,7 @@ Result<FaultSpec> parse_fault(const nlohmann::json& j) {
   if (!known || !applies(f.device, f.kind)) {
     return Error{"\"" + kind + "\" is not a fault of the " + device +
                  " (sonar: none, nack, no_echo, stuck, unplugged; bus: none, stuck; motor_driver: none, unplugged; "
-                 "loop: stall; trainer: crash; socket: stall)"};
+                 "loop: stall; trainer: crash, stall; socket: stall)"};
   }
   auto integer = [&](const char* key, int lo, int hi, int& out) -> std::string {
     const auto v = j.find(key);

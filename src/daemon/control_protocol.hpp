@@ -63,7 +63,8 @@ enum class FaultKind : std::uint8_t {
   no_echo,    // sonar: hears nothing
   stuck,      // sonar: reports `value` cm whatever it sees; bus: SDA held low
   unplugged,  // sonar or motor driver: gone from its bus or port
-  stall,      // loop: one step takes `value` ms longer (a hung driver call)
+  stall,      // loop: one step takes `value` ms longer (a hung driver call); trainer: holds the model gate
+              // `value` ms (a slow verification or fsync); socket: its thread sleeps `value` ms
   crash       // trainer: throws an exception it does not catch
 };
 struct FaultSpec {

@@ -197,6 +197,10 @@ int Daemon::run() {
       crash_trainer_ = true;
       train_cv_.notify_one();
     };
+    sim.stall_trainer_gate = [this](int ms) {
+      stall_trainer_gate_ms_ = ms;
+      train_cv_.notify_one();
+    };
     robot_ = make_simulated_backend(config_, std::move(sim), reports_.sink(), log_);
   }
   if (!robot_) return 1;

@@ -122,6 +122,7 @@ class Daemon {
   // reload, no one). False when one is already running: the caller says so.
   bool submit_slow(std::uint64_t client, const Request& request);
   void slow_worker_thread();
+  void hold_gate_for(int ms);                      // the trainer's thread
   std::string load_model(const Request& request);  // model_load.cpp
   std::string status_json();
   std::string latest_step_line();  // for the subscribers
@@ -239,7 +240,8 @@ class Daemon {
   std::atomic<int> train_every_frames_{0};
   std::atomic<bool> training_{false};
   std::atomic<bool> cancel_training_{false};
-  std::atomic<bool> crash_trainer_{false};  // the simulated robot's fault
+  std::atomic<bool> crash_trainer_{false};     // the simulated robot's fault
+  std::atomic<int> stall_trainer_gate_ms_{0};  // likewise: hold the model gate this long
   std::mutex train_status_mutex_;
   std::string train_status_ = "idle";
   std::atomic<std::uint64_t> models_accepted_{0};

@@ -80,8 +80,10 @@ struct SimulatedRobotOptions {
   // True while the log writer is far behind: at full speed the simulated
   // loop waits for it rather than outrun it.
   std::function<bool()> writer_behind;
-  // The simulated trainer crash.
+  // The simulated trainer crash, and the trainer holding the model gate for
+  // this many ms.
   std::function<void()> crash_trainer;
+  std::function<void(int)> stall_trainer_gate;
 };
 
 // Both back ends' common part: the sonar array on a bus and the Sabertooth

@@ -223,7 +223,8 @@ class SimulatedBackend final : public RobotBackend {
           break;
         case FaultDevice::loop: stall_ms += f.value; break;
         case FaultDevice::trainer:
-          if (options_.crash_trainer) options_.crash_trainer();
+          if (f.kind == FaultKind::crash && options_.crash_trainer) options_.crash_trainer();
+          if (f.kind == FaultKind::stall && options_.stall_trainer_gate) options_.stall_trainer_gate(f.value);
           break;
         case FaultDevice::socket: break;  // the daemon's own thread: Daemon::handle
       }

@@ -10,9 +10,11 @@
 #include <sched.h>
 #include <sys/resource.h>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <ctime>
 #include <stdexcept>
+#include <thread>
 
 namespace corvid {
 
@@ -54,6 +56,17 @@ GateSplit split_for_gate(const Dataset& all, Eigen::Index verify, const InputLay
   return split;
 }
 
+void Daemon::hold_gate_for(int ms) {
+  const std::unique_lock<std::mutex> gate_lock = models_.gate();
+  {
+    std::lock_guard<std::mutex> lock(train_status_mutex_);
+    train_status_ = "holding the model gate (injected stall, " + std::to_string(ms) + " ms)";
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+  std::lock_guard<std::mutex> lock(train_status_mutex_);
+  train_status_ = "idle";
+}
+
 void Daemon::trainer_thread() {
   // The robot's learning happens when nothing else wants the CPU.
   sched_param idle{};
@@ -67,11 +80,18 @@ void Daemon::trainer_thread() {
     {
       std::unique_lock<std::mutex> lock(train_mutex_);
       train_cv_.wait_for(lock, std::chrono::seconds(1), [&] {
-        return stopping_.load() || train_requested_ || crash_trainer_.load() ||
+        return stopping_.load() || train_requested_ || crash_trainer_.load() || stall_trainer_gate_ms_.load() > 0 ||
                frames_since_training_.load() >= static_cast<std::uint64_t>(learning_.train_every_frames);
       });
       if (stopping_.load()) return;
       if (crash_trainer_.load()) throw std::runtime_error("injected fault: trainer crash");
+      if (const int ms = stall_trainer_gate_ms_.exchange(0); ms > 0) {
+        // The simulated robot's fault: the gate held as a verification on
+        // a slow board or fsyncs on a slow card hold it.
+        lock.unlock();
+        hold_gate_for(ms);
+        continue;
+      }
       if (!train_requested_ &&
           frames_since_training_.load() < static_cast<std::uint64_t>(learning_.train_every_frames)) {
         continue;
