@@ -1,6 +1,7 @@
 // corvidd: the controller daemon. See docs/corvidd.md.
 #include "config.hpp"
 #include "daemon.hpp"
+#include "realtime.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/sinks/systemd_sink.h>
@@ -145,6 +146,8 @@ int main(int argc, char** argv) {
 
   const sigset_t signals = control_signals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  // Before the first thread: each thread's stack is locked whole.
+  corvid::small_thread_stacks();
   std::thread signal_thread(take_signals, signals);
   std::signal(SIGPIPE, SIG_IGN);
   // A file-size limit must fail the write (the log degrades), not kill the robot.

@@ -239,15 +239,15 @@ int Daemon::run() {
     return 1;
   }
 
-  small_thread_stacks();
-
   // Before any thread that may notify (the log writer's STATUS=).
   if (const std::string problem = watchdog_.open(); !problem.empty()) {
     log_->error("{}: systemd hears nothing after READY; its watchdog, if set, will restart corvidd", problem);
   }
   socket_beat_ns_ = MonotonicClock().now_ns();
   writer_ = guarded("log writer", [this] { writer_thread(); });
+  set_thread_stack_bytes(kTrainerStackBytes);
   trainer_ = guarded("training", [this] { trainer_thread(); });
+  set_thread_stack_bytes(kThreadStackBytes);
   socket_ = guarded("control socket", [this] { socket_thread(); });
   slow_worker_ = guarded("control requests", [this] { slow_worker_thread(); });
   supervisor_ = guarded("device supervisor", [this] { robot_->supervise(stopping_); });

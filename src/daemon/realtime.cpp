@@ -10,18 +10,22 @@
 
 namespace corvid {
 
+void set_thread_stack_bytes(std::size_t bytes) {
+  pthread_attr_t attributes;
+  pthread_attr_init(&attributes);
+  pthread_attr_setstacksize(&attributes, bytes);
+  pthread_setattr_default_np(&attributes);
+  pthread_attr_destroy(&attributes);
+}
+
 void small_thread_stacks() {
   // With memory locked, every thread's whole stack and every malloc arena
   // is resident: glibc's defaults (8 MiB stacks, an arena per thread) would
-  // pin ~100 MiB of a 256 MiB board. None of our threads recurses or keeps
-  // big arrays on its stack, and only the loop (which never allocates) is
-  // time-critical, so small stacks and one arena cost nothing.
-  constexpr std::size_t kThreadStackBytes = 512 * 1024;
-  pthread_attr_t attributes;
-  pthread_attr_init(&attributes);
-  pthread_attr_setstacksize(&attributes, kThreadStackBytes);
-  pthread_setattr_default_np(&attributes);
-  pthread_attr_destroy(&attributes);
+  // pin ~100 MiB of a 256 MiB board (one thread made before this call, the
+  // signal thread's, was 8 MiB of corvidd's 23 MiB). None of our threads
+  // recurses, and only the loop (which never allocates) is time-critical,
+  // so small stacks and one arena cost nothing.
+  set_thread_stack_bytes(kThreadStackBytes);
   mallopt(M_ARENA_MAX, 1);
   // A training's pair matrices (megabytes each for learning.max_frames =
   // 20000) are mapped on their own and unmapped when freed. glibc's
