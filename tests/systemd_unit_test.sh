@@ -19,10 +19,10 @@ rm -rf "$work"
 mkdir -p "$work"
 unit=$work/corvid.service
 stop_helper=$(dirname "$corvidd")/corvid-stop
-sed -e "s|ExecStart=/usr/bin/corvidd|ExecStart=$corvidd|" -e "s|ExecStopPost=-/usr/bin/corvid-stop|ExecStopPost=-$stop_helper|" \
+sed -e "s|ExecStart=/usr/bin/corvidd|ExecStart=$corvidd|" -e "s|ExecStopPost=-+/usr/bin/corvid-stop|ExecStopPost=-+$stop_helper|" \
   "$src/systemd/corvid.service" >"$unit"
-grep -q "^ExecStopPost=-$stop_helper --config /etc/corvid/corvid.toml$" "$unit" ||
-  fail "no ExecStopPost= running corvid-stop: nothing would stop the tracks after a crash"
+grep -q "^ExecStopPost=-+$stop_helper --config /etc/corvid/corvid.toml$" "$unit" ||
+  fail "no ExecStopPost= running corvid-stop outside the sandbox: nothing would stop the tracks after a crash, or late"
 systemd-analyze verify "$unit"
 
 (cd "$work" && systemd-analyze security --offline=yes --no-pager corvid.service) >"$work/security.txt" 2>&1 || true
