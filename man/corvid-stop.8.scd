@@ -6,7 +6,7 @@ corvid-stop - stop the corvid robot's tracks, whatever became of corvidd
 
 # SYNOPSIS
 
-*corvid-stop* [*--config* _FILE_] [*--within-ms* _MS_]
+*corvid-stop* [*--config* _FILE_] [*--within-ms* _MS_] [*--watch-fd* _FD_]
 
 # DESCRIPTION
 
@@ -20,6 +20,11 @@ file describes: packetized serial (both motors forward at 0), mixed mode
 lost power hears nothing before it. The serial timeout is set again on the
 way.
 
+*corvidd*(8) also starts it at its own start (*--watch-fd*), waiting for
+corvidd's end: that one writes the stop within milliseconds of any death,
+while systemd takes a while to start the *ExecStopPost=* one (880 ms in
+the robot VM, most of it setting up the unit's sandbox).
+
 The port is locked while it writes, as corvidd locks it: a program still
 holding it is retried for *--within-ms* (800 by default) and then named.
 
@@ -30,6 +35,11 @@ holding it is retried for *--within-ms* (800 by default) and then named.
 
 *--within-ms* _MS_
 	How long to keep trying to open a port that is held or missing.
+
+*--watch-fd* _FD_
+	First wait until every writer of descriptor _FD_ has closed it (a pipe
+	corvidd holds): SIGTERM, SIGINT and SIGHUP are ignored meanwhile, and
+	memory is locked so that nothing is paged in when the stop is due.
 
 # EXIT STATUS
 

@@ -48,6 +48,13 @@ by itself, or *controller.arm_at_boot* (*--arm*) after a clean stop.
 	With *--sim*: drive the motor driver of [devices.serial] instead of the
 	simulated one.
 
+*--no-stop-watcher*
+	Do not start *corvid-stop*(8) waiting for this corvidd's end. With a
+	real motor driver corvidd starts it before anything else, on a pipe
+	only corvidd holds: however corvidd ends, the kernel closes the pipe
+	and the stop is written within milliseconds, with nothing left to
+	start. For tests of what the tracks do without it.
+
 *--arm*
 	Arm at start, as *controller.arm_at_boot* = true for this run: never
 	after an unclean stop, nor when this run cannot be recorded.

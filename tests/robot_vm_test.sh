@@ -8,6 +8,10 @@
 # sent back through the gate, an upgrade, a purge. Ends with the figures:
 # image build, boot, each stage's time, the loop's jitter and step time in
 # the VM (emulated: not a board's figures) and systemd-analyze security.
+# The Sabertooth's wire is a real guest tty (a PCI 16550 the guest's 8250
+# driver drives) whose other end the host records byte by byte
+# (tests/sabertooth_wire.py): every kind of kill of corvidd is followed by
+# the stop on that wire, timed on the host.
 # No qemu-system-arm, no image, no boot: the test fails, it does not skip.
 # Usage: tests/robot_vm_test.sh BUILD_DIR SOURCE_DIR EMULATOR...
 #   EMULATOR: how this build's armhf tools run here (qemu-arm -L ...), for
@@ -20,6 +24,7 @@ emulator=("$@")
 work=$(mktemp -d "$build/robot-vm-test.XXXXXX")
 vm() { "$src/scripts/robot-vm" --dir "$work/machine" "$@"; }
 cleanup() {
+  [ -z "${recorder:-}" ] || kill "$recorder" 2>/dev/null || true
   vm stop >/dev/null 2>&1 || true
   rm -rf "$work"
 }
@@ -60,7 +65,11 @@ grep -E "image (built|up to date)" "$work/build.out"
 build_line=$(grep -o "image built in [0-9]* s" "$work/build.out" || echo "image cached")
 figures+=("$(printf '%-28s %s' "image" "$build_line")")
 stage_start=$SECONDS
-vm start --fresh --package "$deb" >"$work/start.out" 2>&1 || { cat "$work/start.out"; fail "the VM did not boot"; }
+vm start --fresh --package "$deb" --serial-socket "$work/uart.sock" >"$work/start.out" 2>&1 ||
+  { cat "$work/start.out"; fail "the VM did not boot"; }
+wire=$work/wire.txt
+python3 "$src/tests/sabertooth_wire.py" record "$work/uart.sock" "$wire" &
+recorder=$!
 stage "boot to SSH"
 ssh_opts=()
 while read -r o; do ssh_opts+=(--ssh-option "$o"); done < <(vm ssh-options)
@@ -151,7 +160,7 @@ stage "reload applied and refused"
 
 # 4. A stalled loop: the watchdog kills it, systemd restarts it; then a
 #    kill -9. Each comes back disarmed, saying why; an operator arms it.
-comes_back_disarmed() {
+restarted_disarmed() {
   local old=$1 what=$2 deadline=$((SECONDS + 90)) pid
   while :; do
     pid=$(main_pid)
@@ -163,6 +172,9 @@ comes_back_disarmed() {
   s=$(status_json)
   [ "$(field armed <<<"$s")" = False ] || fail "$what: came back armed"
   field disarmed_reason <<<"$s" | grep -q "did not stop cleanly" || fail "$what: no reason given: $(field disarmed_reason <<<"$s")"
+}
+comes_back_disarmed() {
+  restarted_disarmed "$@"
   on corvidctl arm >/dev/null
 }
 restarts=$(on systemctl show -p NRestarts --value corvid)
@@ -215,14 +227,81 @@ done <<<"$log_before"
 [ "$(status_json | field armed)" = False ] || fail "the upgrade left the robot armed"
 stage "upgrade keeps conffile, log, model"
 
-# 7. The figures from inside, then systemd's view of the unit's exposure.
+# 7. The tracks stop whatever kills corvidd: the simulated robot's sonars,
+#    the real motor driver code on the guest's /dev/ttyS0, and for each kind
+#    of kill the stop on the wire within 1 s, counted on the host. The guest
+#    writes a marker byte (root may open the tty corvidd holds exclusively)
+#    just before each kill, so the time is the host's alone.
+sed 's|^port = "/dev/ttyO0"|port = "/dev/ttyS0"|' "$work/epsilon.toml" >"$work/uart.toml"
+grep -q '^port = "/dev/ttyS0"' "$work/uart.toml" || fail "the shipped configuration's serial port changed; update this test"
+on 'cat >/etc/systemd/system/corvid.service.d/simulated.conf' <<'UNIT'
+[Service]
+ExecStart=
+ExecStart=/usr/bin/corvidd --config /etc/corvid/corvid.toml --sim /usr/share/corvid/worlds/thesis-arena.toml --real-motor-driver
+UNIT
+on 'cat >/etc/corvid/corvid.toml' <"$work/uart.toml"
+on 'systemctl daemon-reload && systemctl restart corvid'
+wait_active
+stops=()
+# Armed, driving: a packet that moves a track on the wire since now.
+drive() {
+  local since deadline=$((SECONDS + 90))
+  since=$(date +%s%N)
+  on corvidctl arm >/dev/null
+  until python3 "$src/tests/sabertooth_wire.py" moving "$wire" "$since"; do
+    [ $SECONDS -lt $deadline ] || fail "$1: the tracks did not move on the wire within 90 s of arming"
+    sleep 1
+  done
+}
+# KIND, the guest's command that kills (after the marker), and how long
+# after the marker the kill is due (the watchdog's 5 s).
+kill_and_count() {
+  local what=$1 command=$2 due_ms=$3 pid since mark until result
+  drive "$what"
+  pid=$(main_pid)
+  since=$(date +%s%N)
+  local stops_before
+  stops_before=$(on journalctl -u corvid --no-pager | grep -c "corvid-stop: tracks stopped on /dev/ttyS0" || true)
+  on "printf '\\377' >/dev/ttyS0; $command"
+  restarted_disarmed "$pid" "$what"
+  until=$(date +%s%N)
+  mark=$(python3 "$src/tests/sabertooth_wire.py" marker "$wire" "$since") || fail "$what: no marker on the wire"
+  # From the marker: a frozen corvidd sends nothing more, so the first
+  # stop after it is the one its end brought, however long the kill took.
+  result=$(python3 "$src/tests/sabertooth_wire.py" stopped "$wire" "$mark" "$until")
+  [ "$(field moving_before <<<"$result")" = True ] || fail "$what: the tracks were not moving when it was killed: $result"
+  local ms
+  ms=$(field stop_ms <<<"$result")
+  [ "$ms" != None ] || fail "$what: no stop on the wire after the kill"
+  # The watchdog's kill is due WatchdogSec after the last feed, which came
+  # at most a step before the marker: up to 300 ms early.
+  ms=$(python3 -c "import sys; print(float(sys.argv[1]) - int(sys.argv[2]))" "$ms" "$due_ms")
+  python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 1000 else 1)" "$ms" ||
+    fail "$what: the stop came $ms ms after the kill"
+  [ "$(on journalctl -u corvid --no-pager | grep -c "corvid-stop: tracks stopped on /dev/ttyS0")" -gt "$stops_before" ] ||
+    fail "$what: corvid-stop did not stop the tracks"
+  stops+=("$(printf '%-28s %6.0f ms' "stop after $what" "$ms")")
+}
+kill_and_count "SIGKILL" 'kill -KILL $(systemctl show -p MainPID --value corvid)' 0
+kill_and_count "SIGSEGV" 'kill -SEGV $(systemctl show -p MainPID --value corvid)' 0
+kill_and_count "watchdog kill" 'kill -STOP $(systemctl show -p MainPID --value corvid)' 5000
+# The OOM killer, as the unit's own MemoryMax= would call it: a limit
+# below what corvidd has locked, then the unit's limit back for the
+# restart (corvid-stop needs far less than half of it).
+kill_and_count "OOM kill" 'lck=$(awk "/VmLck/ {print \$2}" /proc/$(systemctl show -p MainPID --value corvid)/status)
+systemctl set-property --runtime corvid MemoryMax=$((lck / 2))K; systemctl set-property --runtime corvid MemoryMax=128M' 0
+on journalctl -u corvid --no-pager | grep -q "oom-kill" || fail "OOM kill: systemd did not see the OOM killer"
+figures+=("${stops[@]}")
+stage "a stop after every kill"
+
+# 8. The figures from inside, then systemd's view of the unit's exposure.
 s=$(status_json)
 jitter="p50 $(field loop.jitter_us.p50 <<<"$s") us, p99 $(field loop.jitter_us.p99 <<<"$s") us, max $(field loop.jitter_us.max <<<"$s") us"
 step="p50 $(field loop.duration_us.p50 <<<"$s") us, p99 $(field loop.duration_us.p99 <<<"$s") us, max $(field loop.duration_us.max <<<"$s") us"
 security=$(on systemd-analyze security corvid.service --no-pager | tail -1)
 echo "$security" | grep -q "Overall exposure level for corvid.service" || fail "no systemd-analyze security score"
 
-# 8. Purge: what Debian policy says goes, goes; nothing else.
+# 9. Purge: what Debian policy says goes, goes; nothing else.
 on apt-get purge -y -qq corvid >"$work/out" 2>&1 || { cat "$work/out"; fail "apt-get purge"; }
 on test ! -e /usr/bin/corvidd || fail "purge left corvidd"
 on test ! -e /etc/corvid/corvid.toml || fail "purge left the conffile"

@@ -373,7 +373,13 @@ TEST_CASE("exploration, fault-detection and level-weight keys load, print, and r
 TEST_CASE("min_pairs + verify_pairs is summed without overflowing int") {
   // Each at the rows' limit, INT_MAX: their sum is 4294967294, above any
   // max_frames, not a negative int that every max_frames passes.
-  const std::string text = "[learning]\nverify_pairs = 2147483647\nmin_pairs = 2147483647\nmax_frames = 2147483647\n";
+  const std::string text = "[learning]\nverify_pairs = 2147483647\nmin_pairs = 2147483647\nmax_frames = 65536\n";
   CHECK_THAT(error_of(text), Catch::Contains("learning.max_frames: expected at least min_pairs + verify_pairs "
                                              "(4294967294)"));
+}
+
+TEST_CASE("learning.max_frames stops where the unit's locked memory would") {
+  CHECK(parse_config("[learning]\nmax_frames = 65536\n", "t.toml").ok());
+  CHECK_THAT(error_of("[learning]\nmax_frames = 65537\n"),
+             Catch::Contains("learning.max_frames") && Catch::Contains("65536"));
 }

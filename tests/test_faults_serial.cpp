@@ -47,7 +47,8 @@ TEST_CASE("SIGTERM and SIGINT write the stop; after SIGKILL the Sabertooth stops
     INFO("signal " << sig);
     const auto dir = scratch_dir("faults_signal_" + std::to_string(sig));
     RemoteSabertooth tracks(dir / "sabertooth.sock");
-    SimDaemon d(dir, replace(config, "PORT", tracks.port()), {"--real-motor-driver"});
+    // Without the stop watcher, which would write the stop after SIGKILL.
+    SimDaemon d(dir, replace(config, "PORT", tracks.port()), {"--real-motor-driver", "--no-stop-watcher"});
     // Driving: exploration has commanded some motion.
     REQUIRE(
         tracks.wait_for([&] { return tracks.motor(1) != 0.0F || tracks.motor(2) != 0.0F; }, std::chrono::seconds(60)));

@@ -17,7 +17,8 @@ TEST_CASE("after SIGKILL the tracks stop within the serial timeout, also after t
     INFO("power cycled: " << power_cycled);
     const auto dir = scratch_dir(power_cycled ? "deadman_power_cycled" : "deadman");
     RemoteSabertooth tracks(dir / "sabertooth.sock");
-    SimDaemon d(dir, replace(config, "PORT", tracks.port()), {"--real-motor-driver"}, {}, "1");
+    // The driver's own timeout alone: no stop watcher.
+    SimDaemon d(dir, replace(config, "PORT", tracks.port()), {"--real-motor-driver", "--no-stop-watcher"}, {}, "1");
     REQUIRE(tracks.time_until([&] { return tracks.running(); }, std::chrono::seconds(60)));
     if (power_cycled) {
       // A brownout of the Sabertooth alone: corvidd's port stays open and

@@ -5,6 +5,8 @@
 // it, with the same configuration. The Sabertooth's own timeout is set
 // long (5 s) so that only corvid-stop can stop the tracks within 1 s, for
 // every wiring: packetized, mixed, simplified and a v1 unit's autobaud.
+// Twice: as ExecStopPost= runs it (corvidd without its stop watcher), and
+// as the watcher corvidd starts at its own start.
 #include "daemon_harness.hpp"
 #include "remote_sabertooth.hpp"
 #include "test_support.hpp"
@@ -22,27 +24,59 @@ struct Wiring {
 
 }  // namespace
 
+namespace {
+
+std::vector<Wiring> wirings() {
+  return {{"packetized", {}, sim::SimSabertooth::Mode::packetized},
+          {"mixed", {{"mixed = false", "mixed = true"}}, sim::SimSabertooth::Mode::packetized},
+          {"simplified",
+           {{"protocol = \"packetized\"", "protocol = \"simplified\""},
+            {"external_timeout = false", "external_timeout = true"}},
+           sim::SimSabertooth::Mode::simplified},
+          {"autobaud",
+           {{"autobaud = false", "autobaud = true"}, {"external_timeout = false", "external_timeout = true"}},
+           sim::SimSabertooth::Mode::packetized}};
+}
+
+std::string stop_helper_config(const Wiring& w, const std::string& port) {
+  std::string config = replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
+  config = replace(config, "port = \"/dev/ttyO0\"", "port = \"" + port + "\"");
+  config = replace(config, "timeout_s = 1.0", "timeout_s = 5.0");
+  for (const auto& [from, to] : w.keys) config = replace(config, from, to);
+  return config;
+}
+
+}  // namespace
+
+TEST_CASE("after SIGKILL the stop watcher corvidd started stops the tracks within a second, for every wiring") {
+  for (const Wiring& w : wirings()) {
+    INFO("wiring: " << w.name);
+    const auto dir = scratch_dir(std::string("stop_watcher_") + w.name);
+    RemoteSabertooth tracks(dir / "sabertooth.sock", w.mode);
+    SimDaemon d(dir, stop_helper_config(w, tracks.port()), {"--real-motor-driver"}, {}, "1");
+    REQUIRE(tracks.wait_for([&] { return tracks.running(); }, std::chrono::seconds(60)));
+    CHECK_THAT(d.log(), Catch::Contains("waits for this corvidd's end to stop the tracks"));
+    d.child->signal(SIGKILL);
+    // Nothing is started after the kill: the watcher was already waiting.
+    const auto stopped = tracks.time_until([&] { return !tracks.running(); }, std::chrono::seconds(5));
+    REQUIRE(d.child->wait(std::chrono::seconds(20)) == 128 + SIGKILL);
+    REQUIRE(stopped.has_value());
+    CHECK(stopped->count() < 1000);
+    CHECK_FALSE(tracks.timed_out());
+    CHECK(tracks.wait_for([&] { return d.log().find("corvid-stop: tracks stopped on") != std::string::npos; },
+                          std::chrono::seconds(5)));
+    CHECK_THAT(d.log(), Catch::Contains("corvid-stop: tracks stopped on " + tracks.port() + " (corvidd (pid "));
+    WARN(w.name << ": SIGKILL to stopped tracks by the stop watcher " << stopped->count() << " ms");
+  }
+}
+
 TEST_CASE("after SIGKILL corvid-stop stops the tracks within a second, for every wiring") {
-  std::string base = replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
-  base = replace(base, "port = \"/dev/ttyO0\"", "port = \"PORT\"");
-  base = replace(base, "timeout_s = 1.0", "timeout_s = 5.0");
-  const std::vector<Wiring> wirings{
-      {"packetized", {}, sim::SimSabertooth::Mode::packetized},
-      {"mixed", {{"mixed = false", "mixed = true"}}, sim::SimSabertooth::Mode::packetized},
-      {"simplified",
-       {{"protocol = \"packetized\"", "protocol = \"simplified\""},
-        {"external_timeout = false", "external_timeout = true"}},
-       sim::SimSabertooth::Mode::simplified},
-      {"autobaud",
-       {{"autobaud = false", "autobaud = true"}, {"external_timeout = false", "external_timeout = true"}},
-       sim::SimSabertooth::Mode::packetized}};
-  for (const Wiring& w : wirings) {
+  for (const Wiring& w : wirings()) {
     INFO("wiring: " << w.name);
     const auto dir = scratch_dir(std::string("stop_helper_") + w.name);
     RemoteSabertooth tracks(dir / "sabertooth.sock", w.mode);
-    std::string config = replace(base, "PORT", tracks.port());
-    for (const auto& [from, to] : w.keys) config = replace(config, from, to);
-    SimDaemon d(dir, config, {"--real-motor-driver"}, {}, "1");
+    // ExecStopPost='s run alone: no watcher.
+    SimDaemon d(dir, stop_helper_config(w, tracks.port()), {"--real-motor-driver", "--no-stop-watcher"}, {}, "1");
     REQUIRE(tracks.wait_for([&] { return tracks.running(); }, std::chrono::seconds(60)));
     d.child->signal(SIGKILL);
     REQUIRE(d.child->wait(std::chrono::seconds(20)) == 128 + SIGKILL);

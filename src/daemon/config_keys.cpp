@@ -279,10 +279,15 @@ const std::vector<Row>& rows() {
                         training));
     t.push_back(integer("learning.min_pairs", CORVID_AT(learning.min_pairs), 20, kNoLimit, "pairs",
                         "With fewer usable training pairs than this, do not train yet.", training));
-    t.push_back(integer("learning.max_frames", CORVID_AT(learning.max_frames), 30, kNoLimit, "frames",
+    // The unit locks at most LimitMEMLOCK=64M. Loading N pairs of the
+    // largest layout (40 inputs) peaks at about 304 bytes a pair of the
+    // next power of two of N plus 160 bytes a pair (bench/README.md), over
+    // corvidd's 15.4 MiB idle: 45 MiB at 65536, 69 MiB past it.
+    t.push_back(integer("learning.max_frames", CORVID_AT(learning.max_frames), 30, 65536, "frames",
                         "Train on about the newest this many frames of the log: bounds the trainer's memory "
-                        "(about 120 bytes a pair) whatever the log has grown to. At least min_pairs + "
-                        "verify_pairs.",
+                        "whatever the log has grown to (VmHWM 23.2 MiB at 20000 with the thesis's inputs; at "
+                        "most 65536, which the unit's 64 MiB of locked memory holds with the largest inputs). "
+                        "At least min_pairs + verify_pairs.",
                         training));
     t.push_back(integer("learning.ensemble_members", CORVID_AT(learning.ensemble_members), 1, kMaxEnsemble, "",
                         "Beyond the thesis: after model selection, train this many networks of the chosen size "

@@ -11,7 +11,12 @@
 
 #include <CLI/CLI.hpp>
 
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdlib>
 #include <iostream>
 #include <string>
@@ -30,6 +35,15 @@ std::string why_stopped() {
   return why;
 }
 
+// Blocks until every writer of `fd` is gone: corvidd, however it ended.
+void wait_for_eof(int fd) {
+  char byte;
+  while (true) {
+    const ssize_t n = ::read(fd, &byte, 1);
+    if (n == 0 || (n < 0 && errno != EINTR)) return;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -40,6 +54,10 @@ int main(int argc, char** argv) {
   app.add_option("--within-ms", attempts_ms, "keep trying to open the port this long (a port corvidd still held)")
       ->capture_default_str()
       ->check(CLI::Range(0, 10000));
+  int watch_fd = -1;
+  app.add_option("--watch-fd", watch_fd,
+                 "first wait until every writer of this descriptor is gone (corvidd starts corvid-stop so, with "
+                 "a pipe only it holds)");
   CLI11_PARSE(app, argc, argv);
 
   auto config = corvid::load_config(config_path);
@@ -47,7 +65,19 @@ int main(int argc, char** argv) {
     std::cerr << "corvid-stop: " << config.error() << "\n";
     return 2;
   }
-  const std::string why = why_stopped();
+  std::string why = why_stopped();
+  if (watch_fd >= 0) {
+    // systemd signals the whole unit when corvidd dies or is stopped; the
+    // stop must still be written, so only corvidd's end ends the wait.
+    std::signal(SIGTERM, SIG_IGN);
+    std::signal(SIGINT, SIG_IGN);
+    std::signal(SIGHUP, SIG_IGN);
+    // Resident when it is needed, not paged in from the card then.
+    (void)::mlockall(MCL_CURRENT | MCL_FUTURE);
+    const pid_t corvidd = ::getppid();
+    wait_for_eof(watch_fd);
+    why = "corvidd (pid " + std::to_string(corvidd) + ") ended";
+  }
   auto port = corvid::make_serial_port(config->serial);
   // The lock corvidd held goes with its process; a dying corvidd may
   // still hold it for a moment.

@@ -2,6 +2,7 @@
 #include "config.hpp"
 #include "daemon.hpp"
 #include "realtime.hpp"
+#include "stop_watcher.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/sinks/systemd_sink.h>
@@ -55,6 +56,7 @@ int main(int argc, char** argv) {
   bool real_motor_driver = false;
   bool omap_i2c = false;
   bool arm = false;
+  bool no_stop_watcher = false;
   app.add_option("--config,-c", config_path, "configuration file")->capture_default_str();
   app.add_option("--check-config", check_path, "validate FILE (default: --config), print the effective configuration")
       ->expected(0, 1)
@@ -77,6 +79,8 @@ int main(int argc, char** argv) {
                "devices.i2c.timeout_ms says");
   app.add_flag("--real-motor-driver", real_motor_driver,
                "with --sim: drive the motor driver of [devices.serial], simulate only the sonars");
+  app.add_flag("--no-stop-watcher", no_stop_watcher,
+               "do not start corvid-stop waiting for corvidd's end (tests of what happens without it)");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -143,6 +147,17 @@ int main(int argc, char** argv) {
     log = spdlog::stderr_color_mt("corvidd");
   }
   log->set_level(spdlog::level::from_str(config->log_level));
+
+  // A real motor driver: the stop after any end of corvidd is written by a
+  // corvid-stop already running (stop_watcher.hpp). Started before any
+  // thread, so the spawn copies nothing another thread holds.
+  if ((sim_world.empty() || real_motor_driver) && !no_stop_watcher) {
+    if (const auto watcher = corvid::start_stop_watcher(path); watcher) {
+      log->info("corvid-stop (pid {}) waits for this corvidd's end to stop the tracks", *watcher);
+    } else {
+      log->warn("{}; the unit's ExecStopPost= and the motor driver's timeout still stop the tracks", watcher.error());
+    }
+  }
 
   const sigset_t signals = control_signals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);
