@@ -38,7 +38,7 @@ holding it is retried for *--within-ms* (800 by default) and then named.
 
 *--watch-fd* _FD_
 	First wait until every writer of descriptor _FD_ has closed it (a pipe
-	corvidd holds): SIGTERM, SIGINT and SIGHUP are ignored meanwhile, and
+	corvidd holds): SIGTERM, SIGINT, SIGHUP, SIGABRT and SIGQUIT (what systemd sends the whole unit) are ignored meanwhile, and
 	memory is locked so that nothing is paged in when the stop is due.
 
 # EXIT STATUS

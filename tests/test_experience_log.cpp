@@ -150,6 +150,10 @@ TEST_CASE("reading only the newest records reads just those, in order") {
   write_records(dir, 45, 0, options);
   auto reader = ExperienceLogReader::open(dir.string(), 12);
   REQUIRE(reader.ok());
+  // What a dataset reserves room for before it reads them.
+  CHECK(reader->records_expected() == 12);
+  CHECK(ExperienceLogReader::open(dir.string())->records_expected() == 45);
+  CHECK(ExperienceLogReader::open(dir.string(), 1000)->records_expected() == 45);
   std::vector<ExperienceRecord> back;
   ExperienceRecord r;
   while (reader->next(r)) back.push_back(r);

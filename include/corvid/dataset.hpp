@@ -73,6 +73,10 @@ class DatasetBuilder {
   explicit DatasetBuilder(const FilterParams& params = {});
   void add(const ExperienceRecord& record);
   void add(const Frame& frame);
+  // Room for the pairs of about `frames` frames at once: grown by doubling
+  // instead, each vector holds up to twice what it needs, and corvidd locks
+  // all of it (4.5 MiB of the trainer's peak at 20000 frames, bench/README.md).
+  void reserve(std::size_t frames);
   // Closes the last run and returns the pairs; the builder is then empty.
   Dataset finish();
   const FilterReport& report() const { return report_; }

@@ -122,6 +122,10 @@ class ExperienceLogReader {
 
   bool next(ExperienceRecord& record);
   const LogReadReport& report() const { return report_; }
+  // How many records the segments hold past the skipped ones, by their
+  // sizes (a torn or unreadable segment yields fewer): what a reader of
+  // all of them may reserve room for at once instead of growing by doubling.
+  std::uint64_t records_expected() const { return records_expected_; }
 
  private:
   explicit ExperienceLogReader(std::vector<std::string> segments);
@@ -132,6 +136,7 @@ class ExperienceLogReader {
   std::FILE* file_ = nullptr;
   LogReadReport report_;
   std::uint64_t skip_records_ = 0;  // at the start of the first segment
+  std::uint64_t records_expected_ = 0;
 };
 
 // Segment paths in the directory, oldest first.

@@ -148,6 +148,15 @@ void DatasetBuilder::close_run() {
   run_.clear();
 }
 
+void DatasetBuilder::reserve(std::size_t frames) {
+  run_.reserve(frames);
+  inputs_.reserve(frames * static_cast<std::size_t>(params_.layout.input_size()));
+  targets_.reserve(frames * static_cast<std::size_t>(kOutputSize));
+  changes_.reserve(frames * static_cast<std::size_t>(kOutputSize));
+  echoed_.reserve(frames * static_cast<std::size_t>(kSensorCount));
+  timestamps_.reserve(frames);
+}
+
 Dataset DatasetBuilder::finish() {
   close_run();
   Dataset out;
@@ -174,6 +183,7 @@ Result<LoadedDataset> load_dataset(const std::string& log_directory, const Filte
   auto reader = ExperienceLogReader::open(log_directory, newest_records);
   if (!reader) return Error{reader.error()};
   DatasetBuilder builder(params);
+  builder.reserve(static_cast<std::size_t>(reader->records_expected()));
   ExperienceRecord record;
   while (reader->next(record)) builder.add(record);
   LoadedDataset loaded{builder.finish(), builder.report(), reader->report()};

@@ -313,7 +313,8 @@ ExperienceLogReader::ExperienceLogReader(ExperienceLogReader&& other) noexcept
       next_segment_(other.next_segment_),
       file_(other.file_),
       report_(std::move(other.report_)),
-      skip_records_(other.skip_records_) {
+      skip_records_(other.skip_records_),
+      records_expected_(other.records_expected_) {
   other.file_ = nullptr;
 }
 
@@ -324,24 +325,32 @@ ExperienceLogReader::~ExperienceLogReader() {
 Result<ExperienceLogReader> ExperienceLogReader::open(const std::string& directory, std::uint64_t newest_records) {
   auto segments = list_segments(directory);
   if (!segments) return Error{segments.error()};
+  auto records_in = [](const std::string& path) -> std::uint64_t {
+    std::error_code ec;
+    const std::uint64_t size = fs::file_size(path, ec);
+    return !ec && size > kLogHeaderSize ? (size - kLogHeaderSize) / kLogRecordSize : 0;
+  };
   if (newest_records > 0) {
     // Whole segments, newest first, until they hold enough records.
     std::uint64_t held = 0;
     std::size_t first = segments->size();
     while (first > 0 && held < newest_records) {
       --first;
-      std::error_code ec;
-      const std::uint64_t size = fs::file_size((*segments)[first], ec);
-      if (!ec && size > kLogHeaderSize) held += (size - kLogHeaderSize) / kLogRecordSize;
+      held += records_in((*segments)[first]);
     }
     segments->erase(segments->begin(), segments->begin() + static_cast<std::ptrdiff_t>(first));
     ExperienceLogReader reader(std::move(*segments));
     // The oldest segment taken is entered part way, so that about exactly
     // `newest_records` are read (a segment holds ~15000).
     reader.skip_records_ = held > newest_records ? held - newest_records : 0;
+    reader.records_expected_ = held - reader.skip_records_;
     return reader;
   }
-  return ExperienceLogReader(std::move(*segments));
+  std::uint64_t held = 0;
+  for (const std::string& path : *segments) held += records_in(path);
+  ExperienceLogReader reader(std::move(*segments));
+  reader.records_expected_ = held;
+  return reader;
 }
 
 bool ExperienceLogReader::open_next_segment() {

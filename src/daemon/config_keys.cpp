@@ -285,7 +285,7 @@ const std::vector<Row>& rows() {
     // corvidd's 15.4 MiB idle: 45 MiB at 65536, 69 MiB past it.
     t.push_back(integer("learning.max_frames", CORVID_AT(learning.max_frames), 30, 65536, "frames",
                         "Train on about the newest this many frames of the log: bounds the trainer's memory "
-                        "whatever the log has grown to (VmHWM 23.2 MiB at 20000 with the thesis's inputs; at "
+                        "whatever the log has grown to (VmHWM 21.0 MiB at 20000 with the thesis's inputs; at "
                         "most 65536, which the unit's 64 MiB of locked memory holds with the largest inputs). "
                         "At least min_pairs + verify_pairs.",
                         training));

@@ -67,11 +67,11 @@ int main(int argc, char** argv) {
   }
   std::string why = why_stopped();
   if (watch_fd >= 0) {
-    // systemd signals the whole unit when corvidd dies or is stopped; the
-    // stop must still be written, so only corvidd's end ends the wait.
-    std::signal(SIGTERM, SIG_IGN);
-    std::signal(SIGINT, SIG_IGN);
-    std::signal(SIGHUP, SIG_IGN);
+    // systemd signals the whole unit when corvidd dies or is stopped
+    // (SIGTERM; SIGABRT at a watchdog kill, which the robot VM saw end this
+    // one before corvidd); the stop must still be written, so only
+    // corvidd's end ends the wait. Only the final SIGKILL is stronger.
+    for (const int s : {SIGTERM, SIGINT, SIGHUP, SIGABRT, SIGQUIT}) std::signal(s, SIG_IGN);
     // Resident when it is needed, not paged in from the card then.
     (void)::mlockall(MCL_CURRENT | MCL_FUTURE);
     const pid_t corvidd = ::getppid();
