@@ -285,11 +285,16 @@ kill_and_count() {
 kill_and_count "SIGKILL" 'kill -KILL $(systemctl show -p MainPID --value corvid)' 0
 kill_and_count "SIGSEGV" 'kill -SEGV $(systemctl show -p MainPID --value corvid)' 0
 kill_and_count "watchdog kill" 'kill -STOP $(systemctl show -p MainPID --value corvid)' 5000
-# The OOM killer, as the unit's own MemoryMax= would call it: a limit
-# below what corvidd has locked, then the unit's limit back for the
-# restart (corvid-stop needs far less than half of it).
-kill_and_count "OOM kill" 'lck=$(awk "/VmLck/ {print \$2}" /proc/$(systemctl show -p MainPID --value corvid)/status)
-systemctl set-property --runtime corvid MemoryMax=$((lck / 2))K; systemctl set-property --runtime corvid MemoryMax=128M' 0
+# The OOM killer as the unit's MemoryMax= calls it when corvidd grows: a
+# limit 128 KiB over what the unit uses, then a training, whose pairs
+# cross it; the unit's limit back once corvidd is gone, for the restart.
+# (Lowering the limit below the use instead kills every process of the
+# unit, the waiting corvid-stop too: not what a growing corvidd meets.)
+kill_and_count "OOM kill" 'old=$(systemctl show -p MainPID --value corvid)
+cur=$(cat /sys/fs/cgroup/system.slice/corvid.service/memory.current)
+systemctl set-property --runtime corvid MemoryMax=$((cur + 131072)); corvidctl train >/dev/null
+for i in $(seq 1 300); do [ "$(systemctl show -p MainPID --value corvid)" != "$old" ] && break; sleep 0.1; done
+systemctl set-property --runtime corvid MemoryMax=128M' 0
 on journalctl -u corvid --no-pager | grep -q "oom-kill" || fail "OOM kill: systemd did not see the OOM killer"
 figures+=("${stops[@]}")
 stage "a stop after every kill"

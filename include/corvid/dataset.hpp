@@ -75,7 +75,7 @@ class DatasetBuilder {
   void add(const Frame& frame);
   // Room for the pairs of about `frames` frames at once: grown by doubling
   // instead, each vector holds up to twice what it needs, and corvidd locks
-  // all of it (4.5 MiB of the trainer's peak at 20000 frames, bench/README.md).
+  // all of it (2.2 MiB of the trainer's peak at 20000 frames, 3.5 with 40 inputs).
   void reserve(std::size_t frames);
   // Closes the last run and returns the pairs; the builder is then empty.
   Dataset finish();
