@@ -6,6 +6,9 @@
 #include "real_time_bounds.hpp"
 #include "test_support.hpp"
 
+#include "corvid/model_file.hpp"
+#include "corvid/rng.hpp"
+
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -17,6 +20,17 @@ namespace corvid::test {
 // The shipped configuration, exploring from the first step.
 inline std::string explore_config() {
   return replace(shipped_config(), "mode = \"curriculum\"", "mode = \"explore\"");
+}
+
+// A scratch directory whose state holds a random model in use (8 hidden
+// units) and a previous one (6) to roll back to.
+inline fs::path with_two_models(const std::string& name, std::uint64_t seed) {
+  const auto dir = scratch_dir(name);
+  fs::create_directories(dir / "state");
+  Rng rng(seed);
+  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
+  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  return dir;
 }
 
 inline std::int64_t steps_of(const json& status) {

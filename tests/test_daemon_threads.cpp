@@ -86,11 +86,7 @@ TEST_CASE("a subscriber that does not keep up is cut off between lines, never in
 }
 
 TEST_CASE("pipelined rollbacks and training requests from several clients never take the model from the loop") {
-  const auto dir = scratch_dir("threads_model_hammer");
-  fs::create_directories(dir / "state");
-  Rng rng(5);
-  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
-  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  const auto dir = with_two_models("threads_model_hammer", 5);
   SimDaemon d(dir, explore_config(), {}, {}, "max");
   const std::int64_t start = d.status().value("steps", std::int64_t{0});
   std::vector<std::thread> clients;
@@ -119,11 +115,7 @@ TEST_CASE("pipelined rollbacks and training requests from several clients never 
 }
 
 TEST_CASE("a pause is answered at once while a rollback waits for the trainer's model gate") {
-  const auto dir = scratch_dir("threads_pause_rollback");
-  fs::create_directories(dir / "state");
-  Rng rng(7);
-  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
-  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  const auto dir = with_two_models("threads_pause_rollback", 7);
   SimDaemon d(dir, explore_config());
   constexpr int kGateHeldMs = 4000;
   REQUIRE(d.ask(R"({"request":"fault","device":"trainer","fault":"stall","ms":)" + std::to_string(kGateHeldMs) +

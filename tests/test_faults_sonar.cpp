@@ -61,11 +61,7 @@ TEST_CASE(
 }
 
 TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in status, and a new model ends it once") {
-  const auto dir = scratch_dir("faults_suspect");
-  fs::create_directories(dir / "state");
-  Rng rng(5);
-  REQUIRE(save_model((dir / "state" / "model.bin").string(), ForwardModel::random(8, rng), {}));
-  REQUIRE(save_model((dir / "state" / "model.prev.bin").string(), ForwardModel::random(6, rng), {}));
+  const auto dir = with_two_models("faults_suspect", 5);
   // A random model misses by decimetres; judged against a one-step
   // baseline at the sonar's own 1 cm resolution, the sonars it watches are
   // soon suspect: the robot's model, not its sonars, is what is wrong here,
