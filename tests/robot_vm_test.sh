@@ -260,9 +260,10 @@ kill_and_count() {
   drive "$what"
   pid=$(main_pid)
   since=$(date +%s%N)
-  local stops_before
-  stops_before=$(on journalctl -u corvid --no-pager | grep -c "corvid-stop: tracks stopped on /dev/ttyS0" || true)
-  on "printf '\\377' >/dev/ttyS0; $command"
+  # The marker from a subshell: the ssh session's shell leads its session,
+  # so a tty it opened would become its terminal and be hung up (every
+  # descriptor on it then failing) when it exits.
+  on "(printf '\\377' >/dev/ttyS0); $command"
   restarted_disarmed "$pid" "$what"
   until=$(date +%s%N)
   mark=$(python3 "$src/tests/sabertooth_wire.py" marker "$wire" "$since") || fail "$what: no marker on the wire"
@@ -274,12 +275,16 @@ kill_and_count() {
   ms=$(field stop_ms <<<"$result")
   [ "$ms" != None ] || fail "$what: no stop on the wire after the kill"
   # The watchdog's kill is due WatchdogSec after the last feed, which came
-  # at most a step before the marker: up to 300 ms early.
+  # at most a step before the marker: up to 300 ms before this, so the
+  # figure may be short by that much.
   ms=$(python3 -c "import sys; print(float(sys.argv[1]) - int(sys.argv[2]))" "$ms" "$due_ms")
-  python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= 1000 else 1)" "$ms" ||
-    fail "$what: the stop came $ms ms after the kill"
-  [ "$(on journalctl -u corvid --no-pager | grep -c "corvid-stop: tracks stopped on /dev/ttyS0")" -gt "$stops_before" ] ||
-    fail "$what: corvid-stop did not stop the tracks"
+  local limit_ms=1000
+  [ "$due_ms" -eq 0 ] || limit_ms=700
+  python3 -c "import sys; sys.exit(0 if float(sys.argv[1]) <= int(sys.argv[2]) else 1)" "$ms" "$limit_ms" ||
+    fail "$what: the stop came $ms ms after the kill (at most $limit_ms)"
+  # The stop watcher's own line (ExecStopPost='s names the service result).
+  on journalctl -u corvid --no-pager | grep -q "corvid-stop: tracks stopped on /dev/ttyS0 (corvidd (pid $pid) ended)" ||
+    fail "$what: the stop watcher corvidd started did not stop the tracks"
   stops+=("$(printf '%-28s %6.0f ms' "stop after $what" "$ms")")
 }
 kill_and_count "SIGKILL" 'kill -KILL $(systemctl show -p MainPID --value corvid)' 0

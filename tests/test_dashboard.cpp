@@ -358,6 +358,10 @@ TEST_CASE("every route but the page needs the token or the session it is traded 
   const std::string session = set.substr(name.size(), 32);
   CHECK(set == name + session + "; Path=/; HttpOnly; SameSite=Strict");
   CHECK(session != d.token);
+  // Named for the port the browser used: another forward, another cookie.
+  r = d.http.Post("/api/session", {{"Host", "localhost:9001"}}, "", "application/json");
+  REQUIRE(status_of(r) == 200);
+  CHECK(r->get_header_value("Set-Cookie").rfind("corvid_session_9001=" + session + ";", 0) == 0);
   const httplib::Headers cookie{{"Cookie", "other=1; " + name + session}};
   r = bare.Get("/api/config", cookie);
   REQUIRE(status_of(r) == 200);

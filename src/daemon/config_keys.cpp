@@ -279,10 +279,10 @@ const std::vector<Row>& rows() {
                         training));
     t.push_back(integer("learning.min_pairs", CORVID_AT(learning.min_pairs), 20, kNoLimit, "pairs",
                         "With fewer usable training pairs than this, do not train yet.", training));
-    // The unit locks at most LimitMEMLOCK=64M. Loading N pairs of the
-    // largest layout (40 inputs) peaks at about 304 bytes a pair of the
-    // next power of two of N plus 160 bytes a pair (bench/README.md), over
-    // corvidd's 15.4 MiB idle: 45 MiB at 65536, 69 MiB past it.
+    // The unit locks at most LimitMEMLOCK=64M. corvidd's VmHWM training on
+    // 65536 frames of the largest layout (40 inputs) was 44.2 MiB before
+    // the pairs' vectors were reserved, which took 3.5 MiB off the peak at
+    // 20000 (bench/README.md); twice the frames would not fit.
     t.push_back(integer("learning.max_frames", CORVID_AT(learning.max_frames), 30, 65536, "frames",
                         "Train on about the newest this many frames of the log: bounds the trainer's memory "
                         "whatever the log has grown to (VmHWM 21.0 MiB at 20000 with the thesis's inputs; at "

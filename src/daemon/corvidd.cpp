@@ -2,13 +2,13 @@
 #include "config.hpp"
 #include "daemon.hpp"
 #include "realtime.hpp"
-#include "stop_watcher.hpp"
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/sinks/systemd_sink.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include <fcntl.h>
 #include <pthread.h>
 #include <atomic>
 #include <csignal>
@@ -46,6 +46,12 @@ void take_signals(sigset_t set) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Started with stdin, stdout or stderr closed, the next open (the serial
+  // port, in the stop watcher too) would take that number, and messages
+  // would go to the motor driver: /dev/null holds each closed one.
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (::fcntl(fd, F_GETFD) < 0 && ::open("/dev/null", O_RDWR) < 0) return 1;
+  }
   CLI::App app{"corvidd: the corvid robot controller daemon"};
   app.name("corvidd");
   std::string config_path = "/etc/corvid/corvid.toml";
@@ -116,6 +122,7 @@ int main(int argc, char** argv) {
   options.seed = seed;
   options.max_steps = max_steps;
   options.real_motor_driver = real_motor_driver;
+  options.stop_watcher = (sim_world.empty() || real_motor_driver) && !no_stop_watcher;
   options.omap_i2c = omap_i2c;
   if (omap_i2c && sim_world.empty()) {
     std::cerr << "corvidd: --omap-i2c needs --sim WORLD (on the robot the adapter is what it is)\n";
@@ -147,17 +154,6 @@ int main(int argc, char** argv) {
     log = spdlog::stderr_color_mt("corvidd");
   }
   log->set_level(spdlog::level::from_str(config->log_level));
-
-  // A real motor driver: the stop after any end of corvidd is written by a
-  // corvid-stop already running (stop_watcher.hpp). Started before any
-  // thread, so the spawn copies nothing another thread holds.
-  if ((sim_world.empty() || real_motor_driver) && !no_stop_watcher) {
-    if (const auto watcher = corvid::start_stop_watcher(path); watcher) {
-      log->info("corvid-stop (pid {}) waits for this corvidd's end to stop the tracks", *watcher);
-    } else {
-      log->warn("{}; the unit's ExecStopPost= and the motor driver's timeout still stop the tracks", watcher.error());
-    }
-  }
 
   const sigset_t signals = control_signals();
   pthread_sigmask(SIG_BLOCK, &signals, nullptr);

@@ -3,6 +3,7 @@
 #include "curriculum.hpp"
 #include "realtime.hpp"
 #include "run_state.hpp"
+#include "stop_watcher.hpp"
 #include "suspect_reports.hpp"
 
 #include <systemd/sd-daemon.h>
@@ -175,6 +176,16 @@ int Daemon::run() {
     log_->critical("refusing to start: {}", busy);
     return 1;
   }
+  // A real motor driver: the stop after any end of this corvidd is written
+  // by a corvid-stop already running. After the lock, so that a second
+  // corvidd refused here leaves none behind to stop the first one's tracks.
+  if (options_.stop_watcher) {
+    if (const auto watcher = start_stop_watcher(options_.config_path); watcher) {
+      log_->info("corvid-stop (pid {}) waits for this corvidd's end to stop the tracks", *watcher);
+    } else {
+      log_->warn("{}; the unit's ExecStopPost= and the motor driver's timeout still stop the tracks", watcher.error());
+    }
+  }
   StartMode start = start_mode(config_.state_directory, runtime_directory(), config_.mode, config_.arm_at_boot);
   mode_ = static_cast<int>(start.mode);
   // A pause the operator had set survives the restart as theirs: a reload
@@ -198,6 +209,7 @@ int Daemon::run() {
       train_cv_.notify_one();
     };
     sim.stall_trainer_gate = [this](int ms) {
+      std::lock_guard<std::mutex> lock(train_mutex_);  // no wake-up lost between the check and the wait
       stall_trainer_gate_ms_ = ms;
       train_cv_.notify_one();
     };

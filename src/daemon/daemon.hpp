@@ -46,6 +46,8 @@ struct DaemonOptions {
   // instead of the simulated one (bench-testing a real Sabertooth; the
   // simulated robot then stands still).
   bool real_motor_driver = false;
+  // Start corvid-stop waiting for this corvidd's end (stop_watcher.hpp).
+  bool stop_watcher = false;
   // With a simulated robot: its bus blocks as omap-i2c does (kOmapI2cTimeoutMs).
   bool omap_i2c = false;
 };

@@ -15,8 +15,7 @@
 
 namespace corvid {
 
-// Before any thread is started. `config_path` is the file corvidd runs
-// with; corvid-stop is looked for beside corvidd's own executable. Returns
+// `config_path` is the file corvidd runs with; corvid-stop is looked for beside corvidd's own executable. Returns
 // the watcher's pid; corvidd keeps the pipe's writing end open for as long
 // as it lives and never writes to it.
 Result<pid_t> start_stop_watcher(const std::string& config_path);

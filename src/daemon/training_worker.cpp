@@ -62,7 +62,11 @@ void Daemon::hold_gate_for(int ms) {
     std::lock_guard<std::mutex> lock(train_status_mutex_);
     train_status_ = "holding the model gate (injected stall, " + std::to_string(ms) + " ms)";
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(ms));
+  {
+    // A stop does not wait out the stall.
+    std::unique_lock<std::mutex> lock(train_mutex_);
+    train_cv_.wait_for(lock, std::chrono::milliseconds(ms), [this] { return stopping_.load(); });
+  }
   std::lock_guard<std::mutex> lock(train_status_mutex_);
   train_status_ = "idle";
 }

@@ -90,7 +90,8 @@ void forward(const Options& options, const RequestGuard& guard, const httplib::R
 
 // What the page loads by itself: the session cookie, or the token's header.
 bool in_session(const RequestGuard& guard, const httplib::Request& req, httplib::Response& res) {
-  const std::string refused = guard.check_session(req.get_header_value("Cookie"), req.get_header_value(kTokenHeader));
+  const std::string refused = guard.check_session(req.get_header_value("Host"), req.get_header_value("Cookie"),
+                                                  req.get_header_value(kTokenHeader));
   if (refused.empty()) return true;
   reply_json(res, 403, {{"ok", false}, {"error", refused}});
   return false;
@@ -101,7 +102,6 @@ void serve_events(DaemonLink& link, const RequestGuard& guard, std::atomic<int>&
   if (!in_session(guard, req, res)) return;
   if (streams.fetch_add(1) >= kMaxEventStreams) {
     --streams;
-    res.set_header("Connection", "close");
     reply_json(res, 503,
                {{"ok", false},
                 {"error", "already " + std::to_string(kMaxEventStreams) + " pages open on this dashboard; close one"}});
@@ -228,7 +228,6 @@ int run(const Options& options) {
     const bool command = req.method == "POST" && req.path == "/api/request" &&
                          guard.check_token(req.get_header_value(kTokenHeader)).empty();
     if (pool.load()->admit(req.remote_addr, command)) return httplib::Server::HandlerResponse::Unhandled;
-    res.set_header("Connection", "close");
     reply_json(res, 503,
                {{"ok", false},
                 {"error", req.remote_addr + " already holds " + std::to_string(kConnectionsPerClient) +
@@ -255,7 +254,7 @@ int run(const Options& options) {
       reply_json(res, 403, {{"ok", false}, {"error", refused}});
       return;
     }
-    res.set_header("Set-Cookie", guard.session_set_cookie());
+    res.set_header("Set-Cookie", guard.session_set_cookie(req.get_header_value("Host")));
     res.set_header("Cache-Control", "no-store");
     reply_json(res, 200, {{"ok", true}});
   });
@@ -285,7 +284,6 @@ int run(const Options& options) {
               << (errno != 0 ? std::strerror(errno) : "bind failed") << "\n";
     return 1;
   }
-  guard.session_cookie = "corvid_session_" + std::to_string(port);
   // The token goes in the fragment, which the browser keeps to itself: it
   // reaches neither a proxy's log nor another site as a Referer.
   std::cout << "corvidctl dashboard: " << url_of(*address, port) << "#token=" << guard.token << " bridging "

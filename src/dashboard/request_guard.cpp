@@ -50,6 +50,16 @@ std::string cookie_value(const std::string& header, const std::string& name) {
   return "";
 }
 
+// "corvid_session_<port>", the port the browser's address names.
+std::string session_cookie_for(const std::string& host_header) {
+  const auto close = host_header.rfind(']');
+  const auto colon = host_header.rfind(':');
+  const bool has_port = colon != std::string::npos && (close == std::string::npos || colon > close);
+  std::string port = has_port ? host_header.substr(colon + 1) : "80";
+  if (port.empty() || port.find_first_not_of("0123456789") != std::string::npos) port = "80";
+  return "corvid_session_" + port;
+}
+
 }  // namespace
 
 std::string host_name_of(const std::string& host_header) {
@@ -80,16 +90,18 @@ std::string RequestGuard::check_token(const std::string& given) const {
                        : "wrong token: this dashboard has been restarted since; open the address it printed";
 }
 
-std::string RequestGuard::check_session(const std::string& cookie_header, const std::string& token_header) const {
-  if (same_secret(session, cookie_value(cookie_header, session_cookie))) return "";
+std::string RequestGuard::check_session(const std::string& host_header, const std::string& cookie_header,
+                                        const std::string& token_header) const {
+  const std::string name = session_cookie_for(host_header);
+  if (same_secret(session, cookie_value(cookie_header, name))) return "";
   if (!token_header.empty()) return check_token(token_header);
-  return cookie_header.find(session_cookie + "=") == std::string::npos
+  return cookie_header.find(name + "=") == std::string::npos
              ? "no session: open the address corvidctl dashboard printed (it ends in #token=...)"
              : "stale session: this dashboard has been restarted since; open the address it printed";
 }
 
-std::string RequestGuard::session_set_cookie() const {
-  return session_cookie + "=" + session + "; Path=/; HttpOnly; SameSite=Strict";
+std::string RequestGuard::session_set_cookie(const std::string& host_header) const {
+  return session_cookie_for(host_header) + "=" + session + "; Path=/; HttpOnly; SameSite=Strict";
 }
 
 Result<std::string> new_token() {

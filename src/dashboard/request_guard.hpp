@@ -13,8 +13,10 @@
 // What a page loads by itself (its script, style, configuration and event
 // stream) cannot carry a header, and a token in their URLs would be kept in
 // the browser's history and the dashboard's logs: the page trades the token
-// once for a session cookie (HttpOnly, SameSite=Strict, named for the port
-// because cookies are shared by every port of a host) that opens only those.
+// once for a session cookie (HttpOnly, SameSite=Strict) that opens only
+// those. Cookies are shared by every port of a host, so it is named for the
+// port in the browser's address (the Host header): two robots' dashboards
+// through `ssh -L 9000:...:8080` and `ssh -L 9001:...:8080` keep theirs apart.
 #pragma once
 
 #include "corvid/result.hpp"
@@ -32,18 +34,19 @@ struct RequestGuard {
   // the loopback ones, which are always allowed: ssh -L forwards from any
   // local port.
   std::vector<std::string> hosts;
-  // The session cookie's value, also made at start, and its name.
+  // The session cookie's value, also made at start.
   std::string session{};
-  std::string session_cookie = "corvid_session";
 
   // Each returns why the request is refused, or "" when it may pass.
   std::string check_host(const std::string& host_header) const;
   std::string check_origin(const std::string& origin_header, const std::string& host_header) const;
   std::string check_token(const std::string& given) const;
   // A Cookie header holding this dashboard's session, or the token's header.
-  std::string check_session(const std::string& cookie_header, const std::string& token_header) const;
-  // The Set-Cookie value that hands out the session.
-  std::string session_set_cookie() const;
+  std::string check_session(const std::string& host_header, const std::string& cookie_header,
+                            const std::string& token_header) const;
+  // The Set-Cookie value that hands out the session to a browser that
+  // reached the dashboard as `host_header`.
+  std::string session_set_cookie(const std::string& host_header) const;
 };
 
 // 128 random bits in hex, from the kernel.
