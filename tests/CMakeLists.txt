@@ -97,6 +97,12 @@ pkg_check_modules(CPP_HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
 target_link_libraries(corvid_tests PRIVATE nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)
 # Under a cross-build the daemon test starts corvidd through the emulator.
 string(REPLACE ";" "\\;" corvid_emulator_escaped "${CMAKE_CROSSCOMPILING_EMULATOR}")
+# What corvidd itself starts (its stop watcher, corvid-stop) reaches qemu
+# through binfmt_misc, without the emulator's -L: QEMU_LD_PREFIX says it.
+set(corvid_test_environment "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;CORVID_EMULATOR=${corvid_emulator_escaped}")
+if(CMAKE_CROSSCOMPILING AND CORVID_CROSS_LIBC)
+  string(APPEND corvid_test_environment ";QEMU_LD_PREFIX=${CORVID_CROSS_LIBC}")
+endif()
 
 foreach(source IN LISTS corvid_test_sources)
   get_filename_component(stem ${source} NAME_WE)
@@ -105,8 +111,7 @@ foreach(source IN LISTS corvid_test_sources)
   # ~[.]: a file's tag also matches its hidden tests (calibration runs, by
   # hand only), which must not run in the suite.
   add_test(NAME ${area} COMMAND corvid_tests --warn NoTests "[#${stem}]~[.]")
-  set_tests_properties(${area} PROPERTIES ENVIRONMENT
-    "CORVID_TEST_TMP=${CMAKE_CURRENT_BINARY_DIR}/tmp;CORVID_EMULATOR=${corvid_emulator_escaped}")
+  set_tests_properties(${area} PROPERTIES ENVIRONMENT "${corvid_test_environment}")
 endforeach()
 
 # The dashboard in Debian's chromium, driven by puppeteer-core, which

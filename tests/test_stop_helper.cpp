@@ -63,9 +63,9 @@ TEST_CASE("after SIGKILL the stop watcher corvidd started stops the tracks withi
     REQUIRE(stopped.has_value());
     CHECK(stopped->count() < 1000);
     CHECK_FALSE(tracks.timed_out());
-    CHECK(tracks.wait_for([&] { return d.log().find("corvid-stop: tracks stopped on") != std::string::npos; },
-                          std::chrono::seconds(5)));
-    CHECK_THAT(d.log(), Catch::Contains("corvid-stop: tracks stopped on " + tracks.port() + " (corvidd (pid "));
+    // Its whole line, not a line still being written.
+    const std::string said = "corvid-stop: tracks stopped on " + tracks.port() + " (corvidd (pid ";
+    CHECK(tracks.wait_for([&] { return d.log().find(said) != std::string::npos; }, std::chrono::seconds(5)));
     WARN(w.name << ": SIGKILL to stopped tracks by the stop watcher " << stopped->count() << " ms");
   }
 }
