@@ -70,7 +70,7 @@ set(corvid_test_sources
   test_durable_rename.cpp
   test_yardstick.cpp
 )
-add_executable(corvid_tests test_main.cpp alloc_counter.cpp ${corvid_test_sources})
+add_executable(corvid_tests test_main.cpp alloc_counter.cpp test_paths.cpp ${corvid_test_sources})
 # Compiled eight files to a unit: the test files instantiate the same
 # Catch2, Eigen, JSON and spdlog templates, and generating that code once
 # per unit instead of once per file cut the test binary's compile from 463
@@ -85,11 +85,10 @@ if(CORVID_UNITY_TESTS)
 endif()
 find_package(Threads REQUIRED)
 target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_log_cli corvid_srf02_tool corvid_dashboard corvid_render ZLIB::ZLIB Catch2::Catch2 Threads::Threads corvid_warnings)
-target_compile_definitions(corvid_tests PRIVATE CORVID_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
-                                               CORVID_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                               CORVIDD_PATH="$<TARGET_FILE:corvidd>"
-                                               CORVIDCTL_PATH="$<TARGET_FILE:corvidctl>"
-                                               CORVID_STOP_PATH="$<TARGET_FILE:corvid-stop>")
+# Absolute paths only on test_paths.cpp's compile line: on the others they
+# would make every clone's objects differ for the compiler cache.
+set_source_files_properties(test_paths.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
+  COMPILE_DEFINITIONS "CORVID_TEST_DATA_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/data\";CORVID_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";CORVIDD_PATH=\"$<TARGET_FILE:corvidd>\";CORVIDCTL_PATH=\"$<TARGET_FILE:corvidctl>\";CORVID_STOP_PATH=\"$<TARGET_FILE:corvid-stop>\"")
 add_dependencies(corvid_tests corvidd corvidctl corvid-stop)
 find_package(nlohmann_json REQUIRED)
 find_package(PkgConfig REQUIRED)

@@ -2,6 +2,8 @@
 // and fault tests.
 #pragma once
 
+#include "test_paths.hpp"
+
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
@@ -34,7 +36,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 inline std::string shipped_config() {
-  std::ifstream in(std::string(CORVID_SOURCE_DIR) + "/config/corvid.toml");
+  std::ifstream in(std::string(corvid::test::source_dir()) + "/config/corvid.toml");
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
@@ -257,11 +259,11 @@ class SimDaemon {
       : dir_(dir), notify(dir / "notify") {
     { std::ofstream(dir / "corvid.toml") << config_text; }
     std::vector<std::string> args{
-        CORVIDD_PATH,
+        corvid::test::corvidd_path(),
         "--config",
         (dir / "corvid.toml").string(),
         "--sim",
-        world.empty() ? std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml" : world.string(),
+        world.empty() ? std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml" : world.string(),
         "--time-scale",
         time_scale,
         "--state-dir",

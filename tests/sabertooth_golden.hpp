@@ -3,6 +3,7 @@
 #pragma once
 
 #include "corvid/drivers/serial_port.hpp"
+#include "test_paths.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -20,7 +21,7 @@ using Bytes = std::vector<std::uint8_t>;
 inline const std::map<std::string, Bytes>& golden() {
   static const std::map<std::string, Bytes> streams = [] {
     std::map<std::string, Bytes> out;
-    std::ifstream in(std::string(CORVID_TEST_DATA_DIR) + "/sabertooth_packets.txt");
+    std::ifstream in(std::string(corvid::test::test_data_dir()) + "/sabertooth_packets.txt");
     std::string line;
     while (std::getline(in, line)) {
       if (line.empty() || line[0] == '#') continue;

@@ -4,6 +4,7 @@
 #include "config.hpp"
 
 #include "daemon_harness.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -20,7 +21,7 @@ namespace fs = std::filesystem;
 namespace {
 
 std::string data_file(const std::string& name) {
-  return slurp(fs::path(CORVID_TEST_DATA_DIR) / name);
+  return slurp(fs::path(corvid::test::test_data_dir()) / name);
 }
 
 // The error for `text`, which must not load.
@@ -97,7 +98,8 @@ TEST_CASE("the previous release's file loads, the keys added since taking their 
   // corvidd --check-config says which values were not in the file.
   const auto dir = scratch_dir("config_previous");
   { std::ofstream(dir / "corvid.toml") << previous; }
-  Child check({CORVIDD_PATH, "--check-config", (dir / "corvid.toml").string()}, {}, dir / "err.log", dir / "out.toml");
+  Child check({corvid::test::corvidd_path(), "--check-config", (dir / "corvid.toml").string()}, {}, dir / "err.log",
+              dir / "out.toml");
   REQUIRE(check.wait(std::chrono::seconds(20)) == 0);
   const std::string out = slurp(dir / "out.toml");
   CHECK_THAT(out, Catch::Contains("\ntimeout_ms = 10  # default\n"));

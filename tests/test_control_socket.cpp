@@ -7,6 +7,7 @@
 #include "corvid/model_file.hpp"
 
 #include "daemon_harness.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -124,9 +125,9 @@ TEST_CASE("model load carries the largest ensemble the key table allows", "[cont
     std::ofstream out(dir / "largest.bin", std::ios::binary);
     out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   }
-  Child load(
-      {CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "model", "load", (dir / "largest.bin").string()},
-      {}, dir / "load.err", dir / "load.out");
+  Child load({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "model", "load",
+              (dir / "largest.bin").string()},
+             {}, dir / "load.err", dir / "load.out");
   load.wait(std::chrono::seconds(20));
   const std::string said = slurp(dir / "load.out") + slurp(dir / "load.err");
   INFO(said);
@@ -140,8 +141,8 @@ TEST_CASE("corvidctl gives up on a daemon that does not answer", "[control]") {
   // stuck behind something slow.
   const int silent = bound_socket(SOCK_STREAM, dir / "control.sock");
   REQUIRE(::listen(silent, 4) == 0);
-  Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "--timeout", "0.5", "pause"}, {},
-            dir / "ctl.err");
+  Child ctl({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "--timeout", "0.5", "pause"},
+            {}, dir / "ctl.err");
   CHECK(ctl.wait(std::chrono::seconds(10)) == 1);
   CHECK_THAT(slurp(dir / "ctl.err"), Catch::Contains("did not answer within 0.5 s"));
   ::close(silent);

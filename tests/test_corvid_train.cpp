@@ -3,6 +3,7 @@
 #include "config.hpp"
 
 #include "corvid/model_file.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -169,7 +170,7 @@ TEST_CASE("corvid-train error paths give one clear message and overwrite nothing
 }
 
 TEST_CASE("fit holds out as many newest pairs as the shipped configuration's gate verifies on") {
-  auto shipped = load_config(std::string(CORVID_SOURCE_DIR) + "/config/corvid.toml");
+  auto shipped = load_config(std::string(corvid::test::source_dir()) + "/config/corvid.toml");
   REQUIRE(shipped.ok());
   CHECK(shipped->learning.verify_pairs == kDefaultHoldOutNewest);
 }

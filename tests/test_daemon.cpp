@@ -9,6 +9,7 @@
 
 #include "daemon_harness.hpp"
 #include "real_time_bounds.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -172,16 +173,17 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
 
   // corvidctl, as a script would use it.
   {
-    Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "--json", "status"}, {}, dir / "ctl.err");
+    Child ctl({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "--json", "status"}, {},
+              dir / "ctl.err");
     CHECK(ctl.wait(std::chrono::seconds(20)) == 0);
     const std::string socket = (dir / "control.sock").string();
-    const json as_json =
-        json::parse(output_of({CORVIDCTL_PATH, "--socket", socket, "--json", "status"}), nullptr, false);
+    const json as_json = json::parse(
+        output_of({corvid::test::corvidctl_path(), "--socket", socket, "--json", "status"}), nullptr, false);
     REQUIRE(as_json.is_object());
     CHECK(as_json["ok"] == true);
     CHECK(as_json["loop"]["period_ms"] == 300);
     // For a person, as systemctl status: a headline, one labelled line per concern.
-    const std::string summary = output_of({CORVIDCTL_PATH, "--socket", socket, "status"});
+    const std::string summary = output_of({corvid::test::corvidctl_path(), "--socket", socket, "status"});
     CHECK_THAT(summary, Catch::StartsWith("* corvidd: running on the simulated robot\n"));
     CHECK_THAT(summary, Catch::Contains("       Mode: curriculum, goal "));
     CHECK_THAT(summary, Catch::Contains("      Model: 8 hidden units, 1 member (random)"));
@@ -193,7 +195,8 @@ TEST_CASE("corvidd --sim: READY, status, goals, bad requests, bad reload, SIGTER
     CHECK_THAT(summary, Catch::Contains("     Motors: sim-sabertooth: connected, 1 connections"));
     CHECK_THAT(summary, Catch::Contains("   Training: "));
     CHECK_THAT(summary, Catch::Contains("     Faults: none\n"));
-    Child unreachable({CORVIDCTL_PATH, "--socket", (dir / "nowhere.sock").string(), "status"}, {}, dir / "ctl-bad.err");
+    Child unreachable({corvid::test::corvidctl_path(), "--socket", (dir / "nowhere.sock").string(), "status"}, {},
+                      dir / "ctl-bad.err");
     CHECK(unreachable.wait(std::chrono::seconds(20)) == 1);
     CHECK_THAT(slurp(dir / "ctl-bad.err"), Catch::Contains("cannot connect") && Catch::Contains("is corvidd running?"));
   }
@@ -257,7 +260,7 @@ TEST_CASE("corvidd --check-config reports errors with file and line") {
   const auto dir = scratch_dir("daemon_check");
   const fs::path config = dir / "bad.toml";
   { std::ofstream(config) << replace(shipped_config(), "baud = 9600", "baud = 9601"); }
-  Child check({CORVIDD_PATH, "--check-config", config.string()}, {}, dir / "out.log");
+  Child check({corvid::test::corvidd_path(), "--check-config", config.string()}, {}, dir / "out.log");
   CHECK(check.wait(std::chrono::seconds(20)) == 2);
   CHECK_THAT(slurp(dir / "out.log"), Catch::Contains("bad.toml:") && Catch::Contains("devices.serial.baud"));
 }
@@ -415,7 +418,8 @@ TEST_CASE("corvidd configured for three ensemble members trains, saves and plans
   REQUIRE(saved.ok());
   CHECK(saved->ensemble.size() == 3);
   CHECK(saved->ensemble.hidden() == 4);
-  const std::string summary = output_of({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "status"});
+  const std::string summary =
+      output_of({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "status"});
   CHECK_THAT(summary, Catch::Contains("      Model: 4 hidden units, 3 members ("));
   // The loop plans on it: the members disagree, and the spread of the
   // action taken is theirs (one model has none; it was 0 before).

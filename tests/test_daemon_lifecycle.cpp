@@ -2,6 +2,7 @@
 // disarmed unless it may arm (and why not), a restart of an armed robot in
 // the mode the operator had set, and the signals taken on one thread.
 #include "daemon_harness.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -16,11 +17,11 @@ using namespace corvid::test;
 namespace {
 
 std::vector<std::string> sim_args(const fs::path& dir) {
-  return {CORVIDD_PATH,
+  return {corvid::test::corvidd_path(),
           "--config",
           (dir / "corvid.toml").string(),
           "--sim",
-          std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml",
+          std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml",
           "--time-scale",
           "10",
           "--state-dir",

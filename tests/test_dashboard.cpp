@@ -5,6 +5,7 @@
 #include "listen_address.hpp"
 #include "real_time_bounds.hpp"
 #include "request_guard.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <httplib.h>
@@ -46,7 +47,7 @@ TEST_CASE("listen addresses: loopback is recognised, anything else is named", "[
 
 // The exit code and what corvidctl dashboard said on stderr.
 std::pair<int, std::string> refused(const fs::path& dir, std::vector<std::string> args) {
-  args.insert(args.begin(), {CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "dashboard"});
+  args.insert(args.begin(), {corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "dashboard"});
   Child c(args, {}, dir / "dashboard.err");
   const int code = c.wait(std::chrono::seconds(10));
   return {code, slurp(dir / "dashboard.err")};
@@ -69,8 +70,9 @@ int free_port() {
 // printed in its address.
 struct Dashboard {
   Dashboard(const fs::path& dir, std::vector<std::string> extra) : port(free_port()), http("127.0.0.1", port) {
-    std::vector<std::string> args{CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(),
-                                  "dashboard",    "--listen", "127.0.0.1:" + std::to_string(port)};
+    std::vector<std::string> args{
+        corvid::test::corvidctl_path(),     "--socket", (dir / "control.sock").string(), "dashboard", "--listen",
+        "127.0.0.1:" + std::to_string(port)};
     args.insert(args.end(), extra.begin(), extra.end());
     const fs::path out = dir / ("dashboard-" + std::to_string(port) + ".out");
     child = std::make_unique<Child>(args, std::vector<std::string>{}, dir / ("dashboard-" + std::to_string(port)), out);

@@ -8,6 +8,7 @@
 #include "corvid/sim/seed_json.hpp"
 #include "corvid/sim/training_threads.hpp"
 #include "corvid/sim/world.hpp"
+#include "test_paths.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -29,7 +30,7 @@ struct Learning {
 };
 
 Learning learning_of(std::uint64_t seed) {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.phase_steps = {0, 1000};
@@ -101,7 +102,7 @@ TEST_CASE("end to end: 1000 steps of exploration and training predict better tha
 }
 
 TEST_CASE("warm-start: once the model in use was chosen on enough pairs, each phase retrains it at its size") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.phase_steps = {0, 50, 200, 300};
@@ -146,7 +147,7 @@ nlohmann::json untimed(nlohmann::json j) {
 }  // namespace
 
 TEST_CASE("a seed whose model selections train on two threads gives the same seed.json, timings aside") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.phase_steps = {0, 150};
@@ -192,7 +193,7 @@ TEST_CASE("run_on_threads runs every index once, from the last down, and hands a
 }
 
 TEST_CASE("exploration logs: their own start poses, exactly the pairs asked for, and a noise-free twin") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.exploration_run_steps = 100;
@@ -216,7 +217,7 @@ TEST_CASE("exploration logs: their own start poses, exactly the pairs asked for,
 }
 
 TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable gain, intervals over seeds") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.phase_steps = {0, 200};
@@ -292,7 +293,7 @@ TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable
 }
 
 TEST_CASE("seed.json reads back to the same values, so merged shards aggregate exactly as one run") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.phase_steps = {0, 150};
@@ -338,7 +339,7 @@ TEST_CASE("seed.json reads back to the same values, so merged shards aggregate e
 }
 
 TEST_CASE("an evaluation counts collisions, steps in contact, forward-blocked and standing-still steps") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thin-legs.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thin-legs.toml");
   REQUIRE(world.ok());
   ExperimentConfig config = quick_experiment();
   config.generalization_pairs = {};

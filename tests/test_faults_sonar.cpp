@@ -5,6 +5,7 @@
 
 #include "corvid/model_file.hpp"
 #include "corvid/rng.hpp"
+#include "test_paths.hpp"
 
 #include <algorithm>
 
@@ -95,7 +96,8 @@ TEST_CASE("corvidd reports a suspect sonar once when it starts, shows it in stat
   CHECK(count_of(d.log(), started) == 1);
   CHECK(count_of(d.log(), ended) == 0);
   // For a person: the sonar's line and the faults.
-  const std::string summary = output_of({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "status"});
+  const std::string summary =
+      output_of({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "status"});
   CHECK_THAT(summary, Catch::Contains(": suspect ") && Catch::Contains("sonar " + std::to_string(sonar) + " suspect"));
 
   // The previous model takes over: the loop forgets the baselines and the

@@ -11,6 +11,7 @@
 #include "corvid/sim/oracle.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/world.hpp"
+#include "test_paths.hpp"
 
 #include <cmath>
 #include <string>
@@ -55,7 +56,7 @@ struct Robot {
 }  // namespace
 
 TEST_CASE("the oracle's prediction of a step is what the noise-free simulator reads at the next step") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   SimConfig config;
   config.sonar = clean();

@@ -5,6 +5,7 @@
 #include "config.hpp"
 
 #include "daemon_harness.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -179,8 +180,8 @@ TEST_CASE("a reload applies every runtime key, each visible in status, and refus
     CHECK_THAT(d.log(), Catch::Contains("reload: refused controller.period_ms: needs a restart"));
 
     // corvidctl says the same, and fails.
-    Child ctl({CORVIDCTL_PATH, "--socket", (dir / "control.sock").string(), "reload"}, {}, dir / "ctl.err",
-              dir / "ctl.out");
+    Child ctl({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "reload"}, {},
+              dir / "ctl.err", dir / "ctl.out");
     CHECK(ctl.wait(std::chrono::seconds(20)) == 1);
     CHECK_THAT(slurp(dir / "ctl.out"), Catch::Contains("refused controller.period_ms (needs a restart)"));
   }

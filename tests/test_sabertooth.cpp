@@ -3,6 +3,7 @@
 
 #include "corvid/sim/sim_sabertooth.hpp"
 #include "sabertooth_golden.hpp"
+#include "test_paths.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -345,7 +346,7 @@ TEST_CASE("LibSerialPort gives clear errors on real paths") {
                          serial_ports_present() + ")");
   CHECK_THAT(serial_ports_present(),
              Catch::StartsWith("serial ports here: /dev/tty") || Catch::Equals("no serial ports in /dev"));
-  LibSerialPort regular(SerialConfig{CORVID_TEST_DATA_DIR "/sabertooth_packets.txt", 9600});
+  LibSerialPort regular(SerialConfig{std::string(corvid::test::test_data_dir()) + "/sabertooth_packets.txt", 9600});
   r = regular.open();
   CHECK_FALSE(r.ok());
   CHECK_THAT(r.message, Catch::Contains("not a serial device"));

@@ -6,6 +6,7 @@
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/sonar_cone.hpp"
 #include "corvid/sim/world.hpp"
+#include "test_paths.hpp"
 
 #include <cmath>
 #include <optional>
@@ -110,7 +111,7 @@ TEST_CASE("the cone's echo is the nearest a dense fan of rays finds, in every sh
   const SonarParams sonar = faces_only();
   for (const char* name : {"thesis-arena", "empty-room", "corridor", "cluttered"}) {
     INFO(name);
-    auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/" + name + ".toml");
+    auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/" + name + ".toml");
     REQUIRE(world.ok());
     const World flat = without_circles(*world);
     SimRobot robot(*world, RobotParams{}, sonar, 1);

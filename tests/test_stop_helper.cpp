@@ -9,6 +9,7 @@
 // as the watcher corvidd starts at its own start.
 #include "daemon_harness.hpp"
 #include "remote_sabertooth.hpp"
+#include "test_paths.hpp"
 #include "test_support.hpp"
 
 using namespace corvid;
@@ -84,7 +85,7 @@ TEST_CASE("after SIGKILL corvid-stop stops the tracks within a second, for every
     // driver's timeout (5 s here), or for ever without one.
     REQUIRE(tracks.running());
     const auto killed = std::chrono::steady_clock::now();
-    Child stop({CORVID_STOP_PATH, "--config", (dir / "corvid.toml").string()},
+    Child stop({corvid::test::corvid_stop_path(), "--config", (dir / "corvid.toml").string()},
                {"SERVICE_RESULT=signal", "EXIT_CODE=killed", "EXIT_STATUS=KILL"}, dir / "stop.log");
     const auto stopped = tracks.time_until([&] { return !tracks.running(); }, std::chrono::seconds(5));
     CHECK(stop.wait(std::chrono::seconds(10)) == 0);
@@ -104,13 +105,13 @@ TEST_CASE("after SIGKILL corvid-stop stops the tracks within a second, for every
 TEST_CASE("corvid-stop says why it could not stop the tracks, and exits 1") {
   const auto dir = scratch_dir("stop_helper_missing");
   { std::ofstream(dir / "corvid.toml") << replace(shipped_config(), "/dev/ttyO0", "/dev/ttyDoesNotExist"); }
-  Child stop({CORVID_STOP_PATH, "--config", (dir / "corvid.toml").string(), "--within-ms", "100"}, {},
+  Child stop({corvid::test::corvid_stop_path(), "--config", (dir / "corvid.toml").string(), "--within-ms", "100"}, {},
              dir / "stop.log");
   CHECK(stop.wait(std::chrono::seconds(10)) == 1);
   CHECK_THAT(slurp(dir / "stop.log"), Catch::Contains("corvid-stop: /dev/ttyDoesNotExist: No such file or directory") &&
                                           Catch::Contains("left to the motor driver's own timeout (run by hand)"));
   { std::ofstream(dir / "bad.toml") << "[devices.serial]\nbaud = \"fast\"\n"; }
-  Child bad({CORVID_STOP_PATH, "--config", (dir / "bad.toml").string()}, {}, dir / "bad.log");
+  Child bad({corvid::test::corvid_stop_path(), "--config", (dir / "bad.toml").string()}, {}, dir / "bad.log");
   CHECK(bad.wait(std::chrono::seconds(10)) == 2);
   CHECK_THAT(slurp(dir / "bad.log"), Catch::Contains("bad.toml") && Catch::Contains("baud"));
 }

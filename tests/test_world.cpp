@@ -5,6 +5,7 @@
 #include "corvid/drivers/sabertooth.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/world.hpp"
+#include "test_paths.hpp"
 
 #include <cmath>
 
@@ -160,7 +161,7 @@ TEST_CASE("malformed world files are refused with file, line and what is wrong")
 TEST_CASE("the shipped worlds load and have free start poses") {
   for (const char* name : {"thesis-arena", "empty-room", "corridor", "cluttered", "thin-legs"}) {
     INFO(name);
-    auto w = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/" + name + ".toml");
+    auto w = load_world(std::string(corvid::test::source_dir()) + "/worlds/" + name + ".toml");
     REQUIRE(w.ok());
     CHECK(w->name == name);
     CHECK_FALSE(w->starts.empty());
@@ -239,7 +240,7 @@ TEST_CASE("echo per Figure 11: a flat surface echoes only within specular_deg of
 }
 
 TEST_CASE("ray casting over a world's bounding circles finds exactly what casting over every segment finds") {
-  auto world = load_world(std::string(CORVID_SOURCE_DIR) + "/worlds/thesis-arena.toml");
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
   REQUIRE(world.ok());
   Rng rng(4);
   int hits = 0;

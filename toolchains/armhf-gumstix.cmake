@@ -13,7 +13,10 @@ set(CMAKE_CXX_FLAGS_INIT "-mcpu=cortex-a8 -mfpu=neon -mfloat-abi=hard")
 if(NOT CORVID_SYSROOT)
   set(CORVID_SYSROOT "${CMAKE_CURRENT_LIST_DIR}/../build/sysroot-armhf")
 endif()
-get_filename_component(CORVID_SYSROOT "${CORVID_SYSROOT}" ABSOLUTE)
+# The real path: build/sysroot-armhf links into the cache shared by every
+# clone (scripts/make-sysroot), and the same path on every clone's compile
+# lines lets the compiler cache hit across them.
+get_filename_component(CORVID_SYSROOT "${CORVID_SYSROOT}" REALPATH)
 set(CORVID_SYSROOT "${CORVID_SYSROOT}" CACHE PATH "armhf sysroot (scripts/make-sysroot)")
 # The toolchain file is read again for every try_compile project.
 list(APPEND CMAKE_TRY_COMPILE_PLATFORM_VARIABLES CORVID_SYSROOT)
