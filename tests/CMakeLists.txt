@@ -70,7 +70,6 @@ set(corvid_test_sources
   test_durable_rename.cpp
   test_yardstick.cpp
 )
-add_executable(corvid_tests test_main.cpp alloc_counter.cpp test_paths.cpp ${corvid_test_sources})
 # Compiled eight files to a unit: the test files instantiate the same
 # Catch2, Eigen, JSON and spdlog templates, and generating that code once
 # per unit instead of once per file cut the test binary's compile from 463
@@ -79,15 +78,40 @@ add_executable(corvid_tests test_main.cpp alloc_counter.cpp test_paths.cpp ${cor
 # file's anonymous namespace share a unit with seven other files: give
 # them names of their own. A file edited recompiles its unit (about 40 s):
 # -DCORVID_UNITY_TESTS=OFF while iterating on one test.
+# The units are written here rather than by CMake's UNITY_BUILD, whose
+# units name each file by its absolute path (until CMake 3.32's
+# UNITY_BUILD_RELOCATABLE): every clone's units would differ, and none
+# would hit the compiler cache that scripts/test shares between clones.
 option(CORVID_UNITY_TESTS "Compile the test binary's files eight to a unit" ON)
+set(corvid_test_files test_main.cpp alloc_counter.cpp ${corvid_test_sources})
 if(CORVID_UNITY_TESTS)
-  set_target_properties(corvid_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 8)
+  set(corvid_test_units "")
+  set(unit_text "")
+  set(index 0)
+  list(LENGTH corvid_test_files count)
+  foreach(file IN LISTS corvid_test_files)
+    string(APPEND unit_text "#include \"${file}\"\n")
+    math(EXPR index "${index} + 1")
+    math(EXPR in_unit "${index} % 8")
+    if(in_unit EQUAL 0 OR index EQUAL count)
+      math(EXPR unit "(${index} - 1) / 8")
+      set(unit_path "${CMAKE_CURRENT_BINARY_DIR}/unity/unit_${unit}.cpp")
+      # Written only when it changes, so a configure rebuilds nothing.
+      file(CONFIGURE OUTPUT "${unit_path}" CONTENT "${unit_text}" @ONLY)
+      list(APPEND corvid_test_units "${unit_path}")
+      set(unit_text "")
+    endif()
+  endforeach()
+  add_executable(corvid_tests ${corvid_test_units} test_paths.cpp)
+else()
+  add_executable(corvid_tests ${corvid_test_files} test_paths.cpp)
 endif()
+target_include_directories(corvid_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 find_package(Threads REQUIRED)
 target_link_libraries(corvid_tests PRIVATE corvid_core corvid_drivers corvid_sim corvid_experiment corvid_daemon corvid_train_cli corvid_log_cli corvid_srf02_tool corvid_dashboard corvid_render ZLIB::ZLIB Catch2::Catch2 Threads::Threads corvid_warnings)
 # Absolute paths only on test_paths.cpp's compile line: on the others they
 # would make every clone's objects differ for the compiler cache.
-set_source_files_properties(test_paths.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON
+set_source_files_properties(test_paths.cpp PROPERTIES
   COMPILE_DEFINITIONS "CORVID_TEST_DATA_DIR=\"${CMAKE_CURRENT_SOURCE_DIR}/data\";CORVID_SOURCE_DIR=\"${PROJECT_SOURCE_DIR}\";CORVIDD_PATH=\"$<TARGET_FILE:corvidd>\";CORVIDCTL_PATH=\"$<TARGET_FILE:corvidctl>\";CORVID_STOP_PATH=\"$<TARGET_FILE:corvid-stop>\"")
 add_dependencies(corvid_tests corvidd corvidctl corvid-stop)
 find_package(nlohmann_json REQUIRED)

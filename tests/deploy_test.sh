@@ -19,12 +19,27 @@ fail() { echo "deploy test: FAILED: $*" >&2; exit 1; }
 cpack --config "$build/CPackConfig.cmake" -B "$work/pkg" >/dev/null
 deb=$(ls "$work"/pkg/corvid_*_amd64.deb)
 
-# A throwaway sshd on a spare loopback port.
+# A throwaway sshd on a spare loopback port. Its remote shell is dash, as
+# on a Debian robot whose root logs in to sh: nothing deploy sends may lean
+# on bash's quoting. Only root can give sshd a passwd of its own.
 . "$src/tests/loopback_sshd.sh"
+if [ "$(id -u)" -eq 0 ]; then
+  export LOOPBACK_SSHD_SHELL=/bin/dash
+else
+  echo "deploy test: not root: the remote shell is $(id -un)'s own, $(getent passwd "$(id -un)" | cut -d: -f7)"
+fi
 start_loopback_sshd 127.0.0.1
 
 opts=(--ssh-option "Port=$port" --ssh-option "IdentityFile=$work/user_key" --ssh-option "User=$(id -un)"
       --ssh-option "UserKnownHostsFile=$work/known_hosts" --ssh-option "StrictHostKeyChecking=accept-new")
+if [ -n "${LOOPBACK_SSHD_SHELL:-}" ]; then
+  shell=$(ssh -o BatchMode=yes -p "$port" -i "$work/user_key" -o UserKnownHostsFile="$work/known_hosts" \
+            -o StrictHostKeyChecking=accept-new "$(id -un)@127.0.0.1" 'readlink /proc/$$/exe')
+  case "$shell" in
+    */dash) echo "deploy test: the remote shell is $shell" ;;
+    *) fail "the remote shell is $shell, not dash" ;;
+  esac
+fi
 deploy() { "$src/scripts/deploy" 127.0.0.1 "${opts[@]}" "$@"; }
 target=$work/target
 
@@ -83,10 +98,10 @@ grep -q "would run on 127.0.0.1:" "$work/out" || fail "dry run printed no plan"
 [ ! -e "$work/dry" ] || fail "dry run changed the target"
 echo "deploy test: dry run: ok"
 # 6. Names that a shell would expand: a target root and a configuration
-#    file with spaces, quotes and $(...), and a model file with the same,
+#    file with spaces, quotes, a tab and $(...), and a model file with the same,
 #    reach the robot as they are and run nothing there.
 # (No slash inside the $(...): it would make the name a path.)
-odd="$work/odd root 'q' \$(touch pwned-root)"
+odd="$work/odd root 'q' \$(touch pwned-root)$(printf '\t')tab"
 odd_config="$work/my \$(touch pwned-config) config.toml"
 cp "$src/config/corvid.toml" "$odd_config"
 deploy --package "$deb" --root "$odd" --config "$odd_config" >"$work/out" 2>&1 ||
