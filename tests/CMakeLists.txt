@@ -130,11 +130,21 @@ endif()
 foreach(source IN LISTS corvid_test_sources)
   get_filename_component(stem ${source} NAME_WE)
   string(REGEX REPLACE "^test_" "" area ${stem})
-  # --warn NoTests: a tag that matches nothing fails instead of passing.
-  # ~[.]: a file's tag also matches its hidden tests (calibration runs, by
-  # hand only), which must not run in the suite.
-  add_test(NAME ${area} COMMAND corvid_tests --warn NoTests "[#${stem}]~[.]")
+  # test_main.cpp makes a tag that matches nothing fail, and a case that
+  # asserts nothing. ~[.]: a file's tag also matches its hidden tests
+  # (calibration runs, by hand only), which must not run in the suite.
+  # ~[alone]: below.
+  add_test(NAME ${area} COMMAND corvid_tests "[#${stem}]~[.]~[alone]")
   set_tests_properties(${area} PROPERTIES ENVIRONMENT "${corvid_test_environment}")
+endforeach()
+# A case that cannot check what it checks in some preset is an entry of
+# its own (tagged [alone] and by its entry's name) that prints "SKIPPED:"
+# there: ctest counts it skipped, and scripts/test fails unless
+# tests/allowed-skips names it for that preset. Alone, so that the skip
+# can hide no other case's failure.
+foreach(entry dashboard_streams lifecycle_signals)
+  add_test(NAME ${entry} COMMAND corvid_tests "[${entry}]")
+  set_tests_properties(${entry} PROPERTIES ENVIRONMENT "${corvid_test_environment}" SKIP_REGULAR_EXPRESSION "SKIPPED: ")
 endforeach()
 
 # The dashboard in Debian's chromium, driven by puppeteer-core, which
@@ -223,7 +233,7 @@ endif()
 # beside deploy, and beside experiment with another simulator running.
 # Locked together they still run beside the rest (natively 147 s of the
 # suite's 307).
-foreach(test daemon dashboard faults_bus faults_loop faults_model faults_serial faults_sonar deploy experiment
+foreach(test daemon dashboard dashboard_streams faults_bus faults_loop faults_model faults_serial faults_sonar deploy experiment
              faults_leg shards)
   if(TEST ${test} AND NOT CMAKE_CROSSCOMPILING)
     set_property(TEST ${test} APPEND PROPERTY RESOURCE_LOCK corvid_wall_clock)

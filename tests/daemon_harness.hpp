@@ -189,20 +189,28 @@ class Client {
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
   bool connected() const { return connected_; }
-  json ask(const std::string& line) {
+  json ask(const std::string& line) { return ask_pipelined(line, 1).front(); }
+  // Several requests in one write (`lines`, newline-separated), and the
+  // `replies` lines they are answered with, in order; a missing one is
+  // discarded JSON.
+  std::vector<json> ask_pipelined(const std::string& lines, int replies) {
     pollfd ready{fd_, POLLIN, 0};
     if (reconnect_ && ::poll(&ready, 1, 0) > 0) {
       // Nothing was asked: what is there is the idle timeout's line and the hang-up.
       ::close(fd_);
       connect();
     }
-    const std::string data = line + "\n";
+    const std::string data = lines + "\n";
     ::send(fd_, data.data(), data.size(), MSG_NOSIGNAL);
-    std::string reply;
-    char c = 0;
-    pollfd p{fd_, POLLIN, 0};
-    while (::poll(&p, 1, 5000) > 0 && ::recv(fd_, &c, 1, 0) == 1 && c != '\n') reply += c;
-    return json::parse(reply, nullptr, false);
+    std::vector<json> answers;
+    for (int i = 0; i < replies; ++i) {
+      std::string reply;
+      char c = 0;
+      pollfd p{fd_, POLLIN, 0};
+      while (::poll(&p, 1, 5000) > 0 && ::recv(fd_, &c, 1, 0) == 1 && c != '\n') reply += c;
+      answers.push_back(json::parse(reply, nullptr, false));
+    }
+    return answers;
   }
 
  private:

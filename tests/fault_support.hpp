@@ -37,11 +37,13 @@ inline std::int64_t steps_of(const json& status) {
   return status.value("steps", std::int64_t{0});
 }
 
-// The status after each of the next `steps` steps, each checked by `check`.
+// The next `count` statuses, each from a later step than the one before
+// (the loop must go on stepping: REQUIREd), each checked by `check`.
+// Statuses are polled, so these sample the steps rather than see each one.
 template <typename Check>
-void over_steps(SimDaemon& d, int steps, Check check) {
+void on_new_statuses(SimDaemon& d, int count, Check check) {
   std::int64_t seen = steps_of(d.status());
-  for (int i = 0; i < steps; ++i) {
+  for (int i = 0; i < count; ++i) {
     const json s = d.status_when([&](const json& j) { return steps_of(j) > seen; });
     REQUIRE(steps_of(s) > seen);
     seen = steps_of(s);

@@ -1,13 +1,14 @@
-#!/bin/sh
+#!/usr/bin/env bash
 # The unit as systemd reads it, pointed at the corvidd just built:
 #   - systemd-analyze verify accepts it;
 #   - its exposure (systemd-analyze security) stays at most kMaxExposure;
 #   - devices are allowed by class, never by a path resolved once at start;
-#   - every system call corvidd makes on the simulated robot (strace) is
-#     one its SystemCallFilter= lets through.
+#   - every system call corvidd makes on the simulated robot (strace),
+#     from start-up through a training that saves its model to an orderly
+#     stop that exits 0, is one its SystemCallFilter= lets through.
 # Without systemd-analyze the test is skipped (exit 77, ctest's SKIP_RETURN_CODE),
 # which the ctest summary shows: it never passes unverified.
-set -eu
+set -euo pipefail
 corvidd=$1 src=$2 work=$3 cross=${4:-0}
 max_exposure=1.5
 if ! command -v systemd-analyze >/dev/null 2>&1; then
@@ -62,22 +63,42 @@ LISTS
 # A cross-built corvidd runs under qemu-user, whose system calls are the
 # emulator's, not corvidd's: the host preset checks the filter against the
 # same source.
+# Exit 77, a skip that tests/allowed-skips must name for the preset.
 if [ "$cross" = 1 ]; then
-  echo "systemd unit test: cross-built corvidd: its system calls are checked in the host preset, not under qemu"
-  exit 0
+  echo "systemd unit test: SKIPPED: cross-built corvidd: its system calls are checked in the host preset, not under qemu"
+  exit 77
 fi
 command -v strace >/dev/null 2>&1 || fail "strace is not installed (scripts/bootstrap installs it)"
-# corvidd on the simulated robot for a few seconds, through start-up, the
-# loop, training and an orderly stop.
+# corvidd on the simulated robot through start-up, the loop, a training
+# that saves its model (a small one, soon: the calls are the same) and an
+# orderly stop.
 sim=$work/sim
 mkdir -p "$sim"
-# timeout sends corvidd its SIGTERM; only corvidd's own calls are compared.
-strace -f -qq -o "$sim/strace" timeout -s TERM 4 "$corvidd" --config "$src/config/corvid.toml" \
+sed -e 's/^train_every_frames = .*/train_every_frames = 150/' -e 's/^min_pairs = .*/min_pairs = 50/' \
+  -e 's/^hidden_sizes = .*/hidden_sizes = [2]/' -e 's/^restarts = .*/restarts = 1/' \
+  -e 's/^max_iterations = .*/max_iterations = 50/' -e 's/^verify_pairs = .*/verify_pairs = 30/' \
+  "$src/config/corvid.toml" >"$sim/corvid.toml"
+strace -f -qq -o "$sim/strace" "$corvidd" --config "$sim/corvid.toml" \
   --sim "$src/worlds/thesis-arena.toml" --time-scale 20 --arm --state-dir "$sim/state" --socket "$sim/control.sock" \
-  2>"$sim/corvidd.log" || true
-timeout_pid=$(head -1 "$sim/strace" | cut -d' ' -f1)
-grep -v "^$timeout_pid " "$sim/strace" | sed -n 's/^[0-9]* *\([a-z_0-9]*\)(.*/\1/p' | sort -u >"$sim/called"
-[ -s "$sim/called" ] || fail "strace saw no system calls"
+  2>"$sim/corvidd.log" &
+strace_pid=$!
+deadline=$((SECONDS + 120))
+until grep -q 'new model in use' "$sim/corvidd.log"; do
+  kill -0 "$strace_pid" 2>/dev/null || fail "corvidd ended before its first model: $(tail -3 "$sim/corvidd.log")"
+  if [ "$SECONDS" -ge "$deadline" ]; then
+    kill -KILL "$strace_pid" 2>/dev/null || true
+    fail "no model trained and saved within 120 s: $(tail -3 "$sim/corvidd.log")"
+  fi
+  sleep 0.2
+done
+corvidd_pid=$(pgrep -P "$strace_pid") || fail "corvidd is not strace's child"
+kill -TERM "$corvidd_pid"
+# strace exits with the traced program's status.
+status=0
+wait "$strace_pid" || status=$?
+[ "$status" -eq 0 ] || fail "corvidd exited $status after SIGTERM: $(tail -3 "$sim/corvidd.log")"
+sed -n 's/^[0-9]* *\([a-z_0-9]*\)(.*/\1/p' "$sim/strace" | sort -u >"$sim/called"
+grep -qx fsync "$sim/called" || grep -qx fdatasync "$sim/called" || fail "strace saw no fsync: the model save was not traced"
 missing=$(comm -23 "$sim/called" "$work/filter" | grep -v '^exit$' || true)
 [ -z "$missing" ] || fail "corvidd calls what SystemCallFilter= refuses: $missing"
-echo "SystemCallFilter= allows all $(wc -l <"$sim/called") system calls corvidd made"
+echo "SystemCallFilter= allows all $(wc -l <"$sim/called") system calls corvidd made, training and saving included"

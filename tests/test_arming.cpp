@@ -79,19 +79,23 @@ TEST_CASE("a restart of an armed robot in the same boot comes back armed; a new 
 
 TEST_CASE("an unclean end is never armed, arm_at_boot or not, whichever record saw it") {
   const ArmingDirs d("arming_unclean");
+  const auto never_armed = [&d] {
+    for (const bool arm_at_boot : {false, true}) {
+      const StartMode s = d.start(arm_at_boot);
+      CHECK_FALSE(s.armed);
+      CHECK(s.disarmed_reason ==
+            "not armed: the last run (pid 4242) did not stop cleanly: a crash, a watchdog kill or a power cut; "
+            "corvidctl arm drives");
+    }
+  };
   SECTION("the state directory's record: a power cut") {
     d.write_state("running pid=4242\n");
+    never_armed();
   }
   SECTION("this boot's record, when the state directory's could not be written") {
     d.write_state("stopped mode=goal configured=curriculum\n");
     d.write_boot("running pid=4242\n");
-  }
-  for (const bool arm_at_boot : {false, true}) {
-    const StartMode s = d.start(arm_at_boot);
-    CHECK_FALSE(s.armed);
-    CHECK(s.disarmed_reason ==
-          "not armed: the last run (pid 4242) did not stop cleanly: a crash, a watchdog kill or a power cut; "
-          "corvidctl arm drives");
+    never_armed();
   }
 }
 

@@ -128,11 +128,14 @@ TEST_CASE("model load carries the largest ensemble the key table allows", "[cont
   Child load({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "model", "load",
               (dir / "largest.bin").string()},
              {}, dir / "load.err", dir / "load.out");
-  load.wait(std::chrono::seconds(20));
+  const int code = load.wait(std::chrono::seconds(20));
   const std::string said = slurp(dir / "load.out") + slurp(dir / "load.err");
   INFO(said);
-  CHECK_THAT(said, Catch::Contains("largest.bin") && !Catch::Contains("longer than"));
-  CHECK_THAT(said, Catch::Contains("usable pairs") || Catch::Contains("direction accuracy"));
+  // Read whole and put to the gate, which a fresh daemon cannot pass: it
+  // has no frames to verify on. A line too long would be refused before.
+  CHECK(code == 1);
+  CHECK_THAT(said, Catch::Contains("largest.bin: refused: the experience log has 0 usable pairs"));
+  CHECK_THAT(said, !Catch::Contains("longer than"));
 }
 
 TEST_CASE("corvidctl gives up on a daemon that does not answer", "[control]") {

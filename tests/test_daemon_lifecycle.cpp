@@ -9,6 +9,7 @@
 
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <optional>
 #include <string>
 
@@ -227,9 +228,12 @@ TEST_CASE("an exception that ends corvidd makes the next start disarmed") {
   CHECK(d.stop() == 0);
 }
 
-TEST_CASE("every thread of corvidd blocks the stop and reload signals; one thread takes them") {
+TEST_CASE("every thread of corvidd blocks the stop and reload signals; one thread takes them",
+          "[alone][lifecycle_signals]") {
+  // A skip that tests/allowed-skips must name (its own ctest entry).
   if (under_emulator()) {
-    WARN("skipped: under the emulator the threads in /proc are the emulator's");
+    std::cout << "SKIPPED: under the emulator the threads in /proc are the emulator's\n";
+    SUCCEED("skipped");
     return;
   }
   const auto dir = scratch_dir("lifecycle_signals");

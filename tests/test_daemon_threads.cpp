@@ -17,6 +17,8 @@
 #include <chrono>
 #include <future>
 #include <iostream>
+#include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -90,24 +92,37 @@ TEST_CASE("pipelined rollbacks and training requests from several clients never 
   SimDaemon d(dir, explore_config(), {}, {}, "max");
   const std::int64_t start = d.status().value("steps", std::int64_t{0});
   std::vector<std::thread> clients;
-  std::atomic<int> replies{0};
+  std::mutex replies_mutex;
+  std::vector<json> replies;
   for (int c = 0; c < 3; ++c) {
     clients.emplace_back([&] {
       Client client(dir / "control.sock");
       if (!client.connected()) return;
       for (int round = 0; round < 30; ++round) {
         // Three rollbacks and a training request in one write: one socket read.
-        if (client
-                .ask("{\"request\":\"model_rollback\"}\n{\"request\":\"model_rollback\"}\n"
-                     "{\"request\":\"train_now\"}\n{\"request\":\"model_rollback\"}")
-                .contains("ok")) {
-          replies.fetch_add(1);
-        }
+        const auto answers = client.ask_pipelined(
+            "{\"request\":\"model_rollback\"}\n{\"request\":\"model_rollback\"}\n"
+            "{\"request\":\"train_now\"}\n{\"request\":\"model_rollback\"}",
+            4);
+        const std::lock_guard<std::mutex> hold(replies_mutex);
+        replies.insert(replies.end(), answers.begin(), answers.end());
       }
     });
   }
   for (auto& t : clients) t.join();
-  CHECK(replies.load() == 90);
+  REQUIRE(replies.size() == 360);
+  // Each answered, in order: done, or turned away while a rollback runs
+  // (the worker does one at a time) with a word to ask again.
+  int done = 0;
+  for (const auto& r : replies) {
+    INFO(r.dump());
+    if (r.value("ok", false)) {
+      ++done;
+    } else {
+      CHECK(r.value("error", std::string{}).rfind("busy: a model rollback", 0) == 0);
+    }
+  }
+  CHECK(done > 0);
   const json s = d.status_when([&](const json& j) { return j.value("steps", std::int64_t{0}) > start + 200; });
   CHECK(s.value("steps", std::int64_t{0}) > start + 200);
   CHECK(d.stop() == 0);

@@ -53,36 +53,48 @@ std::pair<int, std::string> refused(const fs::path& dir, std::vector<std::string
   return {code, slurp(dir / "dashboard.err")};
 }
 
-// A port nobody listens on just now, for a dashboard to take.
-int free_port() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  ::close(fd);
-  return ntohs(a.sin_port);
+// corvidctl dashboard on a loopback port it picks itself (port 0, so that
+// no other test can take a port found free first), answering, with the
+// port and the token it printed in its address.
+struct StartedDashboard {
+  int port = 0;
+  std::string token;
+  std::unique_ptr<Child> child;
+};
+
+StartedDashboard start_dashboard(const fs::path& dir, std::vector<std::string> extra) {
+  static int started = 0;
+  const std::string name = "dashboard-" + std::to_string(++started);
+  std::vector<std::string> args{corvid::test::corvidctl_path(),
+                                "--socket",
+                                (dir / "control.sock").string(),
+                                "dashboard",
+                                "--listen",
+                                "127.0.0.1:0"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const fs::path out = dir / (name + ".out");
+  StartedDashboard d;
+  d.child = std::make_unique<Child>(args, std::vector<std::string>{}, dir / name, out);
+  const std::string address = "http://127.0.0.1:";
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (d.token.empty() && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const std::string said = slurp(out);
+    const auto at = said.find("/#token=");
+    const auto host = said.find(address);
+    if (at == std::string::npos || host == std::string::npos) continue;
+    d.port = std::stoi(said.substr(host + address.size()));
+    d.token = said.substr(at + 8, 32);
+  }
+  REQUIRE(d.token.size() == 32);
+  REQUIRE(d.port > 0);
+  return d;
 }
 
-// corvidctl dashboard on a free loopback port, answering, and the token it
-// printed in its address.
 struct Dashboard {
-  Dashboard(const fs::path& dir, std::vector<std::string> extra) : port(free_port()), http("127.0.0.1", port) {
-    std::vector<std::string> args{
-        corvid::test::corvidctl_path(),     "--socket", (dir / "control.sock").string(), "dashboard", "--listen",
-        "127.0.0.1:" + std::to_string(port)};
-    args.insert(args.end(), extra.begin(), extra.end());
-    const fs::path out = dir / ("dashboard-" + std::to_string(port) + ".out");
-    child = std::make_unique<Child>(args, std::vector<std::string>{}, dir / ("dashboard-" + std::to_string(port)), out);
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-    while (token.empty() && std::chrono::steady_clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      const std::string said = slurp(out);
-      if (const auto at = said.find("/#token="); at != std::string::npos) token = said.substr(at + 8, 32);
-    }
-    REQUIRE(token.size() == 32);
+  Dashboard(const fs::path& dir, std::vector<std::string> extra) : Dashboard(start_dashboard(dir, std::move(extra))) {}
+  explicit Dashboard(StartedDashboard started)
+      : port(started.port), http("127.0.0.1", port), token(std::move(started.token)), child(std::move(started.child)) {
     http.set_default_headers({{"X-Corvid-Token", token}});
   }
   httplib::Result post(const json& request) { return http.Post("/api/request", request.dump(), "application/json"); }
@@ -283,13 +295,14 @@ TEST_CASE("the dashboard refuses what a page of another origin can send, and its
   CHECK(daemon.status()["mode"] == "explore");
 }
 
-TEST_CASE("open pages cannot take the threads the buttons need", "[dashboard]") {
+TEST_CASE("open pages cannot take the threads the buttons need", "[dashboard][alone][dashboard_streams]") {
   // Its answers are timed (pages answered within 10 s, a pause within 3 s),
   // and under ThreadSanitizer on 2 cores the capped pages were not turned
   // away in time (twice, 2026-12-17): judged natively and under ASan only,
-  // said here so that the log shows it.
+  // a skip that tests/allowed-skips must name (its own ctest entry).
   if (kSanitized && !kAddressSanitized) {
-    std::cout << "stream cap: NOT CHECKED under ThreadSanitizer (timed answers)\n";
+    std::cout << "SKIPPED: stream cap: its answers are timed, not judged under ThreadSanitizer\n";
+    SUCCEED("skipped");
     return;
   }
   const auto dir = scratch_dir("dashboard_streams");

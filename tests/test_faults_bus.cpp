@@ -25,13 +25,16 @@ TEST_CASE(
   s = d.status_when([](const json& j) { return j["devices"]["simulated_robot"]["motor_outputs"][0] == 0.0; });
   CHECK(s["devices"]["simulated_robot"]["motor_outputs"][0] == 0.0);
   CHECK(s["devices"]["simulated_robot"]["motor_outputs"][1] == 0.0);
-  s = d.status_when([](const json& j) { return j["devices"]["bus"]["reopens"].get<int>() >= 2; });
+  // Backoff: the wait between reopens doubles (1, 2, 4, 8, 16 cycles), so
+  // the sixth comes 36 failing cycles after the first (cycles 3, 5, 8, 13,
+  // 22, 39); a fixed retry every 4 cycles would bring it after 20, every
+  // 5 after 25. Every step of a dead bus is a halted one.
+  s = d.status_when([](const json& j) { return j["devices"]["bus"]["reopens"].get<int>() >= 1; });
+  const auto first_reopen_step = s["halted_steps"].get<std::int64_t>();
+  s = d.status_when([](const json& j) { return j["devices"]["bus"]["reopens"].get<int>() >= 6; });
   CHECK(s["devices"]["bus"]["down"] == true);
-  CHECK(s["devices"]["bus"]["reopens"].get<int>() >= 2);
-  // Backoff: far fewer reopens than steps.
-  const std::int64_t halted_steps = s["halted_steps"].get<std::int64_t>();
-  CHECK(s["devices"]["bus"]["reopens"].get<std::int64_t>() * 2 < halted_steps);
-  over_steps(d, 5, [](const json& j) { CHECK(j["last_step"]["motors"][0] == 0.0); });
+  CHECK(s["halted_steps"].get<std::int64_t>() - first_reopen_step >= 30);
+  on_new_statuses(d, 5, [](const json& j) { CHECK(j["last_step"]["motors"][0] == 0.0); });
 
   REQUIRE(d.ask(R"({"request":"fault","device":"bus","fault":"none"})")["ok"] == true);
   s = d.status_when(

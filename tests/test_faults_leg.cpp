@@ -68,7 +68,7 @@ TEST_CASE("corvidd driven straight at a 3 cm leg from twelve headings stops shor
                                     << ", heading_deg = " << bearing * 180.0 / kPi << " }\n";
     SimDaemon d(dir, config, {}, {}, "10", dir / "leg.toml");
     double nearest = 1e9;
-    over_steps(d, 45, [&](const json& s) {
+    on_new_statuses(d, 45, [&](const json& s) {
       const json& robot = s["devices"]["simulated_robot"];
       nearest = std::min(nearest, gap_m(robot["pose"]));
       CHECK(robot["collisions"] == 0);

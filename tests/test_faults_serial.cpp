@@ -23,8 +23,11 @@ TEST_CASE("a vanished motor driver port is reconnected; meanwhile the Sabertooth
   CHECK(s["devices"]["simulated_robot"]["motor_outputs"][1] == 0.0);
   s = d.status_when([](const json& j) { return j["devices"]["motor_driver"]["reconnect_attempts"].get<int>() >= 2; });
   CHECK(s["devices"]["motor_driver"]["reconnect_attempts"].get<int>() >= 2);
-  const std::int64_t steps_while_gone = steps_of(s);
-  over_steps(d, 3, [&](const json& j) { CHECK(steps_of(j) >= steps_while_gone); });
+  // The loop goes on stepping without its motor driver, and the tracks stay stopped.
+  on_new_statuses(d, 3, [](const json& j) {
+    CHECK(j["devices"]["simulated_robot"]["motor_outputs"][0] == 0.0);
+    CHECK(j["devices"]["simulated_robot"]["motor_outputs"][1] == 0.0);
+  });
 
   REQUIRE(d.ask(R"({"request":"fault","device":"motor_driver","fault":"none"})")["ok"] == true);
   s = d.status_when(

@@ -42,7 +42,7 @@ TEST_CASE(
     // Sonar 0 looks ahead: whatever the exploration picks, the governor
     // does not let the robot drive forward into what it cannot see.
     // The fault stays until cleared, and so does the sonar's status.
-    over_steps(d, 10, [&](const json& j) {
+    on_new_statuses(d, 10, [&](const json& j) {
       CHECK(j["last_step"]["status"][0] == c.status);
       if (c.blocks_forward) CHECK(j["last_step"]["motors"][0].get<double>() <= 0.0);
       CHECK(j["last_step"]["halted"] == false);

@@ -4,6 +4,8 @@
 
 #include <catch2/catch.hpp>
 
+#include <vector>
+
 using namespace corvid;
 using corvid::sim::FakeSrf02Bus;
 using corvid::sim::I2cTransfer;
@@ -183,8 +185,13 @@ TEST_CASE("a stuck bus is reported once and reopened with backoff, and recovers"
   CHECK(rig.array.bus_down());
   CHECK(rig.bus.reopens() == 1);
   // Reopens at failing cycles 3, 5, 8, 13, 22: waits of 1, 2, 4, 8 cycles.
-  for (int i = 4; i <= 22; ++i) rig.cycle();
-  CHECK(rig.bus.reopens() == 5);
+  std::vector<int> reopened_at{3};
+  for (int i = 4; i <= 22; ++i) {
+    const int before = rig.bus.reopens();
+    rig.cycle();
+    if (rig.bus.reopens() > before) reopened_at.push_back(i);
+  }
+  CHECK(reopened_at == std::vector<int>{3, 5, 8, 13, 22});
   int bus_messages = 0;
   for (const auto& m : rig.messages) bus_messages += m.find("no sonar has answered") != std::string::npos ? 1 : 0;
   CHECK(bus_messages == 1);
