@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstdint>
 #include <iostream>
+#include <string>
 
 namespace corvid::test {
 
@@ -81,6 +82,12 @@ inline RealTimeBounds real_time_bounds() {
 inline void check_kept_period(const json& status) {
   if (!real_time_bounds().asserted) return;
   INFO("real-time bounds: " << real_time_bounds().build);
+  // The bounds are the robot's, whose loop runs SCHED_FIFO: granted only to
+  // root or CAP_SYS_NICE. Without it a pass is luck and a failure chance.
+  const std::string realtime = status["loop"].value("realtime", std::string{});
+  INFO("the loop: " << realtime << " (these bounds need SCHED_FIFO: run the suite as root or with CAP_SYS_NICE)");
+  REQUIRE(realtime.find("SCHED_FIFO") != std::string::npos);
+  REQUIRE(realtime.find("not permitted") == std::string::npos);
   const auto steps = status["steps"].get<std::int64_t>();
   const auto late = status["loop"]["wall_overruns"].get<std::int64_t>();
   INFO(late << " of " << steps << " steps late on the wall clock");
