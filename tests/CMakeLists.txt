@@ -38,6 +38,7 @@ set(corvid_test_sources
   test_oracle_timing.cpp
   test_experiment.cpp
   test_daemon.cpp
+  test_daemon_config.cpp
   test_faults_sonar.cpp
   test_faults_bus.cpp
   test_faults_serial.cpp

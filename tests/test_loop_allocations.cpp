@@ -8,6 +8,7 @@
 #include "suspect_reports.hpp"
 
 #include "corvid/drivers/i2c_bus.hpp"
+#include "corvid/obstacle_memory.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -220,4 +221,22 @@ TEST_CASE("with fault detection and progress exploration on, steps and a suspici
   CHECK(ended);
   CHECK(calls == 0);
   CHECK_THAT(rig.taken(), Catch::Contains("sonar 2 suspect:") && Catch::Contains("sonar 2 no longer suspect"));
+}
+
+TEST_CASE("the memory makes no heap call, full or not") {
+  SafetyParams p;
+  p.memory_points = 32;  // soon full: the farthest gives way
+  ObstacleMemory m;
+  Frame f;
+  f.distances_m = Distances::Constant(0.8F);
+  m.update(f, {}, 0.0F, p);
+  test::AllocationCounter counter;
+  // Turning on the spot in a round room: each echo's points land between
+  // the last ones, which no sonar hears past.
+  for (int step = 0; step < 100; ++step) {
+    m.update(f, {0.0F, 0.5F}, 0.3F, p);
+    (void)m.limit({3.0F, 3.0F}, p);
+  }
+  CHECK(counter.count() == 0);
+  CHECK(m.size() == p.memory_points);  // it did fill up
 }

@@ -1,7 +1,6 @@
 // The governor's obstacle memory: points on each echo's arc, moved by the
 // commanded motion, forgotten by age or when a sonar hears past them, and
 // the limits they put on driving and turning.
-#include "alloc_counter.hpp"
 #include "step_rig.hpp"
 
 #include "corvid/body.hpp"
@@ -447,22 +446,4 @@ TEST_CASE("the control step holds whatever chose the motors to the governor befo
   // And the memory it governed with is in the result, for the status.
   CHECK(r.memory.count > 0);
   CHECK(r.memory.shown == std::min(r.memory.count, MemorySnapshot::kShown));
-}
-
-TEST_CASE("the memory makes no heap call, full or not") {
-  SafetyParams p;
-  p.memory_points = 32;  // soon full: the farthest gives way
-  ObstacleMemory m;
-  Frame f;
-  f.distances_m = Distances::Constant(0.8F);
-  m.update(f, {}, 0.0F, p);
-  test::AllocationCounter counter;
-  // Turning on the spot in a round room: each echo's points land between
-  // the last ones, which no sonar hears past.
-  for (int step = 0; step < 100; ++step) {
-    m.update(f, {0.0F, 0.5F}, 0.3F, p);
-    (void)m.limit({3.0F, 3.0F}, p);
-  }
-  CHECK(counter.count() == 0);
-  CHECK(m.size() == p.memory_points);  // it did fill up
 }
