@@ -29,6 +29,11 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
+# ctest's TIMEOUT kills this shell without its EXIT trap, and qemu (in a
+# session of its own, -daemonize) would outlive it: a guard in a session of
+# its own waits for this shell to end and stops the machine in any case.
+setsid bash -c 'while kill -0 "$1" 2>/dev/null; do sleep 2; done; "$2" --dir "$3" stop' guard $$ \
+  "$src/scripts/robot-vm" "$work/machine" </dev/null >/dev/null 2>&1 &
 fail() {
   echo "robot vm test: FAILED: $*" >&2
   vm ssh journalctl -u corvid -n 30 --no-pager >&2 2>/dev/null || true

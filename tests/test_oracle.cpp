@@ -10,6 +10,7 @@
 #include "corvid/sim/world.hpp"
 
 #include <cmath>
+#include <iostream>
 
 using namespace corvid;
 using namespace corvid::sim;
@@ -58,7 +59,7 @@ TEST_CASE("the oracle predicts what the simulated robot then reads") {
   CHECK(clamped(0) == -1.0F);
 }
 
-TEST_CASE("survey: each goal's reward over standing poses, the no-echo share, the untrained robot") {
+TEST_CASE("survey: each goal's reward over standing poses within its range, the no-echo share, the untrained robot's") {
   const Distribution d = distribution({5.0, 1.0, 4.0, 2.0, 3.0, 6.0, 7.0, 8.0, 9.0, 10.0});
   CHECK(d.mean == Approx(5.5));
   CHECK(d.p10 == 1.0);
@@ -82,7 +83,30 @@ TEST_CASE("survey: each goal's reward over standing poses, the no-echo share, th
   CHECK(hold.mean > -1.4);
   CHECK(s.no_echo_share > 0.0);
   CHECK(s.no_echo_share < 0.2);
-  for (double u : s.untrained_reward) CHECK(std::isfinite(u));
+  // Maximize distances, sum of sqrt(d): between eight readings at the
+  // minimum range and eight at the SRF02's 6 m.
+  const Distribution& far = s.reward[1];
+  CHECK(far.p10 <= far.p50);
+  CHECK(far.p50 <= far.p90);
+  CHECK(far.mean > 8.0 * std::sqrt(0.15));
+  CHECK(far.max <= 8.0 * std::sqrt(6.0));
+  // Keep forward distance, -|d0 - 0.8| - |d7 - 0.8|: at most 0, and some
+  // of 500 poses face a wall at about 0.8 m.
+  const Distribution& forward = s.reward[2];
+  CHECK(forward.p10 <= forward.p50);
+  CHECK(forward.p50 <= forward.p90);
+  CHECK(forward.max <= 0.0);
+  CHECK(forward.max > -0.3);
+  std::cout << "survey: hold " << hold.mean << " / " << hold.max << ", far " << far.mean << " / " << far.max
+            << ", forward " << forward.mean << " / " << forward.max << ", untrained " << s.untrained_reward[0] << " "
+            << s.untrained_reward[1] << " " << s.untrained_reward[2] << "\n";
+  // The untrained robot's mean reward lies in each goal's range.
+  CHECK(s.untrained_reward[0] <= 0.0);
+  CHECK(s.untrained_reward[0] > -1.5);
+  CHECK(s.untrained_reward[1] > 8.0 * std::sqrt(0.15));
+  CHECK(s.untrained_reward[1] <= 8.0 * std::sqrt(6.0));
+  CHECK(s.untrained_reward[2] <= 0.0);
+  CHECK(s.untrained_reward[2] > -2.0 * (6.0 - 0.8));
   // Deterministic for a seed.
   CHECK(survey_world(w, config).reward[1].mean == s.reward[1].mean);
 }

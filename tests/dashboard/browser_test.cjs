@@ -1,7 +1,9 @@
 // The dashboard in a real browser: corvidd --sim, corvidctl dashboard and
 // Debian's chromium (headless, driven over the DevTools protocol by
-// puppeteer-core). Exits 77, which ctest shows as skipped, when no browser
-// can start here; never passes without having looked at the page.
+// puppeteer-core). Exits 77, which ctest shows as skipped (and scripts/test
+// fails unless tests/allowed-skips names it), when puppeteer-core or
+// chromium is not installed; a chromium that does not start fails. Never
+// passes without having looked at the page.
 // Usage: node browser_test.cjs CORVIDD CORVIDCTL SOURCE_DIR WORK_DIR
 "use strict";
 const {spawn, execFileSync} = require("child_process");
@@ -118,7 +120,9 @@ async function main() {
     browser = await puppeteer.launch({executablePath: chromium, headless: true,
                                       args: ["--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage"]});
   } catch (e) {
-    skip("chromium cannot start here: " + e.message.split("\n")[0]);
+    // Installed but not starting is a failure, not a skip: the suite
+    // would otherwise pass a browser check that never ran.
+    fail("chromium is installed but did not start: " + e.message.split("\n")[0]);
   }
   try {
     const page = await browser.newPage();
