@@ -263,11 +263,11 @@ TEST_CASE("results.json: thesis 7.5 on the test log, the oracles, the achievable
   const double learned = phase["goals"]["maximize_distances"]["mean"];
   const double limit = std::max(phase["oracle"]["goals"]["maximize_distances"]["mean"].get<double>(),
                                 phase["oracle_clamped"]["goals"]["maximize_distances"]["mean"].get<double>());
-  if (limit - untrained > 1e-9) {
-    CHECK(phase["achievable_gain_share"]["maximize_distances"].get<double>() ==
-          Approx((learned - untrained) / (limit - untrained)));
-    CHECK(phase["achievable_gain_share_over_seeds"]["maximize_distances"]["ci95"].get<double>() > 0.0);
-  }
+  // The oracle beats the untrained robot here, so the share is defined.
+  REQUIRE(limit - untrained > 1e-9);
+  CHECK(phase["achievable_gain_share"]["maximize_distances"].get<double>() ==
+        Approx((learned - untrained) / (limit - untrained)));
+  CHECK(phase["achievable_gain_share_over_seeds"]["maximize_distances"]["ci95"].get<double>() > 0.0);
   // The ceiling, the accuracy by true change, both per seed and over seeds.
   for (const auto& r : seeds) {
     CHECK(r.ceiling_test_log.direction_accuracy >= r.oracle_test_log.direction_accuracy);
@@ -344,8 +344,12 @@ TEST_CASE("an evaluation counts collisions, steps in contact, forward-blocked an
   ExperimentConfig config = quick_experiment();
   config.generalization_pairs = {};
   config.oracle = false;
+  // Without the governor the robot runs into the legs: the counts below
+  // are compared with something other than zero.
+  config.learner.safety.enabled = false;
   const SeedResult r = run_seed(*world, config, 1);
   int still_steps = 0;
+  std::size_t collisions = 0, contacts = 0;
   for (const auto& phase : r.phases) {
     for (const auto& g : phase.goals) {
       const double steps = static_cast<double>(g.path.size());
@@ -363,15 +367,18 @@ TEST_CASE("an evaluation counts collisions, steps in contact, forward-blocked an
       }
       CHECK(g.standing_still_share == Approx(still / steps));
       still_steps += still;
+      collisions += g.collisions_at.size();
+      contacts += g.contact_at.size();
     }
     double mean_contact = 0.0;
     for (const auto& g : phase.goals) mean_contact += g.contact_steps_per_1000 / kGoalCount;
     CHECK(phase.contact_steps_per_1000 == Approx(mean_contact));
   }
-  // The untrained robot of phase 1 stands still much of the time: the
-  // recount above compared something. (Contacts cannot be made certain
-  // here: with safety on the robot is meant to make none.)
+  // The untrained robot of phase 1 stands still much of the time, and
+  // the ungoverned one touches legs: each recount above compared something.
   CHECK(still_steps > 0);
+  CHECK(collisions > 0);
+  CHECK(contacts > 0);
   const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
   const nlohmann::json j = results_json(run, {r});
   const auto& safety = j["phases"][3]["safety"]["maximize_distances"];
