@@ -4,6 +4,7 @@
 #include "corvid/sim/results_json.hpp"
 
 #include "corvid/drivers/srf02.hpp"
+#include "sim_support.hpp"
 #include "test_support.hpp"
 
 #include <catch2/catch.hpp>
@@ -124,14 +125,6 @@ TEST_CASE("switched sensors: pairs in the learner's wiring, the network read bac
 
 namespace {
 
-World room(double size) {
-  const std::string n = std::to_string(size);
-  auto w = parse_world(
-      "name = \"room\"\n[[walls]]\npoints = [[0,0],[" + n + ",0],[" + n + "," + n + "],[0," + n + "]]\n", "room.toml");
-  REQUIRE(w.ok());
-  return *w;
-}
-
 json figure(double mean, double ci) {
   return json{{"mean", mean}, {"ci95", ci}};
 }
@@ -248,7 +241,7 @@ TEST_CASE("corvid-sim compare: earlier runs named by their learner, refused unle
 }
 
 TEST_CASE("simulated sonar faults reach the real driver: +40 cm offset, swapped wires") {
-  World world = room(4.0);
+  World world = test::room(4.0);
   SimConfig config;
   config.sonar.noise_sd_m = 0.0;
   config.sonar.dropout_probability = 0.0;
@@ -282,7 +275,7 @@ TEST_CASE("simulated sonar faults reach the real driver: +40 cm offset, swapped 
 }
 
 TEST_CASE("a quick comparison run: one member is the thesis exactly; other learners run the same protocol") {
-  World world = room(3.0);
+  World world = test::room(3.0);
   ExperimentConfig c = quick_experiment();
   c.phase_steps = {0, 300};
   c.evaluation_steps = 60;
