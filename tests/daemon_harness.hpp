@@ -301,6 +301,15 @@ class SimDaemon {
     return s;
   }
   std::string log() const { return slurp(dir_ / "corvidd.log"); }
+  // Whether corvidd's log says `needle` within `timeout` (polled, 10 ms).
+  bool log_shows(const std::string& needle, std::chrono::milliseconds timeout = std::chrono::seconds(10)) const {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (log().find(needle) == std::string::npos) {
+      if (std::chrono::steady_clock::now() >= until) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return true;
+  }
   // SIGTERM and the exit code.
   int stop() {
     child->signal(SIGTERM);

@@ -158,10 +158,7 @@ TEST_CASE("the journal names who moved the robot or changed its model", "[contro
   REQUIRE(daemon.ask(R"({"request":"pause"})")["ok"] == true);
   daemon.ask(R"({"request":"model_rollback"})");
   const std::string me = "by uid " + std::to_string(::getuid()) + " pid " + std::to_string(::getpid());
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (daemon.log().find("paused " + me) == std::string::npos && std::chrono::steady_clock::now() < until) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
+  CHECK(daemon.log_shows("paused " + me));
   const std::string log = daemon.log();
   CHECK_THAT(log, Catch::Contains("mode set to explore " + me));
   CHECK_THAT(log, Catch::Contains("paused " + me));
@@ -280,11 +277,7 @@ TEST_CASE("a pause is answered while a slow model load is being verified", "[con
   const auto load_asked = steady_clock::now();
   loader.send(load + "\n");
   // The daemon has begun reading the log and verifying.
-  const auto until = steady_clock::now() + seconds(30);
-  while (daemon.log().find("model slow.bin offered by") == std::string::npos && steady_clock::now() < until) {
-    std::this_thread::sleep_for(milliseconds(10));
-  }
-  REQUIRE_THAT(daemon.log(), Catch::Contains("model slow.bin offered by"));
+  REQUIRE(daemon.log_shows("model slow.bin offered by", seconds(30)));
 
   RawClient pauser(socket);
   const auto pause_asked = steady_clock::now();

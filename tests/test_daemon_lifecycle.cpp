@@ -259,11 +259,7 @@ TEST_CASE("every thread of corvidd blocks the stop and reload signals; one threa
   CHECK(taking == 1);
   // Still heard: SIGHUP reloads, SIGTERM stops cleanly.
   d.child->signal(SIGHUP);
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (d.log().find("configuration reloaded") == std::string::npos && std::chrono::steady_clock::now() < until) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  CHECK_THAT(d.log(), Catch::Contains("configuration reloaded"));
+  CHECK(d.log_shows("configuration reloaded"));
   CHECK(d.stop() == 0);
 }
 
