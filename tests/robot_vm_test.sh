@@ -81,8 +81,28 @@ while read -r o; do ssh_opts+=(--ssh-option "$o"); done < <(vm ssh-options)
 deploy() { "$src/scripts/deploy" 127.0.0.1 "${ssh_opts[@]}" "$@"; }
 on() { vm ssh "$@"; }
 [ "$(on dpkg --print-architecture)" = armhf ] || fail "the VM is not armhf"
-# restrict=on: the guest reaches nothing outside (deb.debian.org by address).
-if on timeout 5 bash -c 'exec 3<>/dev/tcp/151.101.2.132/80' 2>/dev/null; then fail "the guest reached the outside"; fi
+# restrict=on: the guest reaches nothing outside. Probed at a listener on
+# this host, which the host itself reaches and which QEMU's user network
+# would hand the guest as 10.0.2.2 without restrict=on (a public address
+# proves nothing from a machine that may reach none).
+python3 -u -c '
+import socket, sys
+s = socket.socket(); s.bind(("127.0.0.1", 0)); s.listen(4); s.settimeout(60)
+print(s.getsockname()[1])
+while True:
+    try: s.accept()[0].close()
+    except OSError: break
+    print("accepted")' >"$work/probe.out" &
+probe=$!
+until [ -s "$work/probe.out" ]; do sleep 0.1; done
+probe_port=$(head -1 "$work/probe.out")
+python3 -c "import socket; socket.create_connection(('127.0.0.1', $probe_port), 5).close()" ||
+  fail "the host's own probe listener is not reachable"
+until grep -q accepted "$work/probe.out"; do sleep 0.1; done
+if on timeout 5 bash -c "exec 3<>/dev/tcp/10.0.2.2/$probe_port" 2>/dev/null; then fail "the guest reached the host"; fi
+sleep 1
+[ "$(grep -c accepted "$work/probe.out")" -eq 1 ] || fail "the guest's connection reached the host's listener"
+kill "$probe" 2>/dev/null || true
 
 status_json() { on corvidctl --json status; }
 field() { python3 -c 'import json,sys; v=json.load(sys.stdin)
