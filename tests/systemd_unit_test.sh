@@ -78,7 +78,9 @@ sed -e 's/^train_every_frames = .*/train_every_frames = 150/' -e 's/^min_pairs =
   -e 's/^hidden_sizes = .*/hidden_sizes = [2]/' -e 's/^restarts = .*/restarts = 1/' \
   -e 's/^max_iterations = .*/max_iterations = 50/' -e 's/^verify_pairs = .*/verify_pairs = 30/' \
   "$src/config/corvid.toml" >"$sim/corvid.toml"
-strace -f -qq -o "$sim/strace" "$corvidd" --config "$sim/corvid.toml" \
+# LeakSanitizer cannot work under ptrace (the asan suite's other entries
+# check for leaks): off here, so that the exit status is corvidd's own.
+ASAN_OPTIONS="${ASAN_OPTIONS:-}:detect_leaks=0" strace -f -qq -o "$sim/strace" "$corvidd" --config "$sim/corvid.toml" \
   --sim "$src/worlds/thesis-arena.toml" --time-scale 20 --arm --state-dir "$sim/state" --socket "$sim/control.sock" \
   2>"$sim/corvidd.log" &
 strace_pid=$!
