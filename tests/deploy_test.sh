@@ -30,11 +30,13 @@ else
 fi
 start_loopback_sshd 127.0.0.1
 
-opts=(--ssh-option "Port=$port" --ssh-option "IdentityFile=$work/user_key" --ssh-option "User=$(id -un)"
-      --ssh-option "UserKnownHostsFile=$work/known_hosts" --ssh-option "StrictHostKeyChecking=accept-new")
+# One list of ssh options: deploy's --ssh-option pairs and plain ssh's -o.
+ssh_options=("Port=$port" "IdentityFile=$work/user_key" "User=$(id -un)"
+             "UserKnownHostsFile=$work/known_hosts" "StrictHostKeyChecking=accept-new")
+opts=() ssh_o=()
+for o in "${ssh_options[@]}"; do opts+=(--ssh-option "$o"); ssh_o+=(-o "$o"); done
 if [ -n "${LOOPBACK_SSHD_SHELL:-}" ]; then
-  shell=$(ssh -o BatchMode=yes -p "$port" -i "$work/user_key" -o UserKnownHostsFile="$work/known_hosts" \
-            -o StrictHostKeyChecking=accept-new "$(id -un)@127.0.0.1" 'readlink /proc/$$/exe')
+  shell=$(ssh -o BatchMode=yes "${ssh_o[@]}" 127.0.0.1 'readlink /proc/$$/exe')
   case "$shell" in
     */dash) echo "deploy test: the remote shell is $shell" ;;
     *) fail "the remote shell is $shell, not dash" ;;
