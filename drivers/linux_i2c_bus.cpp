@@ -1,6 +1,8 @@
 // LinuxI2cBus: i2c-dev with libi2c (i2c-tools) for the SMBus byte write the
 // SRF02 command is, and I2C_RDWR for the register read, which needs a
-// repeated start between the register pointer write and the read.
+// repeated start between the register pointer write and the read. An
+// adapter that speaks only SMBus gets that read as an SMBus I2C-block read:
+// on the wire the same start, pointer, repeated start and bytes.
 #include "corvid/drivers/i2c_bus.hpp"
 
 #include "corvid/drivers/device_lock.hpp"
@@ -53,10 +55,13 @@ int LinuxI2cBus::open_device(const char** failed_call) {
   if (!try_lock_device(fd)) return fail("lock", EBUSY, fd);
   unsigned long funcs = 0;
   if (::ioctl(fd, I2C_FUNCS, &funcs) != 0) return fail("I2C_FUNCS", errno, fd);
-  if ((funcs & I2C_FUNC_I2C) == 0) return fail("I2C_FUNC_I2C", EOPNOTSUPP, fd);
+  constexpr unsigned long kSmbus = I2C_FUNC_SMBUS_WRITE_BYTE_DATA | I2C_FUNC_SMBUS_READ_I2C_BLOCK;
+  const bool smbus_only = (funcs & I2C_FUNC_I2C) == 0;
+  if (smbus_only && (funcs & kSmbus) != kSmbus) return fail("I2C_FUNC_I2C", EOPNOTSUPP, fd);
   const unsigned long units = static_cast<unsigned long>((timeout_ms_ + 9) / 10);
   if (::ioctl(fd, I2C_TIMEOUT, units) != 0) return fail("I2C_TIMEOUT", errno, fd);
   fd_ = fd;
+  smbus_only_ = smbus_only;
   return 0;
 }
 
@@ -79,7 +84,9 @@ std::string LinuxI2cBus::open() {
   }
   if (std::strcmp(call, "I2C_FUNCS") == 0) return path_ + ": not an I2C adapter (I2C_FUNCS: " + code + ")";
   if (std::strcmp(call, "I2C_FUNC_I2C") == 0) {
-    return path_ + ": the adapter cannot do plain I2C transfers (I2C_FUNC_I2C), which the SRF02 read needs";
+    return path_ +
+           ": the adapter can do neither plain I2C transfers (I2C_FUNC_I2C) nor SMBus byte-data writes with "
+           "I2C-block reads, which the SRF02 needs";
   }
   return path_ + ": cannot set the adapter timeout to " + std::to_string(timeout_ms_) + " ms (I2C_TIMEOUT: " + code +
          ")";
@@ -157,6 +164,13 @@ I2cResult LinuxI2cBus::read_untimed(std::uint8_t address, std::uint8_t* data, st
 I2cResult LinuxI2cBus::write_read_untimed(std::uint8_t address, const std::uint8_t* tx, std::size_t tx_size,
                                           std::uint8_t* rx, std::size_t rx_size) {
   if (fd_ < 0) return {EBADF};
+  if (smbus_only_) {
+    if (tx_size != 1 || rx_size > I2C_SMBUS_BLOCK_MAX) return {EOPNOTSUPP};
+    if (auto r = select(address); !r.ok()) return r;
+    const int n = i2c_smbus_read_i2c_block_data(fd_, tx[0], static_cast<std::uint8_t>(rx_size), rx);
+    if (n < 0) return {-n};
+    return static_cast<std::size_t>(n) == rx_size ? I2cResult{} : I2cResult{EIO};
+  }
   i2c_msg messages[2] = {};
   messages[0].addr = address;
   messages[0].flags = 0;

@@ -11,7 +11,8 @@
 # The Sabertooth's wire is a real guest tty (a PCI 16550 the guest's 8250
 # driver drives) whose other end the host records byte by byte
 # (tests/sabertooth_wire.py): every kind of kill of corvidd is followed by
-# the stop on that wire, timed on the host.
+# the stop on that wire, timed on the host. The sonars' bus is a real
+# kernel I2C adapter too: i2c-stub, opened by the service as its user.
 # No qemu-system-arm, no image, no boot: the test fails, it does not skip.
 # Usage: tests/robot_vm_test.sh BUILD_DIR SOURCE_DIR EMULATOR...
 #   EMULATOR: how this build's armhf tools run here (qemu-arm -L ...), for
@@ -329,14 +330,64 @@ on journalctl -u corvid --no-pager | grep -q "oom-kill" || fail "OOM kill: syste
 figures+=("${stops[@]}")
 stage "a stop after every kill"
 
-# 8. The figures from inside, then systemd's view of the unit's exposure.
+# 8. The sonars on a bus the guest's kernel drives, opened by the service
+#    as its own user: i2c-stub (the image's recipe builds it) puts a chip
+#    at each sonar's address, whose range registers i2cset fills, and
+#    corvidd runs the shipped unit on the real drivers alone (no --sim).
+#    Its status must show those ranges. The stub speaks SMBus only, so the
+#    register reads go as SMBus I2C-block reads.
+addresses=$(sed -n 's/^addresses = \[\(.*\)\]$/\1/p' "$work/uart.toml" | tr -d ' ')
+[ "$(tr ',' '\n' <<<"$addresses" | wc -l)" -eq 8 ] || fail "the shipped configuration's sonar addresses changed; update this test"
+on "modprobe i2c-stub chip_addr=$addresses" || fail "i2c-stub did not load"
+on udevadm settle
+bus=$(on 'grep -l "^SMBus stub driver$" /sys/class/i2c-dev/*/name' | awk -F/ '{print $(NF-1)}')
+[ -n "$bus" ] || fail "no i2c-dev node for i2c-stub"
+[ "$(on stat -c %G:%a "/dev/$bus")" = i2c:660 ] || fail "/dev/$bus is $(on stat -c %G:%a "/dev/$bus"), not the i2c group's (the package's udev rule)"
+expected=()
+i=0
+for a in ${addresses//,/ }; do
+  cm=$((40 + 10 * i))
+  on "i2cset -y ${bus#i2c-} $a 2 0 && i2cset -y ${bus#i2c-} $a 3 $cm" || fail "i2cset on $bus at $a"
+  expected+=("$cm")
+  i=$((i + 1))
+done
+sed "s|^bus = \"/dev/i2c-3\"|bus = \"/dev/$bus\"|" "$work/uart.toml" >"$work/stub.toml"
+grep -q "^bus = \"/dev/$bus\"" "$work/stub.toml" || fail "the shipped configuration's bus changed; update this test"
+on 'cat >/etc/corvid/corvid.toml' <"$work/stub.toml"
+# The drop-in stays (the purge below must leave it) but no longer changes
+# the command: the shipped one, every device real.
+on 'printf "[Service]\n" >/etc/systemd/system/corvid.service.d/simulated.conf'
+on 'systemctl daemon-reload && systemctl restart corvid'
+wait_active
+[ "$(on ps -o user= -p "$(main_pid)")" = corvid ] || fail "corvidd on the stub bus does not run as corvid"
+deadline=$((SECONDS + 60))
+until status_json | python3 -c 'import json, sys
+sonars = json.load(sys.stdin)["devices"]["sonars"]
+sys.exit(0 if all(s["readings"] >= 10 for s in sonars) else 1)'; do
+  [ $SECONDS -lt $deadline ] || fail "the sonars on $bus were not read 10 times each within 60 s: $(status_json)"
+  sleep 1
+done
+status_json | python3 -c 'import json, sys
+d = json.load(sys.stdin)["devices"]
+want = [int(c) / 100 for c in sys.argv[1:]]
+got = [s["distance_m"] for s in d["sonars"]]
+status = [s["status"] for s in d["sonars"]]
+bus = d["bus"]["name"]
+print(f"robot vm test: sonars on {bus}: {got} m, {status}")
+assert got == want, (got, want)
+assert status == ["ok"] * 8, status
+assert not d["bus"]["down"], d["bus"]' "${expected[@]}" || fail "corvidd did not read the ranges i2c-stub holds"
+figures+=("$(printf '%-28s %s' "sonars on i2c-stub" "8 read as corvid on /dev/$bus")")
+stage "sonars on the kernel's i2c-stub"
+
+# 9. The figures from inside, then systemd's view of the unit's exposure.
 s=$(status_json)
 jitter="p50 $(field loop.jitter_us.p50 <<<"$s") us, p99 $(field loop.jitter_us.p99 <<<"$s") us, max $(field loop.jitter_us.max <<<"$s") us"
 step="p50 $(field loop.duration_us.p50 <<<"$s") us, p99 $(field loop.duration_us.p99 <<<"$s") us, max $(field loop.duration_us.max <<<"$s") us"
 security=$(on systemd-analyze security corvid.service --no-pager | tail -1)
 echo "$security" | grep -q "Overall exposure level for corvid.service" || fail "no systemd-analyze security score"
 
-# 9. Purge: what Debian policy says goes, goes; nothing else.
+# 10. Purge: what Debian policy says goes, goes; nothing else.
 on apt-get purge -y -qq corvid >"$work/out" 2>&1 || { cat "$work/out"; fail "apt-get purge"; }
 on test ! -e /usr/bin/corvidd || fail "purge left corvidd"
 on test ! -e /etc/corvid/corvid.toml || fail "purge left the conffile"

@@ -64,8 +64,10 @@ class LinuxI2cBus final : public I2cBus {
   LinuxI2cBus(const LinuxI2cBus&) = delete;
   LinuxI2cBus& operator=(const LinuxI2cBus&) = delete;
 
-  // Opens the device and checks it is an I2C adapter (I2C_FUNCS). Returns
-  // an empty string on success, else the reason.
+  // Opens the device and checks it is an I2C adapter (I2C_FUNCS) that can
+  // do the SRF02's transfers: plain I2C, or SMBus byte-data writes with
+  // I2C-block reads (the same transfers on the wire). Returns an empty
+  // string on success, else the reason.
   std::string open();
   bool is_open() const { return fd_ >= 0; }
 
@@ -90,6 +92,9 @@ class LinuxI2cBus final : public I2cBus {
   int timeout_ms_;
   int fd_ = -1;
   int selected_ = -1;
+  // An SMBus-only adapter (i2c-stub, some SMBus controllers): register
+  // reads go as SMBus I2C-block reads, not I2C_RDWR.
+  bool smbus_only_ = false;
 };
 
 // "/dev/i2c-3: address 0x70: Remote I/O error (errno 121)"
