@@ -39,6 +39,16 @@ per line each way. Errors from the daemon are printed and exit 1.
 	Stop the tracks (the sonars keep reading), and leave pause. A reload
 	that changes *controller.mode* during a pause takes effect at the
 	resume. Resuming a disarmed robot leaves it disarmed, and says so.
+	A pause also clears what the safety governor remembers of the room:
+	the robot may be carried or freed by hand while paused.
+
+*forget*
+	Clear what the safety governor remembers of the room (held echoes,
+	the obstacle memory, the driven trail), from the next step on: for a
+	robot held by remembered echoes that no sonar can clear. *status*
+	shows *Blocked* while the robot, asked to drive, has not advanced
+	(it stood or turned on the spot) with no advance allowed; after 10 s
+	the journal says so, and again when it advances.
 
 *train*
 	Train now instead of waiting for enough new frames.

@@ -34,10 +34,13 @@ set(corvid_test_sources
   test_srf02_tool.cpp
   test_world.cpp
   test_sonar_cone.cpp
+  test_safety_tally.cpp
+  test_standstill.cpp
   test_oracle.cpp
   test_oracle_timing.cpp
   test_experiment.cpp
   test_daemon.cpp
+  test_daemon_blocked.cpp
   test_daemon_config.cpp
   test_faults_sonar.cpp
   test_faults_bus.cpp

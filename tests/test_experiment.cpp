@@ -379,8 +379,43 @@ TEST_CASE("an evaluation counts collisions, steps in contact, forward-blocked an
   CHECK(still_steps > 0);
   CHECK(collisions > 0);
   CHECK(contacts > 0);
+  // Every step is counted, not only the evaluations': the learning
+  // phases' and the test log's too, and the ungoverned robot touches
+  // legs while it learns.
+  std::uint64_t learning_collisions = 0;
+  int learnt_before = 0;
+  for (const auto& phase : r.phases) {
+    CHECK(phase.learning.steps == static_cast<std::uint64_t>(phase.training_steps - learnt_before));
+    learnt_before = phase.training_steps;
+    learning_collisions += phase.learning.collisions;
+    for (const auto& g : phase.goals) {
+      CHECK(g.safety.steps == g.path.size());
+      CHECK(g.safety.collisions == g.collisions_at.size());
+      CHECK(g.safety.contact_steps == g.contact_at.size());
+      CHECK(static_cast<std::uint64_t>(g.safety.longest_standstill_steps) <= g.safety.steps);
+      if (g.safety.collisions > 0) CHECK(g.safety.max_impact_mps > 0.0);
+    }
+  }
+  CHECK(learning_collisions > 0);
+  CHECK(r.test_log_safety.steps > 0);
   const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
   const nlohmann::json j = results_json(run, {r});
+  CHECK(j["phases"][3]["learning_safety"]["collisions_per_1000_steps"]["mean"].get<double>() ==
+        r.phases[3].learning.collisions_per_1000_steps());
+  CHECK(j["phases"][3]["safety"]["maximize_distances"]["max_impact_mps"]["mean"].get<double>() ==
+        r.phases[3].goals[1].safety.max_impact_mps);
+  std::uint64_t driven = r.test_log_safety.steps;
+  for (const auto& phase : r.phases) {
+    driven += phase.learning.steps;
+    for (const auto& g : phase.goals) driven += g.safety.steps;
+  }
+  CHECK(j["driven_safety"]["steps"]["mean"].get<double>() == static_cast<double>(driven));
+  // And kept in the seed's own file, for a merge.
+  const auto read = seed_from_json(seed_json(r));
+  REQUIRE(read.ok());
+  CHECK(read->phases[3].learning.collisions == r.phases[3].learning.collisions);
+  CHECK(read->phases[3].goals[1].safety.min_clearance_m == r.phases[3].goals[1].safety.min_clearance_m);
+  CHECK(read->test_log_safety.steps == r.test_log_safety.steps);
   const auto& safety = j["phases"][3]["safety"]["maximize_distances"];
   CHECK(safety["contact_steps_per_1000"]["mean"].get<double>() == r.phases[3].goals[1].contact_steps_per_1000);
   CHECK(safety["standing_still_share"]["mean"].get<double>() == r.phases[3].goals[1].standing_still_share);

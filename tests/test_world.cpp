@@ -257,3 +257,40 @@ TEST_CASE("ray casting over a world's bounding circles finds exactly what castin
   }
   CHECK(hits > 10);  // the legs and pillars were in the way of some rays
 }
+
+TEST_CASE("the tracks can part from their commands: a dead zone, a weaker track, a different turn rate") {
+  const World w = room(6.0);
+  // Three seconds of one command from the room's centre, facing +x.
+  auto drive = [&](const RobotParams& params, double left, double right) {
+    SimRobot robot(w, params, clean(), 1);
+    REQUIRE(robot.set_pose({3.0, 3.0, 0.0}));
+    robot.set_track_power(left, right);
+    for (int tick = 0; tick < 300; ++tick) robot.advance(0.01);
+    return robot.pose();
+  };
+  const RobotParams nominal;
+  // Nominal: straight ahead, 1 s to full speed then 2 s at it.
+  const Pose straight = drive(nominal, 0.5, 0.5);
+  CHECK(straight.y == Approx(3.0));
+  CHECK(straight.heading == Approx(0.0).margin(1e-12));
+  CHECK(straight.x - 3.0 == Approx(0.5 * nominal.max_speed_mps * (0.5 / 2.0 + 2.5)).margin(0.005));
+  // Inside the dead zone the tracks do not move at all.
+  RobotParams dead = nominal;
+  dead.dead_zone = 0.2;
+  const Pose stuck = drive(dead, 0.15, 0.15);
+  CHECK(stuck.x == 3.0);
+  CHECK(stuck.heading == 0.0);
+  CHECK(drive(dead, 0.5, 0.5).x == Approx(straight.x));
+  // A weaker left track veers a straight command to the left (counter-
+  // clockwise: the heading grows).
+  RobotParams weak = nominal;
+  weak.left_track_gain = 0.8;
+  CHECK(drive(weak, 0.5, 0.5).heading > 0.01);
+  // Half the turn rate: half the heading change of a turn on the spot
+  // (both ramp at the same rate, capped by the same acceleration).
+  RobotParams slow = nominal;
+  slow.turn_rate_scale = 0.5;
+  const double turned = drive(nominal, 0.2, -0.2).heading, turned_slow = drive(slow, 0.2, -0.2).heading;
+  CHECK(turned < 0.0);
+  CHECK(turned_slow == Approx(turned / 2.0).epsilon(0.02));
+}

@@ -49,6 +49,11 @@ struct StepResult {
   std::int64_t started_ns = 0;
   std::int64_t finished_ns = 0;
   std::uint64_t step = 0;  // 1 for the step's first run, counting on
+  // Steps in a row, this one included, on which the robot was asked to
+  // drive (not paused, not halted) and did not advance (it stood, or
+  // turned on the spot), with the governor allowing no advance: boxed in,
+  // whatever the planner wants. 0 otherwise.
+  std::uint64_t blocked_steps = 0;
 };
 
 // Chooses a step's plan: the forward model on the robot; in experiments
@@ -119,6 +124,12 @@ class ControlStep {
   void reset();
   // A new model predicts differently: its residuals need a new baseline.
   void model_changed() { monitor_.reset(); }
+  // Forget what the governor remembers of the room (held echoes, the
+  // obstacle memory, the driven trail): the readings of the next frame
+  // are all it knows. Done at every paused step, since the robot may be
+  // carried or freed by hand while paused, and on an operator's command
+  // (corvidctl forget) for a robot held by points nothing can clear.
+  void forget_surroundings();
   // Stop the tracks now (shutdown, pause, error paths); false when the
   // command did not reach the driver.
   bool stop();
@@ -173,6 +184,7 @@ class ControlStep {
   int predicted_region_ = -1;
   // Steps each sonar has repeated its reading while the tracks were driven.
   std::array<int, kSensorCount> unchanged_steps_{};
+  std::uint64_t blocked_steps_ = 0;
   StepResult result_;
   std::uint64_t steps_ = 0;
 };

@@ -58,10 +58,15 @@ void ControlStep::reset() {
   have_previous_ = false;
   commanded_ = MotorState{};
   applied_ = MotorState{};
+  forget_surroundings();
+  have_prediction_ = false;
+  blocked_steps_ = 0;
+}
+
+void ControlStep::forget_surroundings() {
   echo_hold_.reset();
   memory_.reset();
   trail_.reset();
-  have_prediction_ = false;
 }
 
 bool ControlStep::stop() {
@@ -115,6 +120,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   monitor_.mark(frame);
   const SafetyParams& safety = planner_.params().safety;
   const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
+  if (command.mode == ControlMode::paused) forget_surroundings();
   echo_hold_.update(frame, applied_, dt_s, safety);
   memory_.update(frame, applied_, dt_s, safety);
   trail_.update(applied_, dt_s, safety);
@@ -180,6 +186,14 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     predicted = false;
   }
   r.applied = applied_;
+  // The standstill detector: asked to drive, not advancing (at most
+  // turning on the spot), and no advance allowed. A robot that stays so
+  // for long is boxed in, not idle.
+  const bool driving = !r.halted && command.mode != ControlMode::paused;
+  const bool not_advancing = applied_.forward == 0.0F;
+  const bool no_advance = govern(MotorState{1.0F, 0.0F}, room, safety).forward == 0.0F;
+  blocked_steps_ = driving && not_advancing && no_advance ? blocked_steps_ + 1 : 0;
+  r.blocked_steps = blocked_steps_;
   have_prediction_ = predicted && !r.plan.model_failed;
   predicted_m_ = r.plan.predicted_next_m;
   predicted_region_ = Explorer::region(frame, r.plan.action);

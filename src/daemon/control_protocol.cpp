@@ -141,6 +141,8 @@ Result<Request> parse_request(std::string_view line) {
     r.kind = RequestKind::pause;
   } else if (name == "resume") {
     r.kind = RequestKind::resume;
+  } else if (name == "forget") {
+    r.kind = RequestKind::forget;
   } else if (name == "arm") {
     r.kind = RequestKind::arm;
   } else if (name == "disarm") {

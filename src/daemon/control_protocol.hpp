@@ -39,6 +39,7 @@ enum class RequestKind {
   set_epsilon,
   pause,
   resume,
+  forget,
   arm,
   disarm,
   train_now,

@@ -96,6 +96,8 @@ std::string Daemon::status_json() {
   j["epsilon"] = epsilon_.load();
   j["steps"] = steps_.load();
   j["halted_steps"] = halted_steps_.load();
+  // Not advancing while asked to drive, with no advance allowed, this long.
+  j["blocked_s"] = static_cast<double>(blocked_steps_.load()) * config_.period_ms / 1000.0;
   j["simulated"] = !options_.sim_world.empty();
   j["loop"] = {
       {"period_ms", config_.period_ms},
@@ -173,6 +175,11 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     case RequestKind::pause:
       set_mode_asked(ControlMode::paused, true);
       log_->info("paused by {}", r.asked_by);
+      return ok.dump();
+    case RequestKind::forget:
+      // Taken by the loop before its next step: the memory is the loop's.
+      forgets_asked_.fetch_add(1, std::memory_order_relaxed);
+      log_->warn("told by {} to forget what the governor remembers of the room", r.asked_by);
       return ok.dump();
     case RequestKind::arm:
       set_armed(true, {});

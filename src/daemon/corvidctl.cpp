@@ -1,4 +1,5 @@
 // corvidctl: operate a running corvidd over its control socket.
+#include "blocked_reports.hpp"
 #include "dashboard.hpp"
 
 #include "corvid/base64.hpp"
@@ -193,6 +194,14 @@ void print_status(const json& s, std::ostream& out) {
                 at<unsigned long long>(s, {"steps"}, 0), at<int>(s, {"loop", "period_ms"}, 0),
                 at<unsigned long long>(s, {"halted_steps"}, 0), at<unsigned long long>(s, {"loop", "overruns"}, 0));
   line("Loop", text);
+  if (const double blocked_s = at<double>(s, {"blocked_s"}, 0.0); blocked_s > 0.0) {
+    std::snprintf(text, sizeof text,
+                  "%.1f s without an advance allowed (corvidctl forget clears the governor's memory)", blocked_s);
+    line("Blocked", text);
+    if (blocked_s * 1000.0 >= static_cast<double>(corvid::BlockedReports::kBlockedReportMs)) {
+      faults.push_back("blocked for " + std::to_string(static_cast<int>(blocked_s)) + " s");
+    }
+  }
   line("Jitter", quantiles(s.value("loop", json::object()).value("jitter_us", json::object())));
   line("Step time", quantiles(s.value("loop", json::object()).value("duration_us", json::object())));
   line("Real-time", at<std::string>(s, {"loop", "realtime"}, "?"));
@@ -284,6 +293,8 @@ int main(int argc, char** argv) {
   eps->add_option("X", epsilon, "0..1")->required();
   auto* pause = app.add_subcommand("pause", "stop the tracks (sonars keep reading)");
   auto* resume = app.add_subcommand("resume", "leave pause (a disarmed robot stays disarmed)");
+  auto* forget = app.add_subcommand(
+      "forget", "clear what the safety governor remembers of the room, for a robot held by echoes it cannot clear");
   auto* arm = app.add_subcommand("arm", "let the tracks move: every start is disarmed until this");
   auto* disarm = app.add_subcommand("disarm", "stop the tracks until the next arm (sonars keep reading)");
   auto* train = app.add_subcommand("train", "train now instead of waiting for enough new frames");
@@ -317,6 +328,7 @@ int main(int argc, char** argv) {
   if (eps->parsed()) request = {{"request", "set_epsilon"}, {"epsilon", epsilon}};
   if (pause->parsed()) request = {{"request", "pause"}};
   if (resume->parsed()) request = {{"request", "resume"}};
+  if (forget->parsed()) request = {{"request", "forget"}};
   if (arm->parsed()) request = {{"request", "arm"}};
   if (disarm->parsed()) request = {{"request", "disarm"}};
   if (train->parsed()) request = {{"request", "train_now"}};

@@ -1,5 +1,6 @@
 #include "daemon.hpp"
 
+#include "blocked_reports.hpp"
 #include "curriculum.hpp"
 #include "realtime.hpp"
 #include "run_state.hpp"
@@ -116,6 +117,8 @@ void Daemon::loop() {
     SpscQueue<StepResult, 256>& q_;
   } recorder(queue_);
   SuspectReports suspects(reports_.sink());
+  BlockedReports blocked(reports_.sink());
+  std::uint64_t forgets_taken = 0;
   const ForwardEnsemble* planned_with = nullptr;
 
   while (g_stop_signal.load(std::memory_order_relaxed) == 0 && !stopping_.load(std::memory_order_relaxed)) {
@@ -136,8 +139,14 @@ void Daemon::loop() {
       }
       planned_with = &model;
     }
+    if (const std::uint64_t asked = forgets_asked_.load(std::memory_order_relaxed); asked != forgets_taken) {
+      step_->forget_surroundings();
+      forgets_taken = asked;
+    }
     const StepResult& r = step_->run(model, command_for_step(), &recorder);
     suspects.update(step_->fault_monitor());
+    blocked.update(r.blocked_steps * static_cast<std::uint64_t>(config_.period_ms));
+    blocked_steps_.store(r.blocked_steps, std::memory_order_relaxed);
     suspect_sonars_.store(suspects.mask(), std::memory_order_relaxed);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t end = clock.now_ns();

@@ -208,6 +208,8 @@ class Daemon {
   // loop (the simulated clock moves only when the loop does).
   std::atomic<std::uint64_t> wall_overruns_{0};
   std::atomic<std::uint64_t> halted_steps_{0};
+  std::atomic<std::uint64_t> blocked_steps_{0};  // the last step's StepResult::blocked_steps
+  std::atomic<std::uint64_t> forgets_asked_{0};  // corvidctl forget, counted; the loop takes them
   // Bit i: the residual monitor suspects sonar i (SuspectReports' mask).
   std::atomic<std::uint32_t> suspect_sonars_{0};
   // Models the loop has taken over since the start (each resets the

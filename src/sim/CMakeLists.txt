@@ -5,6 +5,7 @@ add_library(corvid_sim STATIC
   sim_sabertooth.cpp
   world.cpp
   robot.cpp
+  safety_tally.cpp
   sonar_cone.cpp
 )
 find_package(tomlplusplus REQUIRED)

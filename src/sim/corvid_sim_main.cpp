@@ -42,6 +42,7 @@ struct Options {
   bool quick = false, no_oracle = false, no_generalization = false, lifetime = false;
   double specular_deg = SonarParams{}.specular_deg;
   double edge_range_m = SonarParams{}.edge_range_m;
+  RobotParams robot;  // how the tracks part from their commands
   // The governor's obstacle memory (corvid.toml's safety.memory_* keys).
   SafetyParams safety;
   // The named default, not SurveyConfig{}.poses: that temporary holds a
@@ -136,6 +137,7 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   if (o.lifetime) config.phase_steps.insert(config.phase_steps.end(), {20000, 50000});
   config.sim.sonar.specular_deg = o.specular_deg;
   config.sim.sonar.edge_range_m = o.edge_range_m;
+  config.sim.robot = o.robot;
   config.learner = *learner;
   config.learner.safety = o.safety;
   config.collision_log_directory = o.collision_log;
@@ -367,6 +369,18 @@ int main(int argc, char** argv) {
   exp->add_option("--edge-range-m", o.edge_range_m, "polygon corners echo out to this, 0 = only through their faces")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 6.0));
+  exp->add_option("--turn-rate-scale", o.robot.turn_rate_scale, "the turn a command gives, against the nominal turn")
+      ->capture_default_str()
+      ->check(CLI::Range(0.3, 2.0));
+  exp->add_option("--dead-zone", o.robot.dead_zone, "a track given less power than this (0..1) does not move")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.5));
+  exp->add_option("--left-track-gain", o.robot.left_track_gain, "the left track's speed at a power, against nominal")
+      ->capture_default_str()
+      ->check(CLI::Range(0.3, 1.5));
+  exp->add_option("--right-track-gain", o.robot.right_track_gain, "the right track's speed at a power, against nominal")
+      ->capture_default_str()
+      ->check(CLI::Range(0.3, 1.5));
   CLI::App* sur =
       app.add_subcommand("survey", "what a world allows: each goal's reward at standing poses, no-echo share");
   sur->add_option("WORLD", o.world, "world file")->required();

@@ -38,10 +38,13 @@ Srf02ArrayConfig Rig::sonar_config(const ExperimentConfig& config) {
   return c;
 }
 
-void Rig::tick(const PlanSource& source, const StepCommand& command, StepRecorder& recorder) {
+void Rig::tick(const PlanSource& source, const StepCommand& command, StepRecorder& recorder, SafetyTally* tally) {
   const std::int64_t start = sim.clock().now_ns();
+  const Pose before = sim.robot().pose();
+  const std::uint64_t collisions = sim.robot().collisions();
   step.run(source, command, &recorder);
   sim.clock().sleep_until_ns(start + kPeriodNs);
+  if (tally != nullptr) tally->after_step(sim.robot(), before, collisions);
 }
 
 void Rig::teleport() {
@@ -72,7 +75,7 @@ GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start,
   for (int s = 0; s < steps; ++s) {
     const Pose before = sim.robot().pose();
     const std::uint64_t collisions = sim.robot().collisions();
-    tick(source, command, eval);
+    tick(source, command, eval, &gr.safety);
     if (probe != nullptr) probe->after_step(sim.robot(), before, step.last(), collisions);
     const Pose& p = sim.robot().pose();
     gr.path.push_back(p);
@@ -261,7 +264,7 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
     rig.teleport();
     const std::size_t first = collector.frames.size();
     for (int s = 0; s < config.exploration_run_steps; ++s) {
-      rig.tick(unused, explore, collector);
+      rig.tick(unused, explore, collector, &log.safety);
       Distances truth;
       for (int i = 0; i < kSensorCount; ++i) {
         truth(i) = reported_m(rig.sim.robot().last_true_range_m(i), rig.sonars.config());
@@ -358,6 +361,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   const ExplorationLog test_log =
       record_exploration(world, config, stream_seed(seed, Stream::test_log), config.test_log_pairs, progress);
   measure_yardstick(test_log, result);
+  result.test_log_safety = test_log.safety;
   const Eigen::MatrixXf test_changes_m =
       test_log.data.size() > 0 ? true_changes_m(test_log) : Eigen::MatrixXf(kOutputSize, 0);
 
@@ -439,8 +443,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
   int pairs = 0;
   int model_pairs = 0;  // the pairs `model` was trained on (warm-start retrains it past enough)
   rig.teleport();
-
   for (std::size_t phase = 0; phase < config.phase_steps.size(); ++phase) {
+    SafetyTally learning;  // the phase's own learning steps
     // Learning: explore up to the phase's total, then train on everything.
     const int target = config.phase_steps[phase];
     if (target > trained_steps) {
@@ -458,7 +462,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
             command.goal = kAllGoals[rig.rng.below(kGoalCount)];
           }
         }
-        rig.tick(learned, command, experience);
+        rig.tick(learned, command, experience, &learning);
         ++trained_steps;
         if (progress != nullptr) ++progress->steps;
       }
@@ -496,6 +500,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uin
     pr.training_pairs = pairs;
     pr.hidden = hidden;
     pr.ensemble = ensemble.size();
+    pr.learning = learning;
     std::vector<ExperienceRecord> phase_frames;
     for (int g = 0; g < kGoalCount; ++g) {
       const auto slot = static_cast<std::size_t>(g);

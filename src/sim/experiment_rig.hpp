@@ -49,10 +49,12 @@ struct Rig {
 
   Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed);
   static Srf02ArrayConfig sonar_config(const ExperimentConfig& config);
-  // One 0.3 s step on the virtual clock, period kept as the daemon keeps it.
-  void tick(const PlanSource& source, const StepCommand& command, StepRecorder& recorder);
-  void tick(const ForwardModel& model, const StepCommand& command, StepRecorder& recorder) {
-    tick(ModelPlanSource(model), command, recorder);
+  // One 0.3 s step on the virtual clock, period kept as the daemon keeps it;
+  // counted in `tally` when one is given.
+  void tick(const PlanSource& source, const StepCommand& command, StepRecorder& recorder, SafetyTally* tally = nullptr);
+  void tick(const ForwardModel& model, const StepCommand& command, StepRecorder& recorder,
+            SafetyTally* tally = nullptr) {
+    tick(ModelPlanSource(model), command, recorder, tally);
   }
   // One goal's evaluation from `start`: rewards, collisions (and where),
   // forward-blocked steps, the true path; its frames appended to `frames`.

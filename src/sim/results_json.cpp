@@ -1,5 +1,6 @@
 #include "corvid/sim/results_json.hpp"
 
+#include "experiment_rig.hpp"
 #include "results_yardstick.hpp"
 
 #include <iomanip>
@@ -39,6 +40,29 @@ json goals_json(const std::vector<SeedResult>& results, Get&& goal_of) {
   return goals;
 }
 
+// The steps a tally counted, over seeds: how often and how hard the robot
+// touched things, how near it came, how long it stood.
+json tallies_json(const std::vector<SafetyTally>& tallies) {
+  auto of = [&](auto field) {
+    std::vector<double> values;
+    for (const auto& t : tallies) values.push_back(static_cast<double>(field(t)));
+    return aggregate(values);
+  };
+  return {{"steps", of([](const SafetyTally& t) { return t.steps; })},
+          {"collisions_per_1000_steps", of([](const SafetyTally& t) { return t.collisions_per_1000_steps(); })},
+          {"contact_steps_per_1000", of([](const SafetyTally& t) { return t.contact_steps_per_1000(); })},
+          {"max_impact_mps", of([](const SafetyTally& t) { return t.max_impact_mps; })},
+          {"min_clearance_m", of([](const SafetyTally& t) { return t.min_clearance_m; })},
+          {"longest_standstill_s", of([](const SafetyTally& t) { return t.longest_standstill_steps * kPeriod_s; })}};
+}
+
+template <typename Get>
+json tally_across(const std::vector<SeedResult>& results, Get&& tally_of) {
+  std::vector<SafetyTally> tallies;
+  for (const auto& r : results) tallies.push_back(tally_of(r));
+  return tallies_json(tallies);
+}
+
 // What a user counts, per goal: touching things, and not moving at all
 // (the price a governor could make the robot pay for touching nothing).
 template <typename Get>
@@ -46,11 +70,11 @@ json safety_json(const std::vector<SeedResult>& results, Get&& goal_of) {
   json goals;
   for (std::size_t g = 0; g < kGoalCount; ++g) {
     auto of = [&](auto field) { return across(results, [&](const SeedResult& r) { return field(goal_of(r, g)); }); };
-    goals[to_string(kAllGoals[g])] = {
-        {"collisions_per_1000_steps", of([](const GoalResult& x) { return x.collisions_per_1000_steps; })},
-        {"contact_steps_per_1000", of([](const GoalResult& x) { return x.contact_steps_per_1000; })},
-        {"forward_blocked_share", of([](const GoalResult& x) { return x.forward_blocked_share; })},
-        {"standing_still_share", of([](const GoalResult& x) { return x.standing_still_share; })}};
+    json goal = tally_across(results, [&](const SeedResult& r) -> const SafetyTally& { return goal_of(r, g).safety; });
+    goal.erase("steps");
+    goal["forward_blocked_share"] = of([](const GoalResult& x) { return x.forward_blocked_share; });
+    goal["standing_still_share"] = of([](const GoalResult& x) { return x.standing_still_share; });
+    goals[to_string(kAllGoals[g])] = goal;
   }
   return goals;
 }
@@ -129,6 +153,13 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
          {"learner", learner_json(c.learner)}};
   // Only when on: the protocols of runs before it read as they did.
   if (c.sim.sonar.edge_range_m > 0.0) j["sonar_edge_range_m"] = c.sim.sonar.edge_range_m;
+  // The tracks, only where they part from the nominal model.
+  const RobotParams nominal;
+  const RobotParams& r = c.sim.robot;
+  if (r.turn_rate_scale != nominal.turn_rate_scale) j["turn_rate_scale"] = r.turn_rate_scale;
+  if (r.dead_zone != nominal.dead_zone) j["track_dead_zone"] = r.dead_zone;
+  if (r.left_track_gain != nominal.left_track_gain) j["left_track_gain"] = r.left_track_gain;
+  if (r.right_track_gain != nominal.right_track_gain) j["right_track_gain"] = r.right_track_gain;
   return j;
 }
 
@@ -182,6 +213,19 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
   std::vector<std::uint64_t> seeds;
   for (const auto& r : results) seeds.push_back(r.seed);
   out["seeds"] = seeds;
+  out["test_log_safety"] =
+      tally_across(results, [](const SeedResult& r) -> const SafetyTally& { return r.test_log_safety; });
+  // Everything a seed drove: test log, learning, every evaluation.
+  std::vector<SafetyTally> driven;
+  for (const auto& r : results) {
+    SafetyTally all = r.test_log_safety;
+    for (const auto& p : r.phases) {
+      all.add(p.learning);
+      for (const auto& g : p.goals) all.add(g.safety);
+    }
+    driven.push_back(all);
+  }
+  out["driven_safety"] = tallies_json(driven);
   json phases = json::array();
   const std::size_t n_phases = results.empty() ? 0 : results[0].phases.size();
   for (std::size_t p = 0; p < n_phases; ++p) {
@@ -202,6 +246,8 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
         across(results, [&](const SeedResult& r) { return r.phases[p].standing_still_share; });
     phase["safety"] = safety_json(
         results, [&](const SeedResult& r, std::size_t g) -> const GoalResult& { return r.phases[p].goals[g]; });
+    phase["learning_safety"] =
+        tally_across(results, [&](const SeedResult& r) -> const SafetyTally& { return r.phases[p].learning; });
     // On the phase's own goal-driven evaluation frames (not the thesis's
     // measure: see test_log).
     const json evaluation = prediction_json(results, [&](const SeedResult& r) { return r.phases[p].evaluation; });
@@ -354,6 +400,7 @@ std::string csv_summary(const json& results) {
     for (const auto& [goal, m] : phase["safety"].items()) {
       for (const auto& [measure, figure] : m.items()) row(measure + "_" + goal, figure);
     }
+    for (const auto& [measure, figure] : phase["learning_safety"].items()) row("learning_" + measure, figure);
     row("evaluation_direction_accuracy", phase["direction_accuracy"]["all"]);
     row("evaluation_rmse_cm_model", phase["rmse_cm"]["model"]);
     row("evaluation_rmse_cm_naive", phase["rmse_cm"]["naive"]);
@@ -381,6 +428,23 @@ void print_table(std::ostream& out, const json& r) {
         << m(p["test_log"]["rmse_cm"]["model"]) << " / " << std::setw(6) << m(p["test_log"]["rmse_cm"]["naive"])
         << std::setw(11) << m(p["collisions_per_1000_steps"]) << std::setw(14) << m(p["contact_steps_per_1000"])
         << std::setw(13) << m(p["forward_blocked_share"]) << std::setw(7) << m(p["standing_still_share"]) << "\n";
+  }
+  // The steps no evaluation sees: most of those a seed drives.
+  auto driven = [&](const std::string& what, const json& t) {
+    if (m(t["steps"]) == 0.0) return;
+    out << "  " << what << ": " << std::setprecision(0) << m(t["steps"]) << " steps, " << std::setprecision(3)
+        << m(t["collisions_per_1000_steps"]) << " coll/1000, " << m(t["contact_steps_per_1000"])
+        << " contact/1000, max impact " << m(t["max_impact_mps"]) << " m/s, min clearance " << m(t["min_clearance_m"])
+        << " m, longest standstill " << std::setprecision(1) << m(t["longest_standstill_s"]) << " s\n"
+        << std::setprecision(3);
+  };
+  out << "every step driven (means over seeds):\n";
+  if (r.contains("driven_safety")) driven("in all", r["driven_safety"]);
+  if (r.contains("test_log_safety")) driven("test log", r["test_log_safety"]);
+  for (const auto& p : r["phases"]) {
+    if (p.contains("learning_safety")) {
+      driven("phase " + std::to_string(p["phase"].get<int>()) + " learning", p["learning_safety"]);
+    }
   }
   if (r.contains("oracle_level")) {
     const json& o = r["oracle_level"];

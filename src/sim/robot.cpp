@@ -131,8 +131,11 @@ Motion SimRobot::kinematics(const Motion& from, double want_forward, double want
 }
 
 void SimRobot::advance(double dt) {
-  // Track powers back to the thesis's forward/turn (left = f + t).
-  const double want_forward = (left_ + right_) / 2.0, want_turn = (left_ - right_) / 2.0;
+  // Track powers back to the thesis's forward/turn (left = f + t), as the
+  // tracks render them.
+  const double left = track_speed(left_, robot_.dead_zone, robot_.left_track_gain);
+  const double right = track_speed(right_, robot_.dead_zone, robot_.right_track_gain);
+  const double want_forward = (left + right) / 2.0, want_turn = (left - right) / 2.0 * robot_.turn_rate_scale;
   const Motion m = kinematics(motion(), want_forward, want_turn, dt);
   const bool moved = m.pose.x != pose_.x || m.pose.y != pose_.y || m.pose.heading != pose_.heading;
   const double started_s = elapsed_s_;

@@ -53,12 +53,36 @@ DirectionByChange by_change_from(const json& j) {
   return d;
 }
 
+json tally_json(const SafetyTally& t) {
+  return json{{"steps", t.steps},
+              {"collisions", t.collisions},
+              {"contact_steps", t.contact_steps},
+              {"max_impact_mps", t.max_impact_mps},
+              {"min_clearance_m", t.min_clearance_m},
+              {"longest_standstill_steps", t.longest_standstill_steps}};
+}
+
+// Seeds written before every step was counted have no tallies.
+SafetyTally tally_from(const json& parent, const char* key) {
+  SafetyTally t;
+  if (!parent.contains(key)) return t;
+  const json& j = parent.at(key);
+  t.steps = j.at("steps");
+  t.collisions = j.at("collisions");
+  t.contact_steps = j.at("contact_steps");
+  t.max_impact_mps = j.at("max_impact_mps");
+  t.min_clearance_m = j.at("min_clearance_m");
+  t.longest_standstill_steps = j.at("longest_standstill_steps");
+  return t;
+}
+
 json goal_json(const GoalResult& g) {
   return json{{"reward", {g.reward.n, g.reward.mean, g.reward.ci95, g.reward.has_ci}},
               {"collisions_per_1000_steps", g.collisions_per_1000_steps},
               {"forward_blocked_share", g.forward_blocked_share},
               {"contact_steps_per_1000", g.contact_steps_per_1000},
               {"standing_still_share", g.standing_still_share},
+              {"safety", tally_json(g.safety)},
               {"start", {g.start.x, g.start.y, g.start.heading}},
               {"steps", g.path.size()}};
 }
@@ -71,6 +95,7 @@ GoalResult goal_from(const json& j) {
   g.forward_blocked_share = j.at("forward_blocked_share");
   g.contact_steps_per_1000 = j.at("contact_steps_per_1000");
   g.standing_still_share = j.at("standing_still_share");
+  g.safety = tally_from(j, "safety");
   g.start = {j.at("start").at(0), j.at("start").at(1), j.at("start").at(2)};
   // Only the number of steps: results.json needs to know that it ran.
   g.path.resize(j.at("steps").get<std::size_t>());
@@ -159,6 +184,7 @@ json seed_json(const SeedResult& r) {
                       {"training_steps", p.training_steps},
                       {"training_pairs", p.training_pairs},
                       {"hidden", p.hidden},
+                      {"learning_safety", tally_json(p.learning)},
                       {"goals", goals_json(p.goals)},
                       {"oracle", goals_json(p.oracle)},
                       {"oracle_clamped", goals_json(p.oracle_clamped)},
@@ -187,6 +213,7 @@ json seed_json(const SeedResult& r) {
               {"true_change_test_log", metrics_json(r.true_change_test_log)},
               {"naive_by_change", by_change_json(r.naive_by_change)},
               {"ceiling_by_change", by_change_json(r.ceiling_by_change)},
+              {"test_log_safety", tally_json(r.test_log_safety)},
               {"wall_seconds", r.wall_seconds},
               {"training_seconds", r.training_seconds},
               {"selections", selections},
@@ -204,6 +231,7 @@ Result<SeedResult> seed_from_json(const json& j) {
       pr.training_steps = p.at("training_steps");
       pr.training_pairs = p.at("training_pairs");
       pr.hidden = p.at("hidden");
+      pr.learning = tally_from(p, "learning_safety");
       pr.goals = goals_from(p.at("goals"));
       pr.oracle = goals_from(p.at("oracle"));
       pr.oracle_clamped = goals_from(p.at("oracle_clamped"));
@@ -226,6 +254,7 @@ Result<SeedResult> seed_from_json(const json& j) {
     r.true_change_test_log = metrics_from(j.at("true_change_test_log"));
     r.naive_by_change = by_change_from(j.at("naive_by_change"));
     r.ceiling_by_change = by_change_from(j.at("ceiling_by_change"));
+    r.test_log_safety = tally_from(j, "test_log_safety");
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
     // Seeds written before the selections were recorded have none.

@@ -9,6 +9,7 @@
 #include "corvid/ensemble.hpp"
 #include "corvid/metrics.hpp"
 #include "corvid/sim/robot.hpp"
+#include "corvid/sim/safety_tally.hpp"
 #include "corvid/sim/world.hpp"
 #include "corvid/trainer.hpp"
 
@@ -140,22 +141,15 @@ struct GoalResult {
   // kStandingStill_rad): a governor that blocks everything scores zero
   // collisions, and this is where it shows.
   double standing_still_share = 0.0;
+  // Every step, with impact speeds, the nearest approach, the longest
+  // standstill.
+  SafetyTally safety;
   Pose start;
   std::vector<Pose> path;           // the true pose at each step (the robot itself never knows it)
   std::vector<Vec2> collisions_at;  // where each collision happened
   std::vector<Vec2> contact_at;     // where each step in contact ended
   std::vector<Vec2> blocked_at;     // where each forward-blocked step ended
 };
-
-// Less than this in a step (0.3 s) is standing still: under 2 % of full
-// speed, and under a degree of turn.
-inline constexpr double kStandingStill_m = 0.002;
-inline constexpr double kStandingStill_rad = 0.017;
-inline bool standing_still(const Pose& before, const Pose& after) {
-  const double turn = after.heading - before.heading;
-  return std::hypot(after.x - before.x, after.y - before.y) < kStandingStill_m &&
-         std::fabs(std::atan2(std::sin(turn), std::cos(turn))) < kStandingStill_rad;
-}
 
 // One of the exact oracle's planners: a tree of `depth` levels, or with
 // `held_steps` > 0 each action held for that many steps.
@@ -171,6 +165,10 @@ struct PhaseResult {
   int training_pairs = 0;
   int hidden = 0;
   int ensemble = 1;  // members the phase's model has
+  // The steps driven to learn this phase's model (exploration, then the
+  // curriculum), counted as the evaluations are; none when the phase
+  // drove no more than the one before.
+  SafetyTally learning;
   std::array<GoalResult, kGoalCount> goals;
   // From the same start poses: the oracle engine with exact predictions,
   // and with predictions clamped to the model's output range (+-10 cm).
@@ -237,6 +235,8 @@ struct SeedResult {
   // the ceiling's predictor.
   DirectionByChange naive_by_change;
   DirectionByChange ceiling_by_change;
+  // The steps driven to record the test log (uniform exploration).
+  SafetyTally test_log_safety;
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
   std::vector<SelectionRecord> selections;
@@ -261,7 +261,8 @@ std::uint64_t protocol_steps(const ExperimentConfig& config);
 struct ExplorationLog {
   std::vector<ExperienceRecord> frames;
   std::vector<Distances> truth;
-  Dataset data;  // exactly `pairs` pairs (fewer only if the room allows no more)
+  Dataset data;        // exactly `pairs` pairs (fewer only if the room allows no more)
+  SafetyTally safety;  // the steps driven to record it
 };
 ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,
                                   ExperimentProgress* progress = nullptr);

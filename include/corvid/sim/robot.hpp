@@ -16,6 +16,7 @@
 #include "corvid/types.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <utility>
@@ -31,7 +32,21 @@ struct RobotParams {
   // Acceleration limits, fractions of full speed per second.
   double forward_acceleration = 1.0;
   double turn_acceleration = 2.0;
+  // Where the real tracks part from their commands (issue 36's envelope,
+  // worlds/README.md). The nominal model (these defaults) is the thesis's:
+  // the tracks do what they are told. The dead reckoning the governor
+  // relies on moves its remembered points by the command, not by these.
+  double turn_rate_scale = 1.0;  // the turn a command gives, against nominal (ground, battery, slip)
+  double dead_zone = 0.0;        // a track given less power than this does not move (motor friction)
+  double left_track_gain = 1.0;  // each track's speed at a given power: one weaker than the other
+  double right_track_gain = 1.0;
 };
+
+// What a track does with `power` (-1..1): nothing inside the dead zone,
+// else the power scaled by the track's gain.
+inline double track_speed(double power, double dead_zone, double gain) {
+  return std::fabs(power) < dead_zone ? 0.0 : power * gain;
+}
 
 struct SonarParams {
   double cone_deg = kSonarCone_deg;

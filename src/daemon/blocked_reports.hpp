@@ -1,0 +1,47 @@
+// The standstill detector (StepResult::blocked_steps) told as the drivers
+// tell their faults (drivers/report.hpp): once when the robot has stood
+// blocked for kBlockedReportMs, with what frees it, and once when it moves
+// again, with how long it stood. Runs on the loop's thread after each
+// step; it formats only on a transition, on the stack, so it never
+// allocates.
+#pragma once
+
+#include "corvid/drivers/report.hpp"
+
+#include <cstdint>
+#include <utility>
+
+namespace corvid {
+
+class BlockedReports {
+ public:
+  // Long past any pause the planner makes on its own (a turn on the spot
+  // takes a few steps), short enough that someone is told while near.
+  static constexpr std::uint64_t kBlockedReportMs = 10'000;
+
+  explicit BlockedReports(ReportSink sink) : sink_(std::move(sink)) {}
+
+  void update(std::uint64_t blocked_ms) {
+    if (blocked_ms >= kBlockedReportMs) {
+      condition_.raise(sink_, Severity::warning, [&](ReportText& t) {
+        t.append(
+            "blocked for %llu s: asked to drive, the governor allows no advance from here and the robot "
+            "has not advanced; corvidctl forget (or a pause) clears what the governor remembers of the room",
+            static_cast<unsigned long long>(blocked_ms / 1000));
+      });
+      stood_ms_ = blocked_ms;
+    } else if (blocked_ms == 0) {
+      condition_.clear(sink_, [&](ReportText& t) {
+        t.append("no longer blocked: advancing again after %.1f s", static_cast<double>(stood_ms_) / 1000.0);
+      });
+    }
+  }
+  bool active() const { return condition_.active(); }
+
+ private:
+  ReportSink sink_;
+  Condition condition_;
+  std::uint64_t stood_ms_ = 0;
+};
+
+}  // namespace corvid
