@@ -209,6 +209,8 @@ if(NOT CMAKE_CROSSCOMPILING)
   add_test(NAME deploy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   # Experiment shards with GNU parallel, locally and over SSH to loopback.
   add_test(NAME shards COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shards_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  # One simulator parameter swept into a curve (scripts/sweep).
+  add_test(NAME sweep COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sweep_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 endif()
 
 # The robot's life on an armhf Debian machine under qemu-system-arm
@@ -238,7 +240,7 @@ endif()
 # Locked together they still run beside the rest (natively 147 s of the
 # suite's 307).
 foreach(test daemon dashboard dashboard_streams faults_bus faults_loop faults_model faults_serial faults_sonar deploy experiment
-             faults_leg shards)
+             faults_leg shards sweep)
   if(TEST ${test} AND NOT CMAKE_CROSSCOMPILING)
     set_property(TEST ${test} APPEND PROPERTY RESOURCE_LOCK corvid_wall_clock)
   endif()

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# scripts/sweep: one parameter swept over the same seeds, its curve written
+# from the runs' own results.json; each run's protocol records its value
+# (and a nominal run records none of the tracks' settings); a bad flag
+# fails by name.
+# Usage: tests/sweep_test.sh BUILD_DIR SOURCE_DIR
+set -euo pipefail
+build=$1
+src=$2
+work=$(mktemp -d "$build/sweep-test.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+fail() { echo "sweep test: FAILED: $*" >&2; exit 1; }
+sweep() {
+  "$src/scripts/sweep" --sim "$build/src/sim/corvid-sim" --world "$src/worlds/thesis-arena.toml" --seeds 2 \
+    --jobs 2 --out "$work/$1" "${@:2}" -- --quick --no-oracle --no-generalization
+}
+sweep dead-zone --param dead-zone --values 0,0.3 >"$work/out" 2>&1 || { cat "$work/out"; fail "the sweep failed"; }
+cat "$work/out"
+python3 - "$work/dead-zone" <<'PY' || fail "the curve does not say what the runs measured"
+import csv, json, sys
+out = sys.argv[1]
+rows = list(csv.DictReader(open(f"{out}/curve.csv")))
+assert [r["dead-zone"] for r in rows] == ["0", "0.3"], rows
+for r in rows:
+    res = json.load(open(f"{out}/{r['dead-zone']}/results.json"))
+    assert res["seeds"] == [1, 2], res["seeds"]
+    driven = res["driven_safety"]
+    for column, key in (("collisions_per_1000", "collisions_per_1000_steps"), ("min_clearance_m", "min_clearance_m"),
+                        ("longest_standstill_s", "longest_standstill_s")):
+        assert float(r[column]) == driven[key]["mean"], (column, r[column], driven[key])
+        assert float(r[column + "_ci95"]) == driven[key]["ci95"], column
+    assert float(r["evaluation_collisions_per_1000"]) == res["phases"][-1]["collisions_per_1000_steps"]["mean"]
+    # Every step: the test log's, the learning phases' and the evaluations'.
+    steps = res["test_log_safety"]["steps"]["mean"] + sum(p["learning_safety"]["steps"]["mean"] for p in res["phases"])
+    assert driven["steps"]["mean"] > steps > 0, (driven["steps"], steps)
+    protocol = res["protocol"]
+    if r["dead-zone"] == "0":
+        assert "track_dead_zone" not in protocol, protocol
+    else:
+        assert protocol["track_dead_zone"] == 0.3, protocol
+PY
+grep -q "dead-zone" "$work/out" && grep -q "coll/1000 all" "$work/out" || fail "no curve printed"
+if sweep bad --param no-such-flag --values 1 >"$work/bad.out" 2>&1; then fail "an unknown flag was accepted"; fi
+grep -q "the run at --no-such-flag 1 failed" "$work/bad.out" || { cat "$work/bad.out"; fail "the failure does not name the run"; }
+echo "sweep test: all passed"
