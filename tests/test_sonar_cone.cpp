@@ -109,7 +109,7 @@ TEST_CASE("the cone's echo is the nearest a dense fan of rays finds, in every sh
   constexpr int kRays = 4001;
   constexpr double kToleranceM = 0.0025;
   const SonarParams sonar = faces_only();
-  for (const char* name : {"thesis-arena", "empty-room", "corridor", "cluttered"}) {
+  for (const char* name : {"thesis-arena", "empty-room", "corridor", "cluttered", "oblique", "doorway"}) {
     INFO(name);
     auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/" + name + ".toml");
     REQUIRE(world.ok());

@@ -159,7 +159,8 @@ TEST_CASE("malformed world files are refused with file, line and what is wrong")
 }
 
 TEST_CASE("the shipped worlds load and have free start poses") {
-  for (const char* name : {"thesis-arena", "empty-room", "corridor", "cluttered", "thin-legs"}) {
+  for (const char* name :
+       {"thesis-arena", "empty-room", "corridor", "cluttered", "thin-legs", "oblique", "doorway", "chairs"}) {
     INFO(name);
     auto w = load_world(std::string(corvid::test::source_dir()) + "/worlds/" + name + ".toml");
     REQUIRE(w.ok());
