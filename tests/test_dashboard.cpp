@@ -212,6 +212,11 @@ TEST_CASE("corvidctl dashboard passes the buttons' requests on and shows a lost 
   r = driving.post({{"request", "fault"}, {"device", "bus"}, {"fault", "stuck"}});
   REQUIRE(r);
   CHECK(r->status == 400);
+  // Its "forget the room" button reaches the daemon, which says who asked.
+  r = driving.post({{"request", "forget"}});
+  REQUIRE(r);
+  CHECK(r->status == 200);
+  CHECK(daemon->log_shows("to forget what the governor remembers of the room"));
 
   // Its port is taken: said so, and the first dashboard keeps serving.
   auto [code, err] = refused(dir, {"--listen", "127.0.0.1:" + std::to_string(driving.port)});

@@ -194,6 +194,10 @@ function onStatus(s) {
   // Disarmed (every start is, until an operator arms it): why, in red.
   $("paused-reason").hidden = s.armed !== false;
   text("paused-reason", s.armed === false ? "DISARMED: " + (s.disarmed_reason || "not armed") : "");
+  // Boxed in (corvidd's journal says so from 10 s on): how long, and the way out.
+  const blocked = s.blocked_s >= 10;
+  $("blocked").hidden = !blocked;
+  text("blocked", blocked ? "BLOCKED " + fixed(s.blocked_s, 1) + " s: no advance allowed (forget the room frees it)" : "");
   const q = (h) => h.p50 + " / " + h.p99 + " / " + h.max + " us";
   text("jitter", q(s.loop.jitter_us)); text("duration", q(s.loop.duration_us));
   text("overruns", s.loop.overruns); text("realtime", s.loop.realtime);
