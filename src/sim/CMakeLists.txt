@@ -6,6 +6,7 @@ add_library(corvid_sim STATIC
   world.cpp
   robot.cpp
   safety_tally.cpp
+  envelope.cpp
   sonar_cone.cpp
 )
 find_package(tomlplusplus REQUIRED)

@@ -43,6 +43,7 @@ struct Options {
   double specular_deg = SonarParams{}.specular_deg;
   double edge_range_m = SonarParams{}.edge_range_m;
   RobotParams robot;  // how the tracks part from their commands
+  bool envelope = false;
   // The governor's obstacle memory (corvid.toml's safety.memory_* keys).
   SafetyParams safety;
   // The named default, not SurveyConfig{}.poses: that temporary holds a
@@ -138,6 +139,7 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   config.sim.sonar.specular_deg = o.specular_deg;
   config.sim.sonar.edge_range_m = o.edge_range_m;
   config.sim.robot = o.robot;
+  config.envelope = o.envelope;
   config.learner = *learner;
   config.learner.safety = o.safety;
   config.collision_log_directory = o.collision_log;
@@ -369,6 +371,9 @@ int main(int argc, char** argv) {
   exp->add_option("--edge-range-m", o.edge_range_m, "polygon corners echo out to this, 0 = only through their faces")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 6.0));
+  exp->add_flag("--envelope", o.envelope,
+                "each seed's tracks and sonars drawn from the envelope's ranges (worlds/README.md), overriding "
+                "--specular-deg, --edge-range-m and the tracks' settings");
   exp->add_option("--turn-rate-scale", o.robot.turn_rate_scale, "the turn a command gives, against the nominal turn")
       ->capture_default_str()
       ->check(CLI::Range(0.3, 2.0));

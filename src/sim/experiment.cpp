@@ -346,11 +346,14 @@ void measure_yardstick(const ExplorationLog& test_log, SeedResult& result) {
   result.ceiling_by_change = direction_accuracy_by_change(ceiling, data.targets, change_m, ZeroPrediction::counts_half);
 }
 
-SeedResult run_seed(const World& world, const ExperimentConfig& config, std::uint64_t seed,
+SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint64_t seed,
                     ExperimentProgress* progress) {
+  ExperimentConfig config = given;
+  if (config.envelope) config.sim = draw_from_envelope(given.sim, seed);
   const auto wall_start = std::chrono::steady_clock::now();
   SeedResult result;
   result.seed = seed;
+  if (config.envelope) result.envelope = config.sim;
   std::unique_ptr<ExperienceLogWriter> log;
   if (!config.log_directory.empty()) {
     auto opened = ExperienceLogWriter::open(config.log_directory, LogOptions{});

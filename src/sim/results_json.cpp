@@ -1,5 +1,6 @@
 #include "corvid/sim/results_json.hpp"
 
+#include "corvid/sim/seed_json.hpp"
 #include "experiment_rig.hpp"
 #include "results_yardstick.hpp"
 
@@ -153,6 +154,14 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
          {"learner", learner_json(c.learner)}};
   // Only when on: the protocols of runs before it read as they did.
   if (c.sim.sonar.edge_range_m > 0.0) j["sonar_edge_range_m"] = c.sim.sonar.edge_range_m;
+  if (c.envelope) {
+    auto range = [](const EnvelopeRange& r) { return json::array({r.low, r.high}); };
+    j["envelope"] = {{"turn_rate_scale", range(kEnvelopeTurnRateScale)},
+                     {"dead_zone", range(kEnvelopeDeadZone)},
+                     {"weak_track_gain", range(kEnvelopeWeakTrackGain)},
+                     {"specular_deg", range(kEnvelopeSpecularDeg)},
+                     {"edge_range_m", range(kEnvelopeEdgeRangeM)}};
+  }
   // The tracks, only where they part from the nominal model.
   const RobotParams nominal;
   const RobotParams& r = c.sim.robot;
@@ -226,6 +235,11 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
     driven.push_back(all);
   }
   out["driven_safety"] = tallies_json(driven);
+  if (!results.empty() && results[0].envelope) {
+    json draws = json::array();
+    for (const auto& r : results) draws.push_back(r.envelope ? envelope_json(*r.envelope) : json(nullptr));
+    out["envelope_per_seed"] = draws;
+  }
   json phases = json::array();
   const std::size_t n_phases = results.empty() ? 0 : results[0].phases.size();
   for (std::size_t p = 0; p < n_phases; ++p) {

@@ -76,6 +76,17 @@ SafetyTally tally_from(const json& parent, const char* key) {
   return t;
 }
 
+SimConfig envelope_from(const json& j) {
+  SimConfig c;
+  c.robot.turn_rate_scale = j.at("turn_rate_scale");
+  c.robot.dead_zone = j.at("dead_zone");
+  c.robot.left_track_gain = j.at("left_track_gain");
+  c.robot.right_track_gain = j.at("right_track_gain");
+  c.sonar.specular_deg = j.at("specular_deg");
+  c.sonar.edge_range_m = j.at("edge_range_m");
+  return c;
+}
+
 json goal_json(const GoalResult& g) {
   return json{{"reward", {g.reward.n, g.reward.mean, g.reward.ci95, g.reward.has_ci}},
               {"collisions_per_1000_steps", g.collisions_per_1000_steps},
@@ -177,6 +188,12 @@ SelectionRecord selection_from(const json& j) {
 
 }  // namespace
 
+json envelope_json(const SimConfig& c) {
+  return json{{"turn_rate_scale", c.robot.turn_rate_scale}, {"dead_zone", c.robot.dead_zone},
+              {"left_track_gain", c.robot.left_track_gain}, {"right_track_gain", c.robot.right_track_gain},
+              {"specular_deg", c.sonar.specular_deg},       {"edge_range_m", c.sonar.edge_range_m}};
+}
+
 json seed_json(const SeedResult& r) {
   json phases = json::array();
   for (const auto& p : r.phases) {
@@ -205,20 +222,22 @@ json seed_json(const SeedResult& r) {
   }
   json selections = json::array();
   for (const auto& s : r.selections) selections.push_back(selection_json(s));
-  return json{{"seed", r.seed},
-              {"phases", phases},
-              {"generalization", generalization},
-              {"oracle_test_log", metrics_json(r.oracle_test_log)},
-              {"ceiling_test_log", metrics_json(r.ceiling_test_log)},
-              {"true_change_test_log", metrics_json(r.true_change_test_log)},
-              {"naive_by_change", by_change_json(r.naive_by_change)},
-              {"ceiling_by_change", by_change_json(r.ceiling_by_change)},
-              {"test_log_safety", tally_json(r.test_log_safety)},
-              {"wall_seconds", r.wall_seconds},
-              {"training_seconds", r.training_seconds},
-              {"selections", selections},
-              {"plan_step_us", r.plan_step_us},
-              {"total_steps", r.total_steps}};
+  json out{{"seed", r.seed},
+           {"phases", phases},
+           {"generalization", generalization},
+           {"oracle_test_log", metrics_json(r.oracle_test_log)},
+           {"ceiling_test_log", metrics_json(r.ceiling_test_log)},
+           {"true_change_test_log", metrics_json(r.true_change_test_log)},
+           {"naive_by_change", by_change_json(r.naive_by_change)},
+           {"ceiling_by_change", by_change_json(r.ceiling_by_change)},
+           {"test_log_safety", tally_json(r.test_log_safety)},
+           {"wall_seconds", r.wall_seconds},
+           {"training_seconds", r.training_seconds},
+           {"selections", selections},
+           {"plan_step_us", r.plan_step_us},
+           {"total_steps", r.total_steps}};
+  if (r.envelope) out["envelope"] = envelope_json(*r.envelope);
+  return out;
 }
 
 Result<SeedResult> seed_from_json(const json& j) {
@@ -255,6 +274,7 @@ Result<SeedResult> seed_from_json(const json& j) {
     r.naive_by_change = by_change_from(j.at("naive_by_change"));
     r.ceiling_by_change = by_change_from(j.at("ceiling_by_change"));
     r.test_log_safety = tally_from(j, "test_log_safety");
+    if (j.contains("envelope")) r.envelope = envelope_from(j.at("envelope"));
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
     // Seeds written before the selections were recorded have none.

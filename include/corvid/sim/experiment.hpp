@@ -8,6 +8,7 @@
 #include "corvid/control_step.hpp"
 #include "corvid/ensemble.hpp"
 #include "corvid/metrics.hpp"
+#include "corvid/sim/envelope.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/safety_tally.hpp"
 #include "corvid/sim/world.hpp"
@@ -112,6 +113,9 @@ struct ExperimentConfig {
   std::vector<int> oracle_depths;
   std::vector<int> oracle_held_steps{4};
   SimConfig sim;
+  // Each seed's tracks and sonars drawn from the envelope (envelope.hpp)
+  // instead of `sim`'s: the nominal model stays the default.
+  bool envelope = false;
   int initial_hidden = 8;
   std::string log_directory;  // empty: frames are not logged
   // Where each seed's collision diagnosis goes (collision_probe.hpp):
@@ -237,6 +241,8 @@ struct SeedResult {
   DirectionByChange ceiling_by_change;
   // The steps driven to record the test log (uniform exploration).
   SafetyTally test_log_safety;
+  // The seed's robot, when drawn from the envelope (ExperimentConfig::envelope).
+  std::optional<SimConfig> envelope;
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
   std::vector<SelectionRecord> selections;

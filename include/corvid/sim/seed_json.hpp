@@ -14,5 +14,7 @@ namespace corvid::sim {
 // The evaluation paths are left out (they are in paths.json).
 nlohmann::json seed_json(const SeedResult& result);
 Result<SeedResult> seed_from_json(const nlohmann::json& j);
+// What the envelope drew for a seed (draw_from_envelope), by name.
+nlohmann::json envelope_json(const SimConfig& drawn);
 
 }  // namespace corvid::sim

@@ -1,0 +1,88 @@
+// The envelope (envelope.hpp): each seed's robot drawn from the documented
+// ranges, the same robot for the same seed, recorded with the seed's result.
+#include "corvid/sim/envelope.hpp"
+#include "corvid/sim/experiment.hpp"
+#include "corvid/sim/results_json.hpp"
+#include "corvid/sim/seed_json.hpp"
+#include "corvid/sim/world.hpp"
+#include "test_paths.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <set>
+#include <string>
+
+using namespace corvid::sim;
+
+namespace {
+
+bool within(double x, const EnvelopeRange& r) {
+  return x >= r.low && x <= r.high;
+}
+
+}  // namespace
+
+TEST_CASE("the envelope draws every parameter inside its range, the same for a seed, another for another seed") {
+  const SimConfig nominal;
+  std::set<double> turn_rates;
+  int weak_left = 0;
+  for (std::uint64_t seed = 1; seed <= 40; ++seed) {
+    INFO("seed " << seed);
+    const SimConfig c = draw_from_envelope(nominal, seed);
+    CHECK(within(c.robot.turn_rate_scale, kEnvelopeTurnRateScale));
+    CHECK(within(c.robot.dead_zone, kEnvelopeDeadZone));
+    CHECK(within(c.sonar.specular_deg, kEnvelopeSpecularDeg));
+    CHECK(within(c.sonar.edge_range_m, kEnvelopeEdgeRangeM));
+    // One track weaker, the other as built.
+    const bool left = c.robot.right_track_gain == 1.0;
+    CHECK(within(left ? c.robot.left_track_gain : c.robot.right_track_gain, kEnvelopeWeakTrackGain));
+    CHECK((left ? c.robot.right_track_gain : c.robot.left_track_gain) == 1.0);
+    weak_left += left ? 1 : 0;
+    // What the envelope does not draw is kept.
+    CHECK(c.robot.max_speed_mps == nominal.robot.max_speed_mps);
+    CHECK(c.sonar.noise_sd_m == nominal.sonar.noise_sd_m);
+    CHECK(c.addresses == nominal.addresses);
+    const SimConfig again = draw_from_envelope(nominal, seed);
+    CHECK(again.robot.dead_zone == c.robot.dead_zone);
+    CHECK(again.sonar.specular_deg == c.sonar.specular_deg);
+    turn_rates.insert(c.robot.turn_rate_scale);
+  }
+  CHECK(turn_rates.size() == 40U);
+  CHECK(weak_left > 5);
+  CHECK(weak_left < 35);
+}
+
+TEST_CASE("a seed run in the envelope drives the drawn robot and records it with its result") {
+  auto world = load_world(std::string(corvid::test::source_dir()) + "/worlds/thesis-arena.toml");
+  REQUIRE(world.ok());
+  ExperimentConfig config = quick_experiment();
+  config.generalization_pairs = {};
+  config.oracle = false;
+  const SeedResult nominal = run_seed(*world, config, 3);
+  CHECK_FALSE(nominal.envelope.has_value());
+  config.envelope = true;
+  const SeedResult drawn = run_seed(*world, config, 3);
+  REQUIRE(drawn.envelope.has_value());
+  const SimConfig expected = draw_from_envelope(config.sim, 3);
+  CHECK(drawn.envelope->robot.dead_zone == expected.robot.dead_zone);
+  CHECK(drawn.envelope->sonar.specular_deg == expected.sonar.specular_deg);
+  // Another robot drives otherwise: the first evaluation's path differs.
+  const auto& a = nominal.phases.back().goals[0].path;
+  const auto& b = drawn.phases.back().goals[0].path;
+  REQUIRE(a.size() == b.size());
+  bool differs = false;
+  for (std::size_t i = 0; i < a.size() && !differs; ++i) differs = a[i].x != b[i].x || a[i].y != b[i].y;
+  CHECK(differs);
+  // Kept in the seed's own file (for a merge) and in results.json.
+  const auto read = seed_from_json(seed_json(drawn));
+  REQUIRE(read.ok());
+  REQUIRE(read->envelope.has_value());
+  CHECK(read->envelope->robot.turn_rate_scale == expected.robot.turn_rate_scale);
+  CHECK(read->envelope->robot.left_track_gain == expected.robot.left_track_gain);
+  CHECK(read->envelope->sonar.edge_range_m == expected.sonar.edge_range_m);
+  CHECK_FALSE(seed_json(nominal).contains("envelope"));
+  const nlohmann::json j = results_json({world->name, protocol_json(config, "test"), nullptr}, {drawn});
+  CHECK(j["protocol"]["envelope"]["dead_zone"] ==
+        nlohmann::json::array({kEnvelopeDeadZone.low, kEnvelopeDeadZone.high}));
+  CHECK(j["envelope_per_seed"][0]["dead_zone"].get<double>() == expected.robot.dead_zone);
+}
