@@ -36,7 +36,6 @@ class BlockedReports {
       });
     }
   }
-  bool active() const { return condition_.active(); }
 
  private:
   ReportSink sink_;

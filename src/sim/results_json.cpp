@@ -73,6 +73,10 @@ json safety_json(const std::vector<SeedResult>& results, Get&& goal_of) {
     auto of = [&](auto field) { return across(results, [&](const SeedResult& r) { return field(goal_of(r, g)); }); };
     json goal = tally_across(results, [&](const SeedResult& r) -> const SafetyTally& { return goal_of(r, g).safety; });
     goal.erase("steps");
+    // From the goal's own figures, which seed files from before the tallies
+    // have too (a merge of old and new seeds reads alike).
+    goal["collisions_per_1000_steps"] = of([](const GoalResult& x) { return x.collisions_per_1000_steps; });
+    goal["contact_steps_per_1000"] = of([](const GoalResult& x) { return x.contact_steps_per_1000; });
     goal["forward_blocked_share"] = of([](const GoalResult& x) { return x.forward_blocked_share; });
     goal["standing_still_share"] = of([](const GoalResult& x) { return x.standing_still_share; });
     goals[to_string(kAllGoals[g])] = goal;
