@@ -289,7 +289,10 @@ kill_and_count() {
   # The marker from a subshell: the ssh session's shell leads its session,
   # so a tty it opened would become its terminal and be hung up (every
   # descriptor on it then failing) when it exits.
-  on "(printf '\\377' >/dev/ttyS0); $command"
+  # The pid is looked up before the marker: systemctl under emulation takes
+  # hundreds of ms, during which corvidd would go on (and feed the
+  # watchdog) after the marker.
+  on "main=\$(systemctl show -p MainPID --value corvid); (printf '\\377' >/dev/ttyS0); $command"
   restarted_disarmed "$pid" "$what"
   until=$(date +%s%N)
   mark=$(python3 "$src/tests/sabertooth_wire.py" marker "$wire" "$since") || fail "$what: no marker on the wire"
@@ -313,15 +316,15 @@ kill_and_count() {
     fail "$what: the stop watcher corvidd started did not stop the tracks"
   stops+=("$(printf '%-28s %6.0f ms' "stop after $what" "$ms")")
 }
-kill_and_count "SIGKILL" 'kill -KILL $(systemctl show -p MainPID --value corvid)' 0
-kill_and_count "SIGSEGV" 'kill -SEGV $(systemctl show -p MainPID --value corvid)' 0
-kill_and_count "watchdog kill" 'kill -STOP $(systemctl show -p MainPID --value corvid)' 5000
+kill_and_count "SIGKILL" 'kill -KILL $main' 0
+kill_and_count "SIGSEGV" 'kill -SEGV $main' 0
+kill_and_count "watchdog kill" 'kill -STOP $main' 5000
 # The OOM killer as the unit's MemoryMax= calls it when corvidd grows: a
 # limit 128 KiB over what the unit uses, then a training, whose pairs
 # cross it; the unit's limit back once corvidd is gone, for the restart.
 # (Lowering the limit below the use instead kills every process of the
 # unit, the waiting corvid-stop too: not what a growing corvidd meets.)
-kill_and_count "OOM kill" 'old=$(systemctl show -p MainPID --value corvid)
+kill_and_count "OOM kill" 'old=$main
 cur=$(cat /sys/fs/cgroup/system.slice/corvid.service/memory.current)
 systemctl set-property --runtime corvid MemoryMax=$((cur + 131072)); corvidctl train >/dev/null
 for i in $(seq 1 300); do [ "$(systemctl show -p MainPID --value corvid)" != "$old" ] && break; sleep 0.1; done
