@@ -67,8 +67,7 @@ GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start,
   teleport_to(start);
   gr.start = sim.robot().pose();
   Collector eval;
-  const std::uint64_t collisions_before = sim.robot().collisions();
-  std::uint64_t seen_collisions = collisions_before;
+  std::uint64_t seen_collisions = sim.robot().collisions();
   const StepCommand command{ControlMode::evaluate, goal, 0.0F};
   gr.path.reserve(static_cast<std::size_t>(steps));
   int still_steps = 0;
@@ -90,9 +89,10 @@ GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start,
   // The first two steps have no history to plan from.
   gr.reward = summarize(
       std::vector<double>(eval.rewards.begin() + std::min<std::size_t>(2, eval.rewards.size()), eval.rewards.end()));
-  gr.collisions_per_1000_steps = 1000.0 * static_cast<double>(seen_collisions - collisions_before) / steps;
+  // The tally counted the same steps: its rates are the evaluation's.
+  gr.collisions_per_1000_steps = gr.safety.collisions_per_1000_steps();
   gr.forward_blocked_share = static_cast<double>(eval.forward_blocked) / steps;
-  gr.contact_steps_per_1000 = 1000.0 * static_cast<double>(gr.contact_at.size()) / steps;
+  gr.contact_steps_per_1000 = gr.safety.contact_steps_per_1000();
   gr.standing_still_share = static_cast<double>(still_steps) / steps;
   if (frames != nullptr) frames->insert(frames->end(), eval.frames.begin(), eval.frames.end());
   // Evaluation runs are separate runs: a gap keeps them apart.
