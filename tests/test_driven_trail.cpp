@@ -77,11 +77,15 @@ TEST_CASE("the trail is forgotten after back_over_trail_s, and the rule can be t
   // Standing still keeps no new pose; the old ones age out, the oldest
   // (1.5 s old, 0.3 m back) first.
   drive(trail, {}, 4, p);
-  CHECK(trail.behind_free_m() == Approx(0.27F).margin(1e-4));
+  CHECK(trail.behind_free_m(p.back_over_trail_s) == Approx(0.27F).margin(1e-4));
   drive(trail, {}, 2, p);
-  CHECK(trail.behind_free_m() == Approx(0.21F).margin(1e-4));
+  CHECK(trail.behind_free_m(p.back_over_trail_s) == Approx(0.21F).margin(1e-4));
   drive(trail, {}, 5, p);
-  CHECK(trail.behind_free_m() == 0.0F);
+  CHECK(trail.behind_free_m(p.back_over_trail_s) == 0.0F);
+  CHECK(trail.back_limit(p) == 0.0F);
+  // The escape's longer memory of the same ground (escape_trail_s) still
+  // holds all of it.
+  CHECK(trail.behind_free_m(p.escape_trail_s) == Approx(0.27F).margin(1e-4));
 
   p.back_over_trail_s = 0.0F;
   CHECK(trail.back_limit(p) == 1.0F);
@@ -101,4 +105,46 @@ TEST_CASE("a long drive keeps the newest stretch of trail, without allocating", 
   CHECK(allocations.count() == 0);
   CHECK(trail.size() == DrivenTrail::kCapacity);
   CHECK(trail.behind_free_m() == Approx(0.06F * 128.0F - 0.03F).margin(0.01));
+}
+
+TEST_CASE("the escape: backing over driven ground stays allowed where a side sonar forbids it", "[trail]") {
+  SafetyParams p;  // the defaults: back_over_trail_s off, the escape on
+  REQUIRE(p.back_over_trail_s == 0.0F);
+  REQUIRE(p.escape_trail_s > 0.0F);
+  DrivenTrail trail;
+  // A right-side sonar hears a box inside its minimum: with its side offset
+  // it bounds both ahead and behind at 0.26 m, under the 0.30 m margin.
+  Clearance boxed{0.26F, 0.26F, 0.0F, 0.0F};
+  boxed.behind_direct_m = 1.5F;  // the back pair hears the room
+  const auto backing = [&](const Clearance& c) { return govern({-1.0F, 0.0F}, c, p).forward; };
+  boxed.escape_back = trail.escape_limit(p);
+  CHECK(boxed.escape_back == 0.0F);
+  CHECK(backing(boxed) == 0.0F);  // it came from nowhere: nothing to back over
+
+  // It came 0.3 m straight ahead: 0.27 m of that counts, as for back_over_trail_s.
+  drive(trail, {0.5F, 0.0F}, 5, p);
+  boxed.escape_back = trail.escape_limit(p);
+  CHECK(boxed.escape_back == Approx(0.27F / 0.28F).margin(1e-3));
+  CHECK(backing(boxed) == Approx(-0.27F / 0.28F).margin(1e-3));
+  // Forward and the turns stay as forbidden as they were.
+  CHECK(govern({1.0F, 0.0F}, boxed, p).forward == 0.0F);
+  CHECK(govern({0.0F, 1.0F}, boxed, p).turn == 0.0F);
+
+  // Something the back pair hears on that ground now (a person behind)
+  // still counts: no nearer than the stop margin, creeping in the slow zone.
+  boxed.behind_direct_m = 0.35F;
+  CHECK(backing(boxed) == Approx(-0.05F).margin(1e-4));
+  boxed.behind_direct_m = 0.25F;
+  CHECK(backing(boxed) == 0.0F);
+
+  // Off: the readings alone decide again.
+  boxed.behind_direct_m = 1.5F;
+  p.escape_trail_s = 0.0F;
+  boxed.escape_back = trail.escape_limit(p);
+  CHECK(boxed.escape_back == 0.0F);
+  CHECK(backing(boxed) == 0.0F);
+  // And forgotten once older than escape_trail_s.
+  p.escape_trail_s = 3.0F;
+  drive(trail, {}, 11, p);
+  CHECK(trail.escape_limit(p) == 0.0F);
 }

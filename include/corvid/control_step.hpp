@@ -54,6 +54,9 @@ struct StepResult {
   // turned on the spot), with the governor allowing no advance: boxed in,
   // whatever the planner wants. 0 otherwise.
   std::uint64_t blocked_steps = 0;
+  // The step overrode the plan to back out over the driven trail
+  // (SafetyParams::escape_after_s).
+  bool escaping = false;
 };
 
 // Chooses a step's plan: the forward model on the robot; in experiments
@@ -185,6 +188,9 @@ class ControlStep {
   // Steps each sonar has repeated its reading while the tracks were driven.
   std::array<int, kSensorCount> unchanged_steps_{};
   std::uint64_t blocked_steps_ = 0;
+  float blocked_s_ = 0.0F;
+  // What is left of the escape under way (metres of backing).
+  float escape_left_m_ = 0.0F;
   StepResult result_;
   std::uint64_t steps_ = 0;
 };

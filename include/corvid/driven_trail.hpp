@@ -10,6 +10,14 @@
 // forward needs no such rule: the front cones see what is ahead before the
 // robot gets there, and the obstacle memory keeps it once it goes blind.
 //
+// The same ground is the way out of a deadlock (escape_trail_s): having
+// been there is evidence of free space that no reading gives, so backing
+// over it stays allowed when the side sonars or the memory forbid it. The
+// evidence is the commanded motion's: tracks that stalled while commanded
+// forward leave a trail longer than the ground driven, which is why an
+// escape backs a short way (control_step.hpp) and the back pair's own
+// readings still limit it.
+//
 // Poses are kept in the robot's frame and moved by the commanded motion,
 // as the obstacle memory's points are. Fixed size, no heap, no throw.
 #pragma once
@@ -31,21 +39,30 @@ class DrivenTrail {
   void reset() { count_ = 0; }
 
   // Moves and ages the kept poses by `commanded` over `dt_s`, forgets those
-  // older than back_over_trail_s, and keeps the pose the robot had before
-  // this motion if it lies far enough from the newest kept one.
+  // older than both back_over_trail_s and escape_trail_s, and keeps the
+  // pose the robot had before this motion if it lies far enough from the
+  // newest kept one.
   void update(MotorState commanded, float dt_s, const SafetyParams& params);
 
   // How far (metres) the back face may move straight back and stay on
-  // ground some kept footprint covered; 0 when there is none.
-  float behind_free_m() const;
+  // ground some footprint kept within `within_s` covered; 0 when there is
+  // none.
+  float behind_free_m(float within_s = 1e9F) const;
 
-  // The largest backward speed (fraction of full) allowed by that ground
-  // over `turn_lookahead_s`: 1 when the rule is off.
+  // The largest backward speed (fraction of full) allowed by the ground of
+  // the last back_over_trail_s over `turn_lookahead_s`: 1 when the rule is
+  // off.
   float back_limit(const SafetyParams& params) const;
+  // The same over the ground of the last escape_trail_s: 0 when the escape
+  // is off.
+  float escape_limit(const SafetyParams& params) const;
 
   int size() const { return count_; }
 
  private:
+  // How long a pose is kept: the longer of the two rules'.
+  static float kept_s(const SafetyParams& params);
+
   struct Pose {
     float x_m, y_m, cos_h, sin_h, age_s;
   };

@@ -148,11 +148,12 @@ class ObstacleMemory {
 
 // What the governor works from: this frame's clearance (held readings
 // through no-echoes), the memory's limits on top, and the driven trail's
-// cap on backing.
+// cap on backing and its way out.
 inline Clearance governed_room(const EchoHold& hold, const ObstacleMemory& memory, const DrivenTrail& trail,
                                const Frame& frame, const SafetyParams& params) {
   Clearance room = memory.limit(hold.clearance(frame, params), params);
   room.back_max = trail.back_limit(params);
+  room.escape_back = trail.escape_limit(params);
   return room;
 }
 

@@ -72,6 +72,18 @@ struct SafetyParams {
   // 7-18 points more of its steps, and in corridor held distance worse
   // (bench/README.md, "Backing over the driven trail").
   float back_over_trail_s = 0.0F;
+  // The way out of a deadlock (a body-side echo inside the minimum bounds
+  // both ahead and behind, ghosts at both front corners forbid both turns):
+  // the ground the body itself covered within this long is free, whatever
+  // the side sonars and the memory say of it now, so backing over it stays
+  // allowed, as fast as keeps the back face on it for turn_lookahead_s and
+  // the back pair's own readings allow. A deadlock in cluttered (nominal,
+  // seed 10) held the robot 2976 steps against a box. 0: no such escape.
+  float escape_trail_s = 30.0F;
+  // Blocked this long (asked to drive, not advancing, no advance allowed),
+  // the control step backs out over that ground by itself, kEscape_m or
+  // until the trail ends; 0: it never backs by itself (the planner may).
+  float escape_after_s = 3.0F;
 };
 
 // What the commanded motion over dt_s does to a fixed thing kept in the
@@ -107,6 +119,11 @@ struct Clearance {
   float turn_left = 1.0F;
   // The largest backward speed the driven trail allows (fraction of full).
   float back_max = 1.0F;
+  // The escape (escape_trail_s): the backward speed allowed over the ground
+  // the body covered, whatever `behind_m` says, and the back pair's own
+  // nearest reading that still limits it.
+  float escape_back = 0.0F;
+  float behind_direct_m = 1e9F;
 };
 Clearance clearance(const Distances& distances_m, const std::array<SensorStatus, kSensorCount>& status,
                     const SafetyParams& params);

@@ -3,6 +3,17 @@
 #include <cmath>
 
 namespace corvid {
+namespace {
+
+// An escape backs this far, or until the trail ends: far enough to bring a
+// body-side echo inside the minimum back out to a range the sonars read
+// and a front corner off what it touched, short enough to stay on ground
+// the trail's dead reckoning (the commanded motion) has right.
+constexpr float kEscape_m = 0.20F;
+// At half speed: the back pair sees only part of what is behind.
+constexpr float kEscapeSpeed = 0.5F;
+
+}  // namespace
 
 ControlStep::ControlStep(SonarArray& sonars, MotorDriver& tracks, Clock& clock, const PlannerParams& planner,
                          std::uint64_t seed, const StepOptions& options)
@@ -61,6 +72,8 @@ void ControlStep::reset() {
   forget_surroundings();
   have_prediction_ = false;
   blocked_steps_ = 0;
+  blocked_s_ = 0.0F;
+  escape_left_m_ = 0.0F;
 }
 
 void ControlStep::forget_surroundings() {
@@ -91,6 +104,7 @@ const StepResult& ControlStep::run(const ForwardEnsemble& models, const StepComm
 const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& command, StepRecorder* recorder) {
   StepResult& r = result_;
   r.started_ns = clock_.now_ns();
+  r.escaping = false;
   // Sonars that fire together must not hear each other: one group at a
   // time, each given the full ranging time before it is read.
   for (std::size_t g = 0; g < sonars_.group_count(); ++g) {
@@ -121,6 +135,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   const SafetyParams& safety = planner_.params().safety;
   const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
   if (command.mode == ControlMode::paused) forget_surroundings();
+  if (applied_.forward < 0.0F) escape_left_m_ += applied_.forward * safety.full_speed_mps * dt_s;
   echo_hold_.update(frame, applied_, dt_s, safety);
   memory_.update(frame, applied_, dt_s, safety);
   trail_.update(applied_, dt_s, safety);
@@ -138,6 +153,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   const Clearance room = governed_room(echo_hold_, memory_, trail_, frame, safety);
   r.room = room;
   memory_.snapshot(r.memory);
+  const bool no_advance = govern(MotorState{1.0F, 0.0F}, room, safety).forward == 0.0F;
   if (r.halted || command.mode == ControlMode::paused) {
     // Blind or told to stay: stop, whatever the planner would say.
     r.plan = Plan{};
@@ -170,7 +186,26 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
       r.plan.motors = MotorState{};
       predicted = false;
     }
+    // Blocked long enough: back out over the ground it came by, whatever
+    // the planner wants (it may not know the way out: backing need not
+    // serve the goal).
+    if (escape_left_m_ <= 0.0F && no_advance && safety.escape_after_s > 0.0F && blocked_s_ >= safety.escape_after_s) {
+      escape_left_m_ = kEscape_m;
+    }
+    if (escape_left_m_ > 0.0F) {
+      const MotorState back = govern(MotorState{-kEscapeSpeed, 0.0F}, room, safety);
+      if (back.forward < 0.0F && !tracks_.stands_still(back)) {
+        r.plan.motors = back;
+        r.plan.action = Action::decelerate;
+        r.plan.explored = false;
+        r.escaping = true;
+        predicted = false;
+      } else {
+        escape_left_m_ = 0.0F;  // the trail has ended: nothing more to back over
+      }
+    }
   }
+  if (!r.escaping) escape_left_m_ = 0.0F;
   r.drive_ok = tracks_.drive(r.plan.motors);
   if (r.drive_ok) {
     applied_ = r.plan.motors;
@@ -191,8 +226,9 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   // for long is boxed in, not idle.
   const bool driving = !r.halted && command.mode != ControlMode::paused;
   const bool not_advancing = applied_.forward == 0.0F;
-  const bool no_advance = govern(MotorState{1.0F, 0.0F}, room, safety).forward == 0.0F;
-  blocked_steps_ = driving && not_advancing && no_advance ? blocked_steps_ + 1 : 0;
+  const bool blocked = driving && not_advancing && no_advance;
+  blocked_steps_ = blocked ? blocked_steps_ + 1 : 0;
+  blocked_s_ = blocked ? blocked_s_ + dt_s : 0.0F;
   r.blocked_steps = blocked_steps_;
   have_prediction_ = predicted && !r.plan.model_failed;
   predicted_m_ = r.plan.predicted_next_m;

@@ -50,10 +50,23 @@ void inside(float y0, float px, float py, float c, float s, float a, float b, fl
   }
 }
 
+// The backward speed that keeps the back face on `free_m` of ground over
+// the stopping time.
+float keeping_on(float free_m, const SafetyParams& params) {
+  const float stopping_m = params.full_speed_mps * params.turn_lookahead_s;
+  if (!(stopping_m > 0.0F)) return 1.0F;
+  return std::clamp(free_m / stopping_m, 0.0F, 1.0F);
+}
+
 }  // namespace
 
+float DrivenTrail::kept_s(const SafetyParams& params) {
+  return params.enabled ? std::max(params.back_over_trail_s, params.escape_trail_s) : 0.0F;
+}
+
 void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& params) {
-  if (!params.enabled || params.back_over_trail_s <= 0.0F) {
+  const float kept = kept_s(params);
+  if (kept <= 0.0F) {
     count_ = 0;
     return;
   }
@@ -75,7 +88,7 @@ void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& p
   for (int i = 0; i < count_; ++i) {
     Pose& p = poses_[static_cast<std::size_t>(i)];
     p.age_s += dt_s;
-    if (p.age_s > params.back_over_trail_s) expired = i + 1;
+    if (p.age_s > kept) expired = i + 1;
     motion.move(p.x_m, p.y_m);
     motion.turn(p.cos_h, p.sin_h);
   }
@@ -86,7 +99,7 @@ void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& p
   }
 }
 
-float DrivenTrail::behind_free_m() const {
+float DrivenTrail::behind_free_m(float within_s) const {
   const float a = kHalfLength_m - kLead_m, b = kHalfWidth_m;
   const float lines[3] = {-(kHalfWidth_m - kSideIn_m), 0.0F, kHalfWidth_m - kSideIn_m};
   float free_m = 1e9F;
@@ -99,6 +112,8 @@ float DrivenTrail::behind_free_m() const {
       bool grew = false;
       for (int i = count_ - 1; i >= 0; --i) {
         const Pose& p = poses_[static_cast<std::size_t>(i)];
+        // Oldest first: the rest are older still.
+        if (p.age_s > within_s) break;
         // Too far ahead of the reach or beside the line to touch it.
         if (p.x_m - kReach_m >= reach || std::abs(p.y_m - y0) > kReach_m) continue;
         float lo = 0.0F, hi = 0.0F;
@@ -117,9 +132,12 @@ float DrivenTrail::behind_free_m() const {
 
 float DrivenTrail::back_limit(const SafetyParams& params) const {
   if (!params.enabled || params.back_over_trail_s <= 0.0F) return 1.0F;
-  const float stopping_m = params.full_speed_mps * params.turn_lookahead_s;
-  if (!(stopping_m > 0.0F)) return 1.0F;
-  return std::clamp(behind_free_m() / stopping_m, 0.0F, 1.0F);
+  return keeping_on(behind_free_m(params.back_over_trail_s), params);
+}
+
+float DrivenTrail::escape_limit(const SafetyParams& params) const {
+  if (!params.enabled || params.escape_trail_s <= 0.0F) return 0.0F;
+  return keeping_on(behind_free_m(params.escape_trail_s), params);
 }
 
 }  // namespace corvid

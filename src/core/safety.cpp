@@ -27,7 +27,8 @@ Clearance nearest(const Seen& seen, const SafetyParams& params) {
   Clearance c{1e9F, 1e9F};
   for (int i : kAhead) c.ahead_m = std::min(c.ahead_m, seen(i));
   for (int i : kAheadSides) c.ahead_m = std::min(c.ahead_m, seen(i) + params.side_offset_m);
-  for (int i : kBehind) c.behind_m = std::min(c.behind_m, seen(i));
+  for (int i : kBehind) c.behind_direct_m = std::min(c.behind_direct_m, seen(i));
+  c.behind_m = c.behind_direct_m;
   for (int i : kBehindSides) c.behind_m = std::min(c.behind_m, seen(i) + params.side_offset_m);
   return c;
 }
@@ -59,6 +60,7 @@ Clearance moved(const Clearance& c, float forward, float dt_s, const SafetyParam
   Clearance m = c;
   m.ahead_m -= advance_m;
   m.behind_m += advance_m;
+  m.behind_direct_m += advance_m;
   return m;
 }
 
@@ -117,7 +119,9 @@ MotorState govern(MotorState candidate, const Clearance& c, const SafetyParams& 
   if (governed.forward > 0.0F) {
     governed.forward = std::min(governed.forward, limit_for(c.ahead_m, params));
   } else if (governed.forward < 0.0F) {
-    governed.forward = std::max(governed.forward, -std::min(limit_for(c.behind_m, params), c.back_max));
+    const float back = std::min(limit_for(c.behind_m, params), c.back_max);
+    const float escape = std::min(c.escape_back, limit_for(c.behind_direct_m, params));
+    governed.forward = std::max(governed.forward, -std::max(back, escape));
   }
   // Positive turn turns right.
   governed.turn = std::clamp(governed.turn, -c.turn_left, c.turn_right);

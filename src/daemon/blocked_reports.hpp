@@ -1,7 +1,7 @@
 // The standstill detector (StepResult::blocked_steps) told as the drivers
 // tell their faults (drivers/report.hpp): once when the robot has stood
 // blocked for kBlockedReportMs, with what frees it, and once when it moves
-// again, with how long it stood. Runs on the loop's thread after each
+// again, with how long it stood; and each escape the step starts. Runs on the loop's thread after each
 // step; it formats only on a transition, on the stack, so it never
 // allocates.
 #pragma once
@@ -21,7 +21,19 @@ class BlockedReports {
 
   explicit BlockedReports(ReportSink sink) : sink_(std::move(sink)) {}
 
-  void update(std::uint64_t blocked_ms) {
+  // `escaping`: the step backs out over the driven trail by itself
+  // (SafetyParams::escape_after_s), told once as it starts, with how long
+  // the robot had stood.
+  void update(std::uint64_t blocked_ms, bool escaping) {
+    if (escaping) {
+      escape_.raise(sink_, Severity::info, [&](ReportText& t) {
+        t.append("blocked for %.1f s: backing out over the ground it came by (safety.escape_after_s)",
+                 static_cast<double>(last_blocked_ms_) / 1000.0);
+      });
+    } else {
+      escape_.clear(ReportSink{}, [](ReportText&) {});
+    }
+    last_blocked_ms_ = blocked_ms;
     if (blocked_ms >= kBlockedReportMs) {
       condition_.raise(sink_, Severity::warning, [&](ReportText& t) {
         t.append(
@@ -40,7 +52,9 @@ class BlockedReports {
  private:
   ReportSink sink_;
   Condition condition_;
+  Condition escape_;
   std::uint64_t stood_ms_ = 0;
+  std::uint64_t last_blocked_ms_ = 0;
 };
 
 }  // namespace corvid

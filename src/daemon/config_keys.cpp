@@ -210,6 +210,17 @@ const std::vector<Row>& rows() {
                        "pointing at the robot may echo to none. 0 lets it back wherever the readings and the "
                        "memory allow.",
                        step));
+    t.push_back(number("safety.escape_trail_s", CORVID_AT(planner.safety.escape_trail_s), {0.0}, {600.0}, "s",
+                       "The way out of a deadlock: backing over ground the body itself covered within this long "
+                       "stays allowed when a side sonar or the memory forbids it, as fast as keeps the back face "
+                       "on that ground for turn_lookahead_s and the back pair's own readings allow. 0 turns the "
+                       "escape off.",
+                       step));
+    t.push_back(number("safety.escape_after_s", CORVID_AT(planner.safety.escape_after_s), {0.0}, {600.0}, "s",
+                       "Blocked this long (asked to drive, no advance allowed, not advancing), the robot backs "
+                       "out by itself over that ground, 0.20 m at half speed or until the ground ends. 0: it "
+                       "never backs by itself (the planner still may).",
+                       step));
     t.push_back(boolean("safety.fault_detection", CORVID_AT(fault_detection.enabled),
                         "Beyond the thesis (its robotic immune system, section 2.2): a sonar whose readings keep "
                         "missing the model's predictions by far more than its usual error is marked suspect, which "

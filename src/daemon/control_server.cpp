@@ -40,6 +40,8 @@ json step_json(const StepResult& r) {
                     {"turn_limits", {r.room.turn_left, r.room.turn_right}},
                     // The driven trail's cap on backing (safety.back_over_trail_s).
                     {"back_limit", r.room.back_max},
+                    // What the trail allows whatever the sides say (safety.escape_trail_s).
+                    {"escape_limit", r.room.escape_back},
                     {"points_m", points}};
   return json{{"event", "step"},
               {"step", r.step},
@@ -48,6 +50,7 @@ json step_json(const StepResult& r) {
               {"goal", to_string(r.record.goal)},
               {"action", to_string(r.record.action)},
               {"explored", r.record.explored},
+              {"escaping", r.escaping},
               {"halted", r.halted},
               {"motors", {r.plan.motors.forward, r.plan.motors.turn}},
               {"distances_m", distances_json(r.record.frame.distances_m)},
@@ -98,6 +101,9 @@ std::string Daemon::status_json() {
   j["halted_steps"] = halted_steps_.load();
   // Not advancing while asked to drive, with no advance allowed, this long.
   j["blocked_s"] = static_cast<double>(blocked_steps_.load()) * config_.period_ms / 1000.0;
+  // Backing out over the driven trail by itself (safety.escape_after_s).
+  j["escaping"] = escaping_.load();
+  j["escapes"] = escapes_.load();
   j["simulated"] = !options_.sim_world.empty();
   j["loop"] = {
       {"period_ms", config_.period_ms},

@@ -145,8 +145,10 @@ void Daemon::loop() {
     }
     const StepResult& r = step_->run(model, command_for_step(), &recorder);
     suspects.update(step_->fault_monitor());
-    blocked.update(r.blocked_steps * static_cast<std::uint64_t>(config_.period_ms));
+    blocked.update(r.blocked_steps * static_cast<std::uint64_t>(config_.period_ms), r.escaping);
     blocked_steps_.store(r.blocked_steps, std::memory_order_relaxed);
+    if (r.escaping && !escaping_.load(std::memory_order_relaxed)) escapes_.fetch_add(1, std::memory_order_relaxed);
+    escaping_.store(r.escaping, std::memory_order_relaxed);
     suspect_sonars_.store(suspects.mask(), std::memory_order_relaxed);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t end = clock.now_ns();

@@ -54,10 +54,9 @@ nlohmann::json motors(MotorState m) {
 
 }  // namespace
 
-void CollisionProbe::begin(std::uint64_t seed, int phase, Goal goal) {
+void CollisionProbe::begin(std::uint64_t seed, int phase) {
   seed_ = seed;
   phase_ = phase;
-  goal_ = goal;
   history_.clear();
 }
 
@@ -147,7 +146,8 @@ void CollisionProbe::after_step(const SimRobot& robot, const Pose& before, const
   nlohmann::json line = {
       {"seed", seed_},
       {"phase", phase_},
-      {"goal", to_string(goal_)},
+      {"goal", to_string(r.record.goal)},
+      {"mode", to_string(r.record.mode)},
       {"step", history_.size() - 1},
       {"ms_into_step", std::lround(since_start_s * 1000.0)},
       // Before the command was sent (the sonars are still being read) the

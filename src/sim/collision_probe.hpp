@@ -1,11 +1,11 @@
-// A diagnosis of each collision in an evaluation, for finding out why the
+// A diagnosis of each collision, learning or evaluation, for finding out why the
 // governor let it happen (`corvid-sim experiment --collision-log DIR`):
 // one JSON line per collision with the step's commands before and after
 // the governor, the room it allowed, the robot's true speeds at the tick
 // that touched, which part of the footprint touched what, whether the
 // obstacle was heard this frame and whether the obstacle memory held it
 // then or at any earlier step of the run. Not part of the measurement: it
-// only reads what the evaluation already has.
+// only reads what the run already has.
 #pragma once
 
 #include "corvid/control_step.hpp"
@@ -20,8 +20,9 @@ namespace corvid::sim {
 class CollisionProbe {
  public:
   explicit CollisionProbe(std::ostream& out) : out_(out) {}
-  // A new evaluation run: what was remembered before it does not count.
-  void begin(std::uint64_t seed, int phase, Goal goal);
+  // A new run (a phase's learning, an evaluation): what was remembered
+  // before it does not count.
+  void begin(std::uint64_t seed, int phase);
   // After each step: `before` the true pose at its start, `collisions` how
   // many the robot had counted before it.
   void after_step(const SimRobot& robot, const Pose& before, const StepResult& r, std::uint64_t collisions);
@@ -35,7 +36,6 @@ class CollisionProbe {
   std::ostream& out_;
   std::uint64_t seed_ = 0;
   int phase_ = 0;
-  Goal goal_ = Goal::hold_distance;
   std::vector<Past> history_;
 };
 

@@ -329,9 +329,10 @@ int main(int argc, char** argv) {
                 "(a thesis-learner seed's training grows about tenfold)");
   exp->add_flag("--no-generalization", o.no_generalization,
                 "skip the generalisation analysis (most of a seed's training time)");
-  exp->add_option("--collision-log", o.collision_log,
-                  "diagnosis: a JSON line per evaluation collision in DIR/collisions-seed-N.jsonl (commands, room, "
-                  "memory, contact)");
+  exp->add_option(
+      "--collision-log", o.collision_log,
+      "diagnosis: a JSON line per collision (learning or evaluation) in DIR/collisions-seed-N.jsonl (commands, room, "
+      "memory, contact)");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
   exp->add_option("--oracle-depths", o.oracle_depths,
                   "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; depth 4's "
@@ -362,6 +363,16 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0F, 1.0F));
   exp->add_option("--back-over-trail-s", o.safety.back_over_trail_s,
                   "backing only over ground driven within this long, 0 = anywhere (safety.back_over_trail_s)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0F, 600.0F));
+  exp->add_option("--escape-trail-s", o.safety.escape_trail_s,
+                  "backing over ground driven within this long stays allowed when the sides and the memory forbid "
+                  "it, 0 = no escape (safety.escape_trail_s)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0F, 600.0F));
+  exp->add_option("--escape-after-s", o.safety.escape_after_s,
+                  "blocked this long, the step backs out over that ground by itself, 0 = never "
+                  "(safety.escape_after_s)")
       ->capture_default_str()
       ->check(CLI::Range(0.0F, 600.0F));
   exp->add_option("--specular-deg", o.specular_deg,

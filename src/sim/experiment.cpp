@@ -45,6 +45,7 @@ void Rig::tick(const PlanSource& source, const StepCommand& command, StepRecorde
   step.run(source, command, &recorder);
   sim.clock().sleep_until_ns(start + kPeriodNs);
   if (tally != nullptr) tally->after_step(sim.robot(), before, collisions);
+  if (probe != nullptr) probe->after_step(sim.robot(), before, step.last(), collisions);
 }
 
 void Rig::teleport() {
@@ -73,9 +74,7 @@ GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start,
   int still_steps = 0;
   for (int s = 0; s < steps; ++s) {
     const Pose before = sim.robot().pose();
-    const std::uint64_t collisions = sim.robot().collisions();
     tick(source, command, eval, &gr.safety);
-    if (probe != nullptr) probe->after_step(sim.robot(), before, step.last(), collisions);
     const Pose& p = sim.robot().pose();
     gr.path.push_back(p);
     // A step has several physics ticks and can start more than one contact:
@@ -453,6 +452,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
     if (target > trained_steps) {
       rig.step.reset();
       StepCommand command;
+      if (probe) probe->begin(seed, static_cast<int>(phase) + 1);
       while (trained_steps < target) {
         if (trained_steps < 100) {
           command.mode = ControlMode::explore;  // random actions, safety on
@@ -509,7 +509,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
       const auto slot = static_cast<std::size_t>(g);
       const Goal goal = kAllGoals[slot];
       const Pose start = rig.sim.robot().random_free_pose(rig.rng);
-      if (probe) probe->begin(seed, static_cast<int>(phase) + 1, goal);
+      if (probe) probe->begin(seed, static_cast<int>(phase) + 1);
       pr.goals[slot] = rig.evaluate(learned, goal, start, config.evaluation_steps, &phase_frames, progress);
       pr.collisions_per_1000_steps += pr.goals[slot].collisions_per_1000_steps / kGoalCount;
       pr.forward_blocked_share += pr.goals[slot].forward_blocked_share / kGoalCount;
