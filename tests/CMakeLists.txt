@@ -37,6 +37,7 @@ set(corvid_test_sources
   test_safety_tally.cpp
   test_envelope.cpp
   test_standstill.cpp
+  test_stall.cpp
   test_oracle.cpp
   test_oracle_timing.cpp
   test_experiment.cpp

@@ -45,6 +45,27 @@ class KnowsTheRoom final : public PlanSource {
   Distances room_m_;
 };
 
+// Full speed ahead, always: the governor alone decides what happens (a
+// reckless plan source, as a test of the governor and nothing else).
+class FullAhead final : public PlanSource {
+ public:
+  Plan plan(const Planner&, const History& history, const Clearance&, Goal, float, Rng&) const override {
+    Plan p;
+    p.action = Action::accelerate;
+    p.motors = MotorState{1.0F, 0.0F};
+    p.predicted_next_m = history.last.distances_m;
+    return p;
+  }
+};
+
+// The fake bus's readings do not follow the motion, which the stall
+// detector rightly takes for a stall: off, but where a test turns it on.
+inline PlannerParams rig_planner() {
+  PlannerParams p;
+  p.safety.stall_detection = false;
+  return p;
+}
+
 struct StepRig {
   ManualClock clock;
   sim::FakeSrf02Bus bus{clock};
@@ -76,7 +97,7 @@ struct StepRig {
             Srf02ArrayConfig{}, reports.sink()),
         link(serial, SabertoothConfig{}, reports.sink(),
              [this](Severity, const char* text) { supervisor_reports.emplace_back(text); }),
-        step(sonars, link, clock, PlannerParams{}, 7, options) {
+        step(sonars, link, clock, rig_planner(), 7, options) {
     serial.keep_bytes(false);
     bus.keep_transfers(false);
     REQUIRE(link.supervise(clock.now_ms()));

@@ -81,3 +81,24 @@ TEST_CASE("corvidd escapes a deadlock: blocked, it backs out over the ground it 
   CHECK(free.value("blocked_s", 1.0) == 0.0);
   CHECK(d.stop() == 0);
 }
+
+TEST_CASE("corvidd finds a stalled drive from its readings, refuses that way and says so") {
+  const auto dir = scratch_dir("daemon_stall");
+  { std::ofstream(dir / "open.toml") << "name = \"open\"\n[[walls]]\npoints = [[0,0],[8,0],[8,8],[0,8]]\n"; }
+  SimDaemon d(dir, shipped_config(), {}, {}, "10", dir / "open.toml");
+  d.status_when([](const json& s) { return s.value("steps", 0) >= 30; });
+  REQUIRE(d.status().value("stalls", -1) == 0);
+  // The tracks take their power, the body stays where it is: whatever the
+  // planner drives straight, no sonar sees the room move.
+  REQUIRE(d.ask(R"({"request":"fault","device":"motor_driver","fault":"stall"})")["ok"] == true);
+  const json stalled = d.status_when([](const json& s) { return s.value("stalls", 0) >= 1; });
+  REQUIRE(stalled.value("stalls", 0) >= 1);
+  CHECK(d.log_shows("no sonar saw the room move; that way is refused until the robot has moved 0.10 m"));
+  REQUIRE(d.ask(R"({"request":"fault","device":"motor_driver","fault":"none"})")["ok"] == true);
+  // Moving again, it finds no more stalls than it had.
+  const int found = d.status().value("stalls", 0);
+  const int from = d.status().value("steps", 0);
+  const json later = d.status_when([from](const json& s) { return s.value("steps", 0) >= from + 100; });
+  CHECK(later.value("stalls", 0) <= found + 1);
+  CHECK(d.stop() == 0);
+}

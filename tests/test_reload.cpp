@@ -46,6 +46,7 @@ std::string every_runtime_key_changed() {
       {"back_over_trail_s = 0.0", "back_over_trail_s = 60.0"},
       {"escape_trail_s = 30.0", "escape_trail_s = 20.0"},
       {"escape_after_s = 3.0", "escape_after_s = 5.0"},
+      {"stall_detection = true", "stall_detection = false"},
       {"level_weights = [1.0, 2.0, 3.0, 4.0]", "level_weights = [1.0, 3.0]"},
       {"fault_detection = false", "fault_detection = true"},
       {"fault_warmup_steps = 300", "fault_warmup_steps = 200"},

@@ -15,21 +15,9 @@
 using namespace corvid;
 
 using Rig = corvid::test::StepRig;
+using corvid::test::FullAhead;
 
 namespace {
-
-// Full speed ahead, always: the governor alone decides what happens (a
-// reckless plan source, as a test of the governor and nothing else).
-class FullAhead final : public PlanSource {
- public:
-  Plan plan(const Planner&, const History& history, const Clearance&, Goal, float, Rng&) const override {
-    Plan p;
-    p.action = Action::accelerate;
-    p.motors = MotorState{1.0F, 0.0F};
-    p.predicted_next_m = history.last.distances_m;
-    return p;
-  }
-};
 
 bool moving(const MotorState& m) {
   return m.forward != 0.0F || m.turn != 0.0F;
@@ -127,7 +115,7 @@ TEST_CASE("a deadlock is escaped: blocked for escape_after_s, the robot backs ou
   Rig rig;
   const FullAhead ahead;
   rig.source = &ahead;
-  PlannerParams planner;
+  PlannerParams planner = test::rig_planner();
   SafetyParams& safety = planner.safety;
   const bool came_by = GENERATE(true, false);
   const bool escape_on = GENERATE(true, false);

@@ -18,6 +18,7 @@
 #include "corvid/fault_detection.hpp"
 #include "corvid/obstacle_memory.hpp"
 #include "corvid/planner.hpp"
+#include "corvid/stall_detector.hpp"
 
 #include <array>
 #include <cstdint>
@@ -55,8 +56,12 @@ struct StepResult {
   // whatever the planner wants. 0 otherwise.
   std::uint64_t blocked_steps = 0;
   // The step overrode the plan to back out over the driven trail
-  // (SafetyParams::escape_after_s).
+  // (SafetyParams::escape_after_s), or to pull away from a stall.
   bool escaping = false;
+  // The direction the tracks were found stalled in (stall_detector.hpp),
+  // refused until the robot has moved the other way or turned: +1
+  // forward, -1 backing, 0 none.
+  int stalled = 0;
 };
 
 // Chooses a step's plan: the forward model on the robot; in experiments
@@ -158,6 +163,9 @@ class ControlStep {
 
  private:
   void mark_stuck_sonars(Frame& frame);
+  // Takes the frame's evidence of a stall and lets a stalled direction go
+  // once the robot has moved away.
+  void watch_for_stall(const Frame& frame, float dt_s, const SafetyParams& safety);
 
   SonarArray& sonars_;
   MotorDriver& tracks_;
@@ -189,8 +197,17 @@ class ControlStep {
   std::array<int, kSensorCount> unchanged_steps_{};
   std::uint64_t blocked_steps_ = 0;
   float blocked_s_ = 0.0F;
-  // What is left of the escape under way (metres of backing).
+  StallDetector stall_;
+  int stalled_ = 0;
+  bool stall_found_ = false;  // on this frame
+  float stalled_s_ = 0.0F;
+  float unstalled_m_ = 0.0F;  // moved away since (metres, commanded)
+  float unstalled_rad_ = 0.0F;
+  // What is left of the escape under way (metres), and its way: -1 backing
+  // out of a deadlock or off a stall driving forward, +1 forward off one
+  // backing.
   float escape_left_m_ = 0.0F;
+  int escape_dir_ = -1;
   StepResult result_;
   std::uint64_t steps_ = 0;
 };

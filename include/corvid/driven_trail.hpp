@@ -57,6 +57,11 @@ class DrivenTrail {
   // is off.
   float escape_limit(const SafetyParams& params) const;
 
+  // Takes back `advance_m` of commanded motion that did not happen (a
+  // stall) from the poses at least `older_s` old: the ground it claimed
+  // behind was never driven.
+  void undo(float advance_m, float older_s);
+
   int size() const { return count_; }
 
  private:

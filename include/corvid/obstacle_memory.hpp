@@ -105,6 +105,17 @@ class ObstacleMemory {
   // circle. Unchanged when the governor or the memory is off.
   Clearance limit(Clearance sonars, const SafetyParams& params) const;
 
+  // Something felt, not heard: a stall against the front face (direction
+  // +1) or the back (-1). Leaves points across that face, which no sonar
+  // placed; kept while they lie in the blind ring round the body, as any
+  // point there is.
+  void feel(int direction, const SafetyParams& params);
+
+  // Takes back `advance_m` of commanded motion that did not happen (a
+  // stall) from the points at least `older_s` old, which it moved whole;
+  // a point placed during it moved by part of it only and stays.
+  void undo(float advance_m, float older_s);
+
   int size() const { return count_; }
   const RememberedPoint& point(int i) const { return points_[static_cast<std::size_t>(i)]; }
   // How far the nearest point is from the footprint's edge (its radius

@@ -84,6 +84,10 @@ struct SafetyParams {
   // the control step backs out over that ground by itself, kEscape_m or
   // until the trail ends; 0: it never backs by itself (the planner may).
   float escape_after_s = 3.0F;
+  // A stall seen from the readings (stall_detector.hpp): the direction is
+  // refused, the face felt goes into the memory, the dead reckoning takes
+  // the motion back, and the step pulls 0.10 m away.
+  bool stall_detection = true;
 };
 
 // What the commanded motion over dt_s does to a fixed thing kept in the

@@ -5,13 +5,18 @@
 namespace corvid {
 namespace {
 
-// An escape backs this far, or until the trail ends: far enough to bring a
+// An escape from a deadlock backs this far, or until the trail ends: far enough to bring a
 // body-side echo inside the minimum back out to a range the sonars read
 // and a front corner off what it touched, short enough to stay on ground
 // the trail's dead reckoning (the commanded motion) has right.
 constexpr float kEscape_m = 0.20F;
 // At half speed: the back pair sees only part of what is behind.
 constexpr float kEscapeSpeed = 0.5F;
+// A stalled direction stays refused until the robot has moved
+// StallDetector::kPullAway_m the other way or turned this much (the face
+// now meets it at another angle), or for memory_timeout_s, after which it
+// may try again.
+constexpr float kUnstall_rad = 0.3F;
 
 }  // namespace
 
@@ -51,6 +56,37 @@ void ControlStep::mark_stuck_sonars(Frame& frame) {
   }
 }
 
+void ControlStep::watch_for_stall(const Frame& frame, float dt_s, const SafetyParams& safety) {
+  stall_found_ = false;
+  if (!safety.enabled || !safety.stall_detection) {
+    stalled_ = 0;
+    return;
+  }
+  const StallDetector::Stall found = stall_.update(frame, applied_, dt_s, safety);
+  stall_found_ = found.direction != 0;
+  if (stall_found_) {
+    // The dead reckoning moved the memory and the trail by motion that did
+    // not happen: what was behind a robot pushing forward is no nearer.
+    memory_.undo(found.travel_m, found.over_s);
+    trail_.undo(found.travel_m, found.over_s);
+    memory_.feel(found.direction, safety);
+    stalled_ = found.direction;
+    stalled_s_ = 0.0F;
+    unstalled_m_ = 0.0F;
+    unstalled_rad_ = 0.0F;
+    return;
+  }
+  if (stalled_ == 0) return;
+  stalled_s_ += dt_s;
+  const float advance_m = applied_.forward * safety.full_speed_mps * dt_s;
+  if ((advance_m > 0.0F) != (stalled_ > 0)) unstalled_m_ += std::abs(advance_m);
+  unstalled_rad_ += std::abs(applied_.turn) * safety.full_turn_rps * dt_s;
+  if (unstalled_m_ >= StallDetector::kPullAway_m || unstalled_rad_ >= kUnstall_rad ||
+      stalled_s_ >= safety.memory_timeout_s) {
+    stalled_ = 0;
+  }
+}
+
 bool ControlStep::set_planner(const PlannerParams& params) {
   // Checked here, by the constructor's own check, so that it cannot throw
   // in the loop.
@@ -80,6 +116,9 @@ void ControlStep::forget_surroundings() {
   echo_hold_.reset();
   memory_.reset();
   trail_.reset();
+  // Freed by hand, it may have been moved off what it pushed against.
+  stall_.reset();
+  stalled_ = 0;
 }
 
 bool ControlStep::stop() {
@@ -135,10 +174,13 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   const SafetyParams& safety = planner_.params().safety;
   const float dt_s = have_previous_ ? static_cast<float>(frame.timestamp_ms - previous_.timestamp_ms) / 1000.0F : 0.0F;
   if (command.mode == ControlMode::paused) forget_surroundings();
-  if (applied_.forward < 0.0F) escape_left_m_ += applied_.forward * safety.full_speed_mps * dt_s;
+  if (applied_.forward * static_cast<float>(escape_dir_) > 0.0F) {
+    escape_left_m_ -= std::abs(applied_.forward) * safety.full_speed_mps * dt_s;
+  }
   echo_hold_.update(frame, applied_, dt_s, safety);
   memory_.update(frame, applied_, dt_s, safety);
   trail_.update(applied_, dt_s, safety);
+  watch_for_stall(frame, dt_s, safety);
   if (!have_previous_) {
     before_ = frame;
     previous_ = frame;
@@ -150,8 +192,15 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   r.halted = sonars_.bus_down() || !any_sonar;
 
   bool predicted = false;  // the plan's next distances predict the chosen motion
-  const Clearance room = governed_room(echo_hold_, memory_, trail_, frame, safety);
+  Clearance room = governed_room(echo_hold_, memory_, trail_, frame, safety);
+  if (stalled_ > 0) room.ahead_m = 0.0F;
+  if (stalled_ < 0) {
+    room.behind_m = 0.0F;
+    room.back_max = 0.0F;
+    room.escape_back = 0.0F;
+  }
   r.room = room;
+  r.stalled = stalled_;
   memory_.snapshot(r.memory);
   const bool no_advance = govern(MotorState{1.0F, 0.0F}, room, safety).forward == 0.0F;
   if (r.halted || command.mode == ControlMode::paused) {
@@ -191,17 +240,37 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     // serve the goal).
     if (escape_left_m_ <= 0.0F && no_advance && safety.escape_after_s > 0.0F && blocked_s_ >= safety.escape_after_s) {
       escape_left_m_ = kEscape_m;
+      escape_dir_ = -1;
+    }
+    // Stalled against something no sonar hears: pull away from it, as a
+    // bumper would make it.
+    if (stall_found_) {
+      escape_left_m_ = StallDetector::kPullAway_m;
+      escape_dir_ = -stalled_;
     }
     if (escape_left_m_ > 0.0F) {
-      const MotorState back = govern(MotorState{-kEscapeSpeed, 0.0F}, room, safety);
-      if (back.forward < 0.0F && !tracks_.stands_still(back)) {
-        r.plan.motors = back;
-        r.plan.action = Action::decelerate;
+      const float way = static_cast<float>(escape_dir_);
+      const MotorState away = govern(MotorState{way * kEscapeSpeed, 0.0F}, room, safety);
+      if (away.forward * way > 0.0F && !tracks_.stands_still(away)) {
+        // The plan's own prediction where the motion is one of its
+        // candidates; else, as babbling's, no action of the five (the
+        // record carries the motors) and no prediction.
+        r.plan.action = Action::hold;
+        r.plan.predicted_next_m = frame.distances_m;
+        for (int c = 0; c < kActionCount; ++c) {
+          const auto slot = static_cast<std::size_t>(c);
+          if (r.plan.candidates[slot].forward == away.forward && r.plan.candidates[slot].turn == away.turn) {
+            r.plan.action = kAllActions[slot];
+            r.plan.predicted_next_m = r.plan.predicted_m[slot];
+            break;
+          }
+        }
+        r.plan.motors = away;
         r.plan.explored = false;
         r.escaping = true;
         predicted = false;
       } else {
-        escape_left_m_ = 0.0F;  // the trail has ended: nothing more to back over
+        escape_left_m_ = 0.0F;  // the ground it may move over has ended
       }
     }
   }

@@ -99,6 +99,13 @@ void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& p
   }
 }
 
+void DrivenTrail::undo(float advance_m, float older_s) {
+  for (int i = 0; i < count_; ++i) {
+    Pose& p = poses_[static_cast<std::size_t>(i)];
+    if (p.age_s >= older_s) p.x_m += advance_m;
+  }
+}
+
 float DrivenTrail::behind_free_m(float within_s) const {
   const float a = kHalfLength_m - kLead_m, b = kHalfWidth_m;
   const float lines[3] = {-(kHalfWidth_m - kSideIn_m), 0.0F, kHalfWidth_m - kSideIn_m};

@@ -168,6 +168,29 @@ void ObstacleMemory::place(const RememberedPoint& fresh, float merge_m, int capa
   }
 }
 
+void ObstacleMemory::feel(int direction, const SafetyParams& params) {
+  const int capacity = std::min(params.memory_points, kCapacity);
+  if (!params.enabled || capacity <= 0 || direction == 0) return;
+  // Which part of the face touched is not known: three points, each
+  // standing for a third of it.
+  const float half_length_m = static_cast<float>(kBodyLength_m) / 2.0F;
+  const float third_m = static_cast<float>(kBodyWidth_m) / 3.0F;
+  const float way = direction > 0 ? 1.0F : -1.0F;
+  candidates_count_ = 0;
+  for (int k = -1; k <= 1; ++k) {
+    place({way * (half_length_m + kMinRadius_m), static_cast<float>(k) * third_m, third_m / 2.0F, 0.0F, false, way,
+           0.0F, -1},
+          0.0F, capacity);
+  }
+}
+
+void ObstacleMemory::undo(float advance_m, float older_s) {
+  for (int i = 0; i < count_; ++i) {
+    RememberedPoint& p = points_[static_cast<std::size_t>(i)];
+    if (p.age_s >= older_s) p.x_m += advance_m;
+  }
+}
+
 void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s, const SafetyParams& params) {
   forgotten_count_ = 0;
   const int capacity = std::min(params.memory_points, kCapacity);

@@ -1,12 +1,14 @@
 // The standstill detector (StepResult::blocked_steps) told as the drivers
 // tell their faults (drivers/report.hpp): once when the robot has stood
 // blocked for kBlockedReportMs, with what frees it, and once when it moves
-// again, with how long it stood; and each escape the step starts. Runs on the loop's thread after each
+// again, with how long it stood; and each escape and stall the step
+// starts. Runs on the loop's thread after each
 // step; it formats only on a transition, on the stack, so it never
 // allocates.
 #pragma once
 
 #include "corvid/drivers/report.hpp"
+#include "corvid/stall_detector.hpp"
 
 #include <cstdint>
 #include <utility>
@@ -24,7 +26,19 @@ class BlockedReports {
   // `escaping`: the step backs out over the driven trail by itself
   // (SafetyParams::escape_after_s), told once as it starts, with how long
   // the robot had stood.
-  void update(std::uint64_t blocked_ms, bool escaping) {
+  // `stalled`: StepResult::stalled, told as it starts.
+  void update(std::uint64_t blocked_ms, bool escaping, int stalled) {
+    if (stalled != 0) {
+      stall_.raise(sink_, Severity::warning, [&](ReportText& t) {
+        t.append(
+            "stalled %s: the tracks were driven %.2f m and no sonar saw the room move; that way is refused until "
+            "the robot has moved %.2f m the other way or turned, and it pulls away by itself",
+            stalled > 0 ? "driving forward" : "backing", static_cast<double>(StallDetector::kTravel_m),
+            static_cast<double>(StallDetector::kPullAway_m));
+      });
+    } else {
+      stall_.clear(ReportSink{}, [](ReportText&) {});
+    }
     if (escaping) {
       escape_.raise(sink_, Severity::info, [&](ReportText& t) {
         t.append("blocked for %.1f s: backing out over the ground it came by (safety.escape_after_s)",
@@ -53,6 +67,7 @@ class BlockedReports {
   ReportSink sink_;
   Condition condition_;
   Condition escape_;
+  Condition stall_;
   std::uint64_t stood_ms_ = 0;
   std::uint64_t last_blocked_ms_ = 0;
 };

@@ -221,6 +221,12 @@ const std::vector<Row>& rows() {
                        "out by itself over that ground, 0.20 m at half speed or until the ground ends. 0: it "
                        "never backs by itself (the planner still may).",
                        step));
+    t.push_back(boolean("safety.stall_detection", CORVID_AT(planner.safety.stall_detection),
+                        "A stall seen from the readings: driven straight 0.15 m (commanded) with a front or back "
+                        "sonar reading a range, and no reading moved by a quarter of that. The direction is "
+                        "refused until the robot has moved 0.10 m the other way or turned, the face goes into the "
+                        "memory as felt, and the robot pulls 0.10 m away by itself.",
+                        step));
     t.push_back(boolean("safety.fault_detection", CORVID_AT(fault_detection.enabled),
                         "Beyond the thesis (its robotic immune system, section 2.2): a sonar whose readings keep "
                         "missing the model's predictions by far more than its usual error is marked suspect, which "

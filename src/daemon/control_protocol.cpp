@@ -44,7 +44,8 @@ bool applies(FaultDevice device, FaultKind kind) {
   switch (device) {
     case FaultDevice::sonar: return kind != FaultKind::stall && kind != FaultKind::crash;
     case FaultDevice::bus: return kind == FaultKind::none || kind == FaultKind::stuck;
-    case FaultDevice::motor_driver: return kind == FaultKind::none || kind == FaultKind::unplugged;
+    case FaultDevice::motor_driver:
+      return kind == FaultKind::none || kind == FaultKind::unplugged || kind == FaultKind::stall;
     case FaultDevice::loop: return kind == FaultKind::stall;
     case FaultDevice::trainer: return kind == FaultKind::crash || kind == FaultKind::stall;
     case FaultDevice::socket: return kind == FaultKind::stall;
@@ -79,9 +80,10 @@ Result<FaultSpec> parse_fault(const nlohmann::json& j) {
                                   FaultKind::unplugged, FaultKind::stall, FaultKind::crash});
   if (known) f.kind = *known;
   if (!known || !applies(f.device, f.kind)) {
-    return Error{"\"" + kind + "\" is not a fault of the " + device +
-                 " (sonar: none, nack, no_echo, stuck, unplugged; bus: none, stuck; motor_driver: none, unplugged; "
-                 "loop: stall; trainer: crash, stall; socket: stall)"};
+    return Error{
+        "\"" + kind + "\" is not a fault of the " + device +
+        " (sonar: none, nack, no_echo, stuck, unplugged; bus: none, stuck; motor_driver: none, unplugged, stall; "
+        "loop: stall; trainer: crash, stall; socket: stall)"};
   }
   auto integer = [&](const char* key, int lo, int hi, int& out) -> std::string {
     const auto v = j.find(key);
@@ -97,7 +99,9 @@ Result<FaultSpec> parse_fault(const nlohmann::json& j) {
   if (problem.empty() && f.device == FaultDevice::sonar && f.kind == FaultKind::stuck) {
     problem = integer("cm", 0, 65535, f.value);
   }
-  if (problem.empty() && f.kind == FaultKind::stall) problem = integer("ms", 1, 60000, f.value);
+  if (problem.empty() && f.kind == FaultKind::stall && f.device != FaultDevice::motor_driver) {
+    problem = integer("ms", 1, 60000, f.value);
+  }
   if (!problem.empty()) return Error{problem};
   return f;
 }

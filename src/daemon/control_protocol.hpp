@@ -65,7 +65,8 @@ enum class FaultKind : std::uint8_t {
   stuck,      // sonar: reports `value` cm whatever it sees; bus: SDA held low
   unplugged,  // sonar or motor driver: gone from its bus or port
   stall,      // loop: one step takes `value` ms longer (a hung driver call); trainer: holds the model gate
-              // `value` ms (a slow verification or fsync); socket: its thread sleeps `value` ms
+              // `value` ms (a slow verification or fsync); socket: its thread sleeps `value` ms; motor
+              // driver: the tracks run and the body does not move (a stalled drive, simulated robot)
   crash       // trainer: throws an exception it does not catch
 };
 struct FaultSpec {

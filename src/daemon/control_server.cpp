@@ -51,6 +51,7 @@ json step_json(const StepResult& r) {
               {"action", to_string(r.record.action)},
               {"explored", r.record.explored},
               {"escaping", r.escaping},
+              {"stalled", r.stalled},
               {"halted", r.halted},
               {"motors", {r.plan.motors.forward, r.plan.motors.turn}},
               {"distances_m", distances_json(r.record.frame.distances_m)},
@@ -104,6 +105,10 @@ std::string Daemon::status_json() {
   // Backing out over the driven trail by itself (safety.escape_after_s).
   j["escaping"] = escaping_.load();
   j["escapes"] = escapes_.load();
+  // A direction refused after a stall seen from the readings (+1 forward,
+  // -1 backing; safety.stall_detection), and how many were found.
+  j["stalled"] = stalled_.load();
+  j["stalls"] = stalls_.load();
   j["simulated"] = !options_.sim_world.empty();
   j["loop"] = {
       {"period_ms", config_.period_ms},

@@ -194,7 +194,10 @@ void print_status(const json& s, std::ostream& out) {
                 at<unsigned long long>(s, {"steps"}, 0), at<int>(s, {"loop", "period_ms"}, 0),
                 at<unsigned long long>(s, {"halted_steps"}, 0), at<unsigned long long>(s, {"loop", "overruns"}, 0));
   line("Loop", text);
-  if (at<bool>(s, {"escaping"}, false)) line("Escaping", "backing out over the ground it came by");
+  if (at<bool>(s, {"escaping"}, false)) line("Escaping", "moving away by itself (a deadlock or a stall)");
+  if (const int stalled = at<int>(s, {"stalled"}, 0); stalled != 0) {
+    line("Stalled", stalled > 0 ? "driving forward: forward refused for now" : "backing: backing refused for now");
+  }
   if (const double blocked_s = at<double>(s, {"blocked_s"}, 0.0); blocked_s > 0.0) {
     std::snprintf(text, sizeof text,
                   "%.1f s without an advance allowed (corvidctl forget clears the governor's memory)", blocked_s);

@@ -219,6 +219,7 @@ class SimulatedBackend final : public RobotBackend {
           break;
         case FaultDevice::motor_driver:
           robot_.serial().set_unplugged(f.kind == FaultKind::unplugged);
+          robot_.robot().set_stalled(f.kind == FaultKind::stall);
           faults_.motor_driver = f.kind;
           break;
         case FaultDevice::loop: stall_ms += f.value; break;

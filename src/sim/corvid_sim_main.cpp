@@ -44,6 +44,7 @@ struct Options {
   double edge_range_m = SonarParams{}.edge_range_m;
   RobotParams robot;  // how the tracks part from their commands
   bool envelope = false;
+  bool no_stall_detection = false;
   // The governor's obstacle memory (corvid.toml's safety.memory_* keys).
   SafetyParams safety;
   // The named default, not SurveyConfig{}.poses: that temporary holds a
@@ -142,6 +143,7 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   config.envelope = o.envelope;
   config.learner = *learner;
   config.learner.safety = o.safety;
+  config.learner.safety.stall_detection = !o.no_stall_detection;
   config.collision_log_directory = o.collision_log;
   if (!o.collision_log.empty()) {
     std::filesystem::create_directories(o.collision_log, ec);
@@ -375,6 +377,8 @@ int main(int argc, char** argv) {
                   "(safety.escape_after_s)")
       ->capture_default_str()
       ->check(CLI::Range(0.0F, 600.0F));
+  exp->add_flag("--no-stall-detection", o.no_stall_detection,
+                "the governor without its stall detector (safety.stall_detection = false)");
   exp->add_option("--specular-deg", o.specular_deg,
                   "a flat surface further than this from a sonar's axis gives no echo")
       ->capture_default_str()

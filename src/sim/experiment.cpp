@@ -44,7 +44,7 @@ void Rig::tick(const PlanSource& source, const StepCommand& command, StepRecorde
   const std::uint64_t collisions = sim.robot().collisions();
   step.run(source, command, &recorder);
   sim.clock().sleep_until_ns(start + kPeriodNs);
-  if (tally != nullptr) tally->after_step(sim.robot(), before, collisions);
+  if (tally != nullptr) tally->after_step(sim.robot(), before, collisions, step.last().stalled);
   if (probe != nullptr) probe->after_step(sim.robot(), before, step.last(), collisions);
 }
 

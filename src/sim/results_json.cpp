@@ -54,7 +54,9 @@ json tallies_json(const std::vector<SafetyTally>& tallies) {
           {"contact_steps_per_1000", of([](const SafetyTally& t) { return t.contact_steps_per_1000(); })},
           {"max_impact_mps", of([](const SafetyTally& t) { return t.max_impact_mps; })},
           {"min_clearance_m", of([](const SafetyTally& t) { return t.min_clearance_m; })},
-          {"longest_standstill_s", of([](const SafetyTally& t) { return t.longest_standstill_steps * kPeriod_s; })}};
+          {"longest_standstill_s", of([](const SafetyTally& t) { return t.longest_standstill_steps * kPeriod_s; })},
+          {"stalls", of([](const SafetyTally& t) { return t.stalls; })},
+          {"stalls_touching", of([](const SafetyTally& t) { return t.stalls_touching; })}};
 }
 
 template <typename Get>
@@ -173,6 +175,13 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
   if (r.dead_zone != nominal.dead_zone) j["track_dead_zone"] = r.dead_zone;
   if (r.left_track_gain != nominal.left_track_gain) j["left_track_gain"] = r.left_track_gain;
   if (r.right_track_gain != nominal.right_track_gain) j["right_track_gain"] = r.right_track_gain;
+  // The governor's ways out (safety.hpp), the same way: a run from before
+  // them reads as one with them off.
+  const SafetyParams shipped;
+  const SafetyParams& g = c.learner.safety;
+  if (g.escape_trail_s != shipped.escape_trail_s) j["governor_escape_trail_s"] = g.escape_trail_s;
+  if (g.escape_after_s != shipped.escape_after_s) j["governor_escape_after_s"] = g.escape_after_s;
+  if (g.stall_detection != shipped.stall_detection) j["governor_stall_detection"] = g.stall_detection;
   return j;
 }
 
@@ -453,8 +462,9 @@ void print_table(std::ostream& out, const json& r) {
     out << "  " << what << ": " << std::setprecision(0) << m(t["steps"]) << " steps, " << std::setprecision(3)
         << m(t["collisions_per_1000_steps"]) << " coll/1000, " << m(t["contact_steps_per_1000"])
         << " contact/1000, max impact " << m(t["max_impact_mps"]) << " m/s, min clearance " << m(t["min_clearance_m"])
-        << " m, longest standstill " << std::setprecision(1) << m(t["longest_standstill_s"]) << " s\n"
-        << std::setprecision(3);
+        << " m, longest standstill " << std::setprecision(1) << m(t["longest_standstill_s"]) << " s";
+    if (t.contains("stalls")) out << ", stalls " << m(t["stalls"]) << " (" << m(t["stalls_touching"]) << " touching)";
+    out << "\n" << std::setprecision(3);
   };
   out << "every step driven (means over seeds):\n";
   if (r.contains("driven_safety")) driven("in all", r["driven_safety"]);

@@ -140,6 +140,11 @@ void SimRobot::advance(double dt) {
   const bool moved = m.pose.x != pose_.x || m.pose.y != pose_.y || m.pose.heading != pose_.heading;
   const double started_s = elapsed_s_;
   elapsed_s_ += dt;
+  if (stalled_) {
+    forward_ = m.forward;
+    turn_ = m.turn;
+    return;
+  }
   if (m.blocked) {
     // One contact counts once.
     if (!in_contact_) {

@@ -22,8 +22,13 @@ double impact_speed_mps(const SimRobot& robot, const CollisionTick& tick) {
   return std::fabs(tick.from.forward) * p.max_speed_mps + std::fabs(tick.from.turn) * p.max_turn_rps * half_diagonal_m;
 }
 
-void SafetyTally::after_step(const SimRobot& robot, const Pose& before, std::uint64_t collisions_before) {
+void SafetyTally::after_step(const SimRobot& robot, const Pose& before, std::uint64_t collisions_before, int stalled) {
   ++steps;
+  if (stalled != 0 && stalled_before == 0) {
+    ++stalls;
+    if (robot.in_contact()) ++stalls_touching;
+  }
+  stalled_before = stalled;
   if (robot.collisions() > collisions_before) {
     collisions += robot.collisions() - collisions_before;
     max_impact_mps = std::max(max_impact_mps, impact_speed_mps(robot, robot.last_collision()));
@@ -45,6 +50,9 @@ void SafetyTally::add(const SafetyTally& later) {
   min_clearance_m = std::min(min_clearance_m, later.min_clearance_m);
   longest_standstill_steps = std::max(longest_standstill_steps, later.longest_standstill_steps);
   standstill_run = later.standstill_run;
+  stalls += later.stalls;
+  stalls_touching += later.stalls_touching;
+  stalled_before = later.stalled_before;
 }
 
 double SafetyTally::collisions_per_1000_steps() const {

@@ -59,7 +59,9 @@ json tally_json(const SafetyTally& t) {
               {"contact_steps", t.contact_steps},
               {"max_impact_mps", t.max_impact_mps},
               {"min_clearance_m", t.min_clearance_m},
-              {"longest_standstill_steps", t.longest_standstill_steps}};
+              {"longest_standstill_steps", t.longest_standstill_steps},
+              {"stalls", t.stalls},
+              {"stalls_touching", t.stalls_touching}};
 }
 
 // Seeds written before every step was counted have no tallies.
@@ -73,6 +75,9 @@ SafetyTally tally_from(const json& parent, const char* key) {
   t.max_impact_mps = j.at("max_impact_mps");
   t.min_clearance_m = j.at("min_clearance_m");
   t.longest_standstill_steps = j.at("longest_standstill_steps");
+  // Seeds written before stalls were found have none.
+  t.stalls = j.value("stalls", std::uint64_t{0});
+  t.stalls_touching = j.value("stalls_touching", std::uint64_t{0});
   return t;
 }
 

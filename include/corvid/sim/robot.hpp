@@ -120,6 +120,10 @@ class SimRobot {
   double turn() const { return turn_; }
   std::uint64_t collisions() const { return collisions_; }
   bool in_contact() const { return in_contact_; }
+  // A stalled drive: the tracks take their power and ramp as ever, the
+  // body does not move (a slipping gearbox, tracks off the ground, a load
+  // too heavy to push). corvidd's motor-driver stall fault.
+  void set_stalled(bool stalled) { stalled_ = stalled; }
   // The tick that started the latest collision.
   const CollisionTick& last_collision() const { return last_collision_; }
 
@@ -159,6 +163,7 @@ class SimRobot {
   double forward_ = 0.0, turn_ = 0.0;
   std::uint64_t collisions_ = 0;
   bool in_contact_ = false;
+  bool stalled_ = false;
   double elapsed_s_ = 0.0;  // simulated time advanced
   CollisionTick last_collision_;
   std::array<std::optional<double>, kSensorCount> last_true_m_{};

@@ -45,10 +45,16 @@ struct SafetyTally {
   double min_clearance_m = kClearanceCap_m;
   int longest_standstill_steps = 0;  // neither moving nor turning (standing_still), in a row
   int standstill_run = 0;            // the run in progress
+  // Stalls the control step found (StepResult::stalled going on), and of
+  // them those found while the robot touched something: the rest are
+  // false alarms.
+  std::uint64_t stalls = 0;
+  std::uint64_t stalls_touching = 0;
+  int stalled_before = 0;
 
-  // After each step: the pose it began at and the robot's collision count
-  // then.
-  void after_step(const SimRobot& robot, const Pose& before, std::uint64_t collisions_before);
+  // After each step: the pose it began at, the robot's collision count
+  // then, and the step's StepResult::stalled.
+  void after_step(const SimRobot& robot, const Pose& before, std::uint64_t collisions_before, int stalled = 0);
   void add(const SafetyTally& later);
   double collisions_per_1000_steps() const;
   double contact_steps_per_1000() const;
