@@ -2,8 +2,8 @@
 // room, readings between 0.2 and 1.5 m that change every step, driving and
 // turning on the spot in turn, so that the obstacle memory is full (the
 // default 128 points) and every sonar places and clears points each step.
-// The driven trail is off by default, as here; with it on (60 s) the step
-// costs about 9,700 instructions more (bench/README.md).
+// The governor's defaults: back_over_trail_s off, the trail kept 30 s for
+// the escape (escape_trail_s), whose backing limit it computes each step.
 #pragma once
 
 #include "corvid/obstacle_memory.hpp"
@@ -15,7 +15,7 @@ namespace corvid::bench {
 
 class GovernorScene {
  public:
-  GovernorScene() {
+  explicit GovernorScene(const SafetyParams& params = {}) : params_(params) {
     frame_.distances_m = Distances::Constant(1.0F);
     // Fill the memory first: it holds 85-100 points from the 30th step on
     // (few, so that qemu's instruction count of a 0-step run stays short).

@@ -156,6 +156,8 @@ void CollisionProbe::after_step(const SimRobot& robot, const Pose& before, const
       {"previous_command", motors(previous)},
       {"action", to_string(r.plan.action)},
       {"explored", r.plan.explored},
+      {"escaping", r.escaping},
+      {"stalled", r.stalled},
       {"ungoverned", motors(apply_action(previous, r.plan.action, ActionParams{}))},
       {"command", motors(r.plan.motors)},
       {"room", {r.room.ahead_m, r.room.behind_m, r.room.turn_left, r.room.turn_right}},

@@ -249,8 +249,10 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
   if (pairs <= 0) return log;
   // The test and generalisation logs are the same for every learner under
   // comparison: the thesis's uniform exploration records them.
+  // The governor is the robot's, not the learner's: its settings hold here.
   ExperimentConfig thesis = config;
   thesis.learner = LearnerConfig{};
+  thesis.learner.safety = config.learner.safety;
   Rig rig(world, thesis, seed);
   const ForwardModel unused(1);  // exploration never consults the model
   const StepCommand explore{ControlMode::explore, Goal::hold_distance, 1.0F};
