@@ -5,10 +5,11 @@
 namespace corvid {
 namespace {
 
-// An escape from a deadlock backs this far, or until the trail ends: far enough to bring a
-// body-side echo inside the minimum back out to a range the sonars read
-// and a front corner off what it touched, short enough to stay on ground
-// the trail's dead reckoning (the commanded motion) has right.
+// An escape from a deadlock backs this far, or until the trail ends: far
+// enough to bring a body-side echo inside the minimum back out to a range
+// the sonars read and a front corner off what it touched, short enough to
+// stay on ground the trail's dead reckoning (the commanded motion) has
+// right.
 constexpr float kEscape_m = 0.20F;
 // At half speed: the back pair sees only part of what is behind.
 constexpr float kEscapeSpeed = 0.5F;
@@ -243,7 +244,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
       escape_dir_ = -1;
     }
     // Stalled against something no sonar hears: pull away from it, as a
-    // bumper would make it.
+    // bumper would.
     if (stall_found_) {
       escape_left_m_ = StallDetector::kPullAway_m;
       escape_dir_ = -stalled_;
@@ -287,6 +288,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     // the link comes back.
     r.halted = true;
     r.plan.motors = MotorState{};
+    r.escaping = false;
     predicted = false;
   }
   r.applied = applied_;

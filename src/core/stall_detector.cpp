@@ -14,6 +14,8 @@ constexpr int kAlongMotion[] = {0, 7, 3, 4};
 constexpr float kStraightTurn = 0.1F;
 // Slower commands barely move the robot, and the ramp lags them.
 constexpr float kMovingForward = 0.05F;
+// A face the front or back pair hears moves by at least half the travel
+// (a corner by more): a quarter leaves room for the readings' noise.
 constexpr float kQuarter = 0.25F;
 
 }  // namespace
