@@ -2,9 +2,8 @@
 // tell their faults (drivers/report.hpp): once when the robot has stood
 // blocked for kBlockedReportMs, with what frees it, and once when it moves
 // again, with how long it stood; and each escape and stall the step
-// starts. Runs on the loop's thread after each
-// step; it formats only on a transition, on the stack, so it never
-// allocates.
+// starts, counted. Runs on the loop's thread after each step; it formats
+// only on a transition, on the stack, so it never allocates.
 #pragma once
 
 #include "corvid/drivers/report.hpp"
@@ -29,21 +28,23 @@ class BlockedReports {
   // `stalled`: StepResult::stalled, told as it starts.
   void update(std::uint64_t blocked_ms, bool escaping, int stalled) {
     if (stalled != 0) {
-      stall_.raise(sink_, Severity::warning, [&](ReportText& t) {
+      const bool started = stall_.raise(sink_, Severity::warning, [&](ReportText& t) {
         t.append(
             "stalled %s: the tracks were driven %.2f m and no sonar saw the room move; that way is refused until "
             "the robot has moved %.2f m the other way or turned, and it pulls away by itself",
             stalled > 0 ? "driving forward" : "backing", static_cast<double>(StallDetector::kTravel_m),
             static_cast<double>(StallDetector::kPullAway_m));
       });
+      if (started) ++stalls_;
     } else {
       stall_.clear(ReportSink{}, [](ReportText&) {});
     }
     if (escaping) {
-      escape_.raise(sink_, Severity::info, [&](ReportText& t) {
+      const bool started = escape_.raise(sink_, Severity::info, [&](ReportText& t) {
         t.append("blocked for %.1f s: backing out over the ground it came by (safety.escape_after_s)",
                  static_cast<double>(last_blocked_ms_) / 1000.0);
       });
+      if (started) ++escapes_;
     } else {
       escape_.clear(ReportSink{}, [](ReportText&) {});
     }
@@ -62,6 +63,9 @@ class BlockedReports {
       });
     }
   }
+  // Escapes and stalls started since the start.
+  std::uint64_t escapes() const { return escapes_; }
+  std::uint64_t stalls() const { return stalls_; }
 
  private:
   ReportSink sink_;
@@ -70,6 +74,8 @@ class BlockedReports {
   Condition stall_;
   std::uint64_t stood_ms_ = 0;
   std::uint64_t last_blocked_ms_ = 0;
+  std::uint64_t escapes_ = 0;
+  std::uint64_t stalls_ = 0;
 };
 
 }  // namespace corvid

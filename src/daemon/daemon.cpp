@@ -146,12 +146,11 @@ void Daemon::loop() {
     const StepResult& r = step_->run(model, command_for_step(), &recorder);
     suspects.update(step_->fault_monitor());
     blocked.update(r.blocked_steps * static_cast<std::uint64_t>(config_.period_ms), r.escaping, r.stalled);
-    if (r.stalled != 0 && stalled_.load(std::memory_order_relaxed) == 0)
-      stalls_.fetch_add(1, std::memory_order_relaxed);
-    stalled_.store(r.stalled, std::memory_order_relaxed);
     blocked_steps_.store(r.blocked_steps, std::memory_order_relaxed);
-    if (r.escaping && !escaping_.load(std::memory_order_relaxed)) escapes_.fetch_add(1, std::memory_order_relaxed);
     escaping_.store(r.escaping, std::memory_order_relaxed);
+    escapes_.store(blocked.escapes(), std::memory_order_relaxed);
+    stalled_.store(r.stalled, std::memory_order_relaxed);
+    stalls_.store(blocked.stalls(), std::memory_order_relaxed);
     suspect_sonars_.store(suspects.mask(), std::memory_order_relaxed);
     if (r.halted) halted_steps_.fetch_add(1, std::memory_order_relaxed);
     const std::int64_t end = clock.now_ns();

@@ -210,9 +210,9 @@ class Daemon {
   std::atomic<std::uint64_t> halted_steps_{0};
   std::atomic<std::uint64_t> blocked_steps_{0};  // the last step's StepResult::blocked_steps
   std::atomic<bool> escaping_{false};            // and its StepResult::escaping
-  std::atomic<std::uint64_t> escapes_{0};        // escapes started since the start
+  std::atomic<std::uint64_t> escapes_{0};        // BlockedReports::escapes()
   std::atomic<int> stalled_{0};                  // the last step's StepResult::stalled
-  std::atomic<std::uint64_t> stalls_{0};         // stalls found since the start
+  std::atomic<std::uint64_t> stalls_{0};         // BlockedReports::stalls()
   std::atomic<std::uint64_t> forgets_asked_{0};  // corvidctl forget, counted; the loop takes them
   // Bit i: the residual monitor suspects sonar i (SuspectReports' mask).
   std::atomic<std::uint32_t> suspect_sonars_{0};
