@@ -34,6 +34,7 @@ set(corvid_test_sources
   test_srf02_tool.cpp
   test_world.cpp
   test_sonar_cone.cpp
+  test_sonar_envelope.cpp
   test_safety_tally.cpp
   test_envelope.cpp
   test_standstill.cpp

@@ -22,6 +22,16 @@ inline sim::World room(double size) {
   return *w;
 }
 
+// An empty 20 m room (its walls beyond the sonar's 6 m) with one chair leg.
+inline sim::World room_with_leg(const sim::Vec2& centre, double radius) {
+  auto w = sim::parse_world(
+      "name = \"leg\"\n[[walls]]\npoints = [[0,0],[20,0],[20,20],[0,20]]\n[[obstacles]]\ncentre = [" +
+          std::to_string(centre.x) + ", " + std::to_string(centre.y) + "]\nradius = " + std::to_string(radius) + "\n",
+      "leg.toml");
+  REQUIRE(w.ok());
+  return *w;
+}
+
 // Sonars without noise or dropouts: geometry alone.
 inline sim::SonarParams clean() {
   sim::SonarParams s;

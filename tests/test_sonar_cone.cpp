@@ -86,16 +86,6 @@ std::optional<double> dense_reference(const World& world, const World& flat, con
   return nearest;
 }
 
-// An empty 20 m room (its walls beyond the sonar's 6 m) with one chair leg.
-World room_with_leg(const Vec2& centre, double radius) {
-  auto w = parse_world("name = \"leg\"\n[[walls]]\npoints = [[0,0],[20,0],[20,20],[0,20]]\n[[obstacles]]\ncentre = [" +
-                           std::to_string(centre.x) + ", " + std::to_string(centre.y) +
-                           "]\nradius = " + std::to_string(radius) + "\n",
-                       "leg.toml");
-  REQUIRE(w.ok());
-  return *w;
-}
-
 }  // namespace
 
 TEST_CASE("the cone's echo is the nearest a dense fan of rays finds, in every shipped world") {

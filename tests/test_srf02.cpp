@@ -121,6 +121,12 @@ TEST_CASE("no echo and below-minimum readings carry their status") {
   rig.bus.chip(0x71)->range_cm = 8.0;    // inside the ringing time
   rig.bus.chip(0x72)->range_cm = 650.0;  // beyond range
   rig.bus.chip(0x73)->no_echo = true;
+  // A unit that answers an echo inside its minimum with 17-18 cm: a valid
+  // reading, farther than the obstacle (issue 36's envelope).
+  rig.bus.chip(0x75)->range_cm = 8.0;
+  rig.bus.chip(0x75)->inside_minimum_cm = 17.5;
+  rig.bus.chip(0x76)->range_cm = 40.0;
+  rig.bus.chip(0x76)->inside_minimum_cm = 17.5;
   rig.cycle();
   CHECK(rig.array.reading(0).status == SensorStatus::no_echo);
   CHECK(rig.array.reading(0).distance_m == Approx(6.0F));
@@ -129,6 +135,9 @@ TEST_CASE("no echo and below-minimum readings carry their status") {
   CHECK(rig.array.reading(2).status == SensorStatus::no_echo);
   CHECK(rig.array.reading(3).status == SensorStatus::no_echo);
   CHECK(rig.array.reading(4).status == SensorStatus::ok);
+  CHECK(rig.array.reading(5).status == SensorStatus::ok);
+  CHECK(rig.array.reading(5).distance_m == Approx(0.18F));
+  CHECK(rig.array.reading(6).distance_m == Approx(0.40F));
 }
 
 TEST_CASE("consecutive failures mark a sonar failed; it is re-probed and comes back by itself") {

@@ -40,8 +40,7 @@ struct Options {
   int seeds = 3, first_seed = 1, restarts = 0, max_iterations = 0;
   int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   bool quick = false, no_oracle = false, no_generalization = false, lifetime = false;
-  double specular_deg = SonarParams{}.specular_deg;
-  double edge_range_m = SonarParams{}.edge_range_m;
+  SonarParams sonar;  // how the room and the chips part from the thesis's sonar
   RobotParams robot;  // how the tracks part from their commands
   bool envelope = false;
   bool no_stall_detection = false;
@@ -75,12 +74,46 @@ SurveyConfig survey_config(const Options& o, const ExperimentConfig& experiment)
   return c;
 }
 
+// The sonar's settings, the same for an experiment and a survey.
+void add_sonar_options(CLI::App* app, SonarParams& sonar) {
+  app->add_option("--specular-deg", sonar.specular_deg,
+                  "a flat surface further than this from a sonar's axis gives no echo")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 90.0));
+  app->add_option("--edge-range-m", sonar.edge_range_m,
+                  "polygon corners echo out to this, 0 = only through their faces")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 6.0));
+  app->add_option("--beam-deg", sonar.cone_deg, "the sonar's beam, its whole opening angle (the governor assumes 40)")
+      ->capture_default_str()
+      ->check(CLI::Range(10.0, 90.0));
+  app->add_option("--edge-sensitivity", sonar.edge_sensitivity,
+                  "a target at the beam's edge is heard out to this share of its range on the axis, 1 = no fall-off")
+      ->capture_default_str()
+      ->check(CLI::Range(0.05, 1.0));
+  app->add_option("--thin-range-scale", sonar.thin_range_scale,
+                  "thin round targets heard this share as far as the reference pole says")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 2.0));
+  app->add_option("--inside-minimum-cm", sonar.inside_minimum_cm,
+                  "an echo inside the minimum range answered as this many cm with status ok, 0 = below minimum")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.0) | CLI::Range(16.0, 30.0));
+  app->add_option("--multipath", sonar.multipath_probability,
+                  "the share of rangings in which a face that sends the burst away brings it back long, status ok")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  app->add_option("--dropout-burst", sonar.dropout_burst,
+                  "dropouts come in runs of this many rangings on average, their share unchanged")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 1000.0));
+}
+
 int survey(const Options& o) {
   auto world = load_world(o.world);
   if (!world) return fail(world.error());
   ExperimentConfig experiment;
-  experiment.sim.sonar.specular_deg = o.specular_deg;
-  experiment.sim.sonar.edge_range_m = o.edge_range_m;
+  experiment.sim.sonar = o.sonar;
   const SurveyResult s = survey_world(*world, survey_config(o, experiment));
   print_survey(std::cout, world->name, s);
   if (!o.out.empty()) {
@@ -137,8 +170,7 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   if (o.no_generalization) config.generalization_pairs.clear();
   // Issue 23: the robot does not stop at the thesis's 5000 steps.
   if (o.lifetime) config.phase_steps.insert(config.phase_steps.end(), {20000, 50000});
-  config.sim.sonar.specular_deg = o.specular_deg;
-  config.sim.sonar.edge_range_m = o.edge_range_m;
+  config.sim.sonar = o.sonar;
   config.sim.robot = o.robot;
   config.envelope = o.envelope;
   config.learner = *learner;
@@ -379,16 +411,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0F, 600.0F));
   exp->add_flag("--no-stall-detection", o.no_stall_detection,
                 "the governor without its stall detector (safety.stall_detection = false)");
-  exp->add_option("--specular-deg", o.specular_deg,
-                  "a flat surface further than this from a sonar's axis gives no echo")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 90.0));
-  exp->add_option("--edge-range-m", o.edge_range_m, "polygon corners echo out to this, 0 = only through their faces")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 6.0));
+  add_sonar_options(exp, o.sonar);
   exp->add_flag("--envelope", o.envelope,
                 "each seed's tracks and sonars drawn from the envelope's ranges (worlds/README.md), overriding "
-                "--specular-deg, --edge-range-m and the tracks' settings");
+                "the sonar's and the tracks' settings");
   exp->add_option("--turn-rate-scale", o.robot.turn_rate_scale, "the turn a command gives, against the nominal turn")
       ->capture_default_str()
       ->check(CLI::Range(0.3, 2.0));
@@ -408,13 +434,7 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000000));
   sur->add_option("--seed", o.survey_seed, "seed of the poses and the untrained robot")->capture_default_str();
-  sur->add_option("--specular-deg", o.specular_deg,
-                  "a flat surface further than this from a sonar's axis gives no echo")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 90.0));
-  sur->add_option("--edge-range-m", o.edge_range_m, "polygon corners echo out to this, 0 = only through their faces")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 6.0));
+  add_sonar_options(sur, o.sonar);
   sur->add_option("--out", o.out, "also write the figures as JSON to this file");
   std::string merged;
   std::vector<std::string> shards;

@@ -124,7 +124,8 @@ I2cResult FakeSrf02Bus::command(Srf02Chip& c, std::uint8_t value) {
       if (c.stuck_cm) {
         result = *c.stuck_cm;
       } else if (cm && *cm <= kFarthestCm) {
-        const double near = std::max(*cm, static_cast<double>(kClosestReportCm));
+        double near = std::max(*cm, static_cast<double>(kClosestReportCm));
+        if (c.inside_minimum_cm > 0.0 && *cm < srf02::kMinimumRangeCm) near = c.inside_minimum_cm;
         const std::uint8_t unit = static_cast<std::uint8_t>(value & 0x0FU);  // 0: in, 1: cm, 2: us (also fake)
         const double scaled =
             unit == 0x0 || unit == 0x6 ? near / 2.54 : (unit == 0x1 || unit == 0x7 ? near : near * 58.0);

@@ -162,12 +162,27 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
   if (c.sim.sonar.edge_range_m > 0.0) j["sonar_edge_range_m"] = c.sim.sonar.edge_range_m;
   if (c.envelope) {
     auto range = [](const EnvelopeRange& r) { return json::array({r.low, r.high}); };
-    j["envelope"] = {{"turn_rate_scale", range(kEnvelopeTurnRateScale)},
-                     {"dead_zone", range(kEnvelopeDeadZone)},
-                     {"weak_track_gain", range(kEnvelopeWeakTrackGain)},
-                     {"specular_deg", range(kEnvelopeSpecularDeg)},
-                     {"edge_range_m", range(kEnvelopeEdgeRangeM)}};
+    j["envelope"] = {
+        {"turn_rate_scale", range(kEnvelopeTurnRateScale)},     {"dead_zone", range(kEnvelopeDeadZone)},
+        {"weak_track_gain", range(kEnvelopeWeakTrackGain)},     {"specular_deg", range(kEnvelopeSpecularDeg)},
+        {"edge_range_m", range(kEnvelopeEdgeRangeM)},           {"beam_deg", range(kEnvelopeBeamDeg)},
+        {"edge_sensitivity", range(kEnvelopeEdgeSensitivity)},  {"thin_range_scale", range(kEnvelopeThinRangeScale)},
+        {"inside_minimum_cm", range(kEnvelopeInsideMinimumCm)}, {"multipath", range(kEnvelopeMultipath)},
+        {"dropout_burst", range(kEnvelopeDropoutBurst)}};
   }
+  // The sonar's later settings, only where they part from the nominal model.
+  const SonarParams sonar_nominal;
+  const SonarParams& sonar = c.sim.sonar;
+  if (sonar.cone_deg != sonar_nominal.cone_deg) j["sonar_beam_deg"] = sonar.cone_deg;
+  if (sonar.edge_sensitivity != sonar_nominal.edge_sensitivity) j["sonar_edge_sensitivity"] = sonar.edge_sensitivity;
+  if (sonar.thin_range_scale != sonar_nominal.thin_range_scale) j["sonar_thin_range_scale"] = sonar.thin_range_scale;
+  if (sonar.inside_minimum_cm != sonar_nominal.inside_minimum_cm) {
+    j["sonar_inside_minimum_cm"] = sonar.inside_minimum_cm;
+  }
+  if (sonar.multipath_probability != sonar_nominal.multipath_probability) {
+    j["sonar_multipath"] = sonar.multipath_probability;
+  }
+  if (sonar.dropout_burst != sonar_nominal.dropout_burst) j["sonar_dropout_burst"] = sonar.dropout_burst;
   // The tracks, only where they part from the nominal model.
   const RobotParams nominal;
   const RobotParams& r = c.sim.robot;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace corvid::sim {
 namespace {
@@ -41,7 +42,8 @@ SimRobot::SimRobot(const World& world, const RobotParams& robot, const SonarPara
       cos_specular_(std::cos(sonar.specular_deg * kPi / 180.0)) {
   for (const Circle& c : world_.circles) {
     circle_range_m_.push_back(round_echo_range_m(c.radius, sonar_.thin_reference_radius_m,
-                                                 sonar_.thin_reference_range_m, sonar_.max_range_m));
+                                                 sonar_.thin_reference_range_m * sonar_.thin_range_scale,
+                                                 sonar_.max_range_m));
   }
 }
 
@@ -169,7 +171,7 @@ std::optional<double> SimRobot::true_range_m(int sensor) const {
   return true_range_at(pose_, sensor);
 }
 
-std::optional<double> SimRobot::true_range_at(const Pose& pose, int sensor) const {
+std::optional<double> SimRobot::true_range_at(const Pose& pose, int sensor, double* silent_m) const {
   const SonarMount& m = mounts_[static_cast<std::size_t>(sensor)];
   Cone cone;
   cone.origin = to_world(pose, m.offset);
@@ -179,15 +181,37 @@ std::optional<double> SimRobot::true_range_at(const Pose& pose, int sensor) cons
   cone.max_range_m = sonar_.max_range_m;
   cone.cos_specular = cos_specular_;
   cone.edge_range_m = sonar_.edge_range_m;
+  cone.edge_sensitivity = sonar_.edge_sensitivity;
   // Echoes nearer than the SRF02's minimum range are heard here at their
   // distance; the chip's model (FakeSrf02Bus) reports them at its minimum.
-  return cone_echo_m(world_, circle_range_m_, cone);
+  return cone_echo_m(world_, circle_range_m_, cone, silent_m);
+}
+
+bool SimRobot::drops(int sensor) {
+  const double p = sonar_.dropout_probability;
+  if (sonar_.dropout_burst <= 1.0) return static_cast<double>(rng_.uniform()) < p;
+  // Two states (Gilbert's channel): a run ends with 1 / burst each
+  // ranging, and starts at the rate that keeps the dropped share at p.
+  bool& dropping = in_dropout_[static_cast<std::size_t>(sensor)];
+  const double u = static_cast<double>(rng_.uniform());
+  if (dropping) {
+    dropping = u >= 1.0 / sonar_.dropout_burst;
+  } else {
+    dropping = p < 1.0 && u < p / ((1.0 - p) * sonar_.dropout_burst);
+  }
+  return dropping;
 }
 
 std::optional<double> SimRobot::sonar_range_m(int sensor) {
-  std::optional<double> range = true_range_m(sensor);
+  double silent_m = std::numeric_limits<double>::infinity();
+  std::optional<double> range = true_range_at(pose_, sensor, &silent_m);
   last_true_m_[static_cast<std::size_t>(sensor)] = range;
-  if (static_cast<double>(rng_.uniform()) < sonar_.dropout_probability) return std::nullopt;
+  if (drops(sensor)) return std::nullopt;
+  if (sonar_.multipath_probability > 0.0 && std::isfinite(silent_m) &&
+      static_cast<double>(rng_.uniform()) < sonar_.multipath_probability) {
+    const double path_m = kMultipathStretch * silent_m;
+    if (path_m <= sonar_.max_range_m && (!range || path_m < *range)) range = path_m;
+  }
   if (range && sonar_.noise_sd_m > 0.0)
     range = std::max(0.0, *range + sonar_.noise_sd_m * static_cast<double>(rng_.normal()));
   return range;
@@ -207,7 +231,7 @@ SimulatedCorvid::SimulatedCorvid(const World& world, const SimConfig& config, st
       clock_([this](double dt) { advance(dt); }, static_cast<std::int64_t>(kTick_s * 1e9)),
       bus_(clock_, "sim-i2c", seed ^ 0x5A5AU),
       sabertooth_(clock_, config.sabertooth_address) {
-  for (std::uint8_t address : config_.addresses) bus_.add(address);
+  for (std::uint8_t address : config_.addresses) bus_.add(address).inside_minimum_cm = config.sonar.inside_minimum_cm;
   bus_.keep_transfers(false);
   sabertooth_.keep_bytes(false);
   bus_.set_range_source([this](const Srf02Chip& chip) -> std::optional<double> {

@@ -50,6 +50,14 @@ double nearest_over(const Item& it, double a, double b) {
   return std::min(distance_at(it, a), distance_at(it, b));
 }
 
+// The slope at which nearest_over finds its nearest point.
+double nearest_slope(const Item& it, double a, double b) {
+  const double ahead = it.round ? it.px : it.nx;
+  const double foot = it.round ? it.py / it.px : it.ny / it.nx;
+  if (ahead > 0.0 && foot >= a && foot <= b) return foot;
+  return distance_at(it, a) <= distance_at(it, b) ? a : b;
+}
+
 // Whether a circle of radius `r` at `p` (the sonar's frame) lies wholly
 // beyond `reach_m` of the sonar; squares, not std::hypot: it runs for every
 // polygon near each cone.
@@ -91,7 +99,7 @@ double nearest_edge_m(const World& world, const Cone& cone, const Local& local,
       const Vec2 v = local(s.a);
       if (!(v.x > 0.0) || std::abs(v.y) > t * v.x) continue;
       const double d = std::sqrt(v.x * v.x + v.y * v.y);
-      if (d > reach_m || d >= best) continue;
+      if (d > reach_m * beam_reach(cone, v.y / v.x) || d >= best) continue;
       if (!(facing_m(s, cone.origin) > 0.0) && !(facing_m(before, cone.origin) > 0.0)) continue;
       const double slope = v.y / v.x;
       bool hidden = false;
@@ -107,11 +115,19 @@ double nearest_edge_m(const World& world, const Cone& cone, const Local& local,
 
 }  // namespace
 
+double beam_reach(const Cone& cone, double slope) {
+  if (cone.edge_sensitivity >= 1.0) return 1.0;
+  const double off = std::min(1.0, std::atan(std::abs(slope)) / cone.half_width_rad);
+  return 1.0 - (1.0 - cone.edge_sensitivity) * off * off;
+}
+
 double round_echo_range_m(double radius_m, double reference_radius_m, double reference_range_m, double max_range_m) {
   return std::min(max_range_m, reference_range_m * std::cbrt(radius_m / reference_radius_m));
 }
 
-std::optional<double> cone_echo_m(const World& world, const std::vector<double>& circle_range_m, const Cone& cone) {
+std::optional<double> cone_echo_m(const World& world, const std::vector<double>& circle_range_m, const Cone& cone,
+                                  double* silent_m) {
+  if (silent_m != nullptr) *silent_m = kInfinity;
   const double ca = std::cos(cone.axis_rad), sa = std::sin(cone.axis_rad);
   const auto local = [&](const Vec2& p) {
     const double dx = p.x - cone.origin.x, dy = p.y - cone.origin.y;
@@ -236,8 +252,20 @@ std::optional<double> cone_echo_m(const World& world, const std::vector<double>&
         front = &it;
       }
     }
-    if (front == nullptr || !front->echoes) continue;
+    if (front == nullptr) continue;
+    if (!front->echoes) {
+      if (silent_m != nullptr) *silent_m = std::min(*silent_m, nearest_over(*front, a, b));
+      continue;
+    }
     const double d = nearest_over(*front, a, b);
+    if (cone.edge_sensitivity < 1.0 && d > front->limit_m * beam_reach(cone, nearest_slope(*front, a, b))) {
+      // Too far for where it lies in the beam; the part of it nearest the
+      // axis, farther but heard better, may still answer.
+      const double s0 = std::clamp(0.0, a, b);
+      const double d0 = distance_at(*front, s0);
+      if (d0 <= front->limit_m * beam_reach(cone, s0) && d0 < best) best = d0;
+      continue;
+    }
     if (d <= front->limit_m && d < best) best = d;
   }
   if (cone.edge_range_m > 0.0) best = std::min(best, nearest_edge_m(world, cone, local, items, n));

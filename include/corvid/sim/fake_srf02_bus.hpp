@@ -36,6 +36,10 @@ struct Srf02Chip {
   double noise_cm = 0.0;                  // Gaussian noise on each ranging
   std::optional<std::uint16_t> stuck_cm;  // reports this whatever it sees
   double offset_cm = 0.0;                 // added to every echo (a transducer or timing fault)
+  // An echo inside the minimum range answered as this many cm, a reading
+  // the driver takes for valid, instead of the below-minimum report; 0:
+  // the report (some units answer 17-18 cm: worlds/README.md).
+  double inside_minimum_cm = 0.0;
 
   // State (read-only for users).
   std::int64_t busy_until_ns = 0;

@@ -73,7 +73,30 @@ struct SonarParams {
   double edge_range_m = 0.5;
   double noise_sd_m = 0.01;
   double dropout_probability = 0.005;
+  // Where a real room and a real chip part from the thesis's sonar (issue
+  // 36's envelope, worlds/README.md); the defaults are the nominal model,
+  // the one the governor shares, so earlier figures keep their meaning.
+  // The beam's fall-off: a target at the cone's edge is heard out to this
+  // share of the range it is heard from on the axis (1: a flat cone).
+  double edge_sensitivity = 1.0;
+  // Thin round targets heard this share as far as the reference says.
+  double thin_range_scale = 1.0;
+  // What the chip answers for an echo inside its minimum range: 0, its
+  // below-minimum report (15 cm); else this many cm, which the driver
+  // takes for a valid reading (some units answer 17-18 cm).
+  double inside_minimum_cm = 0.0;
+  // The share of rangings in which a flat face that sends the burst away
+  // (specular_deg) brings it back by another face: a long reading with
+  // status ok, at kMultipathStretch times the face's distance.
+  double multipath_probability = 0.0;
+  // Dropouts come in runs of this many rangings on average (1: each one
+  // on its own), the share of dropped rangings kept at dropout_probability.
+  double dropout_burst = 1.0;
 };
+
+// A multipath reading's length against the silent face's distance: the
+// burst goes on to a second face about as far and comes back the same way.
+inline constexpr double kMultipathStretch = 2.0;
 
 struct SonarMount {
   Vec2 offset;   // in the robot frame: x forward, y left (metres)
@@ -134,8 +157,10 @@ class SimRobot {
   std::optional<double> last_true_range_m(int sensor) const { return last_true_m_[static_cast<std::size_t>(sensor)]; }
   // The same without noise or dropouts.
   std::optional<double> true_range_m(int sensor) const;
-  // What sonar `sensor` would hear, without noise, from `pose`.
-  std::optional<double> true_range_at(const Pose& pose, int sensor) const;
+  // What sonar `sensor` would hear, without noise, from `pose`; with
+  // `silent_m`, also the nearest flat face in its cone that sends the
+  // burst away (infinity if none), where multipath starts.
+  std::optional<double> true_range_at(const Pose& pose, int sensor, double* silent_m = nullptr) const;
 
   Motion motion() const { return {pose_, forward_, turn_, in_contact_}; }
   // One tick of the kinematics from `from` towards the wanted speeds
@@ -151,6 +176,10 @@ class SimRobot {
   const World& world() const { return world_; }
 
  private:
+  // Whether this ranging of `sensor` is lost (dropout_probability, in
+  // runs of dropout_burst).
+  bool drops(int sensor);
+
   const World& world_;
   RobotParams robot_;
   SonarParams sonar_;
@@ -167,6 +196,7 @@ class SimRobot {
   double elapsed_s_ = 0.0;  // simulated time advanced
   CollisionTick last_collision_;
   std::array<std::optional<double>, kSensorCount> last_true_m_{};
+  std::array<bool, kSensorCount> in_dropout_{};  // inside a run of dropouts (dropout_burst)
 };
 
 // The virtual clock of a simulation: sleeping advances the world.

@@ -26,7 +26,15 @@ struct Cone {
   // edge diffracts a weak echo back from any angle, while both faces may
   // send the burst away; heard out to this, 0 = never (SonarParams).
   double edge_range_m = 0.0;
+  // The beam's fall-off: what lies at the cone's edge is heard out to this
+  // share of its on-axis range, the share falling with the square of the
+  // angle off the axis (1: a flat cone, the thesis's).
+  double edge_sensitivity = 1.0;
 };
+
+// The share of its on-axis range out to which a target is heard at
+// `slope` (tan of its angle off the axis) in `cone`.
+double beam_reach(const Cone& cone, double slope);
 
 // The most items (faces and circles inside the wedge and the range) one
 // echo considers; more are passed over, nearest-first is not guaranteed.
@@ -35,7 +43,11 @@ inline constexpr int kMaxConeItems = 256;
 
 // Distance to the nearest echo, or nothing. `circle_range_m[i]` is the
 // farthest World::circles[i] is heard from.
-std::optional<double> cone_echo_m(const World& world, const std::vector<double>& circle_range_m, const Cone& cone);
+// With `silent_m`, also the distance of the nearest flat face in the cone
+// that sends the burst away and hides what lies behind it (infinity if
+// none): where a multipath echo starts.
+std::optional<double> cone_echo_m(const World& world, const std::vector<double>& circle_range_m, const Cone& cone,
+                                  double* silent_m = nullptr);
 
 // The farthest a round obstacle of `radius_m` is heard from, given a
 // measured reference (a pole of `reference_radius_m` heard out to
