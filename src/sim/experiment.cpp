@@ -11,93 +11,8 @@
 #include <fstream>
 #include <limits>
 #include <memory>
-#include <unordered_map>
 
 namespace corvid::sim {
-
-Rig::Rig(const World& world, const ExperimentConfig& config, std::uint64_t seed)
-    : sim(world, config.sim, seed),
-      sonars(sim.i2c(), sonar_config(config)),
-      tracks(sim.serial(),
-             [&] {
-               SabertoothConfig c;
-               c.address = config.sim.sabertooth_address;
-               c.left_motor = config.sim.left_motor;
-               return c;
-             }()),
-      step(sonars, motors, sim.clock(), planner_params(config.learner), seed * 7919U + 1U,
-           step_options(config.learner)),
-      rng(seed * 104729U + 3U) {
-  sim.serial().open();
-  tracks.start();
-}
-
-Srf02ArrayConfig Rig::sonar_config(const ExperimentConfig& config) {
-  Srf02ArrayConfig c;
-  c.addresses = config.sim.addresses;
-  return c;
-}
-
-void Rig::tick(const PlanSource& source, const StepCommand& command, StepRecorder& recorder, SafetyTally* tally) {
-  const std::int64_t start = sim.clock().now_ns();
-  const Pose before = sim.robot().pose();
-  const std::uint64_t collisions = sim.robot().collisions();
-  step.run(source, command, &recorder);
-  sim.clock().sleep_until_ns(start + kPeriodNs);
-  if (tally != nullptr) tally->after_step(sim.robot(), before, collisions, step.last().stalled);
-  if (probe != nullptr) probe->after_step(sim.robot(), before, step.last(), collisions);
-}
-
-void Rig::teleport() {
-  teleport_to(sim.robot().random_free_pose(rng));
-}
-
-void Rig::teleport_to(const Pose& pose) {
-  step.stop();
-  sim.robot().set_pose(pose);
-  step.reset();
-}
-
-void Rig::pause() {
-  sim.clock().sleep_until_ns(sim.clock().now_ns() + 10 * kPeriodNs);
-}
-
-GoalResult Rig::evaluate(const PlanSource& source, Goal goal, const Pose& start, int steps,
-                         std::vector<ExperienceRecord>* frames, ExperimentProgress* progress) {
-  GoalResult gr;
-  teleport_to(start);
-  gr.start = sim.robot().pose();
-  Collector eval;
-  std::uint64_t seen_collisions = sim.robot().collisions();
-  const StepCommand command{ControlMode::evaluate, goal, 0.0F};
-  gr.path.reserve(static_cast<std::size_t>(steps));
-  int still_steps = 0;
-  for (int s = 0; s < steps; ++s) {
-    const Pose before = sim.robot().pose();
-    tick(source, command, eval, &gr.safety);
-    const Pose& p = sim.robot().pose();
-    gr.path.push_back(p);
-    // A step has several physics ticks and can start more than one contact:
-    // one mark for each, or the picture shows fewer than the count.
-    for (; seen_collisions < sim.robot().collisions(); ++seen_collisions) gr.collisions_at.push_back({p.x, p.y});
-    if (sim.robot().in_contact()) gr.contact_at.push_back({p.x, p.y});
-    if (eval.last_forward_blocked) gr.blocked_at.push_back({p.x, p.y});
-    if (standing_still(before, p)) ++still_steps;
-    if (progress != nullptr) ++progress->steps;
-  }
-  // The first two steps have no history to plan from.
-  gr.reward = summarize(
-      std::vector<double>(eval.rewards.begin() + std::min<std::size_t>(2, eval.rewards.size()), eval.rewards.end()));
-  // The tally counted the same steps: its rates are the evaluation's.
-  gr.collisions_per_1000_steps = gr.safety.collisions_per_1000_steps();
-  gr.forward_blocked_share = static_cast<double>(eval.forward_blocked) / steps;
-  gr.contact_steps_per_1000 = gr.safety.contact_steps_per_1000();
-  gr.standing_still_share = static_cast<double>(still_steps) / steps;
-  if (frames != nullptr) frames->insert(frames->end(), eval.frames.begin(), eval.frames.end());
-  // Evaluation runs are separate runs: a gap keeps them apart.
-  pause();
-  return gr;
-}
 
 namespace {
 
@@ -195,42 +110,6 @@ class OracleRows {
 
 }  // namespace
 
-int SelectionRecord::at_cap() const {
-  int n = 0;
-  for (const auto& e : runs) n += e.stop == StopReason::iteration_cap ? 1 : 0;
-  return n;
-}
-
-ExperimentConfig quick_experiment() {
-  ExperimentConfig c;
-  c.evaluation_steps = 100;
-  c.test_log_pairs = 1000;
-  c.generalization_pairs = {50, 100, 200, 500, 1000};
-  c.selection.hidden_sizes = {4, 8};
-  c.selection.restarts = 1;
-  c.selection.train.max_iterations = 600;
-  c.generalization_selection = c.selection;
-  return c;
-}
-
-ExperimentConfig thesis_experiment(int restarts, int max_iterations) {
-  ExperimentConfig c;
-  if (restarts > 0) c.selection.restarts = restarts;
-  if (max_iterations > 0) c.selection.train.max_iterations = max_iterations;
-  // Thesis 7.5: each size trained with 2, 4, ..., 16 hidden units, three
-  // times each, the best shown - the same selection as after each phase.
-  c.generalization_selection = c.selection;
-  return c;
-}
-
-PlannerParams oracle_planner(const ExperimentConfig& config, int depth) {
-  LearnerConfig thesis;
-  thesis.safety = config.learner.safety;
-  PlannerParams p = planner_params(thesis);
-  p.depth = depth;
-  return p;
-}
-
 std::uint64_t protocol_steps(const ExperimentConfig& c) {
   const auto phases = static_cast<std::uint64_t>(c.phase_steps.size());
   const std::uint64_t evaluations = phases * kGoalCount * static_cast<std::uint64_t>(c.evaluation_steps);
@@ -282,69 +161,6 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
   // The same pairs for every learner, encoded as its models read them.
   log.data = pairs_of(log.frames, false, config.learner.inputs).head(pairs);
   return log;
-}
-
-namespace {
-
-struct PairFrames {
-  std::size_t last = 0, next = 0;  // indices into log.frames and log.truth
-};
-
-// Where each pair of `log.data` came from.
-std::vector<PairFrames> pair_frames(const ExplorationLog& log) {
-  std::unordered_map<std::int64_t, std::size_t> index;
-  for (std::size_t i = 0; i < log.frames.size(); ++i) index[log.frames[i].frame.timestamp_ms] = i;
-  std::vector<PairFrames> out;
-  out.reserve(static_cast<std::size_t>(log.data.size()));
-  for (Eigen::Index k = 0; k < log.data.size(); ++k) {
-    const std::size_t i = index.at(log.data.last_timestamp_ms[static_cast<std::size_t>(k)]);
-    const Distances& last = log.frames[i].frame.distances_m;
-    // The pair's next frame is the next one the filter kept: it skips
-    // exact repeats of the last reading.
-    std::size_t next = i + 1;
-    while (next + 1 < log.frames.size() && log.frames[next].frame.distances_m == last) ++next;
-    out.push_back({i, next});
-  }
-  return out;
-}
-
-}  // namespace
-
-Eigen::MatrixXf noise_free_outputs(const ExplorationLog& log) {
-  const auto pairs = pair_frames(log);
-  Eigen::MatrixXf out(kOutputSize, log.data.size());
-  for (Eigen::Index k = 0; k < log.data.size(); ++k) {
-    const PairFrames& p = pairs[static_cast<std::size_t>(k)];
-    out.col(k) = encode_target(log.frames[p.last].frame.distances_m, log.truth[p.next]);
-  }
-  return out;
-}
-
-Eigen::MatrixXf true_changes_m(const ExplorationLog& log) {
-  const auto pairs = pair_frames(log);
-  Eigen::MatrixXf out(kOutputSize, log.data.size());
-  for (Eigen::Index k = 0; k < log.data.size(); ++k) {
-    const PairFrames& p = pairs[static_cast<std::size_t>(k)];
-    out.col(k) = log.truth[p.next] - log.truth[p.last];
-  }
-  return out;
-}
-
-void measure_yardstick(const ExplorationLog& test_log, SeedResult& result) {
-  const Dataset& data = test_log.data;
-  if (data.size() == 0) return;
-  const Eigen::MatrixXf ceiling = noise_free_outputs(test_log);
-  const Eigen::MatrixXf change_m = true_changes_m(test_log);
-  Eigen::MatrixXf true_change(change_m.rows(), change_m.cols());
-  for (Eigen::Index k = 0; k < change_m.cols(); ++k) {
-    true_change.col(k) = encode_target(Distances::Zero(), change_m.col(k));
-  }
-  result.oracle_test_log = evaluate_predictions(ceiling, data);
-  result.ceiling_test_log = evaluate_predictions(ceiling, data, ZeroPrediction::counts_half);
-  result.true_change_test_log = evaluate_predictions(true_change, data, ZeroPrediction::counts_half);
-  const Eigen::MatrixXf none = Eigen::MatrixXf::Zero(data.targets.rows(), data.size());
-  result.naive_by_change = direction_accuracy_by_change(none, data.targets, change_m, ZeroPrediction::counts_half);
-  result.ceiling_by_change = direction_accuracy_by_change(ceiling, data.targets, change_m, ZeroPrediction::counts_half);
 }
 
 SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint64_t seed,

@@ -4,9 +4,6 @@
 #include "experiment_rig.hpp"
 #include "results_yardstick.hpp"
 
-#include <iomanip>
-#include <sstream>
-
 namespace corvid::sim {
 
 using nlohmann::json;
@@ -109,97 +106,6 @@ json prediction_json(const std::vector<SeedResult>& results, Get&& metrics_of) {
 
 }  // namespace
 
-const char* corvid_version() {
-  return CORVID_VERSION;
-}
-
-json learner_json(const LearnerConfig& learner) {
-  json j{{"name", learner.name},
-         {"exploration", to_string(learner.exploration.kind)},
-         {"ensemble", learner.ensemble},
-         {"spread_penalty", learner.spread_penalty},
-         {"depth", learner.depth},
-         {"level_weights", learner.level_weights},
-         {"fault_detection", learner.fault_detection},
-         {"sensor_wiring", learner.sensor_wiring},
-         {"rprop", learner.rprop == RpropVariant::irprop_minus ? "irprop-" : "irprop+"}};
-  // Only when set: the results of runs from before issue 23 describe the
-  // same learner as they did.
-  if (learner.inputs.change_inputs) j["change_inputs"] = true;
-  if (learner.inputs.oldest_frame()) j["history_frames"] = learner.inputs.frames;
-  if (learner.hidden_max > 0) j["hidden_max"] = learner.hidden_max;
-  if (learner.loss.kind != LossKind::squared) j["loss"] = to_string(learner.loss.kind);
-  if (learner.loss.kind == LossKind::huber) j["huber_delta_m"] = learner.loss.huber_delta_m;
-  if (learner.loss.skip_no_echo) j["skip_no_echo"] = true;
-  if (learner.warm_start_pairs > 0) j["warm_start_pairs"] = learner.warm_start_pairs;
-  return j;
-}
-
-json protocol_json(const ExperimentConfig& c, const std::string& name) {
-  json j{{"name", name},
-         {"phase_steps", c.phase_steps},
-         {"evaluation_steps", c.evaluation_steps},
-         {"goal_every_steps", c.goal_every_steps},
-         {"curriculum_epsilon", c.curriculum_epsilon},
-         {"initial_hidden", c.initial_hidden},
-         {"test_log_pairs", c.test_log_pairs},
-         {"exploration_run_steps", c.exploration_run_steps},
-         {"generalization_pairs", c.generalization_pairs},
-         {"oracle", c.oracle},
-         {"oracle_depths", c.oracle_depths},
-         {"oracle_held_steps", c.oracle_held_steps},
-         {"selection",
-          {{"hidden_sizes", c.selection.hidden_sizes},
-           {"restarts", c.selection.restarts},
-           {"max_iterations", c.selection.train.max_iterations}}},
-         {"generalization_selection",
-          {{"hidden_sizes", c.generalization_selection.hidden_sizes},
-           {"restarts", c.generalization_selection.restarts},
-           {"max_iterations", c.generalization_selection.train.max_iterations}}},
-         {"sonar_specular_deg", c.sim.sonar.specular_deg},
-         {"learner", learner_json(c.learner)}};
-  // Only when on: the protocols of runs before it read as they did.
-  if (c.sim.sonar.edge_range_m > 0.0) j["sonar_edge_range_m"] = c.sim.sonar.edge_range_m;
-  if (c.envelope) {
-    auto range = [](const EnvelopeRange& r) { return json::array({r.low, r.high}); };
-    j["envelope"] = {
-        {"turn_rate_scale", range(kEnvelopeTurnRateScale)},     {"dead_zone", range(kEnvelopeDeadZone)},
-        {"weak_track_gain", range(kEnvelopeWeakTrackGain)},     {"specular_deg", range(kEnvelopeSpecularDeg)},
-        {"edge_range_m", range(kEnvelopeEdgeRangeM)},           {"beam_deg", range(kEnvelopeBeamDeg)},
-        {"edge_sensitivity", range(kEnvelopeEdgeSensitivity)},  {"thin_range_scale", range(kEnvelopeThinRangeScale)},
-        {"inside_minimum_cm", range(kEnvelopeInsideMinimumCm)}, {"multipath", range(kEnvelopeMultipath)},
-        {"dropout_burst", range(kEnvelopeDropoutBurst)}};
-  }
-  // The sonar's later settings, only where they part from the nominal model.
-  const SonarParams sonar_nominal;
-  const SonarParams& sonar = c.sim.sonar;
-  if (sonar.cone_deg != sonar_nominal.cone_deg) j["sonar_beam_deg"] = sonar.cone_deg;
-  if (sonar.edge_sensitivity != sonar_nominal.edge_sensitivity) j["sonar_edge_sensitivity"] = sonar.edge_sensitivity;
-  if (sonar.thin_range_scale != sonar_nominal.thin_range_scale) j["sonar_thin_range_scale"] = sonar.thin_range_scale;
-  if (sonar.inside_minimum_cm != sonar_nominal.inside_minimum_cm) {
-    j["sonar_inside_minimum_cm"] = sonar.inside_minimum_cm;
-  }
-  if (sonar.multipath_probability != sonar_nominal.multipath_probability) {
-    j["sonar_multipath"] = sonar.multipath_probability;
-  }
-  if (sonar.dropout_burst != sonar_nominal.dropout_burst) j["sonar_dropout_burst"] = sonar.dropout_burst;
-  // The tracks, only where they part from the nominal model.
-  const RobotParams nominal;
-  const RobotParams& r = c.sim.robot;
-  if (r.turn_rate_scale != nominal.turn_rate_scale) j["turn_rate_scale"] = r.turn_rate_scale;
-  if (r.dead_zone != nominal.dead_zone) j["track_dead_zone"] = r.dead_zone;
-  if (r.left_track_gain != nominal.left_track_gain) j["left_track_gain"] = r.left_track_gain;
-  if (r.right_track_gain != nominal.right_track_gain) j["right_track_gain"] = r.right_track_gain;
-  // The governor's ways out (safety.hpp), the same way: a run from before
-  // them reads as one with them off.
-  const SafetyParams shipped;
-  const SafetyParams& g = c.learner.safety;
-  if (g.escape_trail_s != shipped.escape_trail_s) j["governor_escape_trail_s"] = g.escape_trail_s;
-  if (g.escape_after_s != shipped.escape_after_s) j["governor_escape_after_s"] = g.escape_after_s;
-  if (g.stall_detection != shipped.stall_detection) j["governor_stall_detection"] = g.stall_detection;
-  return j;
-}
-
 namespace {
 
 double mean_of(const json& aggregate) {
@@ -222,19 +128,6 @@ json oracle_planner_levels(const json& phases) {
     }
   }
   return levels;
-}
-
-void print_oracle_planner_levels(std::ostream& out, const json& r) {
-  if (!r.contains("oracle_level_by_planner")) return;
-  auto line = [&](const std::string& what, const json& level) {
-    out << std::left << std::setw(36) << what << std::right << std::setw(6) << level["hold_distance"].get<double>()
-        << std::setw(20) << level["maximize_distances"].get<double>() << std::setw(14)
-        << level["keep_forward_distance"].get<double>() << "\n";
-  };
-  const json& levels = r["oracle_level_by_planner"];
-  for (const auto& [depth, level] : levels["depth"].items()) line("oracle, exact, depth " + depth + ":", level);
-  for (const auto& [steps, level] : levels["held_action"].items())
-    line("oracle, exact, held " + steps + " steps:", level);
 }
 
 }  // namespace
@@ -414,94 +307,6 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
   return out;
 }
 
-std::string csv_summary(const json& results) {
-  std::ostringstream csv;
-  csv << "phase,training_steps,metric,mean,ci95\n";
-  for (const auto& phase : results["phases"]) {
-    auto row = [&](const std::string& metric, const json& m) {
-      csv << phase["phase"] << ',' << phase["training_steps"] << ',' << metric << ',' << m["mean"].get<double>() << ','
-          << m["ci95"].get<double>() << '\n';
-    };
-    for (const auto& [goal, m] : phase["goals"].items()) row("reward_" + goal, m);
-    if (phase.contains("oracle")) {
-      for (const auto& [goal, m] : phase["oracle"]["goals"].items()) row("oracle_reward_" + goal, m);
-      for (const auto& [goal, m] : phase["oracle_clamped"]["goals"].items()) row("oracle_clamped_reward_" + goal, m);
-      for (const auto& [key, prefix] : {std::pair<const char*, const char*>{"oracle_by_depth", "oracle_depth"},
-                                        std::pair<const char*, const char*>{"oracle_held_action", "oracle_held"}}) {
-        if (!phase.contains(key)) continue;
-        for (const auto& [row_key, o] : phase[key].items()) {
-          if (std::string(key) == "oracle_by_depth" && row_key == "2") continue;  // `oracle` itself
-          for (const auto& [goal, m] : o["goals"].items()) row(prefix + row_key + "_reward_" + goal, m);
-        }
-      }
-    }
-    row("collisions_per_1000_steps", phase["collisions_per_1000_steps"]);
-    row("forward_blocked_share", phase["forward_blocked_share"]);
-    row("contact_steps_per_1000", phase["contact_steps_per_1000"]);
-    row("standing_still_share", phase["standing_still_share"]);
-    for (const auto& [goal, m] : phase["safety"].items()) {
-      for (const auto& [measure, figure] : m.items()) row(measure + "_" + goal, figure);
-    }
-    for (const auto& [measure, figure] : phase["learning_safety"].items()) row("learning_" + measure, figure);
-    row("evaluation_direction_accuracy", phase["direction_accuracy"]["all"]);
-    row("evaluation_rmse_cm_model", phase["rmse_cm"]["model"]);
-    row("evaluation_rmse_cm_naive", phase["rmse_cm"]["naive"]);
-    row("test_log_direction_accuracy", phase["test_log"]["direction_accuracy"]["all"]);
-    row("test_log_direction_accuracy_front_back", phase["test_log"]["direction_accuracy"]["front_back"]);
-    row("test_log_direction_accuracy_side", phase["test_log"]["direction_accuracy"]["side"]);
-    row("test_log_rmse_cm_model", phase["test_log"]["rmse_cm"]["model"]);
-    row("test_log_rmse_cm_naive", phase["test_log"]["rmse_cm"]["naive"]);
-    row("test_log_rmse_cm_raw_model", phase["test_log"]["rmse_cm_raw"]["model"]);
-    row("test_log_rmse_cm_raw_naive", phase["test_log"]["rmse_cm_raw"]["naive"]);
-  }
-  return csv.str();
-}
-
-void print_table(std::ostream& out, const json& r) {
-  auto m = [](const json& j) { return j["mean"].get<double>(); };
-  out << std::fixed << std::setprecision(3);
-  out << "phase steps  hold_distance  maximize_distances  keep_forward  test-log direction  rmse_cm(model/naive)  "
-         "coll/1000  contact/1000  fwd-blocked  still\n";
-  for (const auto& p : r["phases"]) {
-    out << std::setw(5) << p["phase"].get<int>() << std::setw(6) << p["training_steps"].get<int>() << std::setw(15)
-        << m(p["goals"]["hold_distance"]) << std::setw(20) << m(p["goals"]["maximize_distances"]) << std::setw(14)
-        << m(p["goals"]["keep_forward_distance"]) << std::setw(18)
-        << 100.0 * m(p["test_log"]["direction_accuracy"]["all"]) << "%" << std::setw(11)
-        << m(p["test_log"]["rmse_cm"]["model"]) << " / " << std::setw(6) << m(p["test_log"]["rmse_cm"]["naive"])
-        << std::setw(11) << m(p["collisions_per_1000_steps"]) << std::setw(14) << m(p["contact_steps_per_1000"])
-        << std::setw(13) << m(p["forward_blocked_share"]) << std::setw(7) << m(p["standing_still_share"]) << "\n";
-  }
-  // The steps no evaluation sees: most of those a seed drives.
-  auto driven = [&](const std::string& what, const json& t) {
-    if (m(t["steps"]) == 0.0) return;
-    out << "  " << what << ": " << std::setprecision(0) << m(t["steps"]) << " steps, " << std::setprecision(3)
-        << m(t["collisions_per_1000_steps"]) << " coll/1000, " << m(t["contact_steps_per_1000"])
-        << " contact/1000, max impact " << m(t["max_impact_mps"]) << " m/s, min clearance " << m(t["min_clearance_m"])
-        << " m, longest standstill " << std::setprecision(1) << m(t["longest_standstill_s"]) << " s";
-    if (t.contains("stalls")) out << ", stalls " << m(t["stalls"]) << " (" << m(t["stalls_touching"]) << " touching)";
-    out << "\n" << std::setprecision(3);
-  };
-  out << "every step driven (means over seeds):\n";
-  if (r.contains("driven_safety")) driven("in all", r["driven_safety"]);
-  if (r.contains("test_log_safety")) driven("test log", r["test_log_safety"]);
-  for (const auto& p : r["phases"]) {
-    if (p.contains("learning_safety")) {
-      driven("phase " + std::to_string(p["phase"].get<int>()) + " learning", p["learning_safety"]);
-    }
-  }
-  if (r.contains("oracle_level")) {
-    const json& o = r["oracle_level"];
-    auto best = [&](const char* goal) { return o[goal]["best"].get<double>(); };
-    out << "oracle (limit of the architecture):" << std::setw(7) << best("hold_distance") << std::setw(20)
-        << best("maximize_distances") << std::setw(14) << best("keep_forward_distance") << std::setw(18)
-        << 100.0 * m(r["ceiling"]["next_from_last"]["direction_accuracy"]["all"]) << "% (ceiling)\n";
-    print_oracle_planner_levels(out, r);
-  }
-  print_yardstick(out, r);
-  out << "thesis (real robot, phase 4): hold -0.25, maximize 8.1 -> 8.65, keep forward -0.5, direction ~64 %\n";
-  out.unsetf(std::ios::floatfield);
-}
-
 json paths_json(const World& world, const SeedResult& result) {
   auto polygons = [](const std::vector<Polygon>& list) {
     json out = json::array();
@@ -534,30 +339,6 @@ json paths_json(const World& world, const SeedResult& result) {
       {"world", {{"name", world.name}, {"walls", polygons(world.walls)}, {"obstacles", polygons(world.obstacles)}}},
       {"seed", result.seed},
       {"phases", phases}};
-}
-
-json survey_json(const std::string& world, const SurveyResult& s) {
-  json goals;
-  for (std::size_t g = 0; g < kGoalCount; ++g) {
-    const Distribution& d = s.reward[g];
-    goals[to_string(kAllGoals[g])] = {{"mean", d.mean}, {"p10", d.p10}, {"p50", d.p50},
-                                      {"p90", d.p90},   {"max", d.max}, {"untrained_mean", s.untrained_reward[g]}};
-  }
-  return json{{"world", world}, {"poses", s.poses}, {"no_echo_share", s.no_echo_share}, {"goals", goals}};
-}
-
-void print_survey(std::ostream& out, const std::string& world, const SurveyResult& s) {
-  out << std::fixed << std::setprecision(3);
-  out << "survey of " << world << ": " << s.poses << " random free standing poses, no echo on "
-      << 100.0 * s.no_echo_share << " % of readings\n";
-  out << "goal                     mean      p10      p50      p90      max   untrained robot\n";
-  for (std::size_t g = 0; g < kGoalCount; ++g) {
-    const Distribution& d = s.reward[g];
-    out << std::left << std::setw(22) << to_string(kAllGoals[g]) << std::right << std::setw(8) << d.mean << std::setw(9)
-        << d.p10 << std::setw(9) << d.p50 << std::setw(9) << d.p90 << std::setw(9) << d.max << std::setw(12)
-        << s.untrained_reward[g] << "\n";
-  }
-  out.unsetf(std::ios::floatfield);
 }
 
 }  // namespace corvid::sim
