@@ -67,33 +67,33 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
         {"inside_minimum_cm", range(kEnvelopeInsideMinimumCm)}, {"multipath", range(kEnvelopeMultipath)},
         {"dropout_burst", range(kEnvelopeDropoutBurst)}};
   }
-  // The sonar's later settings, only where they part from the nominal model.
+  // What parts from the nominal model, and only that: the protocols of
+  // runs from before each setting read as they did.
+  const auto if_not = [&j](const char* key, auto value, auto nominal) {
+    if (value != nominal) j[key] = value;
+  };
   const SonarParams sonar_nominal;
   const SonarParams& sonar = c.sim.sonar;
-  if (sonar.cone_deg != sonar_nominal.cone_deg) j["sonar_beam_deg"] = sonar.cone_deg;
-  if (sonar.edge_sensitivity != sonar_nominal.edge_sensitivity) j["sonar_edge_sensitivity"] = sonar.edge_sensitivity;
-  if (sonar.thin_range_scale != sonar_nominal.thin_range_scale) j["sonar_thin_range_scale"] = sonar.thin_range_scale;
-  if (sonar.inside_minimum_cm != sonar_nominal.inside_minimum_cm) {
-    j["sonar_inside_minimum_cm"] = sonar.inside_minimum_cm;
-  }
-  if (sonar.multipath_probability != sonar_nominal.multipath_probability) {
-    j["sonar_multipath"] = sonar.multipath_probability;
-  }
-  if (sonar.dropout_burst != sonar_nominal.dropout_burst) j["sonar_dropout_burst"] = sonar.dropout_burst;
-  // The tracks, only where they part from the nominal model.
+  if_not("sonar_beam_deg", sonar.cone_deg, sonar_nominal.cone_deg);
+  if_not("sonar_edge_sensitivity", sonar.edge_sensitivity, sonar_nominal.edge_sensitivity);
+  if_not("sonar_thin_range_scale", sonar.thin_range_scale, sonar_nominal.thin_range_scale);
+  if_not("sonar_inside_minimum_cm", sonar.inside_minimum_cm, sonar_nominal.inside_minimum_cm);
+  if_not("sonar_multipath", sonar.multipath_probability, sonar_nominal.multipath_probability);
+  if_not("sonar_dropout_burst", sonar.dropout_burst, sonar_nominal.dropout_burst);
+  // The tracks.
   const RobotParams nominal;
   const RobotParams& r = c.sim.robot;
-  if (r.turn_rate_scale != nominal.turn_rate_scale) j["turn_rate_scale"] = r.turn_rate_scale;
-  if (r.dead_zone != nominal.dead_zone) j["track_dead_zone"] = r.dead_zone;
-  if (r.left_track_gain != nominal.left_track_gain) j["left_track_gain"] = r.left_track_gain;
-  if (r.right_track_gain != nominal.right_track_gain) j["right_track_gain"] = r.right_track_gain;
-  // The governor's ways out (safety.hpp), the same way: a run from before
-  // them reads as one with them off.
+  if_not("turn_rate_scale", r.turn_rate_scale, nominal.turn_rate_scale);
+  if_not("track_dead_zone", r.dead_zone, nominal.dead_zone);
+  if_not("left_track_gain", r.left_track_gain, nominal.left_track_gain);
+  if_not("right_track_gain", r.right_track_gain, nominal.right_track_gain);
+  // The governor's ways out (safety.hpp): a run from before them reads as
+  // one with them off.
   const SafetyParams shipped;
   const SafetyParams& g = c.learner.safety;
-  if (g.escape_trail_s != shipped.escape_trail_s) j["governor_escape_trail_s"] = g.escape_trail_s;
-  if (g.escape_after_s != shipped.escape_after_s) j["governor_escape_after_s"] = g.escape_after_s;
-  if (g.stall_detection != shipped.stall_detection) j["governor_stall_detection"] = g.stall_detection;
+  if_not("governor_escape_trail_s", g.escape_trail_s, shipped.escape_trail_s);
+  if_not("governor_escape_after_s", g.escape_after_s, shipped.escape_after_s);
+  if_not("governor_stall_detection", g.stall_detection, shipped.stall_detection);
   return j;
 }
 
