@@ -17,6 +17,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <vector>
 
 using namespace corvid;
@@ -82,7 +83,17 @@ TEST_CASE("three frames: the 22 of the thesis, the change inputs if any, then th
   CHECK(z.segment(22, kFrameInputs) == z.segment(0, kFrameInputs));
   // The thesis's and the change layout's encodings do not move.
   CHECK(encode_input(oldest, previous, last, {0.9F, 0.0F}, InputLayout{}) == LayoutInput(thesis));
-  CHECK(kMaxInputSize == 40);
+  // The fixed-size buffers (LayoutInput, the forward model's weights) hold
+  // the widest valid layout exactly: no layout overflows them, none is wasted.
+  int widest = 0;
+  for (const bool change : {false, true}) {
+    for (int frames = 1; frames <= kMaxHistoryFrames + 1; ++frames) {
+      const InputLayout layout{change, frames};
+      if (layout.valid()) widest = std::max(widest, layout.input_size());
+    }
+  }
+  CHECK(widest == kMaxInputSize);
+  CHECK(LayoutInput::MaxRowsAtCompileTime == kMaxInputSize);
   CHECK(InputLayout{true, 3}.covers(InputLayout{false, 3}));
   CHECK(InputLayout{true, 3}.covers(InputLayout{true, 2}));
   CHECK_FALSE(InputLayout{true, 2}.covers(InputLayout{false, 3}));
