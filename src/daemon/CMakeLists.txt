@@ -25,7 +25,7 @@ add_executable(corvid-stop corvid_stop.cpp)
 target_link_libraries(corvid-stop PRIVATE corvid_daemon CLI11::CLI11 corvid_warnings)
 install(TARGETS corvid-stop RUNTIME DESTINATION bin)
 
-add_executable(corvidctl corvidctl.cpp)
+add_executable(corvidctl corvidctl.cpp corvidctl_views.cpp)
 target_link_libraries(corvidctl PRIVATE corvid_dashboard CLI11::CLI11 nlohmann_json::nlohmann_json corvid_warnings)
 install(TARGETS corvidctl RUNTIME DESTINATION bin)
 

@@ -1,0 +1,18 @@
+// What corvidctl shows a person of corvidd's status (corvidctl_views.cpp).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <ostream>
+
+namespace corvidctl {
+
+// A live view for a terminal over SSH: plain ANSI, one screen per step;
+// `s` is the step event, `status` the last status reply.
+void draw(const nlohmann::json& s, const nlohmann::json& status);
+
+// `corvidctl status` for a person, in the manner of `systemctl status`: one
+// headline, then one labelled line per concern, faults last.
+void print_status(const nlohmann::json& s, std::ostream& out);
+
+}  // namespace corvidctl
