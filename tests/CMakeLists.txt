@@ -199,6 +199,9 @@ endif()
 # The bash completions, sourced and asked as bash asks them on TAB.
 add_test(NAME completion COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/completion_test.sh ${PROJECT_SOURCE_DIR})
 
+# Every relative link in the Markdown, and every repository path it names.
+add_test(NAME docs_links COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_links_test.py ${PROJECT_SOURCE_DIR})
+
 # scripts/plot-experiment's evaluation paths, from a hand-made paths.json.
 add_test(NAME plot_paths COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_paths_test.py ${PROJECT_SOURCE_DIR}
                                  ${CMAKE_CURRENT_BINARY_DIR}/plot_paths)
