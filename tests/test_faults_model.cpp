@@ -76,6 +76,53 @@ TEST_CASE("killed at random points while saving models and appending frames, not
     CHECK(saw_new > 0);
     CHECK(saw_new < 40);
   }
+  SECTION("model saves cut off part way through their bytes") {
+    // RLIMIT_FSIZE stops the child's writes at a byte drawn at random:
+    // SIGXFSZ kills it inside the save's write, the bytes before the cut
+    // written, as a crash mid-write leaves them (page cache and all). A save
+    // that wrote the model in place would leave it torn; the old one must
+    // be whole, and the torn bytes must be in a file of their own.
+    const std::filesystem::path cut_dir = dir / "cut";
+    std::filesystem::create_directories(cut_dir);
+    const std::string path = (cut_dir / "model.bin").string();
+    Rng weights(7);
+    const ForwardModel a = ForwardModel::random(8, weights);
+    const ForwardModel b = ForwardModel::random(12, weights);
+    ModelMetadata ma, mb;
+    ma.sample_count = 1;
+    mb.sample_count = 2;
+    REQUIRE(save_model((dir / "sized.bin").string(), b, mb).ok());
+    const auto full = static_cast<std::uint64_t>(std::filesystem::file_size(dir / "sized.bin"));
+    REQUIRE(save_model(path, a, ma).ok());
+    for (int cycle = 0; cycle < 20; ++cycle) {
+      const std::uint64_t cut = 1 + rng.below(full - 1);
+      INFO("cut after " << cut << " of " << full << " bytes");
+      const pid_t pid = ::fork();
+      REQUIRE(pid >= 0);
+      if (pid == 0) {
+        const rlimit limit{static_cast<rlim_t>(cut), static_cast<rlim_t>(cut)};
+        if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) ::_exit(3);
+        (void)save_model(path, b, mb);
+        ::_exit(5);
+      }
+      int status = 0;
+      ::waitpid(pid, &status, 0);
+      REQUIRE(WIFSIGNALED(status));
+      REQUIRE(WTERMSIG(status) == SIGXFSZ);
+      auto loaded = load_model(path);
+      REQUIRE(loaded.ok());
+      CHECK(loaded->metadata.sample_count == 1U);
+      CHECK(loaded->ensemble.hidden() == 8);
+      int torn = 0;
+      for (const auto& entry : std::filesystem::directory_iterator(cut_dir)) {
+        if (entry.path().string() == path) continue;
+        CHECK(entry.file_size() == cut);
+        ++torn;
+        std::filesystem::remove(entry.path());
+      }
+      CHECK(torn == 1);
+    }
+  }
   SECTION("log appends") {
     const std::string log = (dir / "experience").string();
     // The directory exists before the first child could be killed.
