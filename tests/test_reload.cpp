@@ -42,6 +42,7 @@ std::string every_runtime_key_changed() {
       {"memory_points = 128", "memory_points = 96"},
       {"memory_side_margin_m = 0.05", "memory_side_margin_m = 0.06"},
       {"memory_turn_margin_m = 0.03", "memory_turn_margin_m = 0.04"},
+      {"inside_minimum_answer_m = 0.19", "inside_minimum_answer_m = 0.17"},
       {"turn_lookahead_s = 0.7", "turn_lookahead_s = 0.8"},
       {"back_over_trail_s = 0.0", "back_over_trail_s = 60.0"},
       {"escape_trail_s = 30.0", "escape_trail_s = 20.0"},

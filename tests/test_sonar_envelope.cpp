@@ -1,8 +1,11 @@
 // Where the simulated sonar parts from the thesis's, the model the governor
 // shares (issue 36): a beam wider than 40 degrees that hears its edges only
 // nearer, thin targets heard less far, multipath's long valid readings off
-// a face that sends the burst away, and dropouts that come in runs.
+// a face that sends the burst away, and dropouts that come in runs; and how
+// the governor reads a chip's answer inside its minimum range.
 #include "sim_support.hpp"
+
+#include "corvid/obstacle_memory.hpp"
 
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/world.hpp"
@@ -126,4 +129,40 @@ TEST_CASE("dropouts in runs keep their share, and a run lasts the burst length o
   measure(5.0, share, run);
   CHECK(share == Approx(0.1).margin(0.02));
   CHECK(run == Approx(5.0).margin(0.7));
+}
+
+TEST_CASE("a valid reading nearer than inside_minimum_answer_m is taken for a below-minimum one") {
+  // What a unit that answers 17-18 cm inside its minimum reports
+  // (test_srf02): a valid 0.18 m on sonar 6 (left side, front).
+  Frame frame;
+  frame.distances_m = Distances::Constant(6.0F);
+  frame.status.fill(SensorStatus::no_echo);
+  frame.distances_m(6) = 0.18F;
+  frame.status[6] = SensorStatus::ok;
+  const SafetyParams p;
+  ObstacleMemory m;
+  m.update(frame, {}, 0.0F, p);
+  // One point 0.025 m out on the sonar's axis, as a below-minimum echo leaves.
+  REQUIRE(m.size() == 1);
+  CHECK(m.point(0).too_close);
+  CHECK(m.point(0).y_m == Approx(0.175F).margin(1e-5));
+  const float turn_left = m.limit({3.0F, 3.0F}, p).turn_left;
+  CHECK(turn_left < 0.05F);
+  // It hears nothing past: the point stays while the answer does.
+  m.update(frame, {}, 0.0F, p);
+  CHECK(m.size() == 1);
+  // A reading of 0.40 m hears past it.
+  frame.distances_m(6) = 0.40F;
+  m.update(frame, {}, 0.0F, p);
+  for (int i = 0; i < m.size(); ++i) CHECK_FALSE(m.point(i).too_close);
+  // The rule off: the reading's arc at 0.18 m, five points, and a left
+  // turn limited only by where they lie.
+  SafetyParams off = p;
+  off.inside_minimum_answer_m = 0.0F;
+  frame.distances_m(6) = 0.18F;
+  ObstacleMemory plain;
+  plain.update(frame, {}, 0.0F, off);
+  CHECK(plain.size() == 5);
+  CHECK_FALSE(plain.point(0).too_close);
+  CHECK(plain.limit({3.0F, 3.0F}, off).turn_left > turn_left);
 }

@@ -56,6 +56,13 @@ struct SafetyParams {
   // Turning on the spot stops this far (arc length) short of a remembered
   // point inside the circle the footprint sweeps.
   float memory_turn_margin_m = 0.03F;
+  // Some SRF02 units answer an echo inside their minimum range with 17-18 cm
+  // and no below-minimum sign (worlds/README.md): a valid reading nearer
+  // than this is taken for a below-minimum one (the thing may be as near as
+  // the body's edge) and clears nothing it looks past. In the simulator's
+  // envelope, a reading placed at its range let a turn on the spot swing
+  // into what it stood for. 0 takes every valid reading at its range.
+  float inside_minimum_answer_m = 0.19F;
   // A turn on the spot may not bring the footprint nearer than the margin
   // within this long at the governed speed: the rest of this step's frame
   // under the last command (0.14 s), the step the new one holds (0.3 s),

@@ -225,7 +225,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     const float range_m = frame.distances_m(i);
     if (!carries_distance(frame.status[slot]) || range_m > reach_m) continue;
     const Axis& a = sonars_[slot];
-    if (frame.status[slot] == SensorStatus::below_minimum) {
+    if (frame.status[slot] == SensorStatus::below_minimum || range_m < params.inside_minimum_answer_m) {
       // Felt again after the robot crept less than a point's width: the
       // same thing, refreshed, not a trail of points.
       const float merge_m = 2.0F * kMinRadius_m;
@@ -261,6 +261,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
   for (int i = 0; i < kSensorCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     if (frame.status[slot] != SensorStatus::ok) continue;
+    if (frame.distances_m(i) < params.inside_minimum_answer_m) continue;
     const float past_m = frame.distances_m(i) - kHeardPast_m;
     if (past_m <= 0.0F) continue;
     const Axis& a = sonars_[slot];

@@ -199,6 +199,12 @@ const std::vector<Row>& rows() {
                        "A turn on the spot stops this far (along its arc) short of a remembered point inside the "
                        "circle the footprint sweeps; turning away from it stays free.",
                        step));
+    t.push_back(number("safety.inside_minimum_answer_m", CORVID_AT(planner.safety.inside_minimum_answer_m), {0.0},
+                       {0.5}, "m",
+                       "A valid reading nearer than this is taken for a below-minimum one: some SRF02 units answer "
+                       "an echo inside their minimum range with 17-18 cm and no sign of it, so the thing may be "
+                       "as near as the body's edge. 0 takes every valid reading at its range.",
+                       step));
     t.push_back(number("safety.turn_lookahead_s", CORVID_AT(planner.safety.turn_lookahead_s), {0.0}, {10.0}, "s",
                        "A turn on the spot is allowed only as fast as keeps that margin for this long: the step, "
                        "the command's latency in it and the tracks' ramp down. 0 leaves turning unlimited.",
