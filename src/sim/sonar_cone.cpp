@@ -99,9 +99,9 @@ double nearest_edge_m(const World& world, const Cone& cone, const Local& local,
       const Vec2 v = local(s.a);
       if (!(v.x > 0.0) || std::abs(v.y) > t * v.x) continue;
       const double d = std::sqrt(v.x * v.x + v.y * v.y);
-      if (d > reach_m * beam_reach(cone, v.y / v.x) || d >= best) continue;
-      if (!(facing_m(s, cone.origin) > 0.0) && !(facing_m(before, cone.origin) > 0.0)) continue;
       const double slope = v.y / v.x;
+      if (d > reach_m * beam_reach(cone, slope) || d >= best) continue;
+      if (!(facing_m(s, cone.origin) > 0.0) && !(facing_m(before, cone.origin) > 0.0)) continue;
       bool hidden = false;
       for (int i = 0; i < n && !hidden; ++i) {
         const Item& it = items[static_cast<std::size_t>(i)];
