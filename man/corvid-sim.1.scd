@@ -63,7 +63,18 @@ reward of an untrained robot.
 The simulated sonars follow the thesis's model: a flat face echoes only
 within *--specular-deg* of a sonar's axis, and a polygon's corner echoes,
 from any angle, out to *--edge-range-m* metres (default 0.5; 0 is the
-thesis's model; see the worlds' README).
+thesis's model; see the worlds' README). Where a real room and real
+chips part from it: *--beam-deg* (the beam's opening; the governor
+assumes 40), *--edge-sensitivity* (a target at the beam's edge heard out
+to that share of its range on the axis), *--thin-range-scale*,
+*--inside-minimum-cm* (an echo inside the minimum answered as a valid
+reading), *--multipath* (the share of rangings in which a silent face
+gives a valid reading at twice its distance) and *--dropout-burst*
+(dropouts in runs); the tracks part from their commands with
+*--turn-rate-scale*, *--dead-zone*, *--left-track-gain* and
+*--right-track-gain*, and *--envelope* draws all of them for each seed
+from the ranges the worlds' README gives. Each is written into
+results.json's protocol when not nominal.
 
 *render* draws the world as a PNG, with *--survey* one heat map per goal.
 
