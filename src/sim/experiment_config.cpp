@@ -1,4 +1,5 @@
-// The protocols: the thesis's, the quick one the tests use, the oracle's planner.
+// The protocols (the thesis's, the quick one the tests use), the oracle's
+// planner, and how many of a selection's trainings the iteration cap stopped.
 #include "corvid/sim/experiment.hpp"
 
 namespace corvid::sim {
