@@ -45,14 +45,15 @@ TEST_CASE("killed at random points while saving models and appending frames, not
     ::waitpid(pid, &status, 0);
     return status;
   };
+  // Two models told apart by their sample count (1: the old, 2: the new).
+  Rng weights(5);
+  const ForwardModel a = ForwardModel::random(8, weights);
+  const ForwardModel b = ForwardModel::random(12, weights);
+  ModelMetadata ma, mb;
+  ma.sample_count = 1;
+  mb.sample_count = 2;
   SECTION("model saves") {
     const std::string path = (dir / "model.bin").string();
-    Rng weights(5);
-    const ForwardModel a = ForwardModel::random(8, weights);
-    const ForwardModel b = ForwardModel::random(12, weights);
-    ModelMetadata ma, mb;
-    ma.sample_count = 1;
-    mb.sample_count = 2;
     REQUIRE(save_model(path, a, ma).ok());
     int saw_new = 0;
     for (int cycle = 0; cycle < 40; ++cycle) {
@@ -85,12 +86,6 @@ TEST_CASE("killed at random points while saving models and appending frames, not
     const std::filesystem::path cut_dir = dir / "cut";
     std::filesystem::create_directories(cut_dir);
     const std::string path = (cut_dir / "model.bin").string();
-    Rng weights(7);
-    const ForwardModel a = ForwardModel::random(8, weights);
-    const ForwardModel b = ForwardModel::random(12, weights);
-    ModelMetadata ma, mb;
-    ma.sample_count = 1;
-    mb.sample_count = 2;
     REQUIRE(save_model((dir / "sized.bin").string(), b, mb).ok());
     const auto full = static_cast<std::uint64_t>(std::filesystem::file_size(dir / "sized.bin"));
     REQUIRE(save_model(path, a, ma).ok());
