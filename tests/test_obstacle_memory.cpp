@@ -304,10 +304,9 @@ TEST_CASE("a point inside the circle the footprint sweeps limits turning towards
   SafetyParams p;  // 0.03 m turn margin, 0.7 s lookahead, 1 rad/s
   ObstacleMemory m;
   // Sonar 6 (left side, front; at (0.075, 0.15)) hears something 5 cm
-  // away, beside the front-left corner. No SRF02 measures that near (it
-  // reads below its minimum, the next case, and a valid reading under
-  // inside_minimum_answer_m is taken for one); with that rule off the
-  // memory takes the range as given, and this is the arc's geometry at it.
+  // away, beside the front-left corner. No SRF02 measures that near (the
+  // next case); with inside_minimum_answer_m off, the memory takes it as
+  // given, and this is the arc's geometry at it.
   p.inside_minimum_answer_m = 0.0F;
   m.update(only({{6, 0.05F}}), {}, 0.0F, p);
   REQUIRE(m.size() == 5);
