@@ -42,4 +42,15 @@ PY
 grep -q "dead-zone" "$work/out" && grep -q "coll/1000 all" "$work/out" || fail "no curve printed"
 if sweep bad --param no-such-flag --values 1 >"$work/bad.out" 2>&1; then fail "an unknown flag was accepted"; fi
 grep -q "the run at --no-such-flag 1 failed" "$work/bad.out" || { cat "$work/bad.out"; fail "the failure does not name the run"; }
+# The sonar's settings out of their range are refused by name, before a run.
+for bad in "inside-minimum-cm 10" "edge-sensitivity 0" "beam-deg 120" "thin-range-scale 0" "multipath 2" \
+  "dropout-burst 0.5"; do
+  set -- $bad
+  if "$build/src/sim/corvid-sim" experiment --world "$src/worlds/thesis-arena.toml" --out "$work/refused" \
+    --"$1" "$2" >"$work/refused.out" 2>&1; then
+    fail "--$1 $2 was accepted"
+  fi
+  grep -q -- "--$1: .*not in range" "$work/refused.out" || { cat "$work/refused.out"; fail "--$1 $2: no clear error"; }
+done
+[ ! -e "$work/refused/results.json" ] || fail "a refused run wrote results"
 echo "sweep test: all passed"
