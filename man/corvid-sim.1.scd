@@ -73,8 +73,10 @@ gives a valid reading at twice its distance) and *--dropout-burst*
 (dropouts in runs); the tracks part from their commands with
 *--turn-rate-scale*, *--dead-zone*, *--left-track-gain* and
 *--right-track-gain*, and *--envelope* draws all of them for each seed
-from the ranges the worlds' README gives. Each is written into
-results.json's protocol when not nominal.
+from the ranges the worlds' README gives. A world file's *[sonar]* and
+*[tracks]* tables take the same settings (*beam_deg* for *--beam-deg*);
+a flag given wins over the file. Each is written into results.json's
+protocol when not nominal.
 
 *render* draws the world as a PNG, with *--survey* one heat map per goal.
 

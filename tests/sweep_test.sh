@@ -53,4 +53,27 @@ for bad in "inside-minimum-cm 10" "edge-sensitivity 0" "beam-deg 120" "thin-rang
   grep -q -- "--$1: .*not in range" "$work/refused.out" || { cat "$work/refused.out"; fail "--$1 $2: no clear error"; }
 done
 [ ! -e "$work/refused/results.json" ] || fail "a refused run wrote results"
+# A world file's [sonar] and [tracks] give the room its own settings, in the
+# protocol; a flag given overrides the file's; a bad one is refused by line.
+{ cat "$src/worlds/thesis-arena.toml"; printf '\n[sonar]\nbeam_deg = 55\n[tracks]\ndead_zone = 0.2\n'; } >"$work/glass.toml"
+room() {
+  "$build/src/sim/corvid-sim" experiment --quick --seeds 1 --jobs 2 --no-oracle --no-generalization \
+    --world "$work/glass.toml" --out "$work/$1" "${@:2}" >"$work/$1.out" 2>&1 || { cat "$work/$1.out"; fail "$1"; }
+}
+room room-file
+room room-flag --beam-deg 50
+python3 - "$work" <<'PY' || fail "the room's settings are not the protocol's"
+import json, sys
+protocol = lambda run: json.load(open(f"{sys.argv[1]}/{run}/results.json"))["protocol"]
+assert protocol("room-file")["sonar_beam_deg"] == 55 and protocol("room-file")["track_dead_zone"] == 0.2
+assert protocol("room-flag")["sonar_beam_deg"] == 50 and protocol("room-flag")["track_dead_zone"] == 0.2
+PY
+{ cat "$src/worlds/thesis-arena.toml"; printf '\n[sonar]\nmultipath = 2\n'; } >"$work/bad.toml"
+if "$build/src/sim/corvid-sim" experiment --world "$work/bad.toml" --out "$work/room-bad" >"$work/room-bad.out" 2>&1; then
+  fail "a world file's multipath 2 was accepted"
+fi
+grep -q "bad.toml:[0-9]*: \[sonar\] multipath: 2 not in range" "$work/room-bad.out" || {
+  cat "$work/room-bad.out"
+  fail "a world file's bad setting: no file and line"
+}
 echo "sweep test: all passed"

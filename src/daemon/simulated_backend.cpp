@@ -5,6 +5,7 @@
 #include "robot_backend.hpp"
 
 #include "corvid/sim/robot.hpp"
+#include "corvid/sim/sim_settings.hpp"
 #include "corvid/sim/world.hpp"
 
 #include <chrono>
@@ -44,8 +45,11 @@ class PacedClock final : public Clock {
   std::int64_t wall_origin_;
 };
 
-sim::SimConfig sim_config(const DaemonConfig& config) {
+// The world file's [sonar] and [tracks] give the room its own sonar and
+// tracks (a glass wall, a weak track): the daemon's tests drive at them.
+sim::SimConfig sim_config(const DaemonConfig& config, const sim::World& world) {
   sim::SimConfig sc;
+  sim::apply_world_settings(world, sc);
   sc.addresses = config.sonars.addresses;
   sc.sabertooth_address = config.sabertooth.address;
   sc.left_motor = config.sabertooth.left_motor;
@@ -60,7 +64,7 @@ class SimulatedBackend final : public RobotBackend {
         options_(std::move(options)),
         log_(log),
         world_(std::move(world)),
-        robot_(world_, sim_config(config), options_.seed),
+        robot_(world_, sim_config(config, world_), options_.seed),
         clock_(robot_.clock(), options_.time_scale),
         real_port_(options_.real_motor_driver ? make_serial_port(config.serial) : nullptr),
         // The simulated port's link is supervised on the loop's thread
@@ -78,6 +82,9 @@ class SimulatedBackend final : public RobotBackend {
     if (options_.omap_i2c) robot_.i2c().set_fixed_adapter_block(&clock_);
     log_->info("simulated robot in world '{}' ({}), time scale {}", world_.name, options_.world_path,
                clock_.paced() ? std::to_string(options_.time_scale) : std::string("max"));
+    if (const std::string parts = sim::describe_settings(sim_config(config, world_)); !parts.empty()) {
+      log_->info("the room's own sonar and tracks (the world file): {}", parts);
+    }
     if (real_port_) log_->info("motor driver: the real one on {} (simulated sonars)", config.serial.path);
     pending_.reserve(kMaxPending);
     devices_.start(clock_.now_ms());

@@ -7,6 +7,7 @@ add_library(corvid_sim STATIC
   robot.cpp
   safety_tally.cpp
   envelope.cpp
+  sim_settings.cpp
   sonar_cone.cpp
 )
 find_package(tomlplusplus REQUIRED)
@@ -34,7 +35,7 @@ add_library(corvid_render STATIC render.cpp render_main.cpp png.cpp)
 target_include_directories(corvid_render PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(corvid_render PUBLIC corvid_sim corvid_core PRIVATE CLI11::CLI11 ZLIB::ZLIB corvid_warnings)
 
-add_executable(corvid-sim corvid_sim_main.cpp faults_main.cpp)
+add_executable(corvid-sim corvid_sim_main.cpp sim_options.cpp faults_main.cpp)
 target_link_libraries(corvid-sim PRIVATE corvid_render corvid_experiment CLI11::CLI11 nlohmann_json::nlohmann_json Threads::Threads
                       corvid_warnings)
 install(TARGETS corvid-sim RUNTIME DESTINATION bin)

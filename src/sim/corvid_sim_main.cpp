@@ -12,6 +12,7 @@
 #include "corvid/sim/survey.hpp"
 
 #include "faults_main.hpp"
+#include "sim_options.hpp"
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
@@ -34,29 +35,6 @@ using namespace corvid;
 using namespace corvid::sim;
 using nlohmann::json;
 
-struct Options {
-  std::string world = "worlds/thesis-arena.toml";
-  std::string out = "results";
-  int seeds = 3, first_seed = 1, restarts = 0, max_iterations = 0;
-  int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
-  bool quick = false, no_oracle = false, no_generalization = false, lifetime = false;
-  SonarParams sonar;  // how the room and the chips part from the thesis's sonar
-  RobotParams robot;  // how the tracks part from their commands
-  bool envelope = false;
-  bool no_stall_detection = false;
-  // The governor's obstacle memory (corvid.toml's safety.memory_* keys).
-  SafetyParams safety;
-  // The named default, not SurveyConfig{}.poses: that temporary holds a
-  // whole ExperimentConfig, and at -O3 GCC 12 takes its strings for
-  // possibly uninitialised (-Wmaybe-uninitialized) where it is destroyed.
-  int poses = kSurveyPoses;
-  std::uint64_t survey_seed = 1;
-  std::vector<int> oracle_depths, oracle_held;
-  std::string learner = "thesis";
-  std::vector<std::string> compare;
-  std::string collision_log;
-};
-
 Status write_text(const std::string& path, const std::string& text) {
   return atomic_write_file(path, std::vector<std::uint8_t>(text.begin(), text.end()));
 }
@@ -74,46 +52,11 @@ SurveyConfig survey_config(const Options& o, const ExperimentConfig& experiment)
   return c;
 }
 
-// The sonar's settings, the same for an experiment and a survey.
-void add_sonar_options(CLI::App* app, SonarParams& sonar) {
-  app->add_option("--specular-deg", sonar.specular_deg,
-                  "a flat surface further than this from a sonar's axis gives no echo")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 90.0));
-  app->add_option("--edge-range-m", sonar.edge_range_m,
-                  "polygon corners echo out to this, 0 = only through their faces")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 6.0));
-  app->add_option("--beam-deg", sonar.cone_deg, "the sonar's beam, its whole opening angle (the governor assumes 40)")
-      ->capture_default_str()
-      ->check(CLI::Range(10.0, 90.0));
-  app->add_option("--edge-sensitivity", sonar.edge_sensitivity,
-                  "a target at the beam's edge is heard out to this share of its range on the axis, 1 = no fall-off")
-      ->capture_default_str()
-      ->check(CLI::Range(0.05, 1.0));
-  app->add_option("--thin-range-scale", sonar.thin_range_scale,
-                  "thin round targets heard this share as far as the reference pole says")
-      ->capture_default_str()
-      ->check(CLI::Range(0.1, 2.0));
-  app->add_option("--inside-minimum-cm", sonar.inside_minimum_cm,
-                  "an echo inside the minimum range answered as this many cm with status ok, 0 = below minimum")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.0) | CLI::Range(16.0, 30.0));
-  app->add_option("--multipath", sonar.multipath_probability,
-                  "the share of rangings in which a face that sends the burst away brings it back long, status ok")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 1.0));
-  app->add_option("--dropout-burst", sonar.dropout_burst,
-                  "dropouts come in runs of this many rangings on average, their share unchanged")
-      ->capture_default_str()
-      ->check(CLI::Range(1.0, 1000.0));
-}
-
 int survey(const Options& o) {
   auto world = load_world(o.world);
   if (!world) return fail(world.error());
   ExperimentConfig experiment;
-  experiment.sim.sonar = o.sonar;
+  o.settings.apply(*world, experiment.sim);
   const SurveyResult s = survey_world(*world, survey_config(o, experiment));
   print_survey(std::cout, world->name, s);
   if (!o.out.empty()) {
@@ -170,8 +113,7 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   if (o.no_generalization) config.generalization_pairs.clear();
   // Issue 23: the robot does not stop at the thesis's 5000 steps.
   if (o.lifetime) config.phase_steps.insert(config.phase_steps.end(), {20000, 50000});
-  config.sim.sonar = o.sonar;
-  config.sim.robot = o.robot;
+  o.settings.apply(*world, config.sim);
   config.envelope = o.envelope;
   config.learner = *learner;
   config.learner.safety = o.safety;
@@ -341,101 +283,8 @@ int main(int argc, char** argv) {
   app.name("corvid-sim");
   app.require_subcommand(1);
   Options o;
-  CLI::App* exp = app.add_subcommand("experiment", "the thesis's learning phases and evaluations, per seed");
-  exp->add_option("--world", o.world, "world file")->capture_default_str();
-  exp->add_option("--seeds", o.seeds, "number of seeds")->capture_default_str()->check(CLI::Range(1, 1000));
-  exp->add_option("--first-seed", o.first_seed, "first seed")->capture_default_str();
-  exp->add_option("--jobs", o.jobs, "threads: seeds run in parallel, a seed's trainings on what is left over")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 256));
-  exp->add_option("--out", o.out, "output directory")->capture_default_str();
-  exp->add_flag("--quick", o.quick, "short evaluations and logs, small model selections (tests)");
-  exp->add_option("--restarts", o.restarts, "model selection restarts per hidden size (default 3)");
-  exp->add_option("--max-iterations", o.max_iterations, "RPROP iterations per training at most");
-  exp->add_option("--learner", o.learner, std::string("the learner: ") + learner_options_help())->capture_default_str();
-  exp->add_option("--compare", o.compare,
-                  "run these learners (comma-separated, the first the baseline) on the same seeds into OUT/<learner>/ "
-                  "and write OUT/compare.{json,md}")
-      ->delimiter(',')
-      ->excludes("--learner");
-  exp->add_flag("--lifetime", o.lifetime,
-                "two phases more, at 20000 and 50000 exploration steps: where accuracy and rewards stop growing "
-                "(a thesis-learner seed's training grows about tenfold)");
-  exp->add_flag("--no-generalization", o.no_generalization,
-                "skip the generalisation analysis (most of a seed's training time)");
-  exp->add_option(
-      "--collision-log", o.collision_log,
-      "diagnosis: a JSON line per collision (learning or evaluation) in DIR/collisions-seed-N.jsonl (commands, room, "
-      "memory, contact)");
-  exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
-  exp->add_option("--oracle-depths", o.oracle_depths,
-                  "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; depth 4's "
-                  "625 leaves about double a seed without generalisation). Depth 2, the thesis's, always runs: the "
-                  "gain share is against it")
-      ->delimiter(',')
-      ->check(CLI::Range(3, kMaxPlanDepth));
-  exp->add_option("--oracle-held", o.oracle_held,
-                  "the exact oracle planning each action held for this many steps, each a row (comma-separated, "
-                  "1..4; default 4, as far ahead as depth 4; 0: none)")
-      ->delimiter(',')
-      ->check(CLI::Range(0, kMaxPlanDepth));
-  exp->add_option("--memory-points", o.safety.memory_points,
-                  "the governor's obstacle memory: points kept at most, 0 = off (safety.memory_points)")
-      ->capture_default_str()
-      ->check(CLI::Range(0, ObstacleMemory::kCapacity));
-  exp->add_option("--memory-timeout-s", o.safety.memory_timeout_s,
-                  "seconds a remembered point is kept (safety.memory_timeout_s)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0F, 600.0F));
-  exp->add_option("--memory-side-margin-m", o.safety.memory_side_margin_m,
-                  "how far beside the body's path a point limits driving (safety.memory_side_margin_m)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0F, 1.0F));
-  exp->add_option("--memory-turn-margin-m", o.safety.memory_turn_margin_m,
-                  "how far short of a point a turn on the spot stops (safety.memory_turn_margin_m)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0F, 1.0F));
-  exp->add_option("--back-over-trail-s", o.safety.back_over_trail_s,
-                  "backing only over ground driven within this long, 0 = anywhere (safety.back_over_trail_s)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0F, 600.0F));
-  exp->add_option("--escape-trail-s", o.safety.escape_trail_s,
-                  "backing over ground driven within this long stays allowed when the sides and the memory forbid "
-                  "it, 0 = no escape (safety.escape_trail_s)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0F, 600.0F));
-  exp->add_option("--escape-after-s", o.safety.escape_after_s,
-                  "blocked this long, the step backs out over that ground by itself, 0 = never "
-                  "(safety.escape_after_s)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0F, 600.0F));
-  exp->add_flag("--no-stall-detection", o.no_stall_detection,
-                "the governor without its stall detector (safety.stall_detection = false)");
-  add_sonar_options(exp, o.sonar);
-  exp->add_flag("--envelope", o.envelope,
-                "each seed's tracks and sonars drawn from the envelope's ranges (worlds/README.md), overriding "
-                "the sonar's and the tracks' settings");
-  exp->add_option("--turn-rate-scale", o.robot.turn_rate_scale, "the turn a command gives, against the nominal turn")
-      ->capture_default_str()
-      ->check(CLI::Range(0.3, 2.0));
-  exp->add_option("--dead-zone", o.robot.dead_zone, "a track given less power than this (0..1) does not move")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.5));
-  exp->add_option("--left-track-gain", o.robot.left_track_gain, "the left track's speed at a power, against nominal")
-      ->capture_default_str()
-      ->check(CLI::Range(0.3, 1.5));
-  exp->add_option("--right-track-gain", o.robot.right_track_gain, "the right track's speed at a power, against nominal")
-      ->capture_default_str()
-      ->check(CLI::Range(0.3, 1.5));
-  CLI::App* sur =
-      app.add_subcommand("survey", "what a world allows: each goal's reward at standing poses, no-echo share");
-  sur->add_option("WORLD", o.world, "world file")->required();
-  sur->add_option("--poses", o.poses, "random free standing poses")
-      ->capture_default_str()
-      ->check(CLI::Range(1, 1000000));
-  sur->add_option("--seed", o.survey_seed, "seed of the poses and the untrained robot")->capture_default_str();
-  add_sonar_options(sur, o.sonar);
-  sur->add_option("--out", o.out, "also write the figures as JSON to this file");
+  add_experiment_subcommand(app, o);
+  CLI::App* sur = add_survey_subcommand(app, o);
   std::string merged;
   std::vector<std::string> shards;
   CLI::App* mer = app.add_subcommand("merge", "merge experiment outputs over disjoint seeds into one");

@@ -2,6 +2,8 @@
 // different protocols can be told apart.
 #include "corvid/sim/results_json.hpp"
 
+#include "corvid/sim/sim_settings.hpp"
+
 namespace corvid::sim {
 
 using nlohmann::json;
@@ -53,10 +55,7 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
           {{"hidden_sizes", c.generalization_selection.hidden_sizes},
            {"restarts", c.generalization_selection.restarts},
            {"max_iterations", c.generalization_selection.train.max_iterations}}},
-         {"sonar_specular_deg", c.sim.sonar.specular_deg},
          {"learner", learner_json(c.learner)}};
-  // Only when on: the protocols of runs before it read as they did.
-  if (c.sim.sonar.edge_range_m > 0.0) j["sonar_edge_range_m"] = c.sim.sonar.edge_range_m;
   if (c.envelope) {
     auto range = [](const EnvelopeRange& r) { return json::array({r.low, r.high}); };
     j["envelope"] = {
@@ -72,21 +71,15 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
   const auto if_not = [&j](const char* key, auto value, auto nominal) {
     if (value != nominal) j[key] = value;
   };
-  const SonarParams sonar_nominal;
-  const SonarParams& sonar = c.sim.sonar;
-  if_not("sonar_beam_deg", sonar.cone_deg, sonar_nominal.cone_deg);
-  if_not("sonar_edge_sensitivity", sonar.edge_sensitivity, sonar_nominal.edge_sensitivity);
-  if_not("sonar_thin_range_scale", sonar.thin_range_scale, sonar_nominal.thin_range_scale);
-  if_not("sonar_inside_minimum_cm", sonar.inside_minimum_cm, sonar_nominal.inside_minimum_cm);
-  if_not("sonar_multipath", sonar.multipath_probability, sonar_nominal.multipath_probability);
-  if_not("sonar_dropout_burst", sonar.dropout_burst, sonar_nominal.dropout_burst);
-  // The tracks.
-  const RobotParams nominal;
-  const RobotParams& r = c.sim.robot;
-  if_not("turn_rate_scale", r.turn_rate_scale, nominal.turn_rate_scale);
-  if_not("track_dead_zone", r.dead_zone, nominal.dead_zone);
-  if_not("left_track_gain", r.left_track_gain, nominal.left_track_gain);
-  if_not("right_track_gain", r.right_track_gain, nominal.right_track_gain);
+  // The sonar and the tracks, by their table (sim_settings.hpp).
+  const SimConfig nominal;
+  for (const SimSetting& s : sim_settings()) {
+    const double value = value_in(c.sim, s);
+    const bool written = s.record == ProtocolRecord::always ||
+                         (s.record == ProtocolRecord::when_nonzero && value != 0.0) ||
+                         (s.record == ProtocolRecord::when_not_nominal && value != value_in(nominal, s));
+    if (written) j[s.protocol_key] = value;
+  }
   // The governor's ways out (safety.hpp): a run from before them reads as
   // one with them off.
   const SafetyParams shipped;

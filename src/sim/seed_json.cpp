@@ -1,5 +1,7 @@
 #include "corvid/sim/seed_json.hpp"
 
+#include "corvid/sim/sim_settings.hpp"
+
 #include <cmath>
 #include <limits>
 
@@ -79,25 +81,6 @@ SafetyTally tally_from(const json& parent, const char* key) {
   t.stalls = j.value("stalls", std::uint64_t{0});
   t.stalls_touching = j.value("stalls_touching", std::uint64_t{0});
   return t;
-}
-
-SimConfig envelope_from(const json& j) {
-  SimConfig c;
-  c.robot.turn_rate_scale = j.at("turn_rate_scale");
-  c.robot.dead_zone = j.at("dead_zone");
-  c.robot.left_track_gain = j.at("left_track_gain");
-  c.robot.right_track_gain = j.at("right_track_gain");
-  c.sonar.specular_deg = j.at("specular_deg");
-  c.sonar.edge_range_m = j.at("edge_range_m");
-  // Seeds drawn before the sonar's later settings had them nominal.
-  const SonarParams nominal;
-  c.sonar.cone_deg = j.value("beam_deg", nominal.cone_deg);
-  c.sonar.edge_sensitivity = j.value("edge_sensitivity", nominal.edge_sensitivity);
-  c.sonar.thin_range_scale = j.value("thin_range_scale", nominal.thin_range_scale);
-  c.sonar.inside_minimum_cm = j.value("inside_minimum_cm", nominal.inside_minimum_cm);
-  c.sonar.multipath_probability = j.value("multipath", nominal.multipath_probability);
-  c.sonar.dropout_burst = j.value("dropout_burst", nominal.dropout_burst);
-  return c;
 }
 
 json goal_json(const GoalResult& g) {
@@ -201,19 +184,19 @@ SelectionRecord selection_from(const json& j) {
 
 }  // namespace
 
+SimConfig envelope_from(const json& j) {
+  SimConfig c;
+  for (const SimSetting& s : sim_settings()) {
+    // Seeds drawn before the sonar's later settings had them nominal.
+    value_in(c, s) = s.in_first_envelope ? j.at(s.key).get<double>() : j.value(s.key, value_in(c, s));
+  }
+  return c;
+}
+
 json envelope_json(const SimConfig& c) {
-  return json{{"turn_rate_scale", c.robot.turn_rate_scale},
-              {"dead_zone", c.robot.dead_zone},
-              {"left_track_gain", c.robot.left_track_gain},
-              {"right_track_gain", c.robot.right_track_gain},
-              {"specular_deg", c.sonar.specular_deg},
-              {"edge_range_m", c.sonar.edge_range_m},
-              {"beam_deg", c.sonar.cone_deg},
-              {"edge_sensitivity", c.sonar.edge_sensitivity},
-              {"thin_range_scale", c.sonar.thin_range_scale},
-              {"inside_minimum_cm", c.sonar.inside_minimum_cm},
-              {"multipath", c.sonar.multipath_probability},
-              {"dropout_burst", c.sonar.dropout_burst}};
+  json j = json::object();
+  for (const SimSetting& s : sim_settings()) j[s.key] = value_in(c, s);
+  return j;
 }
 
 json seed_json(const SeedResult& r) {

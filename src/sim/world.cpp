@@ -1,5 +1,7 @@
 #include "corvid/sim/world.hpp"
 
+#include "corvid/sim/sim_settings.hpp"
+
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -107,6 +109,36 @@ Status read_polygons(const toml::table& root, const char* key, const std::string
   return success();
 }
 
+// [sonar] or [tracks]: each key a setting of that group, in its range.
+Status read_settings(const toml::table& root, SettingGroup group, const std::string& source,
+                     std::map<std::string, double>& out) {
+  const char* name = group_name(group);
+  const toml::node_view<const toml::node> node = root[name];
+  if (!node) return success();
+  const toml::table* table = node.as_table();
+  if (table == nullptr)
+    return Error{where(source, node.node()->source()) + ": " + name + " must be a [" + name + "] table"};
+  for (const auto& [key, value] : *table) {
+    const std::string k(key.str());
+    const SimSetting* s = find_setting(group, k);
+    if (s == nullptr) {
+      std::string known;
+      for (const SimSetting& each : sim_settings()) {
+        if (each.group == group) known += std::string(known.empty() ? "" : ", ") + each.key;
+      }
+      return Error{where(source, value.source()) + ": [" + name + "]: unknown key '" + k + "' (expected " + known +
+                   ")"};
+    }
+    const auto v = value.value<double>();
+    if (!v) return Error{where(source, value.source()) + ": [" + name + "] " + k + " must be a number"};
+    if (const std::string why = refusal(*s, *v); !why.empty()) {
+      return Error{where(source, value.source()) + ": [" + name + "] " + k + ": " + why};
+    }
+    out[std::string(name) + "." + k] = *v;
+  }
+  return success();
+}
+
 }  // namespace
 
 void World::build_segments() {
@@ -169,9 +201,10 @@ Result<World> parse_world(const std::string& text, const std::string& source) {
   World world;
   for (const auto& [key, value] : root) {
     const std::string k(key.str());
-    if (k != "name" && k != "description" && k != "walls" && k != "obstacles" && k != "starts") {
+    if (k != "name" && k != "description" && k != "walls" && k != "obstacles" && k != "starts" && k != "sonar" &&
+        k != "tracks") {
       return Error{where(source, value.source()) + ": unknown key '" + k +
-                   "' (expected name, description, walls, obstacles, starts)"};
+                   "' (expected name, description, walls, obstacles, starts, sonar, tracks)"};
     }
   }
   const auto name = root["name"].value<std::string>();
@@ -181,6 +214,9 @@ Result<World> parse_world(const std::string& text, const std::string& source) {
   if (auto s = read_polygons(root, "walls", source, world.walls); !s) return Error{s.error()};
   if (auto s = read_polygons(root, "obstacles", source, world.obstacles); !s) return Error{s.error()};
   if (world.walls.empty()) return Error{source + ":1: a world needs at least one [[walls]] outline"};
+  for (const SettingGroup group : {SettingGroup::sonar, SettingGroup::tracks}) {
+    if (auto s = read_settings(root, group, source, world.settings); !s) return Error{s.error()};
+  }
   world.build_segments();
   if (const toml::table* starts = root["starts"].as_table()) {
     for (const auto& [key, value] : *starts) {

@@ -16,5 +16,7 @@ nlohmann::json seed_json(const SeedResult& result);
 Result<SeedResult> seed_from_json(const nlohmann::json& j);
 // What the envelope drew for a seed (draw_from_envelope), by name.
 nlohmann::json envelope_json(const SimConfig& drawn);
+// And back; a record from before the sonar's later settings has them nominal.
+SimConfig envelope_from(const nlohmann::json& j);
 
 }  // namespace corvid::sim

@@ -72,6 +72,10 @@ struct World {
   std::vector<SegmentGroup> groups;  // segments by polygon, with bounding circles
   std::vector<Circle> circles;       // the round obstacles (their segments are in `segments` too)
   Vec2 min, max;                     // bounding box of the walls
+  // The room's own sonar and tracks, its [sonar] and [tracks] tables
+  // (sim_settings.hpp), by "group.key": a room with a glass wall, a floor
+  // that turns the tracks less. What a file leaves out stays nominal.
+  std::map<std::string, double> settings;
 
   void build_segments();
   // Inside the walls and outside every obstacle.
