@@ -52,6 +52,7 @@ set(corvid_test_sources
   test_faults_model.cpp
   test_faults_loop.cpp
   test_faults_leg.cpp
+  test_faults_wall.cpp
   test_control_step.cpp
   test_dashboard.cpp
   test_control_socket.cpp

@@ -33,6 +33,28 @@ inline fs::path with_two_models(const std::string& name, std::uint64_t seed) {
   return dir;
 }
 
+// A model that predicts every distance grows with the forward speed asked
+// for, and a little with a right turn: under maximize_distances the robot
+// drives straight on whenever the governor lets it, and turns on the spot
+// (right) only when it may not advance.
+inline ForwardModel drives_straight_on() {
+  ForwardModel m(2);
+  m.input_weights()(0, kInputSize - 2) = 2.0F;  // the candidate's forward
+  m.input_weights()(1, kInputSize - 1) = 1.0F;  // the candidate's turn
+  for (int i = 0; i < kSensorCount; ++i) {
+    m.output_weights()(i, 0) = 0.05F;
+    m.output_weights()(i, 1) = 0.01F;
+  }
+  return m;
+}
+
+// The shipped configuration held on maximize_distances: with
+// drives_straight_on, a robot driven straight at whatever is ahead.
+inline std::string drive_straight_config() {
+  std::string config = replace(shipped_config(), "mode = \"curriculum\"", "mode = \"goal\"");
+  return replace(config, "goal = \"hold_distance\"", "goal = \"maximize_distances\"");
+}
+
 inline std::int64_t steps_of(const json& status) {
   return status.value("steps", std::int64_t{0});
 }

@@ -18,21 +18,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kLegX_m = 3.0, kLegY_m = 3.0, kLegRadius_m = 0.015;
 
-// A model that predicts every distance grows with the forward speed asked
-// for, and a little with a right turn: under maximize_distances the robot
-// drives straight on whenever the governor lets it, and turns on the spot
-// (right) only when it may not advance.
-ForwardModel drives_straight_on() {
-  ForwardModel m(2);
-  m.input_weights()(0, kInputSize - 2) = 2.0F;  // the candidate's forward
-  m.input_weights()(1, kInputSize - 1) = 1.0F;  // the candidate's turn
-  for (int i = 0; i < kSensorCount; ++i) {
-    m.output_weights()(i, 0) = 0.05F;
-    m.output_weights()(i, 1) = 0.01F;
-  }
-  return m;
-}
-
 // The gap between the leg and the footprint at `pose` (x, y, heading).
 double gap_m(const json& pose) {
   const double dx = kLegX_m - pose[0].get<double>(), dy = kLegY_m - pose[1].get<double>();
@@ -47,8 +32,7 @@ double gap_m(const json& pose) {
 
 TEST_CASE("corvidd driven straight at a 3 cm leg from twelve headings stops short of it every time") {
   const auto root = scratch_dir("faults_leg");
-  std::string config = replace(shipped_config(), "mode = \"curriculum\"", "mode = \"goal\"");
-  config = replace(config, "goal = \"hold_distance\"", "goal = \"maximize_distances\"");
+  const std::string config = drive_straight_config();
   for (int k = 0; k < 12; ++k) {
     // The leg dead ahead, or level with either front corner (0.12 m to the
     // side, inside the body's 0.15 m half-width), 1.2 m from the centre.
