@@ -36,6 +36,7 @@ set(corvid_test_sources
   test_sonar_cone.cpp
   test_sonar_envelope.cpp
   test_sim_settings.cpp
+  test_movers.cpp
   test_safety_tally.cpp
   test_envelope.cpp
   test_standstill.cpp

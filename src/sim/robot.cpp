@@ -132,7 +132,29 @@ Motion SimRobot::kinematics(const Motion& from, double want_forward, double want
   return m;
 }
 
+void SimRobot::walk_movers(double dt) {
+  const double c = std::cos(pose_.heading), s = std::sin(pose_.heading);
+  // From a circle's centre to the footprint, in the body's frame.
+  const auto gap_m = [&](const Vec2& p) {
+    const double dx = p.x - pose_.x, dy = p.y - pose_.y;
+    const double along = std::max(0.0, std::fabs(c * dx + s * dy) - robot_.length_m / 2.0);
+    const double across = std::max(0.0, std::fabs(-s * dx + c * dy) - robot_.width_m / 2.0);
+    return std::hypot(along, across);
+  };
+  for (Mover& m : world_.movers) {
+    const Polygon& circle = world_.obstacles[m.obstacle];
+    const double next_m = m.travelled_m + m.speed_mps * dt;
+    const Vec2 at = world_.mover_at(m, next_m);
+    // It waits rather than step nearer a robot already within a step of it.
+    const double gap_next_m = gap_m(at);
+    if (gap_next_m < circle.radius + kMoverWait_m && gap_next_m < gap_m(circle.centre)) continue;
+    m.travelled_m = next_m;
+    world_.move_obstacle(m.obstacle, at);
+  }
+}
+
 void SimRobot::advance(double dt) {
+  if (!world_.movers.empty()) walk_movers(dt);
   // Track powers back to the thesis's forward/turn (left = f + t), as the
   // tracks render them.
   const double left = track_speed(left_, robot_.dead_zone, robot_.left_track_gain);

@@ -139,7 +139,94 @@ Status read_settings(const toml::table& root, SettingGroup group, const std::str
   return success();
 }
 
+// [[movers]]: a circle (name, radius) and the path it paces at speed_mps.
+Status read_movers(const toml::table& root, const std::string& source, World& world) {
+  const toml::node_view<const toml::node> node = root["movers"];
+  if (!node) return success();
+  const toml::array* list = node.as_array();
+  if (list == nullptr) return Error{where(source, node.node()->source()) + ": movers must be [[movers]] tables"};
+  for (const auto& item : *list) {
+    const toml::table* entry = item.as_table();
+    if (entry == nullptr) return Error{where(source, item.source()) + ": each entry of movers must be a table"};
+    const std::string at = where(source, entry->source());
+    for (const auto& [key, value] : *entry) {
+      const std::string k(key.str());
+      if (k != "name" && k != "radius" && k != "path" && k != "speed_mps") {
+        return Error{where(source, value.source()) + ": movers entry: unknown key '" + k +
+                     "' (expected name, radius, path, speed_mps)"};
+      }
+    }
+    Mover m;
+    m.name = (*entry)["name"].value_or(std::string("mover"));
+    const toml::array* path = (*entry)["path"].as_array();
+    if (path != nullptr) {
+      for (const auto& point : *path) {
+        const toml::array* pair = point.as_array();
+        const auto x = pair != nullptr && pair->size() == 2 ? (*pair)[0].value<double>() : std::nullopt;
+        const auto y = pair != nullptr && pair->size() == 2 ? (*pair)[1].value<double>() : std::nullopt;
+        if (!x || !y) return Error{where(source, point.source()) + ": movers entry: a point must be [x, y] in metres"};
+        m.path.push_back({*x, *y});
+      }
+    }
+    if (m.path.size() < 2) return Error{at + ": movers entry needs path = [[x, y], [x, y], ...], two points or more"};
+    for (std::size_t i = 1; i < m.path.size(); ++i) {
+      m.path_m += std::hypot(m.path[i].x - m.path[i - 1].x, m.path[i].y - m.path[i - 1].y);
+    }
+    if (!(m.path_m > 0.0)) return Error{at + ": movers entry: the path has no length"};
+    const auto speed = (*entry)["speed_mps"].value<double>();
+    if (!speed || !(*speed > 0.0) || *speed > 3.0) {
+      return Error{at + ": movers entry needs speed_mps = v in metres per second (0 < v <= 3)"};
+    }
+    m.speed_mps = *speed;
+    toml::table circle;
+    circle.insert("name", m.name);
+    circle.insert("centre", toml::array{m.path.front().x, m.path.front().y});
+    const auto radius = (*entry)["radius"].value<double>();
+    if (!radius || !(*radius > 0.0) || *radius > 2.0) {
+      return Error{at + ": movers entry needs radius = r in metres (0 < r <= 2)"};
+    }
+    circle.insert("radius", *radius);
+    auto poly = read_circle(circle, source, "movers entry");
+    if (!poly) return Error{poly.error()};
+    m.obstacle = world.obstacles.size();
+    world.obstacles.push_back(std::move(*poly));
+    world.movers.push_back(std::move(m));
+  }
+  return success();
+}
+
 }  // namespace
+
+Vec2 World::mover_at(const Mover& m, double travelled_m) const {
+  // To the end and back: a lap is twice the path.
+  double along = std::fmod(travelled_m, 2.0 * m.path_m);
+  if (along > m.path_m) along = 2.0 * m.path_m - along;
+  for (std::size_t i = 1; i < m.path.size(); ++i) {
+    const Vec2 a = m.path[i - 1], b = m.path[i];
+    const double leg = std::hypot(b.x - a.x, b.y - a.y);
+    if (along <= leg || i + 1 == m.path.size()) {
+      const double t = leg > 0.0 ? std::min(1.0, along / leg) : 0.0;
+      return {a.x + (b.x - a.x) * t, a.y + (b.y - a.y) * t};
+    }
+    along -= leg;
+  }
+  return m.path.back();
+}
+
+void World::move_obstacle(std::size_t obstacle, const Vec2& centre) {
+  Polygon& poly = obstacles[obstacle];
+  const Vec2 d = sub(centre, poly.centre);
+  for (Vec2& p : poly.points) p = {p.x + d.x, p.y + d.y};
+  poly.centre = centre;
+  // build_segments adds one group per wall outline, then one per obstacle.
+  SegmentGroup& g = groups[walls.size() + obstacle];
+  g.centre = {g.centre.x + d.x, g.centre.y + d.y};
+  for (std::size_t k = g.first; k < g.first + g.count; ++k) {
+    segments[k].a = {segments[k].a.x + d.x, segments[k].a.y + d.y};
+    segments[k].b = {segments[k].b.x + d.x, segments[k].b.y + d.y};
+  }
+  if (g.circle >= 0) circles[static_cast<std::size_t>(g.circle)].centre = centre;
+}
 
 void World::build_segments() {
   segments.clear();
@@ -202,9 +289,9 @@ Result<World> parse_world(const std::string& text, const std::string& source) {
   for (const auto& [key, value] : root) {
     const std::string k(key.str());
     if (k != "name" && k != "description" && k != "walls" && k != "obstacles" && k != "starts" && k != "sonar" &&
-        k != "tracks") {
+        k != "tracks" && k != "movers") {
       return Error{where(source, value.source()) + ": unknown key '" + k +
-                   "' (expected name, description, walls, obstacles, starts, sonar, tracks)"};
+                   "' (expected name, description, walls, obstacles, movers, starts, sonar, tracks)"};
     }
   }
   const auto name = root["name"].value<std::string>();
@@ -213,6 +300,7 @@ Result<World> parse_world(const std::string& text, const std::string& source) {
   world.description = root["description"].value_or(std::string());
   if (auto s = read_polygons(root, "walls", source, world.walls); !s) return Error{s.error()};
   if (auto s = read_polygons(root, "obstacles", source, world.obstacles); !s) return Error{s.error()};
+  if (auto s = read_movers(root, source, world); !s) return Error{s.error()};
   if (world.walls.empty()) return Error{source + ":1: a world needs at least one [[walls]] outline"};
   for (const SettingGroup group : {SettingGroup::sonar, SettingGroup::tracks}) {
     if (auto s = read_settings(root, group, source, world.settings); !s) return Error{s.error()};

@@ -173,14 +173,18 @@ class SimRobot {
   bool footprint_free(const Pose& pose, double margin_m = 0.0) const;
   const RobotParams& params() const { return robot_; }
 
+  // The room as this robot's simulation has it now, its movers walked.
   const World& world() const { return world_; }
 
  private:
+  // Each mover one tick along its path, unless that would bring it within
+  // kMoverWait_m of the body: then it waits.
+  void walk_movers(double dt_s);
   // Whether this ranging of `sensor` is lost (dropout_probability, in
   // runs of dropout_burst).
   bool drops(int sensor);
 
-  const World& world_;
+  World world_;  // a copy: its movers walk with this robot's clock
   RobotParams robot_;
   SonarParams sonar_;
   std::array<SonarMount, kSensorCount> mounts_;

@@ -62,6 +62,23 @@ struct SegmentGroup {
   int circle = -1;  // index into World::circles for a round obstacle
 };
 
+// A round obstacle that walks (issue 36: a person pacing a path): one of
+// the world's obstacles, a circle, carried along `path` at `speed_mps` to
+// its end and back again. Each simulated robot walks its own copy.
+struct Mover {
+  std::string name;
+  std::size_t obstacle = 0;  // into World::obstacles: its polygon, group and circle
+  std::vector<Vec2> path;    // at least two points; it starts at the first
+  double speed_mps = 0.0;
+  double path_m = 0.0;       // the path's length, one way
+  double travelled_m = 0.0;  // along the path and back, so far
+};
+
+// How near a walking person comes to the robot before waiting for it to
+// move away: about a step. A mover never walks into the robot, so every
+// collision counted is one the robot drove into.
+inline constexpr double kMoverWait_m = 0.25;
+
 struct World {
   std::string name;
   std::string description;
@@ -76,8 +93,14 @@ struct World {
   // (sim_settings.hpp), by "group.key": a room with a glass wall, a floor
   // that turns the tracks less. What a file leaves out stays nominal.
   std::map<std::string, double> settings;
+  std::vector<Mover> movers;
 
   void build_segments();
+  // Where `m` stands after `travelled_m` along its path and back.
+  Vec2 mover_at(const Mover& m, double travelled_m) const;
+  // A round obstacle carried to `centre`: its polygon, segments, group and
+  // circle (movers only; the others never move).
+  void move_obstacle(std::size_t obstacle, const Vec2& centre);
   // Inside the walls and outside every obstacle.
   bool free(const Vec2& p) const;
 };
