@@ -87,31 +87,44 @@ TEST_CASE("each robot walks its own movers with its clock, and its sonars hear t
   CHECK(robot.collisions() == 0);
 }
 
-TEST_CASE("a mover waits for a robot in its way, walks on when it leaves, and a robot that drives into it collides") {
+TEST_CASE("a mover waits for a robot in its way, walks on when it leaves, turns back when it does not") {
   const World w = walked_room();
+  // Standing across the walker's line at x = 4, facing +y: the walker
+  // (from x = 1 at 0.5 m/s) comes up to it after about 5 s.
   SimRobot robot(w, RobotParams{}, clean(), 1);
-  // Standing across the walker's line at x = 4, facing +y.
   REQUIRE(robot.set_pose({4.0, 4.0, corvid::test::kPi / 2.0}));
-  run_s(robot, 20.0);
+  run_s(robot, 6.0);
   const double waiting_x = walker(robot).x;
-  // It stopped a step short: the body's half-width, the walker's radius
-  // and kMoverWait_m, less one tick's walk.
-  CHECK(waiting_x < 4.0 - robot.params().width_m / 2.0 - 0.1 - kMoverWait_m + 0.006);
-  CHECK(waiting_x > 4.0 - robot.params().width_m / 2.0 - 0.1 - kMoverWait_m - 0.006);
-  CHECK(robot.collisions() == 0);
+  // A step short: the body's half-width, the walker's radius and
+  // kMoverWait_m, less one tick's walk.
+  const double short_of_x = 4.0 - robot.params().width_m / 2.0 - 0.1 - kMoverWait_m;
+  CHECK(waiting_x < short_of_x + 0.006);
+  CHECK(waiting_x > short_of_x - 0.006);
+  run_s(robot, 1.0);
+  CHECK(walker(robot).x == waiting_x);
   // The robot moves off the line: the walker goes on past where it stood.
-  REQUIRE(robot.set_pose({4.0, 6.0, corvid::test::kPi / 2.0}));
-  run_s(robot, 2.0);
-  CHECK(walker(robot).x > waiting_x + 0.9);
-  // On the line, facing the walker: it comes up and waits, and the robot
-  // that drives on into it collides.
+  SimRobot leaving(w, RobotParams{}, clean(), 1);
+  REQUIRE(leaving.set_pose({4.0, 4.0, corvid::test::kPi / 2.0}));
+  run_s(leaving, 6.0);
+  REQUIRE(leaving.set_pose({4.0, 6.0, corvid::test::kPi / 2.0}));
+  run_s(leaving, 2.0);
+  CHECK(walker(leaving).x > waiting_x + 0.9);
+  // The robot stays: after kMoverPatience_s the walker turns back.
+  run_s(robot, kMoverPatience_s);
+  CHECK(walker(robot).x < waiting_x - 0.4);
+  CHECK(robot.collisions() == 0);
+}
+
+TEST_CASE("a robot that drives into a waiting mover collides: the collision is the robot's") {
+  const World w = walked_room();
+  // On the line, facing the walker, which comes up and waits after 2 s.
   SimRobot driver(w, RobotParams{}, clean(), 1);
   REQUIRE(driver.set_pose({2.5, 4.0, corvid::test::kPi}));
-  run_s(driver, 6.0);
+  run_s(driver, 2.5);
   REQUIRE(walker(driver).x < 2.5 - driver.params().length_m / 2.0 - 0.1 - kMoverWait_m + 0.006);
   CHECK(driver.collisions() == 0);
   driver.set_track_power(1.0, 1.0);
-  run_s(driver, 3.0);
+  run_s(driver, 2.0);
   CHECK(driver.collisions() == 1);
 }
 

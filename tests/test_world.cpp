@@ -160,7 +160,7 @@ TEST_CASE("malformed world files are refused with file, line and what is wrong")
 
 TEST_CASE("the shipped worlds load and have free start poses") {
   for (const char* name :
-       {"thesis-arena", "empty-room", "corridor", "cluttered", "thin-legs", "oblique", "doorway", "chairs"}) {
+       {"thesis-arena", "empty-room", "corridor", "cluttered", "thin-legs", "oblique", "doorway", "chairs", "person"}) {
     INFO(name);
     auto w = load_world(std::string(corvid::test::source_dir()) + "/worlds/" + name + ".toml");
     REQUIRE(w.ok());

@@ -147,7 +147,15 @@ void SimRobot::walk_movers(double dt) {
     const Vec2 at = world_.mover_at(m, next_m);
     // It waits rather than step nearer a robot already within a step of it.
     const double gap_next_m = gap_m(at);
-    if (gap_next_m < circle.radius + kMoverWait_m && gap_next_m < gap_m(circle.centre)) continue;
+    if (gap_next_m < circle.radius + kMoverWait_m && gap_next_m < gap_m(circle.centre)) {
+      m.waited_s += dt;
+      if (m.waited_s >= kMoverPatience_s) {
+        m.travelled_m = World::turned_back(m);
+        m.waited_s = 0.0;
+      }
+      continue;
+    }
+    m.waited_s = 0.0;
     m.travelled_m = next_m;
     world_.move_obstacle(m.obstacle, at);
   }

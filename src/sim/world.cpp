@@ -213,6 +213,10 @@ Vec2 World::mover_at(const Mover& m, double travelled_m) const {
   return m.path.back();
 }
 
+double World::turned_back(const Mover& m) {
+  return 2.0 * m.path_m - std::fmod(m.travelled_m, 2.0 * m.path_m);
+}
+
 void World::move_obstacle(std::size_t obstacle, const Vec2& centre) {
   Polygon& poly = obstacles[obstacle];
   const Vec2 d = sub(centre, poly.centre);

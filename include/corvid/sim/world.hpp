@@ -72,12 +72,17 @@ struct Mover {
   double speed_mps = 0.0;
   double path_m = 0.0;       // the path's length, one way
   double travelled_m = 0.0;  // along the path and back, so far
+  double waited_s = 0.0;     // for the robot, since it last stepped
 };
 
 // How near a walking person comes to the robot before waiting for it to
 // move away: about a step. A mover never walks into the robot, so every
 // collision counted is one the robot drove into.
 inline constexpr double kMoverWait_m = 0.25;
+// How long a person waits for a robot in the way before turning back: a
+// robot that will not move out of the way (it may not, with someone that
+// near it) does not hold a person for ever.
+inline constexpr double kMoverPatience_s = 3.0;
 
 struct World {
   std::string name;
@@ -98,6 +103,8 @@ struct World {
   void build_segments();
   // Where `m` stands after `travelled_m` along its path and back.
   Vec2 mover_at(const Mover& m, double travelled_m) const;
+  // The same place, walked the other way (mover_at is the same there).
+  static double turned_back(const Mover& m);
   // A round obstacle carried to `centre`: its polygon, segments, group and
   // circle (movers only; the others never move).
   void move_obstacle(std::size_t obstacle, const Vec2& centre);
