@@ -26,6 +26,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 extern char** environ;
@@ -180,49 +181,112 @@ class NotifySocket {
   int fd_;
 };
 
+// The tests' one client of the control socket: lines out, lines back with
+// a deadline, an answer told from the daemon hanging up.
 class Client {
  public:
   // `reconnect`: one that the daemon has closed as idle (control.idle_timeout_s,
   // a long wait in a slow emulated run) connects again before asking.
-  explicit Client(const fs::path& path, bool reconnect = false) : path_(path), reconnect_(reconnect) { connect(); }
+  // `receive_buffer`: SO_RCVBUF in bytes, for a client that reads slowly
+  // (0: the system's).
+  explicit Client(const fs::path& path, bool reconnect = false, int receive_buffer = 0)
+      : path_(path), reconnect_(reconnect), receive_buffer_(receive_buffer) {
+    connect();
+  }
   ~Client() { ::close(fd_); }
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
   bool connected() const { return connected_; }
-  json ask(const std::string& line) { return ask_pipelined(line, 1).front(); }
+  bool closed() const { return closed_; }
+  // All of `text`, or false.
+  bool send(const std::string& text) {
+    return ::send(fd_, text.data(), text.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(text.size());
+  }
+  // Something (a line or the hang-up) is there to read within `timeout`.
+  bool readable(std::chrono::milliseconds timeout) {
+    if (buffer_.find('\n') != std::string::npos || closed_) return true;
+    pollfd p{fd_, POLLIN, 0};
+    return ::poll(&p, 1, static_cast<int>(timeout.count())) > 0;
+  }
+  // The next line, or "" when the daemon hung up or `timeout` passed.
+  std::string line(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (buffer_.find('\n') == std::string::npos && !closed_) {
+      if (!receive(until)) return {};
+    }
+    const auto newline = buffer_.find('\n');
+    if (newline == std::string::npos) return {};
+    std::string l = buffer_.substr(0, newline);
+    buffer_.erase(0, newline + 1);
+    return l;
+  }
+  json ask(const std::string& request, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
+    return ask_pipelined(request, 1, timeout).front();
+  }
   // Several requests in one write (`lines`, newline-separated), and the
-  // `replies` lines they are answered with, in order; a missing one is
-  // discarded JSON.
-  std::vector<json> ask_pipelined(const std::string& lines, int replies) {
+  // `replies` lines they are answered with, in order, each within
+  // `timeout`; a missing one is discarded JSON.
+  std::vector<json> ask_pipelined(const std::string& lines, int replies,
+                                  std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
     pollfd ready{fd_, POLLIN, 0};
-    if (reconnect_ && ::poll(&ready, 1, 0) > 0) {
+    if (reconnect_ && buffer_.empty() && ::poll(&ready, 1, 0) > 0) {
       // Nothing was asked: what is there is the idle timeout's line and the hang-up.
       ::close(fd_);
       connect();
     }
-    const std::string data = lines + "\n";
-    ::send(fd_, data.data(), data.size(), MSG_NOSIGNAL);
+    send(lines + "\n");
     std::vector<json> answers;
-    for (int i = 0; i < replies; ++i) {
-      std::string reply;
-      char c = 0;
-      pollfd p{fd_, POLLIN, 0};
-      while (::poll(&p, 1, 5000) > 0 && ::recv(fd_, &c, 1, 0) == 1 && c != '\n') reply += c;
-      answers.push_back(json::parse(reply, nullptr, false));
-    }
+    for (int i = 0; i < replies; ++i) answers.push_back(json::parse(line(timeout), nullptr, false));
     return answers;
   }
+  // The daemon hung up within `timeout` (whatever lines it sent first).
+  bool closed_within(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (!closed_) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
+      if (left.count() <= 0) break;
+      const std::string l = line(left);
+      if (!l.empty()) said += l + "\n";
+      if (l.empty() && !closed_) break;  // the deadline passed
+    }
+    return closed_;
+  }
+  // Every byte the daemon sends until it hangs up or `timeout` passes.
+  std::string received_until_closed(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (!closed_ && receive(until)) {
+    }
+    return std::exchange(buffer_, std::string());
+  }
+  std::string said;  // what closed_within read on the way, for the checks
 
  private:
   void connect() {
     fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
+    if (receive_buffer_ > 0) ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &receive_buffer_, sizeof receive_buffer_);
     const sockaddr_un addr = unix_address(path_);
     connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
+    closed_ = false;
+    buffer_.clear();
+  }
+  // One read into the buffer before `until`; false when nothing came.
+  bool receive(std::chrono::steady_clock::time_point until) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
+    pollfd p{fd_, POLLIN, 0};
+    if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) return false;
+    char chunk[65536];
+    const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
+    if (n <= 0) closed_ = true;
+    if (n > 0) buffer_.append(chunk, static_cast<std::size_t>(n));
+    return n > 0;
   }
   fs::path path_;
   bool reconnect_;
+  int receive_buffer_;
   int fd_ = -1;
   bool connected_ = false;
+  bool closed_ = false;
+  std::string buffer_;
 };
 
 inline std::string slurp(const fs::path& p) {

@@ -25,68 +25,6 @@
 namespace corvid::test {
 namespace {
 
-// A raw client of the control socket: sends without waiting, reads with a
-// deadline, and tells an answer from the daemon hanging up.
-class RawClient {
- public:
-  explicit RawClient(const fs::path& path) : fd_(::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0)) {
-    const sockaddr_un addr = unix_address(path);
-    connected_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0;
-  }
-  ~RawClient() { ::close(fd_); }
-  RawClient(const RawClient&) = delete;
-  RawClient& operator=(const RawClient&) = delete;
-  bool connected() const { return connected_; }
-  void send(const std::string& text) { ::send(fd_, text.data(), text.size(), MSG_NOSIGNAL); }
-  // Something (a line or the hang-up) is there to read within `timeout`.
-  bool readable(std::chrono::milliseconds timeout) {
-    if (buffer_.find('\n') != std::string::npos || closed_) return true;
-    pollfd p{fd_, POLLIN, 0};
-    return ::poll(&p, 1, static_cast<int>(timeout.count())) > 0;
-  }
-  // The next line, or "" when the daemon hung up or `timeout` passed.
-  std::string line(std::chrono::milliseconds timeout) {
-    const auto until = std::chrono::steady_clock::now() + timeout;
-    while (buffer_.find('\n') == std::string::npos && !closed_) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
-      pollfd p{fd_, POLLIN, 0};
-      if (left.count() <= 0 || ::poll(&p, 1, static_cast<int>(left.count())) <= 0) return {};
-      char chunk[4096];
-      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
-      if (n <= 0) closed_ = true;
-      if (n > 0) buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
-    const auto newline = buffer_.find('\n');
-    if (newline == std::string::npos) return {};
-    std::string l = buffer_.substr(0, newline);
-    buffer_.erase(0, newline + 1);
-    return l;
-  }
-  json ask(const std::string& request, std::chrono::milliseconds timeout = std::chrono::seconds(10)) {
-    send(request + "\n");
-    return json::parse(line(timeout), nullptr, false);
-  }
-  // The daemon hung up within `timeout` (whatever lines it sent first).
-  bool closed_within(std::chrono::milliseconds timeout) {
-    const auto until = std::chrono::steady_clock::now() + timeout;
-    while (!closed_) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
-      if (left.count() <= 0) break;
-      const std::string l = line(left);
-      if (!l.empty()) said += l + "\n";
-      if (l.empty() && !closed_) break;  // the deadline passed
-    }
-    return closed_;
-  }
-  std::string said;  // what closed_within read on the way, for the checks
-
- private:
-  int fd_;
-  bool connected_ = false;
-  bool closed_ = false;
-  std::string buffer_;
-};
-
 TEST_CASE("model load carries the largest ensemble the key table allows", "[control]") {
   // 8 members of 32 hidden units with the change inputs and three frames
   // (version 3, 40 inputs), each 8 + 4 * (32*40 + 32 + 8*32 + 8) bytes,
@@ -176,11 +114,11 @@ TEST_CASE("a client without a whole line for control.idle_timeout_s loses its sl
   const auto dir = scratch_dir("control_idle");
   const fs::path socket = dir / "control.sock";
   SimDaemon daemon(dir, idle_timeout(1));  // its own client is the 32nd slot
-  std::vector<std::unique_ptr<RawClient>> silent;
-  for (int i = 0; i < 29; ++i) silent.push_back(std::make_unique<RawClient>(socket));
-  RawClient partial(socket);
+  std::vector<std::unique_ptr<Client>> silent;
+  for (int i = 0; i < 29; ++i) silent.push_back(std::make_unique<Client>(socket));
+  Client partial(socket);
   partial.send(R"({"request":"sta)");
-  RawClient answered(socket);
+  Client answered(socket);
   REQUIRE(answered.ask(R"({"request":"status"})")["ok"] == true);
   const auto answered_at = steady_clock::now();
 
@@ -199,7 +137,7 @@ TEST_CASE("a client without a whole line for control.idle_timeout_s loses its sl
 
   // The slots are free again: a subscriber is taken (a spare slot would
   // refuse it), and a subscriber, never idle, keeps its slot.
-  RawClient watcher(socket);
+  Client watcher(socket);
   REQUIRE(watcher.ask(R"({"request":"subscribe"})")["ok"] == true);
   const auto watching_until = steady_clock::now() + seconds(2);
   while (steady_clock::now() < watching_until) CHECK_FALSE(watcher.line(seconds(5)).empty());
@@ -212,11 +150,11 @@ TEST_CASE("with all 32 slots held, a pause is still answered on a spare one", "[
   REQUIRE(daemon.ask(R"({"request":"set_mode","mode":"explore"})")["ok"] == true);
   // The harness's client, 30 silent ones and one answered: 32, all taken
   // by the time the answer comes (the daemon accepts in order).
-  std::vector<std::unique_ptr<RawClient>> holders;
-  for (int i = 0; i < 31; ++i) holders.push_back(std::make_unique<RawClient>(socket));
+  std::vector<std::unique_ptr<Client>> holders;
+  for (int i = 0; i < 31; ++i) holders.push_back(std::make_unique<Client>(socket));
   REQUIRE(holders.back()->ask(R"({"request":"status"})")["ok"] == true);
 
-  RawClient pauser(socket);
+  Client pauser(socket);
   REQUIRE(pauser.connected());
   const auto asked = steady_clock::now();
   const json paused = pauser.ask(R"({"request":"pause"})", seconds(5));
@@ -226,18 +164,18 @@ TEST_CASE("with all 32 slots held, a pause is still answered on a spare one", "[
   // A spare slot serves one request and is closed (an ordinary one would
   // wait an hour).
   CHECK(pauser.closed_within(seconds(5)));
-  CHECK(RawClient(socket).ask(R"({"request":"status"})")["mode"] == "paused");
+  CHECK(Client(socket).ask(R"({"request":"status"})")["mode"] == "paused");
   CHECK_THAT(daemon.log(), Catch::Contains("paused by uid"));
 
   // What would hold a spare slot is refused there, with the reason.
-  const json refused = RawClient(socket).ask(R"({"request":"subscribe"})");
+  const json refused = Client(socket).ask(R"({"request":"subscribe"})");
   CHECK(refused["ok"] == false);
   CHECK_THAT(refused.value("error", ""), Catch::Contains("all 32 control slots are taken"));
 
   // Silent clients in every spare slot too: a newcomer takes the oldest's.
-  std::vector<std::unique_ptr<RawClient>> squatters;
-  for (int i = 0; i < 6; ++i) squatters.push_back(std::make_unique<RawClient>(socket));
-  RawClient again(socket);
+  std::vector<std::unique_ptr<Client>> squatters;
+  for (int i = 0; i < 6; ++i) squatters.push_back(std::make_unique<Client>(socket));
+  Client again(socket);
   CHECK(again.ask(R"({"request":"pause"})", seconds(5))["ok"] == true);
   // A silent spare is closed after its 2 s.
   CHECK(squatters.back()->closed_within(seconds(20)));
@@ -247,7 +185,7 @@ TEST_CASE("with all 32 slots held, a pause is still answered on a spare one", "[
   const auto until = steady_clock::now() + seconds(20);
   json subscribed;
   while (steady_clock::now() < until) {
-    subscribed = RawClient(socket).ask(R"({"request":"subscribe"})");
+    subscribed = Client(socket).ask(R"({"request":"subscribe"})");
     if (subscribed["ok"] == true) break;
     std::this_thread::sleep_for(milliseconds(20));
   }
@@ -273,13 +211,13 @@ TEST_CASE("a pause is answered while a slow model load is being verified", "[con
       json{{"request", "model_load"}, {"name", "slow.bin"}, {"model", base64_encode(bytes.data(), bytes.size())}}
           .dump();
 
-  RawClient loader(socket);
+  Client loader(socket);
   const auto load_asked = steady_clock::now();
   loader.send(load + "\n");
   // The daemon has begun reading the log and verifying.
   REQUIRE(daemon.log_shows("model slow.bin offered by", seconds(30)));
 
-  RawClient pauser(socket);
+  Client pauser(socket);
   const auto pause_asked = steady_clock::now();
   const json paused = pauser.ask(R"({"request":"pause"})", seconds(120));
   const auto pause_took = steady_clock::now() - pause_asked;
@@ -287,11 +225,11 @@ TEST_CASE("a pause is answered while a slow model load is being verified", "[con
   // Answered while the load still verifies: its answer is not there yet.
   CHECK_FALSE(loader.readable(milliseconds(0)));
   // A second load or a reload meanwhile is told what runs, not queued.
-  const json busy = RawClient(socket).ask(load, seconds(120));
+  const json busy = Client(socket).ask(load, seconds(120));
   CHECK_THAT(busy.value("error", ""), Catch::Contains("busy: a model load asked for by uid"));
-  const json reload_busy = RawClient(socket).ask(R"({"request":"reload"})", seconds(120));
+  const json reload_busy = Client(socket).ask(R"({"request":"reload"})", seconds(120));
   CHECK_THAT(reload_busy.value("error", ""), Catch::Contains("busy: a model load"));
-  CHECK(RawClient(socket).ask(R"({"request":"status"})")["mode"] == "paused");
+  CHECK(Client(socket).ask(R"({"request":"status"})")["mode"] == "paused");
 
   // The load's own answer still comes, with the gate's figures.
   const json loaded = json::parse(loader.line(seconds(300)), nullptr, false);
@@ -304,7 +242,7 @@ TEST_CASE("a pause is answered while a slow model load is being verified", "[con
   CHECK(pause_took < seconds(2));
   CHECK(pause_took * 4 < load_took);
   // Once it has answered, the worker takes the next one.
-  CHECK(RawClient(socket).ask(R"({"request":"reload"})", seconds(60))["ok"] == true);
+  CHECK(Client(socket).ask(R"({"request":"reload"})", seconds(60))["ok"] == true);
 }
 
 }  // namespace

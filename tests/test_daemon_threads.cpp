@@ -42,36 +42,18 @@ TEST_CASE("an exception escaping the training thread stops the tracks, says so a
 TEST_CASE("a subscriber that does not keep up is cut off between lines, never in the middle of one") {
   const auto dir = scratch_dir("threads_subscriber");
   SimDaemon d(dir, explore_config());
-  const int fd = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  REQUIRE(fd >= 0);
-  int small = 4096;
-  ::setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small);
-  const sockaddr_un addr = unix_address(dir / "control.sock");
-  REQUIRE(::connect(fd, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) == 0);
-  const std::string subscribe = "{\"request\":\"subscribe\"}\n";
-  REQUIRE(::send(fd, subscribe.data(), subscribe.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(subscribe.size()));
+  Client client(dir / "control.sock", false, 4096);
+  REQUIRE(client.connected());
+  REQUIRE(client.send("{\"request\":\"subscribe\"}\n"));
   // 3000 status requests, megabytes of replies, and not reading them:
   // more than the socket buffers and the daemon's backlog for one client.
   std::string burst;
   for (int i = 0; i < 3000; ++i) burst += "{\"request\":\"status\"}\n";
-  REQUIRE(::send(fd, burst.data(), burst.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(burst.size()));
+  REQUIRE(client.send(burst));
   const json s = d.status_when([](const json& j) { return j["control"]["clients_cut_off"].get<int>() >= 1; });
   REQUIRE(s["control"]["clients_cut_off"].get<int>() >= 1);
-  std::string received;
-  char buffer[65536];
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
-  bool closed = false;
-  while (!closed && std::chrono::steady_clock::now() < until) {
-    pollfd p{fd, POLLIN, 0};
-    if (::poll(&p, 1, 200) <= 0) continue;
-    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
-    if (n <= 0) {
-      closed = true;
-    } else {
-      received.append(buffer, static_cast<std::size_t>(n));
-    }
-  }
-  ::close(fd);
+  const std::string received = client.received_until_closed(std::chrono::seconds(20));
+  const bool closed = client.closed();
   CHECK(closed);
   INFO("received " << received.size() << " bytes");
   REQUIRE(received.size() > 1000);

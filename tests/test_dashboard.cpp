@@ -1,6 +1,5 @@
-// corvidctl dashboard without a browser: its address checks, its refusals,
-// what it passes to corvidd and what it shows when corvidd goes away.
-// (tests/dashboard/browser_test.cjs looks at the page itself in chromium.)
+// corvidctl dashboard without a browser (tests/dashboard/browser_test.cjs has one): its
+// address checks, its refusals, what it passes to corvidd and what it shows when corvidd goes away.
 #include "daemon_harness.hpp"
 #include "listen_address.hpp"
 #include "real_time_bounds.hpp"
