@@ -173,8 +173,13 @@ TEST_CASE("the comparison: gain shares against the first run's oracle; marks onl
   CHECK(e["vs_baseline"]["hold_distance"] == 0);
   CHECK(e["vs_baseline"]["direction_accuracy"] == 0);
   CHECK(e["paired"][1]["goals"]["hold_distance"]["n"] == 0);
+  CHECK(e["paired"][1]["goals"]["hold_distance"]["verdict"] == "no pairs");
+  CHECK_FALSE(e["paired"][1]["goals"]["hold_distance"].contains("mean"));
   CHECK(e["beats_naive_from_pairs"] == 200);
   const std::string table = compare_markdown(c);
+  // Said, not shown as a measured +0.000 [+0.000, +0.000].
+  CHECK_THAT(table, Catch::Contains("| ensemble | 4 | no pairs | no pairs |"));
+  CHECK_THAT(table, !Catch::Contains("+0.000 [+0.000, +0.000]"));
   CHECK_THAT(table, Catch::Contains("| ensemble | -0.500 ± 0.010 | 8.020 ± 0.050 |"));
   CHECK_THAT(table, Catch::Contains("66.0 ± 0.5 |"));
   CHECK_THAT(table, Catch::Contains("| oracle"));
@@ -195,7 +200,7 @@ TEST_CASE("the comparison marks the learner whose settings are the default's, wh
   CHECK_THAT(table, Catch::Contains("| risk | "));
 }
 
-TEST_CASE("corvid-sim compare: earlier runs named by their learner, refused unless world and seeds agree") {
+TEST_CASE("corvid-sim compare: earlier runs named by their learner, refused unless world, seeds and protocol agree") {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("corvid-compare-" + std::to_string(::getpid()));
   fs::remove_all(dir);
@@ -230,6 +235,27 @@ TEST_CASE("corvid-sim compare: earlier runs named by their learner, refused unle
   refused = read_runs({a, put("d", luckier)});
   REQUIRE_FALSE(refused);
   CHECK_THAT(refused.error(), Catch::Contains("other seeds"));
+  // Runs of different protocols, by the setting: a sonar, a protocol key
+  // one has and the other not. The oracles may differ (--compare runs them
+  // with the first learner only).
+  json glassy = other;
+  glassy["protocol"]["sonar_specular_deg"] = 25.0;
+  base["protocol"]["sonar_specular_deg"] = 45.0;
+  const std::string a45 = put("a45", base);
+  refused = read_runs({a45, put("e", glassy)});
+  REQUIRE_FALSE(refused);
+  CHECK_THAT(refused.error(), Catch::Contains("e/results.json: protocol.sonar_specular_deg: 25.0, not 45.0 as in") &&
+                                  Catch::Contains("runs of different protocols do not pair"));
+  json shorter = other;
+  shorter["protocol"]["sonar_specular_deg"] = 45.0;
+  shorter["protocol"]["exploration_run_steps"] = 10;
+  refused = read_runs({a45, put("f", shorter)});
+  REQUIRE_FALSE(refused);
+  CHECK_THAT(refused.error(), Catch::Contains("protocol.exploration_run_steps: 10, where the other run has none"));
+  json oracle_less = other;
+  oracle_less["protocol"]["sonar_specular_deg"] = 45.0;
+  oracle_less["protocol"]["oracle"] = false;
+  CHECK(read_runs({a45, put("g", oracle_less)}));
   refused = read_runs({a, (dir / "missing").string()});
   REQUIRE_FALSE(refused);
   CHECK_THAT(refused.error(), Catch::Contains("missing/results.json"));

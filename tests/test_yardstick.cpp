@@ -19,7 +19,7 @@ TEST_CASE("paired differences: Student's t on the per-seed differences decides b
   // Four seeds whose option beats the baseline by 0.1 or 0.2 on each: the
   // two separate intervals overlap almost wholly, the differences do not.
   const std::vector<double> option{1.1, 2.1, 3.2, 4.2}, baseline{1.0, 2.0, 3.0, 4.0};
-  const PairedDifference d = paired_difference(option, baseline);
+  const PairedDifference d = *paired_difference(option, baseline);
   // Differences 0.1, 0.1, 0.2, 0.2: mean 0.15, sd sqrt(4 x 0.05^2 / 3),
   // half-width t(0.975, 3) = 3.182 times sd / sqrt(4).
   CHECK(d.difference.n == 4);
@@ -28,17 +28,19 @@ TEST_CASE("paired differences: Student's t on the per-seed differences decides b
   CHECK(d.difference.ci95 == Approx(3.182 * std::sqrt(0.01 / 3.0) / 2.0));
   CHECK(d.verdict == PairedVerdict::better);
   CHECK(std::string(to_string(d.verdict)) == "better");
-  CHECK(paired_difference(baseline, option).verdict == PairedVerdict::worse);
+  CHECK(paired_difference(baseline, option)->verdict == PairedVerdict::worse);
   CHECK(std::string(to_string(PairedVerdict::worse)) == "worse");
   // Differences 0.5, 1.0, 0.5: mean 2/3, sd sqrt(1/12), half-width
   // 4.303 x sd / sqrt(3) = 0.717 > 2/3: not significant.
-  const PairedDifference wide = paired_difference({1.0, 2.0, 3.0}, {0.5, 1.0, 2.5});
+  const PairedDifference wide = *paired_difference({1.0, 2.0, 3.0}, {0.5, 1.0, 2.5});
   CHECK(wide.difference.ci95 == Approx(4.303 * std::sqrt(1.0 / 12.0) / std::sqrt(3.0)));
   CHECK(wide.verdict == PairedVerdict::not_significant);
   CHECK(std::string(to_string(wide.verdict)) == "n.s.");
-  // One seed has no interval; unequal lengths are no pairs.
-  CHECK(paired_difference({2.0}, {1.0}).verdict == PairedVerdict::not_significant);
-  CHECK(paired_difference({2.0, 3.0}, {1.0}).difference.n == 0);
+  // One seed has no interval; unequal lengths, or none, are no pairs: an
+  // error, not a difference of 0.
+  CHECK(paired_difference({2.0}, {1.0})->verdict == PairedVerdict::not_significant);
+  CHECK(paired_difference({2.0, 3.0}, {1.0}).error() == "no pairs: 2 seeds' values against 1");
+  CHECK(paired_difference({}, {}).error() == "no pairs: no seeds' values");
 }
 
 TEST_CASE("change bins: below 1 cm, 1 to 3 cm, above 3 cm, whole centimetres in float metres on their side") {

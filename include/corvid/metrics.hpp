@@ -4,6 +4,7 @@
 
 #include "corvid/dataset.hpp"
 #include "corvid/forward_model.hpp"
+#include "corvid/result.hpp"
 
 #include <Eigen/Core>
 
@@ -112,9 +113,9 @@ struct PairedDifference {
   // (or fewer than two seeds) not significant.
   PairedVerdict verdict = PairedVerdict::not_significant;
 };
-// Seed i of `option` pairs with seed i of `baseline`; the two must be as
-// long (an empty result otherwise).
-PairedDifference paired_difference(const std::vector<double>& option, const std::vector<double>& baseline);
+// Seed i of `option` pairs with seed i of `baseline`. Unequal lengths or
+// no seeds at all are an error: no pairs is not a measured zero.
+Result<PairedDifference> paired_difference(const std::vector<double>& option, const std::vector<double>& baseline);
 
 // Average reward with the thesis's 95 % interval: 2 sigma / sqrt(n), sample
 // variance (n - 1), reported only for n >= 60.

@@ -155,9 +155,13 @@ const char* to_string(PairedVerdict verdict) {
   return "n.s.";
 }
 
-PairedDifference paired_difference(const std::vector<double>& option, const std::vector<double>& baseline) {
+Result<PairedDifference> paired_difference(const std::vector<double>& option, const std::vector<double>& baseline) {
+  if (option.size() != baseline.size()) {
+    return Error{"no pairs: " + std::to_string(option.size()) + " seeds' values against " +
+                 std::to_string(baseline.size())};
+  }
+  if (option.empty()) return Error{"no pairs: no seeds' values"};
   PairedDifference p;
-  if (option.size() != baseline.size()) return p;
   std::vector<double> difference(option.size());
   for (std::size_t i = 0; i < option.size(); ++i) difference[i] = option[i] - baseline[i];
   p.difference = summarize_seeds(difference);

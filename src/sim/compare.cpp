@@ -22,14 +22,17 @@ json figure(const json& aggregate) {
 
 // One figure's paired difference, option - baseline, over their per-seed
 // values (the same seeds, in the same order: read_runs and --compare see
-// to it). No per-seed values: no pairs, not significant.
+// to it). Without them (results from before per-seed values) there are no
+// pairs, which the table says rather than show a zero.
 json paired_figure(const json& option, const json& baseline) {
   std::vector<double> a, b;
   if (option.contains("per_seed") && baseline.contains("per_seed")) {
     a = option["per_seed"].get<std::vector<double>>();
     b = baseline["per_seed"].get<std::vector<double>>();
   }
-  const PairedDifference d = paired_difference(a, b);
+  const auto paired = paired_difference(a, b);
+  if (!paired) return json{{"n", 0}, {"verdict", "no pairs"}, {"error", paired.error()}};
+  const PairedDifference& d = *paired;
   return json{{"mean", d.difference.mean},
               {"ci95", d.difference.ci95},
               {"low", d.difference.mean - d.difference.ci95},
@@ -91,6 +94,7 @@ bool is_default_learner(json protocol_learner) {
 std::string paired_markdown(const json& c) {
   std::ostringstream o;
   auto cell = [&](const json& d, double scale, int digits) {
+    if (!d.contains("mean")) return std::string("no pairs");
     std::ostringstream s;
     s << std::showpos << std::fixed << std::setprecision(digits) << scale * d["mean"].get<double>() << " ["
       << scale * d["low"].get<double>() << ", " << scale * d["high"].get<double>() << "] "
@@ -117,6 +121,23 @@ std::string paired_markdown(const json& c) {
     }
   }
   return o.str();
+}
+
+// The first protocol setting in which `a` and `b` differ, "key: A, not B",
+// empty when they agree. What may differ between runs that pair: the
+// learner (what is compared) and the oracles (--compare evaluates them
+// with the first learner only; they do not depend on the learner).
+std::string same_protocol(const json& a, const json& b) {
+  const auto compared = [](const std::string& key) { return key != "learner" && key.rfind("oracle", 0) != 0; };
+  for (const auto& [key, value] : a.items()) {
+    if (!compared(key)) continue;
+    if (!b.contains(key)) return key + ": " + value.dump() + ", where the other run has none";
+    if (b[key] != value) return key + ": " + value.dump() + ", not " + b[key].dump();
+  }
+  for (const auto& [key, value] : b.items()) {
+    if (compared(key) && !a.contains(key)) return key + ": none, not " + value.dump();
+  }
+  return {};
 }
 
 }  // namespace
@@ -316,6 +337,11 @@ Result<std::vector<std::pair<std::string, json>>> read_runs(const std::vector<st
                      dirs.front()};
       }
       if (r["seeds"] != first["seeds"]) return Error{path + ": other seeds than " + dirs.front() + "'s"};
+      if (auto same = same_protocol(r.value("protocol", json::object()), first.value("protocol", json::object()));
+          !same.empty()) {
+        return Error{path + ": protocol." + same + " as in " + dirs.front() +
+                     ": runs of different protocols do not pair"};
+      }
     }
     runs.emplace_back(name, std::move(r));
   }

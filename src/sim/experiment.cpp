@@ -28,7 +28,13 @@ Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation, c
 // Seeds of a seed's independent random streams: the protocol's own robot,
 // the oracle's twin, the test log and the generalisation log never share
 // one, so adding or removing one part changes none of the others.
-enum class Stream : std::uint64_t { test_log = 1, generalization_log = 2, oracle = 3, oracle_rows = 4 };
+enum class Stream : std::uint64_t {
+  test_log = 1,
+  generalization_log = 2,
+  oracle = 3,
+  oracle_rows = 4,
+  generalization_selection = 5,
+};
 std::uint64_t stream_seed(std::uint64_t seed, Stream s) {
   return seed * 1'000'003U + static_cast<std::uint64_t>(s) * 7'777'777U + 11U;
 }
@@ -367,7 +373,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
       if (n > training.data.size()) break;
       std::vector<Eigen::Index> pick(order.begin(), order.begin() + n);
       SelectionParams s = config.generalization_selection;
-      s.seed = seed * 100U + static_cast<std::uint64_t>(n);
+      // Its own stream: seed * 100 + n made seed 1's 200 pairs seed 2's 100.
+      s.seed = stream_seed(seed, Stream::generalization_selection) + static_cast<std::uint64_t>(n);
       s.min_pairs = 4;
       auto selected = timed_selection(training.data.subset(pick), s, "generalization " + std::to_string(n));
       if (!selected) continue;
