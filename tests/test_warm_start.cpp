@@ -116,3 +116,41 @@ TEST_CASE("retrain_model: one training at the model's size on select_model's spl
   CHECK_THAT(retrain_model(warm_teacher_pairs(10, 8), selected->model, s).error(),
              Catch::Contains("too few usable training pairs: 10"));
 }
+
+TEST_CASE("the stable split keeps each pair's side for life: a grown set and another seed move none") {
+  // The robot's pairs, a frame every 300 ms; then 600 newer ones.
+  auto stamped = [](int n) {
+    Dataset d = warm_teacher_pairs(n, 5);
+    for (int i = 0; i < n; ++i) d.last_timestamp_ms.push_back(1'700'000'000'000LL + 300LL * i);
+    return d;
+  };
+  const Dataset young = stamped(400), older = stamped(1000);
+  SelectionParams s = warm_selection();
+  s.stable_split = true;
+  auto first = split_pairs(young, s);
+  s.seed = 10;  // the daemon's seed moves on with every training
+  auto later = split_pairs(older, s);
+  REQUIRE(first);
+  REQUIRE(later);
+  // About half each way, and every pair of the young set on its side still.
+  CHECK(first->validation.size() > 160);
+  CHECK(first->validation.size() < 240);
+  std::vector<bool> validated(1000, false);
+  for (const Eigen::Index i : later->validation) validated[static_cast<std::size_t>(i)] = true;
+  for (const Eigen::Index i : first->validation) CHECK(validated[static_cast<std::size_t>(i)]);
+  for (const Eigen::Index i : first->train) CHECK_FALSE(validated[static_cast<std::size_t>(i)]);
+  // The thesis's shuffle, as before: a new seed moves pairs across.
+  s.stable_split = false;
+  auto shuffled = split_pairs(older, s);
+  REQUIRE(shuffled);
+  int moved = 0;
+  std::vector<bool> shuffled_validation(1000, false);
+  for (const Eigen::Index i : shuffled->validation) shuffled_validation[static_cast<std::size_t>(i)] = true;
+  for (const Eigen::Index i : first->train) moved += shuffled_validation[static_cast<std::size_t>(i)] ? 1 : 0;
+  CHECK(moved > 50);
+  // A hand-built set without timestamps is shuffled.
+  s.stable_split = true;
+  auto unstamped = split_pairs(warm_teacher_pairs(400, 5), s);
+  REQUIRE(unstamped);
+  CHECK(unstamped->validation.size() == 200);
+}

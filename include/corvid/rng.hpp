@@ -7,6 +7,14 @@
 
 namespace corvid {
 
+// splitmix64's finaliser (Steele, Lea & Flood): a well-mixed 64-bit hash
+// of `z`, also the seeding of Rng below.
+inline std::uint64_t splitmix64(std::uint64_t z) {
+  z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
+  z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
+  return z ^ (z >> 31U);
+}
+
 // xoshiro256** (Blackman & Vigna), seeded through splitmix64.
 class Rng {
  public:
@@ -15,10 +23,7 @@ class Rng {
   void reseed(std::uint64_t seed) {
     for (auto& word : state_) {
       seed += 0x9E3779B97F4A7C15ULL;
-      std::uint64_t z = seed;
-      z = (z ^ (z >> 30U)) * 0xBF58476D1CE4E5B9ULL;
-      z = (z ^ (z >> 27U)) * 0x94D049BB133111EBULL;
-      word = z ^ (z >> 31U);
+      word = splitmix64(seed);
     }
   }
 

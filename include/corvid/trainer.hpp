@@ -210,7 +210,20 @@ struct SelectionParams {
   double validation_fraction = 0.5;
   std::size_t min_pairs = 20;  // fewer usable pairs than this is an error
   TrainParams train;           // hidden and seed are set per run
+  // Each pair's side fixed by a hash of its timestamp, not by the seeded
+  // shuffle: over a robot's life no pair ever moves from training to
+  // validation, so a warm start is never judged on pairs it trained on
+  // (issue 38). The shuffle is the thesis's, and the simulator's thesis
+  // learner keeps it.
+  bool stable_split = false;
 };
+
+// Which pairs a selection or a warm start trains on, and which it
+// validates on.
+struct PairSplit {
+  std::vector<Eigen::Index> train, validation;
+};
+Result<PairSplit> split_pairs(const Dataset& data, const SelectionParams& params);
 
 struct SelectionEntry {
   int hidden = 0;

@@ -14,26 +14,12 @@
 namespace corvid {
 namespace {
 
-struct Split {
-  std::vector<Eigen::Index> train, validation;
-};
-
-// A seeded shuffle of the pairs, the last validation_fraction of it held
-// out: the same seed gives the same split, so errors of runs compare.
-Result<Split> split_pairs(const Dataset& data, const SelectionParams& params) {
-  const auto n = static_cast<std::size_t>(data.size());
-  if (n < params.min_pairs) {
-    return Error{"too few usable training pairs: " + std::to_string(n) + ", need at least " +
-                 std::to_string(params.min_pairs)};
-  }
-  if (!(params.validation_fraction > 0.0 && params.validation_fraction < 1.0)) {
-    return Error{"validation fraction must be between 0 and 1"};
-  }
-  const auto order = shuffled_indices(data.size(), params.seed);
-  auto validation_count = static_cast<std::size_t>(std::lround(params.validation_fraction * static_cast<double>(n)));
-  validation_count = std::clamp<std::size_t>(validation_count, 1, n - 1);
-  const auto cut = order.end() - static_cast<std::ptrdiff_t>(validation_count);
-  return Split{{order.begin(), cut}, {cut, order.end()}};
+// A pair's side by its timestamp alone: validation when the hash, as a
+// share of 2^64, falls under the validation fraction.
+bool validation_side(std::int64_t timestamp_ms, double validation_fraction) {
+  constexpr double kTwoTo64 = 18446744073709551616.0;
+  const std::uint64_t h = splitmix64(static_cast<std::uint64_t>(timestamp_ms) ^ 0x5EEDC0DE5EEDC0DEULL);
+  return static_cast<double>(h) < validation_fraction * kTwoTo64;
 }
 
 // One training's row of the selection table.
@@ -44,6 +30,34 @@ SelectionEntry entry_of(const TrainParams& trained, int restart, const TrainOutc
 }
 
 }  // namespace
+
+// A seeded shuffle of the pairs, the last validation_fraction of it held
+// out: the same seed gives the same split, so errors of runs compare. Or,
+// stable_split, each pair's side by its timestamp (a set with one side
+// empty, a handful of pairs, falls back to the shuffle).
+Result<PairSplit> split_pairs(const Dataset& data, const SelectionParams& params) {
+  const auto n = static_cast<std::size_t>(data.size());
+  if (n < params.min_pairs) {
+    return Error{"too few usable training pairs: " + std::to_string(n) + ", need at least " +
+                 std::to_string(params.min_pairs)};
+  }
+  if (!(params.validation_fraction > 0.0 && params.validation_fraction < 1.0)) {
+    return Error{"validation fraction must be between 0 and 1"};
+  }
+  if (params.stable_split && data.last_timestamp_ms.size() == n) {
+    PairSplit split;
+    for (std::size_t i = 0; i < n; ++i) {
+      (validation_side(data.last_timestamp_ms[i], params.validation_fraction) ? split.validation : split.train)
+          .push_back(static_cast<Eigen::Index>(i));
+    }
+    if (!split.train.empty() && !split.validation.empty()) return split;
+  }
+  const auto order = shuffled_indices(data.size(), params.seed);
+  auto validation_count = static_cast<std::size_t>(std::lround(params.validation_fraction * static_cast<double>(n)));
+  validation_count = std::clamp<std::size_t>(validation_count, 1, n - 1);
+  const auto cut = order.end() - static_cast<std::ptrdiff_t>(validation_count);
+  return PairSplit{{order.begin(), cut}, {cut, order.end()}};
+}
 
 std::vector<Eigen::Index> shuffled_indices(Eigen::Index n, std::uint64_t seed) {
   std::vector<Eigen::Index> order(static_cast<std::size_t>(n));

@@ -151,6 +151,7 @@ void Daemon::trainer_thread() {
     s.train.max_iterations = learning.max_iterations;
     s.train.loss = learning.loss;
     s.seed = options_.seed + models_accepted_ + models_rejected_;
+    s.stable_split = true;  // the seed no longer moves pairs between training and validation
     TrainControl control;
     control.cancel = &cancel_training_;
     control.progress = [&](const TrainProgress& p) {

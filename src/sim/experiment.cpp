@@ -297,6 +297,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
       SelectionParams selection = config.selection;
       selection.seed = seed * 1000U + phase;
       const int warm_pairs = config.learner.warm_start_pairs;
+      // A warm-starting learner is the robot's: its split stays over its life.
+      selection.stable_split = warm_pairs > 0 && config.learner.stable_split;
       const bool warm = warm_pairs > 0 && model_pairs >= warm_pairs;
       auto selected = timed_selection(data, selection, "phase " + std::to_string(phase + 1), warm ? &model : nullptr);
       if (selected) {

@@ -51,7 +51,9 @@ const char* learner_options_help() {
          "  hidden-max[=H]                     while the selection picks its largest size, try larger up to H\n"
          "                                     (default 32)\n"
          "  warm-start[=N]                     once the model in use was chosen on N pairs (default 400), retrain\n"
-         "                                     it from its weights at its size instead of selecting anew\n"
+         "                                     it from its weights at its size instead of selecting anew, each\n"
+         "                                     pair's side (training, validation) fixed for life by its timestamp\n"
+         "  shuffled-split                     with warm-start: each phase's split shuffled anew (before issue 38)\n"
          "  default                            corvid's default learner";
 }
 
@@ -154,6 +156,8 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       } else if (!parse_whole(value, 1, 1000000, c.warm_start_pairs)) {
         return bad("the pairs a model must have been chosen on: a whole number 1..1000000");
       }
+    } else if (key == "shuffled-split" && value.empty()) {
+      c.stable_split = false;
     } else if (key == "hidden-max") {
       if (value.empty()) {
         c.hidden_max = kMaxHidden;
@@ -165,13 +169,16 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
           "depth=D, weights=W1:W2:.., original-planner, faults, permute[=P0:..:P7], irprop-, change-inputs, "
           "three-frames, "
-          "huber[=M], l1, skip-no-echo, hidden-max[=H], warm-start[=N])");
+          "huber[=M], l1, skip-no-echo, hidden-max[=H], warm-start[=N], shuffled-split)");
     }
   }
   // The model in use plans in the robot's order; retraining it on rewired
   // pairs would need it rewired first, which nothing here does.
   if (c.warm_start_pairs > 0 && c.sensor_wiring != LearnerConfig{}.sensor_wiring) {
     return Error{"learner '" + name + "': warm-start does not combine with permute"};
+  }
+  if (!c.stable_split && c.warm_start_pairs == 0) {
+    return Error{"learner '" + name + "': shuffled-split needs warm-start (a fresh selection always shuffles)"};
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;
   return c;

@@ -131,6 +131,9 @@ int fit(const std::string& log_dir, const std::string& out_path, const std::stri
   s.restarts = restarts;
   s.seed = seed;
   s.validation_fraction = validation_fraction;
+  // The robot's own split: a model fitted here and retrained there later
+  // is never judged on pairs it trained on.
+  s.stable_split = true;
   s.train.max_iterations = max_iterations;
   s.train.criterion = criterion == "mse" ? Criterion::mse : Criterion::direction_error;
   if (hidden != "auto") {

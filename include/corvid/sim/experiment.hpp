@@ -62,6 +62,10 @@ struct LearnerConfig {
   // never. A size chosen on the first few dozen pairs is too small to
   // keep for life (phase 2's 49 pairs chose 2 hidden units).
   int warm_start_pairs = 0;
+  // A warm-starting learner's pairs keep their side, training or
+  // validation, for its whole life (SelectionParams::stable_split); false:
+  // the seeded shuffle of each phase, as before issue 38.
+  bool stable_split = true;
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).
