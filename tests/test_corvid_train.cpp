@@ -37,7 +37,10 @@ TEST_CASE("corvid-train fit filters, selects and writes a model; eval and export
   CHECK_THAT(fit.out, Catch::Contains("direction accuracy"));
   const auto saved = load_model(model);
   REQUIRE(saved.ok());
-  CHECK(saved->metadata.sample_count == 150);
+  // The robot's split, each pair's side by a hash of its timestamp: 146 of
+  // these 300 train (the seeded shuffle's exact half would be 150). Another
+  // count means another split of every log the robot has kept.
+  CHECK(saved->metadata.sample_count == 146);
   // The corridor is learnable: better than chance and than standing still.
   CHECK(saved->metadata.validation_direction_accuracy > 0.6F);
 

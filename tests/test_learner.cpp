@@ -27,6 +27,12 @@ TEST_CASE("learner names: the thesis, each option, combinations, and clear error
   CHECK_FALSE(thesis->fault_detection);
   CHECK(thesis->rprop == RpropVariant::irprop_plus);
   CHECK(learner_from_name("irprop-")->rprop == RpropVariant::irprop_minus);
+  // A warm start's split stays for life unless told to shuffle; its first step.
+  CHECK(learner_from_name("warm-start")->stable_split);
+  CHECK_FALSE(learner_from_name("warm-start+shuffled-split")->stable_split);
+  CHECK(learner_from_name("warm-start+warm-step=0.01")->warm_initial_step == 0.01F);
+  CHECK_THAT(learner_from_name("shuffled-split").error(), Catch::Contains("shuffled-split needs warm-start"));
+  CHECK_THAT(learner_from_name("warm-start+warm-step=2").error(), Catch::Contains("0 < S <= 1"));
 
   auto combo = learner_from_name("ensemble=3+risk=0.5+depth=3+weights=1:1:2+progress+faults");
   REQUIRE(combo);

@@ -226,6 +226,9 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
     const auto start = std::chrono::steady_clock::now();
     const double cpu_start = thread_cpu_seconds();
     params.train = trainer_of(params.train);
+    if (from != nullptr && config.learner.warm_initial_step > 0.0F) {
+      params.train.rprop.initial_step = config.learner.warm_initial_step;
+    }
     std::optional<Dataset> rewired;
     const Dataset& pairs = in_wiring(data, wiring, rewired);
     double helper_cpu_seconds = 0.0;

@@ -54,6 +54,8 @@ const char* learner_options_help() {
          "                                     it from its weights at its size instead of selecting anew, each\n"
          "                                     pair's side (training, validation) fixed for life by its timestamp\n"
          "  shuffled-split                     with warm-start: each phase's split shuffled anew (before issue 38)\n"
+         "  warm-step=S                        with warm-start: its first RPROP step S (0 < S <= 1; the thesis's\n"
+         "                                     0.1 is sized for fresh random weights)\n"
          "  default                            corvid's default learner";
 }
 
@@ -156,6 +158,9 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
       } else if (!parse_whole(value, 1, 1000000, c.warm_start_pairs)) {
         return bad("the pairs a model must have been chosen on: a whole number 1..1000000");
       }
+    } else if (key == "warm-step") {
+      if (!parse_float(value, v) || !(v > 0.0F) || v > 1.0F) return bad("the first step must be a number, 0 < S <= 1");
+      c.warm_initial_step = v;
     } else if (key == "shuffled-split" && value.empty()) {
       c.stable_split = false;
     } else if (key == "hidden-max") {
@@ -169,7 +174,7 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
           "unknown option (known: thesis, default, babble, progress, disagreement, ensemble[=K], risk[=L], "
           "depth=D, weights=W1:W2:.., original-planner, faults, permute[=P0:..:P7], irprop-, change-inputs, "
           "three-frames, "
-          "huber[=M], l1, skip-no-echo, hidden-max[=H], warm-start[=N], shuffled-split)");
+          "huber[=M], l1, skip-no-echo, hidden-max[=H], warm-start[=N], shuffled-split, warm-step=S)");
     }
   }
   // The model in use plans in the robot's order; retraining it on rewired
@@ -179,6 +184,9 @@ Result<LearnerConfig> learner_from_name(const std::string& name) {
   }
   if (!c.stable_split && c.warm_start_pairs == 0) {
     return Error{"learner '" + name + "': shuffled-split needs warm-start (a fresh selection always shuffles)"};
+  }
+  if (c.warm_initial_step > 0.0F && c.warm_start_pairs == 0) {
+    return Error{"learner '" + name + "': warm-step needs warm-start"};
   }
   if (c.exploration.kind == ExplorationKind::disagreement && c.ensemble < 2) c.ensemble = 5;
   return c;

@@ -33,6 +33,7 @@ json learner_json(const LearnerConfig& learner) {
   if (learner.warm_start_pairs > 0) j["warm_start_pairs"] = learner.warm_start_pairs;
   // Said: warm-start runs from before it shuffled, and do not pair with these.
   if (learner.warm_start_pairs > 0 && learner.stable_split) j["stable_split"] = true;
+  if (learner.warm_initial_step > 0.0F) j["warm_initial_step"] = learner.warm_initial_step;
   return j;
 }
 

@@ -66,6 +66,9 @@ struct LearnerConfig {
   // validation, for its whole life (SelectionParams::stable_split); false:
   // the seeded shuffle of each phase, as before issue 38.
   bool stable_split = true;
+  // A warm start's first RPROP step (0: the thesis's 0.1, sized for fresh
+  // random weights, which moves every weight of a good start by 0.1).
+  float warm_initial_step = 0.0F;
 };
 Result<LearnerConfig> learner_from_name(const std::string& name);
 // The names --compare knows, with what each means (for --help and docs).
