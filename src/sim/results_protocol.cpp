@@ -31,7 +31,7 @@ json learner_json(const LearnerConfig& learner) {
   if (learner.loss.kind == LossKind::huber) j["huber_delta_m"] = learner.loss.huber_delta_m;
   if (learner.loss.skip_no_echo) j["skip_no_echo"] = true;
   if (learner.warm_start_pairs > 0) j["warm_start_pairs"] = learner.warm_start_pairs;
-  // Said: warm-start runs from before it shuffled, and do not pair with these.
+  // Said, as warm-start runs from before it shuffled each phase anew.
   if (learner.warm_start_pairs > 0 && learner.stable_split) j["stable_split"] = true;
   if (learner.warm_initial_step > 0.0F) j["warm_initial_step"] = learner.warm_initial_step;
   return j;
