@@ -11,6 +11,7 @@
 #include <cmath>
 #include <optional>
 #include <string>
+#include <vector>
 
 using namespace corvid;
 using namespace corvid::sim;
@@ -237,4 +238,25 @@ TEST_CASE("a box's corner whose faces send the sound away echoes only with edge 
       "hidden.toml");
   REQUIRE(hidden.ok());
   CHECK_FALSE(range_with(*hidden, 0.5).has_value());
+}
+
+TEST_CASE("a round obstacle wholly behind a sonar's face is not heard, however near its apex") {
+  // Found by fuzz_world: a pillar 1 m across whose centre lies 1.6 m behind
+  // the transducer, within a radius of both the cone's edge lines, was
+  // heard at a negative range through its tangents.
+  const SonarParams sonar = clean();
+  for (const double behind_m : {1.05, 1.6, 3.0}) {
+    INFO(behind_m << " m behind");
+    const World w = room_with_leg({10.0 - behind_m, 10.0}, 1.0);
+    const std::vector<double> heard_m{sonar.max_range_m};
+    Cone cone;
+    cone.origin = {10.0, 10.0};
+    cone.axis_rad = 0.0;
+    cone.half_width_rad = sonar.cone_deg * kPi / 360.0;
+    cone.tan_half_width = std::tan(cone.half_width_rad);
+    cone.max_range_m = sonar.max_range_m;
+    cone.cos_specular = std::cos(sonar.specular_deg * kPi / 180.0);
+    cone.edge_range_m = 0.0;
+    CHECK_FALSE(cone_echo_m(w, heard_m, cone));
+  }
 }

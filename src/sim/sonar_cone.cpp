@@ -160,6 +160,9 @@ std::optional<double> cone_echo_m(const World& world, const std::vector<double>&
       it.r = circle.radius;
       const double d2 = p.x * p.x + p.y * p.y;
       if (d2 <= it.r * it.r) return 0.0;  // the transducer touches it
+      // Wholly behind the transducer's face: no ray ahead meets it (the
+      // tangents below would give slopes, and distances behind, negative).
+      if (p.x <= -it.r) continue;
       if (outside_wedge(p, it.r, t, edge_norm)) continue;
       const double a = p.x * p.x - it.r * it.r;
       if (a > 0.0) {
