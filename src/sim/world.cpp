@@ -8,6 +8,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <utility>
 
 namespace corvid::sim {
 namespace {
@@ -36,10 +37,21 @@ std::string where(const std::string& source, const toml::source_region& region) 
   return source + ":" + std::to_string(region.begin.line);
 }
 
-Result<Polygon> read_circle(const toml::table& entry, const std::string& source, const std::string& what) {
+// A circle as the polygon of kCircleSides it collides as.
+Polygon circle_polygon(std::string name, const Vec2& centre, double radius) {
   Polygon poly;
-  poly.name = entry["name"].value_or(std::string());
+  poly.name = std::move(name);
   poly.round = true;
+  poly.centre = centre;
+  poly.radius = radius;
+  for (int k = 0; k < kCircleSides; ++k) {
+    const double a = 2.0 * kPi * k / kCircleSides;
+    poly.points.push_back({centre.x + radius * std::cos(a), centre.y + radius * std::sin(a)});
+  }
+  return poly;
+}
+
+Result<Polygon> read_circle(const toml::table& entry, const std::string& source, const std::string& what) {
   const toml::array* centre = entry["centre"].as_array();
   const auto x = centre != nullptr && centre->size() == 2 ? (*centre)[0].value<double>() : std::nullopt;
   const auto y = centre != nullptr && centre->size() == 2 ? (*centre)[1].value<double>() : std::nullopt;
@@ -49,13 +61,8 @@ Result<Polygon> read_circle(const toml::table& entry, const std::string& source,
     return Error{where(source, entry.source()) + ": " + what + ": a circle needs radius = r in metres (0 < r <= 100)"};
   }
   // value_or: all three are known present here (GCC cannot tell).
-  poly.centre = {x.value_or(0.0), y.value_or(0.0)};
-  poly.radius = radius.value_or(0.0);
-  for (int k = 0; k < kCircleSides; ++k) {
-    const double a = 2.0 * kPi * k / kCircleSides;
-    poly.points.push_back({poly.centre.x + poly.radius * std::cos(a), poly.centre.y + poly.radius * std::sin(a)});
-  }
-  return poly;
+  return circle_polygon(entry["name"].value_or(std::string()), {x.value_or(0.0), y.value_or(0.0)},
+                        radius.value_or(0.0));
 }
 
 Result<Polygon> read_polygon(const toml::table& entry, const std::string& source, const std::string& what) {
@@ -178,18 +185,12 @@ Status read_movers(const toml::table& root, const std::string& source, World& wo
       return Error{at + ": movers entry needs speed_mps = v in metres per second (0 < v <= 3)"};
     }
     m.speed_mps = *speed;
-    toml::table circle;
-    circle.insert("name", m.name);
-    circle.insert("centre", toml::array{m.path.front().x, m.path.front().y});
     const auto radius = (*entry)["radius"].value<double>();
     if (!radius || !(*radius > 0.0) || *radius > 2.0) {
       return Error{at + ": movers entry needs radius = r in metres (0 < r <= 2)"};
     }
-    circle.insert("radius", *radius);
-    auto poly = read_circle(circle, source, "movers entry");
-    if (!poly) return Error{poly.error()};
     m.obstacle = world.obstacles.size();
-    world.obstacles.push_back(std::move(*poly));
+    world.obstacles.push_back(circle_polygon(m.name, m.path.front(), *radius));
     world.movers.push_back(std::move(m));
   }
   return success();
