@@ -10,6 +10,8 @@ set(corvid_test_sources
   test_obstacle_memory.cpp
   test_driven_trail.cpp
   test_reward.cpp
+  test_taught_goal.cpp
+  test_homing.cpp
   test_planner.cpp
   test_planner_reference.cpp
   test_model_file.cpp

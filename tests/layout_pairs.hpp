@@ -4,6 +4,7 @@
 #pragma once
 
 #include "corvid/dataset.hpp"
+#include "corvid/encoding.hpp"
 #include "corvid/metrics.hpp"
 #include "corvid/trainer.hpp"
 

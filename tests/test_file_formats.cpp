@@ -290,6 +290,20 @@ TEST_CASE("the experience log reader parses a hand-made segment of the documente
   CHECK_FALSE(reader->next(r));
 }
 
+TEST_CASE("the experience log's goal byte: 3 is a taught goal, 4 is no goal") {
+  Bytes record = hand_made_record();
+  record[60] = 3;
+  record.resize(64);
+  crc_of_all(record);
+  ExperienceRecord r;
+  REQUIRE(decode_record(record.data(), r));
+  CHECK(r.goal == Goal::taught);
+  record[60] = 4;
+  record.resize(64);
+  crc_of_all(record);
+  CHECK_FALSE(decode_record(record.data(), r));
+}
+
 TEST_CASE("the experience log writer produces exactly the hand-made bytes") {
   std::uint8_t encoded[kLogRecordSize];
   encode_record(the_record(), encoded);

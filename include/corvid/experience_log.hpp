@@ -11,6 +11,8 @@
 //    12 f32 forward, f32 turn          20 f32[8] distances (m)
 //    52 u8[8] sensor status            60 u8 goal, u8 action, u8 flags, u8 mode
 //    64 u32 CRC-32 of bytes 0..63
+//   goal: 0-2 the programmed goals, 3 a taught one (which, the log does not
+//   say: a taught goal is the readings it was shown, not a rule to replay).
 // A power cut mid-append leaves at most one torn record at the tail of the
 // newest segment; opening the log for writing cuts it off and says so, and
 // a reader skips any record whose checksum fails.

@@ -9,6 +9,7 @@ add_library(corvid_core STATIC
   driven_trail.cpp
   stall_detector.cpp
   reward.cpp
+  taught_goal.cpp
   planner.cpp
   model_file.cpp
   file_io.cpp

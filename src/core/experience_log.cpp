@@ -114,8 +114,8 @@ void encode_record(const ExperienceRecord& r, std::uint8_t* out) {
 
 bool decode_record(const std::uint8_t* in, ExperienceRecord& r) {
   if (get_u32(in) != kSync || crc32_of(in, 64) != get_u32(in + 64)) return false;
-  if (in[60] >= kGoalCount || in[61] >= kActionCount || in[63] > static_cast<std::uint8_t>(ControlMode::evaluate) ||
-      (in[62] & ~kFlagExplored) != 0) {
+  if (in[60] > static_cast<std::uint8_t>(Goal::taught) || in[61] >= kActionCount ||
+      in[63] > static_cast<std::uint8_t>(ControlMode::evaluate) || (in[62] & ~kFlagExplored) != 0) {
     return false;
   }
   for (int i = 0; i < kSensorCount; ++i) {

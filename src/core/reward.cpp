@@ -1,5 +1,7 @@
 #include "corvid/reward.hpp"
 
+#include "corvid/taught_goal.hpp"
+
 #include <cmath>
 
 namespace corvid {
@@ -9,6 +11,7 @@ const char* to_string(Goal goal) {
     case Goal::hold_distance: return "hold_distance";
     case Goal::maximize_distances: return "maximize_distances";
     case Goal::keep_forward_distance: return "keep_forward_distance";
+    case Goal::taught: return "taught";
   }
   return "unknown";
 }
@@ -29,6 +32,7 @@ float reward(Goal goal, const Distances& d, const RewardParams& params) {
     case Goal::keep_forward_distance:
       return -std::fabs(d(kFrontRight) - params.forward_distance_m) -
              std::fabs(d(kFrontLeft) - params.forward_distance_m);
+    case Goal::taught: return params.taught != nullptr ? params.taught->reward(d) : 0.0F;
   }
   return 0.0F;
 }

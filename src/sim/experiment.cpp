@@ -5,6 +5,7 @@
 #include "corvid/sim/oracle.hpp"
 #include "corvid/sim/training_threads.hpp"
 #include "experiment_rig.hpp"
+#include "homing_trial.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -23,20 +24,6 @@ Dataset pairs_of(const std::vector<ExperienceRecord>& frames, bool evaluation, c
   DatasetBuilder builder(filter);
   for (const auto& f : frames) builder.add(f);
   return builder.finish();
-}
-
-// Seeds of a seed's independent random streams: the protocol's own robot,
-// the oracle's twin, the test log and the generalisation log never share
-// one, so adding or removing one part changes none of the others.
-enum class Stream : std::uint64_t {
-  test_log = 1,
-  generalization_log = 2,
-  oracle = 3,
-  oracle_rows = 4,
-  generalization_selection = 5,
-};
-std::uint64_t stream_seed(std::uint64_t seed, Stream s) {
-  return seed * 1'000'003U + static_cast<std::uint64_t>(s) * 7'777'777U + 11U;
 }
 
 // What one plan costs with the learner's model, measured here and now (the
@@ -124,7 +111,9 @@ std::uint64_t protocol_steps(const ExperimentConfig& c) {
   // pair, and the filter drops the odd repeated reading: a few % more
   // steps than pairs.
   const auto exploration = static_cast<std::uint64_t>(1.03 * (c.test_log_pairs + largest));
-  return static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
+  const auto homing = static_cast<std::uint64_t>(c.homing.runs) * static_cast<std::uint64_t>(c.homing.steps) *
+                      (phases + 1U + (c.oracle ? 1U : 0U));
+  return homing + static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
          evaluations * (c.oracle ? 3U + c.oracle_depths.size() + c.oracle_held_steps.size() : 1U) + exploration;
 }
 
@@ -192,6 +181,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
       test_log.data.size() > 0 ? true_changes_m(test_log) : Eigen::MatrixXf(kOutputSize, 0);
 
   Rig rig(world, config, seed);
+  std::unique_ptr<HomingTrial> homing;
+  if (config.homing.runs > 0) homing = std::make_unique<HomingTrial>(world, config, seed);
   std::ofstream probe_file;
   std::unique_ptr<CollisionProbe> probe;
   if (!config.collision_log_directory.empty()) {
@@ -352,6 +343,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
         rows->evaluate(goal, start, pr, progress);
       }
     }
+    if (homing) homing->phase(learned, progress);
     if (log) {
       for (const auto& f : phase_frames) log->append(f);
     }
@@ -386,6 +378,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
       result.generalization.push_back({n, selected->model.hidden(), evaluate_model(selected->model, test_log.data)});
     }
   }
+  if (homing) result.homing = homing->finish(progress);
   if (log) log->sync();
   result.plan_step_us = time_plan_step(rig.step.planner(), learned, rig.step.last().record.frame);
   result.training_seconds = training_seconds;

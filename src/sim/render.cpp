@@ -3,6 +3,7 @@
 #include "corvid/sim/render.hpp"
 
 #include "corvid/rng.hpp"
+#include "corvid/sim/homing.hpp"
 #include "corvid/sim/robot.hpp"
 
 #include <algorithm>
@@ -71,13 +72,14 @@ void draw_segments(Image& image, const Panel& p) {
 
 }  // namespace
 
-RewardSurvey survey_rewards(const World& world, double cell_m, int headings) {
+RewardSurvey survey_rewards(const World& world, double cell_m, int headings, const TaughtGoal* taught) {
   RewardSurvey s;
   s.cell_m = cell_m;
   s.columns = static_cast<int>(std::ceil((world.max.x - world.min.x) / cell_m));
   s.rows = static_cast<int>(std::ceil((world.max.y - world.min.y) / cell_m));
   const auto cells = static_cast<std::size_t>(s.columns) * static_cast<std::size_t>(s.rows);
   for (auto& b : s.best) b.assign(cells, std::numeric_limits<float>::quiet_NaN());
+  if (taught != nullptr) s.taught.assign(cells, std::numeric_limits<float>::quiet_NaN());
   const RobotParams body;
   const SonarParams sonar;
   SimRobot robot(world, body, sonar, 1);
@@ -98,23 +100,70 @@ RewardSurvey survey_rewards(const World& world, double cell_m, int headings) {
           const float r = reward(goal, d, params);
           if (std::isnan(best) || r > best) best = r;
         }
+        if (taught != nullptr) {
+          float& best = s.taught[cell];
+          const float r = taught->reward(d);
+          if (std::isnan(best) || r > best) best = r;
+        }
       }
     }
   }
   return s;
 }
 
-Image render_world(const World& world, const RewardSurvey* survey, int pixels_per_m) {
+TaughtGoal teach_noiseless(const World& world, const Pose& home) {
+  SimRobot robot(world, RobotParams{}, SonarParams{}, 1);
+  const SonarParams sonar;
+  TaughtGoal goal("home");
+  for (const Pose& pose : teaching_poses(home)) {
+    if (!robot.set_pose(pose)) continue;
+    Frame f;
+    for (int i = 0; i < kSensorCount; ++i) {
+      const auto range = robot.true_range_m(i);
+      f.distances_m(i) = static_cast<float>(range.value_or(sonar.max_range_m));
+      f.status[static_cast<std::size_t>(i)] = range ? SensorStatus::ok : SensorStatus::no_echo;
+    }
+    static_cast<void>(goal.teach(&f, 1));
+  }
+  return goal;
+}
+
+Aliasing taught_aliasing(const RewardSurvey& survey, const World& world, const Pose& home) {
+  Aliasing a;
+  std::vector<float> ring, far;
+  for (int row = 0; row < survey.rows; ++row) {
+    for (int column = 0; column < survey.columns; ++column) {
+      const float v = survey.taught[static_cast<std::size_t>(row * survey.columns + column)];
+      if (std::isnan(v)) continue;
+      const double x = world.min.x + (column + 0.5) * survey.cell_m, y = world.min.y + (row + 0.5) * survey.cell_m;
+      const double d = std::hypot(x - home.x, y - home.y);
+      if (d >= 0.25 && d <= 0.35) ring.push_back(v);
+      if (d > 0.5) far.push_back(v);
+    }
+  }
+  if (ring.empty()) return a;
+  std::nth_element(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring.size() / 2), ring.end());
+  a.ring_reward = ring[ring.size() / 2];
+  a.cells = static_cast<int>(far.size());
+  const auto above =
+      std::count_if(far.begin(), far.end(), [&](float v) { return static_cast<double>(v) >= a.ring_reward; });
+  a.share = far.empty() ? 0.0 : static_cast<double>(above) / static_cast<double>(far.size());
+  return a;
+}
+
+Image render_world(const World& world, const RewardSurvey* survey, int pixels_per_m, const std::optional<Pose>& home) {
   const int panel_w = static_cast<int>(std::ceil((world.max.x - world.min.x) * pixels_per_m)) + 2 * kMarginPx;
   const int panel_h = static_cast<int>(std::ceil((world.max.y - world.min.y) * pixels_per_m)) + 2 * kMarginPx;
-  const int panels = survey != nullptr ? 1 + kGoalCount : 1;
+  const bool taught = survey != nullptr && !survey->taught.empty();
+  const int panels = survey != nullptr ? 1 + kGoalCount + (taught ? 1 : 0) : 1;
   Image image(panel_w * panels, panel_h);
   for (int n = 0; n < panels; ++n) {
     const Panel p{world, n * panel_w, pixels_per_m, panel_h};
     float lo = 0.0F, hi = 1.0F;
-    const Goal goal = kAllGoals[static_cast<std::size_t>(std::max(n - 1, 0))];
+    const std::vector<float>* values = nullptr;
     if (n > 0) {
-      const auto& b = survey->best[static_cast<std::size_t>(goal)];
+      values = n > kGoalCount ? &survey->taught : &survey->best[static_cast<std::size_t>(n - 1)];
+      const auto& b = *values;
       lo = std::numeric_limits<float>::max();
       hi = std::numeric_limits<float>::lowest();
       for (float v : b) {
@@ -134,7 +183,7 @@ Image render_world(const World& world, const RewardSurvey* survey, int pixels_pe
         const int column = static_cast<int>(std::floor((w.x - world.min.x) / survey->cell_m));
         const int row = static_cast<int>(std::floor((w.y - world.min.y) / survey->cell_m));
         if (column < 0 || row < 0 || column >= survey->columns || row >= survey->rows) continue;
-        const float v = survey->at(goal, column, row);
+        const float v = (*values)[static_cast<std::size_t>(row * survey->columns + column)];
         image.set(px, py,
                   std::isnan(v) ? kUnreachable : viridis(hi > lo ? static_cast<double>((v - lo) / (hi - lo)) : 0.5));
       }
@@ -144,6 +193,17 @@ Image render_world(const World& world, const RewardSurvey* survey, int pixels_pe
       const int x = p.x(pose.x), y = p.y(pose.y);
       disc(image, x, y, pixels_per_m / 20 + 2, kStart);
       line(image, x, y, p.x(pose.x + 0.25 * std::cos(pose.heading)), p.y(pose.y + 0.25 * std::sin(pose.heading)),
+           kStart, 3);
+    }
+    if (n > kGoalCount && home) {
+      const int x = p.x(home->x), y = p.y(home->y);
+      const double r = 0.3 * pixels_per_m;  // "home within 0.3 m"
+      for (int a = 0; a < 720; ++a) {
+        const double t = kPi * a / 360.0;
+        disc(image, x + static_cast<int>(std::lround(r * std::cos(t))),
+             y + static_cast<int>(std::lround(r * std::sin(t))), 1, kStart);
+      }
+      line(image, x, y, p.x(home->x + 0.25 * std::cos(home->heading)), p.y(home->y + 0.25 * std::sin(home->heading)),
            kStart, 3);
     }
   }

@@ -2,6 +2,7 @@
 
 #include "corvid/sim/seed_json.hpp"
 #include "experiment_rig.hpp"
+#include "homing_json.hpp"
 #include "results_yardstick.hpp"
 
 namespace corvid::sim {
@@ -304,6 +305,15 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
   }
   out["iteration_cap"] = {{"trainings", trainings}, {"at_cap", at_cap}, {"by_selection", cap}};
   if (!run.survey.is_null()) out["survey"] = run.survey;
+  // From the protocol, so that a merge of seed ranges aggregates alike.
+  if (run.protocol.is_object() && run.protocol.contains("homing")) {
+    const json& h = run.protocol["homing"];
+    HomingConfig homing;
+    homing.runs = h.at("runs");
+    homing.steps = h.at("steps");
+    homing.arrive_m = h.at("arrive_m");
+    out["homing"] = homing_results_json(results, homing);
+  }
   return out;
 }
 

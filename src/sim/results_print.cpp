@@ -1,6 +1,7 @@
 // results.json read back for people: the CSV summary and the printed table.
 #include "corvid/sim/results_json.hpp"
 
+#include "homing_json.hpp"
 #include "results_yardstick.hpp"
 
 #include <iomanip>
@@ -111,6 +112,7 @@ void print_table(std::ostream& out, const json& r) {
     print_oracle_planner_levels(out, r);
   }
   print_yardstick(out, r);
+  print_homing(out, r);
   out << "thesis (real robot, phase 4): hold -0.25, maximize 8.1 -> 8.65, keep forward -0.5, direction ~64 %\n";
   out.unsetf(std::ios::floatfield);
 }

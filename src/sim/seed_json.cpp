@@ -1,6 +1,7 @@
 #include "corvid/sim/seed_json.hpp"
 
 #include "corvid/sim/sim_settings.hpp"
+#include "homing_json.hpp"
 
 #include <cmath>
 #include <limits>
@@ -242,6 +243,7 @@ json seed_json(const SeedResult& r) {
            {"plan_step_us", r.plan_step_us},
            {"total_steps", r.total_steps}};
   if (r.envelope) out["envelope"] = envelope_json(*r.envelope);
+  if (r.homing) out["homing"] = homing_seed_json(*r.homing);
   return out;
 }
 
@@ -280,6 +282,7 @@ Result<SeedResult> seed_from_json(const json& j) {
     r.ceiling_by_change = by_change_from(j.at("ceiling_by_change"));
     r.test_log_safety = tally_from(j, "test_log_safety");
     if (j.contains("envelope")) r.envelope = envelope_from(j.at("envelope"));
+    if (j.contains("homing")) r.homing = homing_from(j.at("homing"));
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
     // Seeds written before the selections were recorded have none.

@@ -56,6 +56,14 @@ CLI::App* add_experiment_subcommand(CLI::App& app, Options& o) {
   exp->add_flag("--lifetime", o.lifetime,
                 "two phases more, at 20000 and 50000 exploration steps: where accuracy and rewards stop growing "
                 "(a thesis-learner seed's training grows about tenfold)");
+  exp->add_option("--homing", o.homing,
+                  "teach a place at a random pose of each seed's room, and after every phase home to it from this many "
+                  "random starts; beside a random walk and the oracle on the same starts (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100));
+  exp->add_option("--homing-steps", o.homing_steps, "steps a homing run may take")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   exp->add_flag("--no-generalization", o.no_generalization,
                 "skip the generalisation analysis (most of a seed's training time)");
   exp->add_option(

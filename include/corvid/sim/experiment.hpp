@@ -9,6 +9,7 @@
 #include "corvid/ensemble.hpp"
 #include "corvid/metrics.hpp"
 #include "corvid/sim/envelope.hpp"
+#include "corvid/sim/homing.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/safety_tally.hpp"
 #include "corvid/sim/world.hpp"
@@ -128,6 +129,8 @@ struct ExperimentConfig {
   // Where each seed's collision diagnosis goes (collision_probe.hpp):
   // collisions-seed-N.jsonl, a line per collision. Empty: none.
   std::string collision_log_directory;
+  // A place taught at the start, homed to after each phase (homing.hpp).
+  HomingConfig homing;
 };
 
 // The --quick protocol for tests and smoke runs: same phases, short
@@ -250,6 +253,7 @@ struct SeedResult {
   SafetyTally test_log_safety;
   // The seed's robot, when drawn from the envelope (ExperimentConfig::envelope).
   std::optional<SimConfig> envelope;
+  std::optional<SeedHoming> homing;  // when the protocol homes
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
   std::vector<SelectionRecord> selections;
