@@ -3,6 +3,7 @@
 // fixed-size Eigen model, FANN's fann_run, and a dynamic-size Eigen
 // (MatrixXf) network with the same weights.
 #include "corvid/planner.hpp"
+#include "corvid/taught_goal.hpp"
 
 #include <benchmark/benchmark.h>
 #include <floatfann.h>
@@ -35,6 +36,25 @@ void BM_PlanStep_FixedEigen(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PlanStep_FixedEigen);
+
+// A taught goal at its fullest: every leaf scored against 16 examples.
+void BM_PlanStep_FixedEigen_TaughtGoal(benchmark::State& state) {
+  const Scene scene;
+  TaughtGoal goal("home");
+  Frame shown = scene.previous;
+  for (int k = 0; k < kMaxTaughtExamples; ++k) {
+    shown.distances_m.array() += 0.03F;
+    static_cast<void>(goal.teach(&shown, 1));
+  }
+  PlannerParams params;
+  params.rewards.taught = &goal;
+  const Planner planner(params);
+  Rng rng(1);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(planner.plan(scene.model, scene.previous, scene.last, Goal::taught, 0.0F, rng));
+  }
+}
+BENCHMARK(BM_PlanStep_FixedEigen_TaughtGoal);
 
 // The same from rest: no two of the root's five candidates coincide, so the
 // step makes 26 forward passes where moving it makes 14 (Plan::passes).
