@@ -6,7 +6,7 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 
 # SYNOPSIS
 
-*corvid-sim experiment* [*--world* _FILE_] [*--seeds* _N_] [*--first-seed* _N_] [*--jobs* _N_] [*--quick*] [*--restarts* _N_] [*--no-generalization*] [*--lifetime*] [*--learner* _NAME_|*--compare* _A_,_B_,...] *--out* _DIR_
+*corvid-sim experiment* [*--world* _FILE_] [*--seeds* _N_] [*--first-seed* _N_] [*--jobs* _N_] [*--quick*] [*--restarts* _N_] [*--no-generalization*] [*--lifetime*] [*--homing* _N_] [*--learner* _NAME_|*--compare* _A_,_B_,...] *--out* _DIR_
 
 *corvid-sim merge* _OUT_ _DIR_...
 
@@ -16,7 +16,7 @@ corvid-sim - corvid's simulated robot: experiments, surveys, pictures of a world
 
 *corvid-sim survey* _WORLD_ [*--poses* _N_] [*--seed* _S_] [*--out* _FILE_]
 
-*corvid-sim render* _WORLD_ [*--survey*] [*--cell* _M_] [*--out* _FILE_]
+*corvid-sim render* _WORLD_ [*--survey*] [*--teach* _X_,_Y_,_DEG_] [*--cell* _M_] [*--out* _FILE_]
 
 # DESCRIPTION
 
@@ -27,7 +27,10 @@ phases, at 20000 and 50000 exploration steps. *--jobs* _N_ threads run
 the seeds in parallel, and what is left over once every seed has one
 runs each seed's model selections: *--seeds 1 --jobs 2* trains one seed's
 networks two at a time. The figures are the same on any number of
-threads; only the wall time changes.
+threads; only the wall time changes. *--homing* _N_ teaches each seed a
+place at a random pose and, after every phase, homes to it from _N_
+random starts for *--homing-steps* steps, beside a random walk and the
+oracle from the same starts; nothing else the run measures changes.
 
 *--learner* _NAME_ runs another learner than the thesis's: options joined
 by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,
@@ -78,7 +81,9 @@ from the ranges the worlds' README gives. A world file's *[sonar]* and
 a flag given wins over the file. Each is written into results.json's
 protocol when not nominal.
 
-*render* draws the world as a PNG, with *--survey* one heat map per goal.
+*render* draws the world as a PNG, with *--survey* one heat map per goal;
+*--teach* _X_,_Y_,_DEG_ teaches a place there and adds its reward map, and
+prints the share of the room that sounds like home.
 
 Run *corvid-sim* _COMMAND_ *--help* for every option.
 

@@ -18,8 +18,9 @@ CLI::App* add_render_subcommand(CLI::App& app, RenderOptions& options) {
   sub->add_option("--out", options.out, "PNG to write (default: the world's name .png)");
   sub->add_flag("--survey", options.survey, "add a heat map of each goal's reward over the free space");
   sub->add_option("--teach", options.teach,
-                  "X,Y,DEG: teach a place there (the noiseless readings at it and 5 cm around) and add its reward "
-                  "map to the survey, with the share of the room that sounds like home")
+                  "X,Y,DEG: teach a place there (the noiseless readings where the robot stands, turned every 30 "
+                  "degrees, and 5 cm around) and add its reward map to the survey, with the share of the room that "
+                  "sounds like home")
       ->delimiter(',')
       ->expected(3);
   sub->add_option("--cell", options.cell_m, "survey cell size, metres")
