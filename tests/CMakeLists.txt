@@ -11,6 +11,7 @@ set(corvid_test_sources
   test_driven_trail.cpp
   test_reward.cpp
   test_taught_goal.cpp
+  test_taught_goals_file.cpp
   test_homing.cpp
   test_planner.cpp
   test_planner_reference.cpp

@@ -16,6 +16,7 @@
 namespace corvid {
 
 inline constexpr int kMaxTaughtExamples = 16;
+inline constexpr int kMaxTaughtGoals = 8;
 inline constexpr std::size_t kMaxTaughtNameLength = 31;
 // Readings compare only up to this range. Past it a reading says "open"
 // and no more: a no-echo (reported at the 6 m maximum) and a far wall are
@@ -76,6 +77,26 @@ class TaughtGoal {
   std::array<TaughtExample, kMaxTaughtExamples> examples_{};
   int count_ = 0;
   Distances weights_ = Distances::Constant(1.0F / kSensorCount);
+};
+
+// The goals a robot was taught, by name: what corvidd keeps in its state
+// directory (taught_goals_file.hpp).
+class TaughtGoals {
+ public:
+  int size() const { return count_; }
+  const TaughtGoal& at(int i) const { return goals_[static_cast<std::size_t>(i)]; }
+  const TaughtGoal* find(std::string_view name) const;
+  // The goal of that name, added without examples if there is none (an
+  // error when its name is refused or kMaxTaughtGoals exist).
+  Result<TaughtGoal*> find_or_add(std::string_view name);
+  // False when there is no such goal.
+  bool forget(std::string_view name);
+
+ private:
+  int index_of(std::string_view name) const;  // -1: none
+
+  std::array<TaughtGoal, kMaxTaughtGoals> goals_{};
+  int count_ = 0;
 };
 
 }  // namespace corvid

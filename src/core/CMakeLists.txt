@@ -10,6 +10,7 @@ add_library(corvid_core STATIC
   stall_detector.cpp
   reward.cpp
   taught_goal.cpp
+  taught_goals_file.cpp
   planner.cpp
   model_file.cpp
   file_io.cpp

@@ -127,4 +127,35 @@ float TaughtGoal::reward(const Distances& distances_m) const {
   return -distance_to(examples_[static_cast<std::size_t>(k)], capped(distances_m));
 }
 
+int TaughtGoals::index_of(std::string_view name) const {
+  for (int i = 0; i < count_; ++i) {
+    if (goals_[static_cast<std::size_t>(i)].name() == name) return i;
+  }
+  return -1;
+}
+
+const TaughtGoal* TaughtGoals::find(std::string_view name) const {
+  const int i = index_of(name);
+  return i < 0 ? nullptr : &goals_[static_cast<std::size_t>(i)];
+}
+
+Result<TaughtGoal*> TaughtGoals::find_or_add(std::string_view name) {
+  if (const int i = index_of(name); i >= 0) return &goals_[static_cast<std::size_t>(i)];
+  if (const char* why = TaughtGoal::name_error(name)) return Error{why};
+  if (count_ >= kMaxTaughtGoals) {
+    return Error{"there are " + std::to_string(kMaxTaughtGoals) + " taught goals already: forget one first"};
+  }
+  TaughtGoal& goal = goals_[static_cast<std::size_t>(count_++)];
+  goal = TaughtGoal(name);
+  return &goal;
+}
+
+bool TaughtGoals::forget(std::string_view name) {
+  const int i = index_of(name);
+  if (i < 0) return false;
+  for (int k = i + 1; k < count_; ++k) goals_[static_cast<std::size_t>(k - 1)] = goals_[static_cast<std::size_t>(k)];
+  goals_[static_cast<std::size_t>(--count_)] = TaughtGoal();
+  return true;
+}
+
 }  // namespace corvid
