@@ -294,8 +294,10 @@ inline std::string slurp(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// A program's standard output (through the emulator of a cross build).
-inline std::string output_of(const std::vector<std::string>& args) {
+// A program's standard output, with its standard error too when asked,
+// and its exit status (-1 if it did not exit); through the emulator of a
+// cross build.
+inline std::pair<std::string, int> run_program(const std::vector<std::string>& args, bool with_stderr = false) {
   std::string command;
   if (const char* emulator = std::getenv("CORVID_EMULATOR"); emulator != nullptr && *emulator != '\0') {
     std::stringstream words(emulator);
@@ -305,13 +307,20 @@ inline std::string output_of(const std::vector<std::string>& args) {
     }
   }
   for (const auto& a : args) command += "'" + a + "' ";
+  if (with_stderr) command += "2>&1";
   std::string out;
+  int status = -1;
   if (std::FILE* p = ::popen(command.c_str(), "r"); p != nullptr) {
     char buffer[4096];
     for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, p)) > 0;) out.append(buffer, n);
-    ::pclose(p);
+    const int rc = ::pclose(p);
+    if (rc != -1 && WIFEXITED(rc)) status = WEXITSTATUS(rc);
   }
-  return out;
+  return {out, status};
+}
+
+inline std::string output_of(const std::vector<std::string>& args) {
+  return run_program(args).first;
 }
 
 inline bool under_emulator() {

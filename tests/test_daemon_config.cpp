@@ -90,9 +90,32 @@ TEST_CASE("control requests: malformed and unknown ones are errors") {
   CHECK_THAT(parse_request("{nope").error(), Catch::Contains("not a JSON object"));
   CHECK_THAT(parse_request("[1,2]").error(), Catch::Contains("must be a JSON object"));
   CHECK_THAT(parse_request(R"({"request":"fly"})").error(), Catch::Contains("unknown request \"fly\""));
-  CHECK_THAT(parse_request(R"({"request":"set_goal","goal":"fly"})").error(), Catch::Contains("set_goal needs"));
+  CHECK_THAT(parse_request(R"({"request":"set_goal","goal":"Fly!"})").error(), Catch::Contains("set_goal needs"));
   CHECK_THAT(parse_request(R"({"request":"set_epsilon","epsilon":2})").error(), Catch::Contains("[0, 1]"));
   CHECK_THAT(parse_request(std::string(kMaxRequestBytes + 1, ' ')).error(), Catch::Contains("longer than"));
+}
+
+TEST_CASE("goal requests: a taught goal by its name, teaching with a number of frames") {
+  const auto taught = parse_request(R"({"request":"set_goal","goal":"dock"})");
+  REQUIRE(taught);
+  CHECK(taught->goal == Goal::taught);
+  CHECK(taught->goal_name == "dock");
+  CHECK_THAT(parse_request(R"({"request":"set_goal","goal":"Dock!"})").error(),
+             Catch::Contains("a taught goal's name"));
+  const auto teach = parse_request(R"({"request":"teach_goal","name":"dock","frames":12})");
+  REQUIRE(teach);
+  CHECK(teach->kind == RequestKind::teach_goal);
+  CHECK(teach->frames == 12);
+  CHECK(parse_request(R"({"request":"teach_goal","name":"dock"})")->frames == kTeachFrames);
+  CHECK_THAT(parse_request(R"({"request":"teach_goal","name":"dock","frames":51})").error(),
+             Catch::Contains("[1, 50]"));
+  CHECK_THAT(parse_request(R"({"request":"teach_goal","name":"dock","frames":2.5})").error(),
+             Catch::Contains("whole number"));
+  CHECK_THAT(parse_request(R"({"request":"teach_goal","name":"list"})").error(),
+             Catch::Contains("corvidctl goal's words"));
+  CHECK_THAT(parse_request(R"({"request":"forget_goal"})").error(),
+             Catch::Contains("forget_goal: a taught goal needs a name"));
+  CHECK(parse_request(R"({"request":"list_goals"})")->kind == RequestKind::list_goals);
 }
 
 TEST_CASE("fault requests name the device, a fault it can have, and its parameters") {

@@ -24,11 +24,11 @@ Bytes hand_made_goals() {
   b.insert(b.end(), {2, 0, 0, 0});  // 12 two goals
   text(b, "dock");                  // 16 name, NUL-padded to 32
   b.insert(b.end(), 28, 0);
-  b.insert(b.end(), {1, 0, 0, 0});  // 48 one example
-  b.insert(b.end(), {3, 0, 0, 0});  // 52 of 3 frames
-  for (int i = 0; i < 8; ++i) f32(b, 0.5F + 0.1F * static_cast<float>(i));    // 56 means
-  for (int i = 0; i < 8; ++i) f32(b, 0.01F * static_cast<float>(i + 1));     // 88 spreads
-  text(b, "door-2");                                                          // 120
+  b.insert(b.end(), {1, 0, 0, 0});                                          // 48 one example
+  b.insert(b.end(), {3, 0, 0, 0});                                          // 52 of 3 frames
+  for (int i = 0; i < 8; ++i) f32(b, 0.5F + 0.1F * static_cast<float>(i));  // 56 means
+  for (int i = 0; i < 8; ++i) f32(b, 0.01F * static_cast<float>(i + 1));    // 88 spreads
+  text(b, "door-2");                                                        // 120
   b.insert(b.end(), 26, 0);
   b.insert(b.end(), {2, 0, 0, 0});  // 152 two examples
   for (int k = 0; k < 2; ++k) {

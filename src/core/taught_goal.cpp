@@ -29,6 +29,8 @@ const char* TaughtGoal::name_error(std::string_view name) {
     if (!allowed) return "a taught goal's name has only a-z, 0-9, '_' and '-'";
   }
   if (goal_from_string(name) || name == to_string(Goal::taught)) return "that name is a programmed goal's";
+  // corvidctl goal's own words.
+  if (name == "teach" || name == "list" || name == "forget") return "teach, list and forget are corvidctl goal's words";
   return nullptr;
 }
 

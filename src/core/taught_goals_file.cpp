@@ -2,10 +2,10 @@
 
 #include "corvid/file_io.hpp"
 
+#include <sys/stat.h>
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
-#include <sys/stat.h>
 
 namespace corvid {
 

@@ -3,6 +3,7 @@
 #include "config.hpp"
 
 #include "corvid/base64.hpp"
+#include "corvid/taught_goal.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -126,9 +127,30 @@ Result<Request> parse_request(std::string_view line) {
     r.kind = RequestKind::status;
   } else if (name == "set_goal") {
     r.kind = RequestKind::set_goal;
-    const auto goal = goal_from_string(string_field(j, "goal"));
-    if (!goal) return Error{"set_goal needs \"goal\": hold_distance, maximize_distances or keep_forward_distance"};
-    r.goal = *goal;
+    const std::string wanted = string_field(j, "goal");
+    const auto goal = goal_from_string(wanted);
+    if (goal) {
+      r.goal = *goal;
+    } else if (TaughtGoal::name_error(wanted) == nullptr) {
+      r.goal = Goal::taught;
+      r.goal_name = wanted;
+    } else {
+      return Error{
+          "set_goal needs \"goal\": hold_distance, maximize_distances, keep_forward_distance or a taught "
+          "goal's name"};
+    }
+  } else if (name == "teach_goal" || name == "forget_goal") {
+    r.kind = name == "teach_goal" ? RequestKind::teach_goal : RequestKind::forget_goal;
+    r.goal_name = string_field(j, "name");
+    if (const char* why = TaughtGoal::name_error(r.goal_name)) return Error{name + ": " + why};
+    if (const auto f = j.find("frames"); r.kind == RequestKind::teach_goal && f != j.end()) {
+      if (!f->is_number_integer() || f->get<long long>() < 1 || f->get<long long>() > kMaxTeachFrames) {
+        return Error{"teach_goal's \"frames\" is a whole number in [1, " + std::to_string(kMaxTeachFrames) + "]"};
+      }
+      r.frames = f->get<int>();
+    }
+  } else if (name == "list_goals") {
+    r.kind = RequestKind::list_goals;
   } else if (name == "set_mode") {
     r.kind = RequestKind::set_mode;
     const auto mode = mode_from_string(string_field(j, "mode"));

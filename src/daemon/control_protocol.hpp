@@ -1,6 +1,8 @@
 // The control socket's protocol: one JSON object per line each way.
 //   -> {"request": "status"}            <- {"ok": true, ...}
-//   -> {"request": "set_goal", "goal": "maximize_distances"}
+//   -> {"request": "set_goal", "goal": "maximize_distances"}   (or a taught goal's name)
+//   -> {"request": "teach_goal", "name": "dock", "frames": 5} / "list_goals" / {"request": "forget_goal", "name":
+//   "dock"}
 //   -> {"request": "set_mode", "mode": "explore"}
 //   -> {"request": "set_epsilon", "epsilon": 0.1}
 //   -> {"request": "arm"} / "disarm" / "pause" / "resume" / "train_now" / "model_info" / "model_rollback" / "subscribe"
@@ -32,6 +34,11 @@ inline constexpr std::size_t kMaxRequestEnvelopeBytes = 4096;
 // 25 756 bytes in all.
 inline constexpr std::size_t kMaxRequestBytes = base64_encoded_size(kMaxModelFileBytes) + kMaxRequestEnvelopeBytes;
 
+// A teaching takes this many frames unless asked otherwise (1.5 s at the
+// thesis's period), at most kMaxTeachFrames.
+inline constexpr int kTeachFrames = 5;
+inline constexpr int kMaxTeachFrames = 50;
+
 enum class RequestKind {
   status,
   set_goal,
@@ -48,7 +55,10 @@ enum class RequestKind {
   subscribe,
   fault,
   reload,
-  model_load
+  model_load,
+  teach_goal,
+  list_goals,
+  forget_goal
 };
 
 // Faults the simulated robot can be given, to try the daemon's failure
@@ -81,6 +91,9 @@ const char* to_string(FaultKind kind);
 struct Request {
   RequestKind kind = RequestKind::status;
   Goal goal = Goal::hold_distance;
+  // set_goal of a taught goal (goal is Goal::taught), teach_goal, forget_goal.
+  std::string goal_name;
+  int frames = kTeachFrames;  // teach_goal: frames to take
   ControlMode mode = ControlMode::paused;
   float epsilon = 0.0F;
   FaultSpec fault;

@@ -96,7 +96,8 @@ std::string Daemon::status_json() {
     j["armed"] = armed_.load();
     j["disarmed_reason"] = disarmed_reason_.empty() ? json(nullptr) : json(disarmed_reason_);
   }
-  j["goal"] = to_string(static_cast<Goal>(goal_.load()));
+  j["goal"] = goal_name();
+  j["taught_goals"] = taught_names_json();
   j["epsilon"] = epsilon_.load();
   j["steps"] = steps_.load();
   j["halted_steps"] = halted_steps_.load();
@@ -163,18 +164,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
   const json ok{{"ok", true}};
   switch (r.kind) {
     case RequestKind::status: return status_json();
-    case RequestKind::set_goal:
-      goal_ = static_cast<int>(r.goal);
-      log_->info("goal set to {} by {}", to_string(r.goal), r.asked_by);
-      // The curriculum draws its own goals: say so rather than seem to obey.
-      if (static_cast<ControlMode>(mode_.load()) == ControlMode::curriculum) {
-        return json{{"ok", true},
-                    {"note",
-                     "in curriculum mode the curriculum draws the goal itself; this one is pursued in goal "
-                     "mode (corvidctl mode goal)"}}
-            .dump();
-      }
-      return ok.dump();
+    case RequestKind::set_goal: return set_goal(r);
     case RequestKind::set_mode:
       set_mode_asked(r.mode, r.mode == ControlMode::paused);
       log_->info("mode set to {} by {}", to_string(r.mode), r.asked_by);
@@ -228,6 +218,9 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     // These and model_rollback on the slow worker only (submit_slow): they
     // read files or wait for the gate.
     case RequestKind::model_load: return load_model(r);
+    case RequestKind::teach_goal: return teach_goal(r);
+    case RequestKind::forget_goal: return forget_goal(r);
+    case RequestKind::list_goals: return list_goals_json();
     case RequestKind::subscribe: subscribe = true; return ok.dump();
     case RequestKind::reload: log_->info("reload asked for by {}", r.asked_by); return reload_json(reload());
     case RequestKind::fault: {
@@ -312,7 +305,10 @@ ReloadOutcome Daemon::reload() {
   if (m.epsilon != current.epsilon) epsilon_ = m.epsilon;
   if (loop_changed) {
     std::lock_guard<std::mutex> lock(settings_mutex_);
-    pending_settings_ = loop_settings(m);
+    // The taught goal in use is the operator's, not the file's: it stays.
+    LoopSettings settings = loop_settings(m);
+    settings.taught = pending_settings_.taught;
+    pending_settings_ = settings;
     ++pending_generation_;
   }
   if (training_changed) {

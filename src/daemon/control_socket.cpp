@@ -40,11 +40,14 @@ constexpr auto kClosingGrace = std::chrono::seconds(2);
 // idle-priority trainer holds through a verification and its fsyncs, and a
 // pause must never wait behind them.
 bool is_slow(RequestKind kind) {
-  return kind == RequestKind::model_load || kind == RequestKind::reload || kind == RequestKind::model_rollback;
+  return kind == RequestKind::model_load || kind == RequestKind::reload || kind == RequestKind::model_rollback ||
+         kind == RequestKind::teach_goal || kind == RequestKind::forget_goal;
 }
 
 const char* slow_name(RequestKind kind) {
   if (kind == RequestKind::model_rollback) return "a model rollback";
+  if (kind == RequestKind::teach_goal) return "a teaching";
+  if (kind == RequestKind::forget_goal) return "a goal's forgetting";
   return kind == RequestKind::model_load ? "a model load" : "a reload";
 }
 

@@ -112,8 +112,18 @@ int main(int argc, char** argv) {
   std::string name, which = "info";
   double epsilon = 0.0;
   auto* status = app.add_subcommand("status", "mode, goal, loop timing, training and the last step");
-  auto* goal = app.add_subcommand("goal", "set the goal");
-  goal->add_option("NAME", name, "hold_distance, maximize_distances or keep_forward_distance")->required();
+  auto* goal = app.add_subcommand(
+      "goal", "set the goal; goal teach NAME: teach one where the robot stands; goal list; goal forget NAME");
+  std::string taught;
+  int teach_frames = 5;
+  goal->add_option("NAME", name,
+                   "hold_distance, maximize_distances, keep_forward_distance, a taught goal's name, or teach, list "
+                   "or forget")
+      ->required();
+  goal->add_option("TAUGHT", taught, "teach and forget: the taught goal's name");
+  goal->add_option("--frames", teach_frames, "teach: frames to take (one a period) while the robot stands")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 50));
   auto* mode = app.add_subcommand("mode", "set the mode");
   mode->add_option("NAME", name, "explore, goal, curriculum or paused")->required();
   auto* eps = app.add_subcommand("epsilon", "set the exploration probability");
@@ -150,7 +160,26 @@ int main(int argc, char** argv) {
 
   json request;
   if (status->parsed()) request = {{"request", "status"}};
-  if (goal->parsed()) request = {{"request", "set_goal"}, {"goal", name}};
+  const bool goal_words = name == "teach" || name == "forget" || name == "list";
+  if (goal->parsed()) {
+    if (goal_words && name != "list" && taught.empty()) {
+      std::cerr << "corvidctl: goal " << name << " needs the taught goal's name\n";
+      return 2;
+    }
+    if ((!goal_words || name == "list") && !taught.empty()) {
+      std::cerr << "corvidctl: goal " << name << " takes no second name\n";
+      return 2;
+    }
+    if (name == "teach") {
+      request = {{"request", "teach_goal"}, {"name", taught}, {"frames", teach_frames}};
+    } else if (name == "forget") {
+      request = {{"request", "forget_goal"}, {"name", taught}};
+    } else if (name == "list") {
+      request = {{"request", "list_goals"}};
+    } else {
+      request = {{"request", "set_goal"}, {"goal", name}};
+    }
+  }
   if (mode->parsed()) request = {{"request", "set_mode"}, {"mode", name}};
   if (eps->parsed()) request = {{"request", "set_epsilon"}, {"epsilon", epsilon}};
   if (pause->parsed()) request = {{"request", "pause"}};
@@ -243,6 +272,8 @@ int main(int argc, char** argv) {
   }
   if (status->parsed() && !as_json) {
     corvidctl::print_status(reply, std::cout);
+  } else if (goal->parsed() && goal_words && !as_json) {
+    corvidctl::print_taught(reply, std::cout);
   } else if (as_json || model->parsed()) {
     std::cout << (as_json ? reply.dump() : reply.dump(2)) << "\n";
   } else if (reload->parsed()) {

@@ -193,4 +193,27 @@ void print_status(const json& s, std::ostream& out) {
   line("Faults", all.empty() ? "none" : all);
 }
 
+void print_taught(const json& reply, std::ostream& out) {
+  auto describe = [&](const json& g) {
+    out << g.value("name", "?") << ": " << g.value("examples", 0) << " example(s), " << g.value("frames", 0)
+        << " frames; sonar weights";
+    for (const auto& w : g.value("weights", json::array())) out << " " << w.get<double>();
+    out << "\n";
+  };
+  if (reply.contains("taught")) {
+    out << "programmed:";
+    for (const auto& p : reply.value("programmed", json::array())) out << " " << p.get<std::string>();
+    out << "\ntaught:" << (reply["taught"].empty() ? " none (corvidctl goal teach NAME)\n" : "\n");
+    for (const auto& g : reply["taught"]) {
+      out << "  ";
+      describe(g);
+    }
+  } else if (reply.contains("name")) {
+    out << "taught ";
+    describe(reply);
+  } else {
+    out << "ok\n";
+  }
+}
+
 }  // namespace corvidctl

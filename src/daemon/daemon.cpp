@@ -76,14 +76,21 @@ StepCommand Daemon::command_for_step() {
 }
 
 LoopSettings loop_settings(const DaemonConfig& c) {
-  return {c.planner, {c.exploration, c.fault_detection}, c.curriculum, c.sabertooth.deadband, c.sabertooth.max_power};
+  return {c.planner, {c.exploration, c.fault_detection}, c.curriculum, c.sabertooth.deadband, c.sabertooth.max_power,
+          {}};
+}
+
+PlannerParams planner_of(const LoopSettings& settings) {
+  PlannerParams p = settings.planner;
+  p.rewards.taught = &settings.taught;
+  return p;
 }
 
 void Daemon::take_settings() {
   std::unique_lock<std::mutex> lock(settings_mutex_, std::try_to_lock);
   if (!lock.owns_lock() || pending_generation_ == taken_generation_) return;
   loop_settings_ = pending_settings_;
-  step_->set_planner(loop_settings_.planner);
+  step_->set_planner(planner_of(loop_settings_));
   step_->set_options(loop_settings_.options);
   MotorDriver& tracks = robot_->motors();
   tracks.set_power_limits(loop_settings_.deadband, loop_settings_.max_power);
@@ -207,6 +214,7 @@ int Daemon::run() {
   log_options_.max_total_bytes = static_cast<std::uint64_t>(config_.log_cap_mib) << 20U;
   open_experience_log();
   models_.load_initial(options_.seed, *log_);
+  load_taught_goals_at_start();
   if (options_.sim_world.empty()) {
     robot_ = make_hardware_backend(config_, reports_.sink(), log_);
   } else {
@@ -229,7 +237,7 @@ int Daemon::run() {
     robot_ = make_simulated_backend(config_, std::move(sim), reports_.sink(), log_);
   }
   if (!robot_) return 1;
-  step_ = std::make_unique<ControlStep>(robot_->sonars(), robot_->motors(), robot_->clock(), config_.planner,
+  step_ = std::make_unique<ControlStep>(robot_->sonars(), robot_->motors(), robot_->clock(), planner_of(loop_settings_),
                                         options_.seed * 2654435761ULL, loop_settings_.options);
 
   // The control socket.

@@ -17,6 +17,7 @@
 #include "corvid/control_step.hpp"
 #include "corvid/dataset.hpp"
 #include "corvid/model_file.hpp"
+#include "corvid/taught_goal.hpp"
 
 #include <spdlog/logger.h>
 #include <nlohmann/json.hpp>
@@ -84,8 +85,13 @@ struct LoopSettings {
   CurriculumConfig curriculum;
   float deadband = 0.0F;
   float max_power = 1.0F;
+  // What Goal::taught scores against: the taught goal chosen last (a
+  // copy; the planner points at the loop's own).
+  TaughtGoal taught;
 };
 LoopSettings loop_settings(const DaemonConfig& config);
+// The planner's params with Goal::taught pointing at `settings.taught`.
+PlannerParams planner_of(const LoopSettings& settings);
 
 // What a reload did: each changed key applied or refused, or the file
 // refused whole (`error`).
@@ -129,6 +135,19 @@ class Daemon {
   std::string status_json();
   std::string latest_step_line();  // for the subscribers
   std::string model_json();
+  // Goals, and taught goals (taught_goals.cpp): the state directory's file at start,
+  // teaching (the slow worker's: it waits for frames and writes the file),
+  // listing, forgetting, choosing one, and handing it to the loop.
+  void load_taught_goals_at_start();
+  std::string teach_goal(const Request& request);
+  std::string forget_goal(const Request& request);
+  std::string list_goals_json();
+  std::string set_goal(const Request& request);  // programmed or taught
+  std::string set_taught_goal(const Request& request);
+  nlohmann::json taught_names_json();
+  void hand_to_loop(const TaughtGoal& goal);
+  std::string taught_goals_path() const;
+  std::string goal_name();
   ReloadOutcome reload();  // the slow worker's
   // The operator's mode (pause, resume, set_mode): counted, so that a
   // reload running meanwhile leaves it be.
@@ -200,6 +219,11 @@ class Daemon {
   std::atomic<bool> armed_{false};
   std::uint64_t armed_steps_ = 0;  // the loop's: the curriculum's clock
   std::atomic<int> goal_{0};
+  // The taught goals and which one Goal::taught means: the socket thread
+  // and the slow worker's; the loop sees its copy (LoopSettings::taught).
+  std::mutex taught_mutex_;
+  TaughtGoals taught_goals_;  // guarded
+  std::string taught_name_;   // guarded: the one chosen last
   std::atomic<float> epsilon_{0.0F};
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> overruns_{0};
