@@ -50,6 +50,7 @@ set(corvid_test_sources
   test_daemon.cpp
   test_daemon_blocked.cpp
   test_daemon_taught.cpp
+  test_daemon_manual.cpp
   test_daemon_config.cpp
   test_faults_sonar.cpp
   test_faults_bus.cpp

@@ -290,7 +290,7 @@ TEST_CASE("the experience log reader parses a hand-made segment of the documente
   CHECK_FALSE(reader->next(r));
 }
 
-TEST_CASE("the experience log's goal byte: 3 is a taught goal, 4 is no goal") {
+TEST_CASE("the experience log's goal and mode bytes: goal 3 is taught, mode 5 manual, past them nothing") {
   Bytes record = hand_made_record();
   record[60] = 3;
   record.resize(64);
@@ -299,6 +299,16 @@ TEST_CASE("the experience log's goal byte: 3 is a taught goal, 4 is no goal") {
   REQUIRE(decode_record(record.data(), r));
   CHECK(r.goal == Goal::taught);
   record[60] = 4;
+  record.resize(64);
+  crc_of_all(record);
+  CHECK_FALSE(decode_record(record.data(), r));
+  record[60] = 0;
+  record[63] = 5;
+  record.resize(64);
+  crc_of_all(record);
+  REQUIRE(decode_record(record.data(), r));
+  CHECK(r.mode == ControlMode::manual);
+  record[63] = 6;
   record.resize(64);
   crc_of_all(record);
   CHECK_FALSE(decode_record(record.data(), r));

@@ -26,9 +26,13 @@
 namespace corvid {
 
 struct StepCommand {
+  StepCommand() = default;
+  StepCommand(ControlMode m, Goal g, float e, MotorState by_hand = {})
+      : mode(m), goal(g), epsilon(e), manual(by_hand) {}
   ControlMode mode = ControlMode::explore;
   Goal goal = Goal::hold_distance;
   float epsilon = 0.0F;  // exploration probability in goal-directed modes
+  MotorState manual;     // ControlMode::manual: what the person asks for, before the governor
 };
 
 struct StepResult {

@@ -12,7 +12,8 @@
 //    52 u8[8] sensor status            60 u8 goal, u8 action, u8 flags, u8 mode
 //    64 u32 CRC-32 of bytes 0..63
 //   goal: 0-2 the programmed goals, 3 a taught one (which, the log does not
-//   say: a taught goal is the readings it was shown, not a rule to replay).
+//   say: a taught goal is the readings it was shown, not a rule to replay);
+//   mode: ControlMode, 5 (manual) a step a person drove.
 // A power cut mid-append leaves at most one torn record at the tail of the
 // newest segment; opening the log for writing cuts it off and says so, and
 // a reader skips any record whose checksum fails.
@@ -36,7 +37,8 @@ inline constexpr std::size_t kLogHeaderSize = 32;
 inline constexpr std::size_t kLogRecordSize = 68;
 
 // What the controller was doing when the frame was recorded.
-enum class ControlMode : std::uint8_t { explore = 0, goal = 1, curriculum = 2, paused = 3, evaluate = 4 };
+// manual: a person drives (StepCommand::manual), the governor still rules.
+enum class ControlMode : std::uint8_t { explore = 0, goal = 1, curriculum = 2, paused = 3, evaluate = 4, manual = 5 };
 const char* to_string(ControlMode mode);
 
 struct ExperienceRecord {

@@ -209,13 +209,20 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     r.plan = Plan{};
     r.plan.predicted_next_m = frame.distances_m;
   } else {
-    const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
-    // Planned from the last command sent, or from standstill after a
-    // failed one, whatever the tracks still coast on.
-    Frame from = frame;
-    from.motors = commanded_;
-    r.plan = source.plan(planner_, History{before_, previous_, from}, room, command.goal, epsilon, rng_);
-    predicted = explorer_.choose(r.plan, frame, room, safety, rng_);
+    if (command.mode == ControlMode::manual) {
+      // A person's command, no plan; held to the governor below as any.
+      r.plan = Plan{};
+      r.plan.motors = command.manual;
+      r.plan.predicted_next_m = frame.distances_m;
+    } else {
+      const float epsilon = command.mode == ControlMode::explore ? 1.0F : command.epsilon;
+      // Planned from the last command sent, or from standstill after a
+      // failed one, whatever the tracks still coast on.
+      Frame from = frame;
+      from.motors = commanded_;
+      r.plan = source.plan(planner_, History{before_, previous_, from}, room, command.goal, epsilon, rng_);
+      predicted = explorer_.choose(r.plan, frame, room, safety, rng_);
+    }
     // The governor has the last word over whatever chose the motors (the
     // planner and babbling govern their own already; any other source of
     // plans is held to the same). A change means the plan's prediction was
@@ -239,7 +246,9 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
     // Blocked long enough: back out over the ground it came by, whatever
     // the planner wants (it may not know the way out: backing need not
     // serve the goal).
-    if (escape_left_m_ <= 0.0F && no_advance && safety.escape_after_s > 0.0F && blocked_s_ >= safety.escape_after_s) {
+    // Never under a person's hands: the way out is theirs to drive.
+    if (escape_left_m_ <= 0.0F && no_advance && safety.escape_after_s > 0.0F && blocked_s_ >= safety.escape_after_s &&
+        command.mode != ControlMode::manual) {
       escape_left_m_ = kEscape_m;
       escape_dir_ = -1;
     }

@@ -92,6 +92,7 @@ const char* to_string(ControlMode mode) {
     case ControlMode::curriculum: return "curriculum";
     case ControlMode::paused: return "paused";
     case ControlMode::evaluate: return "evaluate";
+    case ControlMode::manual: return "manual";
   }
   return "unknown";
 }
@@ -115,7 +116,7 @@ void encode_record(const ExperienceRecord& r, std::uint8_t* out) {
 bool decode_record(const std::uint8_t* in, ExperienceRecord& r) {
   if (get_u32(in) != kSync || crc32_of(in, 64) != get_u32(in + 64)) return false;
   if (in[60] > static_cast<std::uint8_t>(Goal::taught) || in[61] >= kActionCount ||
-      in[63] > static_cast<std::uint8_t>(ControlMode::evaluate) || (in[62] & ~kFlagExplored) != 0) {
+      in[63] > static_cast<std::uint8_t>(ControlMode::manual) || (in[62] & ~kFlagExplored) != 0) {
     return false;
   }
   for (int i = 0; i < kSensorCount; ++i) {

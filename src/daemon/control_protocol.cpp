@@ -153,9 +153,23 @@ Result<Request> parse_request(std::string_view line) {
     r.kind = RequestKind::list_goals;
   } else if (name == "set_mode") {
     r.kind = RequestKind::set_mode;
-    const auto mode = mode_from_string(string_field(j, "mode"));
-    if (!mode) return Error{"set_mode needs \"mode\": explore, goal, curriculum or paused"};
+    const std::string wanted = string_field(j, "mode");
+    // Manual is asked for, never configured: no file starts a robot in a
+    // person's hands.
+    const auto mode = wanted == "manual" ? std::optional<ControlMode>(ControlMode::manual) : mode_from_string(wanted);
+    if (!mode) return Error{"set_mode needs \"mode\": explore, goal, curriculum, paused or manual"};
     r.mode = *mode;
+  } else if (name == "drive") {
+    r.kind = RequestKind::drive;
+    float* into[2] = {&r.drive.forward, &r.drive.turn};
+    const char* keys[2] = {"forward", "turn"};
+    for (int k = 0; k < 2; ++k) {
+      const auto v = j.find(keys[k]);
+      if (v == j.end() || !v->is_number() || !(std::fabs(v->get<double>()) <= 1.0)) {
+        return Error{std::string("drive needs \"") + keys[k] + "\": a number in [-1, 1]"};
+      }
+      *into[k] = static_cast<float>(v->get<double>());
+    }
   } else if (name == "set_epsilon") {
     r.kind = RequestKind::set_epsilon;
     const auto e = j.find("epsilon");

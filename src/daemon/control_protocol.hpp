@@ -3,7 +3,8 @@
 //   -> {"request": "set_goal", "goal": "maximize_distances"}   (or a taught goal's name)
 //   -> {"request": "teach_goal", "name": "dock", "frames": 5} / "list_goals" / {"request": "forget_goal", "name":
 //   "dock"}
-//   -> {"request": "set_mode", "mode": "explore"}
+//   -> {"request": "set_mode", "mode": "explore"}   (or "manual": then drive it)
+//   -> {"request": "drive", "forward": 0.5, "turn": 0.0}   (manual mode; again within kDeadman_ms, or it stops)
 //   -> {"request": "set_epsilon", "epsilon": 0.1}
 //   -> {"request": "arm"} / "disarm" / "pause" / "resume" / "train_now" / "model_info" / "model_rollback" / "subscribe"
 //   -> {"request": "reload"}  <- {"ok": ..., "applied": [{"key", "when"}], "refused": [{"key", "reason"}]}
@@ -38,6 +39,10 @@ inline constexpr std::size_t kMaxRequestBytes = base64_encoded_size(kMaxModelFil
 // thesis's period), at most kMaxTeachFrames.
 inline constexpr int kTeachFrames = 5;
 inline constexpr int kMaxTeachFrames = 50;
+// Manual mode's dead-man: with no drive request for this long (wall
+// clock) the loop commands a stop, whatever was asked last. corvidctl
+// drive repeats its command well inside it.
+inline constexpr std::int64_t kDeadman_ms = 500;
 
 enum class RequestKind {
   status,
@@ -58,7 +63,8 @@ enum class RequestKind {
   model_load,
   teach_goal,
   list_goals,
-  forget_goal
+  forget_goal,
+  drive
 };
 
 // Faults the simulated robot can be given, to try the daemon's failure
@@ -96,6 +102,7 @@ struct Request {
   int frames = kTeachFrames;  // teach_goal: frames to take
   ControlMode mode = ControlMode::paused;
   float epsilon = 0.0F;
+  MotorState drive;  // each in [-1, 1]
   FaultSpec fault;
   // model_load: the model file's bytes and the name it is reported under.
   std::vector<std::uint8_t> model_file;

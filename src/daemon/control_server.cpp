@@ -99,6 +99,7 @@ std::string Daemon::status_json() {
   j["goal"] = goal_name();
   j["taught_goals"] = taught_names_json();
   j["epsilon"] = epsilon_.load();
+  if (static_cast<ControlMode>(mode_.load()) == ControlMode::manual) j["manual"] = manual_json();
   j["steps"] = steps_.load();
   j["halted_steps"] = halted_steps_.load();
   // Not advancing while asked to drive, with no advance allowed, this long.
@@ -166,6 +167,8 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     case RequestKind::status: return status_json();
     case RequestKind::set_goal: return set_goal(r);
     case RequestKind::set_mode:
+      // Into manual mode standing: no older drive request moves it.
+      if (r.mode == ControlMode::manual) manual_at_ns_ = 0;
       set_mode_asked(r.mode, r.mode == ControlMode::paused);
       log_->info("mode set to {} by {}", to_string(r.mode), r.asked_by);
       return ok.dump();
@@ -218,6 +221,7 @@ std::string Daemon::handle(const Request& r, bool& subscribe) {
     // These and model_rollback on the slow worker only (submit_slow): they
     // read files or wait for the gate.
     case RequestKind::model_load: return load_model(r);
+    case RequestKind::drive: return drive(r);
     case RequestKind::teach_goal: return teach_goal(r);
     case RequestKind::forget_goal: return forget_goal(r);
     case RequestKind::list_goals: return list_goals_json();

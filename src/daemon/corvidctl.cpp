@@ -1,4 +1,6 @@
 // corvidctl: operate a running corvidd over its control socket.
+#include "corvidctl_connection.hpp"
+#include "corvidctl_drive.hpp"
 #include "corvidctl_views.hpp"
 #include "dashboard.hpp"
 
@@ -9,74 +11,14 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
-#include <poll.h>
-#include <sys/socket.h>
-#include <sys/un.h>
-#include <unistd.h>
-#include <cerrno>
 #include <cstdio>
-#include <cstring>
 #include <iostream>
 #include <vector>
 
 namespace {
 
+using corvidctl::Connection;
 using nlohmann::json;
-
-class Connection {
- public:
-  explicit Connection(const std::string& path) {
-    fd_ = ::socket(AF_UNIX, SOCK_STREAM | SOCK_CLOEXEC, 0);
-    sockaddr_un addr{};
-    addr.sun_family = AF_UNIX;
-    std::strncpy(addr.sun_path, path.c_str(), sizeof addr.sun_path - 1);
-    if (fd_ < 0 || ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-      error_ = "cannot connect to " + path + ": " + std::strerror(errno) +
-               (errno == ENOENT || errno == ECONNREFUSED ? " (is corvidd running?)"
-                : errno == EACCES                        ? " (are you in the corvid group?)"
-                                                         : "");
-    }
-  }
-  ~Connection() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  const std::string& error() const { return error_; }
-  bool timed_out() const { return timed_out_; }
-  bool send(const json& request) {
-    const std::string line = request.dump() + "\n";
-    return ::send(fd_, line.data(), line.size(), MSG_NOSIGNAL) == static_cast<ssize_t>(line.size());
-  }
-  // A line, or false when the daemon hung up or (timeout_ms >= 0) did not
-  // answer in time; timed_out() tells which.
-  bool receive(std::string& line, int timeout_ms = -1) {
-    for (;;) {
-      const auto nl = buffer_.find('\n');
-      if (nl != std::string::npos) {
-        line = buffer_.substr(0, nl);
-        buffer_.erase(0, nl + 1);
-        return true;
-      }
-      pollfd p{fd_, POLLIN, 0};
-      int ready;
-      while ((ready = ::poll(&p, 1, timeout_ms)) < 0 && errno == EINTR) {
-      }
-      if (ready == 0) {
-        timed_out_ = true;
-        return false;
-      }
-      char chunk[4096];
-      const ssize_t n = ::recv(fd_, chunk, sizeof chunk, 0);
-      if (n <= 0) return false;
-      buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
-  }
-
- private:
-  int fd_ = -1;
-  bool timed_out_ = false;
-  std::string error_;
-  std::string buffer_;
-};
 
 // The request that hands a model file to the daemon. The file is checked
 // here with the daemon's own parser, so a model this build cannot run is
@@ -129,6 +71,15 @@ int main(int argc, char** argv) {
   auto* eps = app.add_subcommand("epsilon", "set the exploration probability");
   eps->add_option("X", epsilon, "0..1")->required();
   auto* pause = app.add_subcommand("pause", "stop the tracks (sonars keep reading)");
+  float drive_speed = 0.5F;
+  auto* drive = app.add_subcommand(
+      "drive", "drive by hand from the keyboard (manual mode; the governor still rules; leaving pauses)");
+  drive->add_option("--speed", drive_speed, "the speed w, s, a and d start at")
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 1.0));
+  std::string drive_keys;
+  drive->add_option("--keys", drive_keys,
+                    "act on these keys, one a beat (0.15 s), instead of the keyboard; '.' holds a beat");
   auto* resume = app.add_subcommand("resume", "leave pause (a disarmed robot stays disarmed)");
   auto* forget = app.add_subcommand(
       "forget", "clear what the safety governor remembers of the room, for a robot held by echoes it cannot clear");
@@ -158,6 +109,7 @@ int main(int argc, char** argv) {
     return corvid::dashboard::run(dashboard_options);
   }
 
+  if (drive->parsed()) return corvidctl::drive(socket, timeout_s, drive_speed, drive_keys);
   json request;
   if (status->parsed()) request = {{"request", "status"}};
   const bool goal_words = name == "teach" || name == "forget" || name == "list";

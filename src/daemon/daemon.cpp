@@ -70,6 +70,10 @@ StepCommand Daemon::command_for_step() {
     c.mode = ControlMode::paused;
     return c;
   }
+  if (c.mode == ControlMode::manual) {
+    c.manual = manual_motors();
+    return c;
+  }
   // The curriculum counts driven steps: a robot left disarmed for an hour
   // still babbles first once armed.
   return curriculum_command(loop_settings_.curriculum, armed_steps_++, c);
@@ -343,7 +347,9 @@ int Daemon::run() {
   robot_->log_shutdown();
   // The threads are joined: in_effect_ is ours to read.
   if (!failed_.load()) {
-    const auto mode = static_cast<ControlMode>(mode_.load());
+    // A person's hands are gone after a restart: manual comes back paused.
+    auto mode = static_cast<ControlMode>(mode_.load());
+    if (mode == ControlMode::manual) mode = ControlMode::paused;
     if (auto marked = mark_stopped(config_.state_directory, runtime_directory(), mode, in_effect_.mode, armed_.load());
         !marked) {
       log_->error("{}; the next start will be paused", marked.error());

@@ -143,6 +143,11 @@ class Daemon {
   std::string forget_goal(const Request& request);
   std::string list_goals_json();
   std::string set_goal(const Request& request);  // programmed or taught
+  // Manual mode (manual_drive.cpp): a drive request, and what the loop
+  // commands from the last one (a stop once kDeadman_ms have passed).
+  std::string drive(const Request& request);
+  MotorState manual_motors() const;
+  nlohmann::json manual_json() const;
   std::string set_taught_goal(const Request& request);
   nlohmann::json taught_names_json();
   void hand_to_loop(const TaughtGoal& goal);
@@ -225,6 +230,11 @@ class Daemon {
   TaughtGoals taught_goals_;  // guarded
   std::string taught_name_;   // guarded: the one chosen last
   std::atomic<float> epsilon_{0.0F};
+  // Manual mode: the person's last drive request and its steady-clock time
+  // (0: none since manual mode began).
+  std::atomic<float> manual_forward_{0.0F};
+  std::atomic<float> manual_turn_{0.0F};
+  std::atomic<std::int64_t> manual_at_ns_{0};
   std::atomic<std::uint64_t> steps_{0};
   std::atomic<std::uint64_t> overruns_{0};
   // Steps that ended after their deadline on the wall clock: on the robot
