@@ -291,27 +291,21 @@ TEST_CASE("the experience log reader parses a hand-made segment of the documente
 }
 
 TEST_CASE("the experience log's goal and mode bytes: goal 3 is taught, mode 5 manual, past them nothing") {
-  Bytes record = hand_made_record();
-  record[60] = 3;
-  record.resize(64);
-  crc_of_all(record);
+  // The hand-made record with one byte changed, its checksum made again.
+  auto decoded = [](std::size_t at, std::uint8_t value, ExperienceRecord& r) {
+    Bytes record = hand_made_record();
+    record[at] = value;
+    record.resize(64);
+    crc_of_all(record);
+    return decode_record(record.data(), r);
+  };
   ExperienceRecord r;
-  REQUIRE(decode_record(record.data(), r));
+  REQUIRE(decoded(60, 3, r));
   CHECK(r.goal == Goal::taught);
-  record[60] = 4;
-  record.resize(64);
-  crc_of_all(record);
-  CHECK_FALSE(decode_record(record.data(), r));
-  record[60] = 0;
-  record[63] = 5;
-  record.resize(64);
-  crc_of_all(record);
-  REQUIRE(decode_record(record.data(), r));
+  CHECK_FALSE(decoded(60, 4, r));
+  REQUIRE(decoded(63, 5, r));
   CHECK(r.mode == ControlMode::manual);
-  record[63] = 6;
-  record.resize(64);
-  crc_of_all(record);
-  CHECK_FALSE(decode_record(record.data(), r));
+  CHECK_FALSE(decoded(63, 6, r));
 }
 
 TEST_CASE("the experience log writer produces exactly the hand-made bytes") {
