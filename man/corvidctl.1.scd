@@ -20,10 +20,34 @@ per line each way. Errors from the daemon are printed and exit 1.
 	last step.
 
 *goal* _NAME_
-	hold_distance, maximize_distances or keep_forward_distance.
+	hold_distance, maximize_distances, keep_forward_distance, or the name
+	of a taught goal.
+
+*goal teach* _NAME_ [*--frames* _N_]
+	Teach a goal where the robot stands: the next _N_ frames (default 5,
+	one a period) become an example of it; teaching again adds examples
+	(at most 16 a goal, 8 goals). A teaching while the tracks move is
+	refused: pause first. Its reward is how near the predicted readings
+	come to its nearest example, each sonar weighted by how alike the
+	examples read it. The goals live in the state directory's
+	taught-goals.bin; a corrupt one is refused at start and kept as
+	taught-goals.bin.refused.
+
+*goal list*, *goal forget* _NAME_
+	The goals there are, taught ones with their examples and sonar
+	weights; and forget one (not the one being pursued).
 
 *mode* _NAME_
-	explore, goal, curriculum or paused.
+	explore, goal, curriculum, paused or manual.
+
+*drive* [*--speed* _S_] [*--keys* _KEYS_]
+	Drive by hand from the keyboard: w/s forward and back, a/d turn,
+	space stops, +/- change the speed, q leaves. It sets manual mode and
+	repeats the command every 0.15 s; corvidd stops the tracks 0.5 s after
+	the last one (the dead-man: a dropped SSH session stops the robot). The
+	safety governor still has the last word. Leaving pauses corvidd, and a
+	restart never comes back in manual mode. *--keys* acts on the keys
+	given, one a beat, instead of the keyboard ('.' holds a beat).
 
 *epsilon* _X_
 	The exploration probability, 0 to 1.
