@@ -143,7 +143,7 @@ Aliasing taught_aliasing(const RewardSurvey& survey, const World& world, const P
   }
   if (ring.empty()) return a;
   std::nth_element(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(ring.size() / 2), ring.end());
-  a.ring_reward = ring[ring.size() / 2];
+  a.ring_reward = static_cast<double>(ring[ring.size() / 2]);
   a.cells = static_cast<int>(far.size());
   const auto above =
       std::count_if(far.begin(), far.end(), [&](float v) { return static_cast<double>(v) >= a.ring_reward; });
