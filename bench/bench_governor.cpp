@@ -1,6 +1,7 @@
 // The safety governor's cost per step with the obstacle memory full: the
 // held readings, the memory's update (move, expire, place, clear) and the
-// limits it puts on two candidates.
+// limits it puts on two candidates; the second with the free-space grid on
+// (safety.back_evidence_s).
 #include "governor_scene.hpp"
 
 #include "alloc_counter.hpp"
@@ -9,8 +10,8 @@
 
 namespace {
 
-void BM_GovernorStep(benchmark::State& state) {
-  corvid::bench::GovernorScene scene;
+void run_governor(benchmark::State& state, const corvid::SafetyParams& params) {
+  corvid::bench::GovernorScene scene(params);
   std::size_t allocations = 0;
   std::int64_t steps = 0;
   for (auto _ : state) {
@@ -22,6 +23,16 @@ void BM_GovernorStep(benchmark::State& state) {
   state.counters["points"] = scene.points();
   state.counters["allocations_per_step"] = static_cast<double>(allocations) / static_cast<double>(steps);
 }
+void BM_GovernorStep(benchmark::State& state) {
+  run_governor(state, {});
+}
 BENCHMARK(BM_GovernorStep);
+
+void BM_GovernorStepBackEvidence(benchmark::State& state) {
+  corvid::SafetyParams params;
+  params.back_evidence_s = 10.0F;
+  run_governor(state, params);
+}
+BENCHMARK(BM_GovernorStepBackEvidence);
 
 }  // namespace

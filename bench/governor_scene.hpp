@@ -3,12 +3,15 @@
 // turning on the spot in turn, so that the obstacle memory is full (the
 // default 128 points) and every sonar places and clears points each step.
 // The governor's defaults: back_over_trail_s off, the trail kept 30 s for
-// the escape (escape_trail_s), whose backing limit it computes each step.
+// the escape (escape_trail_s), whose backing limit it computes each step;
+// the free-space grid as the params say (back_evidence_s, off by default).
 #pragma once
 
+#include "corvid/free_space.hpp"
 #include "corvid/obstacle_memory.hpp"
 #include "corvid/safety.hpp"
 
+#include <algorithm>
 #include <cstdint>
 
 namespace corvid::bench {
@@ -33,7 +36,9 @@ class GovernorScene {
     hold_.update(frame_, commanded, 0.3F, params_);
     memory_.update(frame_, commanded, 0.3F, params_);
     trail_.update(commanded, 0.3F, params_);
-    const Clearance room = governed_room(hold_, memory_, trail_, frame_, params_);
+    free_space_.update(frame_, commanded, 0.3F, params_);
+    Clearance room = governed_room(hold_, memory_, trail_, frame_, params_);
+    room.back_max = std::min(room.back_max, free_space_.back_limit(params_));
     return govern({1.0F, 0.0F}, room, params_).forward + govern({0.0F, 1.0F}, room, params_).turn +
            govern({-1.0F, 0.0F}, room, params_).forward;
   }
@@ -44,6 +49,7 @@ class GovernorScene {
   EchoHold hold_;
   ObstacleMemory memory_;
   DrivenTrail trail_;
+  FreeSpace free_space_;
   Frame frame_;
   std::uint32_t state_ = 12345U;
   std::uint32_t n_ = 0;

@@ -9,6 +9,7 @@ set(corvid_test_sources
   test_safety.cpp
   test_obstacle_memory.cpp
   test_driven_trail.cpp
+  test_governor_evidence.cpp
   test_reward.cpp
   test_taught_goal.cpp
   test_taught_goals_file.cpp

@@ -45,6 +45,8 @@ std::string every_runtime_key_changed() {
       {"inside_minimum_answer_m = 0.19", "inside_minimum_answer_m = 0.17"},
       {"turn_lookahead_s = 0.7", "turn_lookahead_s = 0.8"},
       {"back_over_trail_s = 0.0", "back_over_trail_s = 60.0"},
+      {"back_evidence_s = 0.0", "back_evidence_s = 10.0"},
+      {"memory_drift_share = 0.0", "memory_drift_share = 0.1"},
       {"escape_trail_s = 30.0", "escape_trail_s = 20.0"},
       {"escape_after_s = 3.0", "escape_after_s = 5.0"},
       {"stall_detection = true", "stall_detection = false"},

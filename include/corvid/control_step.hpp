@@ -12,6 +12,7 @@
 
 #include "corvid/clock.hpp"
 #include "corvid/driven_trail.hpp"
+#include "corvid/free_space.hpp"
 #include "corvid/drivers/devices.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/exploration.hpp"
@@ -191,6 +192,7 @@ class ControlStep {
   EchoHold echo_hold_;
   ObstacleMemory memory_;
   DrivenTrail trail_;
+  FreeSpace free_space_;
   Explorer explorer_;
   ResidualMonitor monitor_;
   // The last step's prediction of this step's frame, for the residuals.

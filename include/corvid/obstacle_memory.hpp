@@ -45,6 +45,9 @@ struct RememberedPoint {
   float heard_x = 1.0F;
   float heard_y = 0.0F;
   std::int8_t sonar = -1;  // the one that heard it
+  // How far the dead reckoning may have moved it from where it is
+  // (SafetyParams::memory_drift_share of the motion since it was placed).
+  float drift_m = 0.0F;
 };
 
 // Why a point was forgotten.

@@ -56,6 +56,14 @@ struct SafetyParams {
   // Turning on the spot stops this far (arc length) short of a remembered
   // point inside the circle the footprint sweeps.
   float memory_turn_margin_m = 0.03F;
+  // The dead reckoning moves remembered points by the commanded motion,
+  // which the tracks follow only roughly (their ramp, slip, a dead zone):
+  // a point stands for somewhere within this share of the motion since it
+  // was placed (the distance driven plus the arc its distance turned
+  // through). A sonar clears it only once its cone holds all of that, so
+  // that a leg the dead reckoning has slid into a cone is not cleared by
+  // a reading that passes beside it. 0: a point is where it was moved to.
+  float memory_drift_share = 0.0F;
   // Some SRF02 units answer an echo inside their minimum range with 17-18 cm
   // and no below-minimum sign (worlds/README.md): a valid reading nearer
   // than this is taken for a below-minimum one (the thing may be as near as
@@ -79,6 +87,10 @@ struct SafetyParams {
   // 7-18 points more of its steps, and in corridor held distance worse
   // (bench/README.md, "Backing over the driven trail").
   float back_over_trail_s = 0.0F;
+  // Backing is allowed only over ground with evidence of free space within
+  // this long (free_space.hpp): cells a sonar measured free or the
+  // footprint covered; unknown counts as occupied. 0: off.
+  float back_evidence_s = 0.0F;
   // The way out of a deadlock (a body-side echo inside the minimum bounds
   // both ahead and behind, ghosts at both front corners forbid both turns):
   // the ground the body itself covered within this long is free, whatever
@@ -96,6 +108,13 @@ struct SafetyParams {
   // the motion back, and the step pulls 0.10 m away.
   bool stall_detection = true;
 };
+
+// A reading says "free" only up to this much short of it: the echo's
+// centimetre noise and what the dead reckoning drifts in a few steps (the
+// commanded speed leads the tracks' ramp by ~2 cm a step). The obstacle
+// memory's points are heard past, and the free-space grid's cells measured
+// free, by this rule.
+inline constexpr float kHeardPast_m = 0.05F;
 
 // What the commanded motion over dt_s does to a fixed thing kept in the
 // robot's frame (the obstacle memory's points, the driven trail's poses):
@@ -115,6 +134,7 @@ struct FrameMotion {
     y = s * x0 + c * y;
   }
   float advance_m, c, s;
+  float turned_rad;  // how far the robot turned (positive: right)
 };
 
 // Nearest obstacle ahead and behind, sides included with their offset;

@@ -70,6 +70,7 @@ void ControlStep::watch_for_stall(const Frame& frame, float dt_s, const SafetyPa
     // not happen: what was behind a robot pushing forward is no nearer.
     memory_.undo(found.travel_m, found.over_s);
     trail_.undo(found.travel_m, found.over_s);
+    free_space_.undo(found.travel_m);
     memory_.feel(found.direction, safety);
     stalled_ = found.direction;
     stalled_s_ = 0.0F;
@@ -117,6 +118,7 @@ void ControlStep::forget_surroundings() {
   echo_hold_.reset();
   memory_.reset();
   trail_.reset();
+  free_space_.reset();
   // Freed by hand, it may have been moved off what it pushed against.
   stall_.reset();
   stalled_ = 0;
@@ -181,6 +183,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
   echo_hold_.update(frame, applied_, dt_s, safety);
   memory_.update(frame, applied_, dt_s, safety);
   trail_.update(applied_, dt_s, safety);
+  free_space_.update(frame, applied_, dt_s, safety);
   watch_for_stall(frame, dt_s, safety);
   if (!have_previous_) {
     before_ = frame;
@@ -194,6 +197,7 @@ const StepResult& ControlStep::run(const PlanSource& source, const StepCommand& 
 
   bool predicted = false;  // the plan's next distances predict the chosen motion
   Clearance room = governed_room(echo_hold_, memory_, trail_, frame, safety);
+  room.back_max = std::min(room.back_max, free_space_.back_limit(safety));
   if (stalled_ > 0) room.ahead_m = 0.0F;
   if (stalled_ < 0) {
     room.behind_m = 0.0F;

@@ -7,6 +7,7 @@ add_library(corvid_core STATIC
   safety.cpp
   obstacle_memory.cpp
   driven_trail.cpp
+  free_space.cpp
   stall_detector.cpp
   reward.cpp
   taught_goal.cpp

@@ -13,10 +13,6 @@ constexpr float kTwoPi = 2.0F * kPi;
 constexpr float kDegree = kPi / 180.0F;
 constexpr float kHalfLength_m = static_cast<float>(kBodyLength_m) / 2.0F;
 constexpr float kHalfWidth_m = static_cast<float>(kBodyWidth_m) / 2.0F;
-// A point is heard past only if the reading is this much farther: the
-// echo's centimetre noise and what the dead reckoning drifts in a few
-// steps (the commanded speed leads the tracks' ramp by ~2 cm a step).
-constexpr float kHeardPast_m = 0.05F;
 // The smallest radius a point gets, so that one at the minimum range still
 // covers its stretch of the arc.
 constexpr float kMinRadius_m = 0.01F;
@@ -212,6 +208,10 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       forget(i, {{x, y}, Forgotten::timeout});
       continue;
     }
+    if (params.memory_drift_share > 0.0F) {
+      const float turned_arc_m = std::abs(motion.turned_rad) * std::sqrt(p.x_m * p.x_m + p.y_m * p.y_m);
+      p.drift_m += params.memory_drift_share * (std::abs(motion.advance_m) + turned_arc_m);
+    }
     motion.move(p.x_m, p.y_m);
     motion.turn(p.heard_x, p.heard_y);
   }
@@ -269,7 +269,7 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
       const RememberedPoint& p = points_[static_cast<std::size_t>(j)];
       const float dx = p.x_m - a.x_m, dy = p.y_m - a.y_m;
       if (dx * dx + dy * dy >= past_m * past_m) continue;
-      const float need_m = p.too_close ? 0.0F : p.radius_m - kRounding_m;
+      const float need_m = p.drift_m + (p.too_close ? 0.0F : p.radius_m - kRounding_m);
       if (!inside_wedge(a, dx, dy, need_m)) continue;
       const float along = a.cos_a * p.heard_x + a.sin_a * p.heard_y;
       if (along >= kClearsAlong) {

@@ -65,10 +65,10 @@ Clearance moved(const Clearance& c, float forward, float dt_s, const SafetyParam
 }
 
 FrameMotion::FrameMotion(MotorState commanded, float dt_s, const SafetyParams& params)
-    : advance_m(commanded.forward * params.full_speed_mps * dt_s) {
-  const float turned = commanded.turn * params.full_turn_rps * dt_s;
-  c = std::cos(turned);
-  s = std::sin(turned);
+    : advance_m(commanded.forward * params.full_speed_mps * dt_s),
+      turned_rad(commanded.turn * params.full_turn_rps * dt_s) {
+  c = std::cos(turned_rad);
+  s = std::sin(turned_rad);
 }
 
 void EchoHold::reset() {

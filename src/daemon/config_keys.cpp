@@ -216,6 +216,18 @@ const std::vector<Row>& rows() {
                        "pointing at the robot may echo to none. 0 lets it back wherever the readings and the "
                        "memory allow.",
                        step));
+    t.push_back(number("safety.back_evidence_s", CORVID_AT(planner.safety.back_evidence_s), {0.0}, {600.0}, "s",
+                       "Backing is allowed only over ground with evidence of free space from within this long: "
+                       "cells (5 cm) that a sonar's cone held whole nearer than its reading, or that the body "
+                       "covered; unknown ground counts as occupied, and an echo makes its arc unknown again. "
+                       "Unlike back_over_trail_s, ground the front or side sonars saw free before a turn counts. "
+                       "0 turns the rule off.",
+                       step));
+    t.push_back(number("safety.memory_drift_share", CORVID_AT(planner.safety.memory_drift_share), {0.0}, {1.0}, "",
+                       "A remembered point may lie this share of the motion since it was placed (distance driven "
+                       "plus the arc it turned through) from where the dead reckoning put it: a sonar clears it "
+                       "only with all of that inside its cone. 0 takes every point where it was moved to.",
+                       step));
     t.push_back(number("safety.escape_trail_s", CORVID_AT(planner.safety.escape_trail_s), {0.0}, {600.0}, "s",
                        "The way out of a deadlock: backing over ground the body itself covered within this long "
                        "stays allowed when a side sonar or the memory forbids it, as fast as keeps the back face "

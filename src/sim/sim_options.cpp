@@ -98,8 +98,18 @@ CLI::App* add_experiment_subcommand(CLI::App& app, Options& o) {
                   "how far short of a point a turn on the spot stops (safety.memory_turn_margin_m)")
       ->capture_default_str()
       ->check(CLI::Range(0.0F, 1.0F));
+  exp->add_option("--memory-drift-share", o.safety.memory_drift_share,
+                  "share of the motion since a point was placed that it may have drifted; a sonar clears it only "
+                  "with all of that inside its cone (safety.memory_drift_share)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0F, 1.0F));
   exp->add_option("--back-over-trail-s", o.safety.back_over_trail_s,
                   "backing only over ground driven within this long, 0 = anywhere (safety.back_over_trail_s)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0F, 600.0F));
+  exp->add_option("--back-evidence-s", o.safety.back_evidence_s,
+                  "backing only over ground a sonar measured free or the body covered within this long, 0 = off "
+                  "(safety.back_evidence_s)")
       ->capture_default_str()
       ->check(CLI::Range(0.0F, 600.0F));
   exp->add_option("--escape-trail-s", o.safety.escape_trail_s,
