@@ -72,9 +72,20 @@ TEST_CASE("the back pair's cones leave the wedge behind the body's middle unknow
 TEST_CASE("ground driven over or seen free before a turn may be backed over", "[free_space]") {
   const SafetyParams p = evidence_on();
   SECTION("driven forward 0.4 m: the footprint's ground, 3 cm short at either end") {
+    // The sonars silent (no evidence of their own) and a stopping time long
+    // enough that the trail, not the cap, ends the ground: from the start
+    // footprint's back end less 3 cm (in 5 cm cells, 0.10 m behind the
+    // start's centre) to the back face 0.25 m ahead of it, 0.35 m, less
+    // half a sample.
+    SafetyParams far = p;
+    far.turn_lookahead_s = 2.0F;
+    Frame silent;
+    silent.status.fill(SensorStatus::no_echo);
+    silent.distances_m.setConstant(6.0F);
     FreeSpace space;
-    feed(space, all_reading(2.0F), {0.5F, 0.0F}, 20, p);
-    CHECK(space.behind_free_m(p) == Approx(0.28F).margin(1e-4));
+    feed(space, silent, {0.5F, 0.0F}, 20, far);
+    CHECK(space.behind_free_m(far) == Approx(0.3375F).margin(1e-3));
+    // With the 0.7 s stopping time (0.28 m at full speed) it is full speed.
     CHECK(space.back_limit(p) == Approx(1.0F));
   }
   SECTION("half a turn on the spot frees only what the corners swept") {
@@ -105,6 +116,34 @@ TEST_CASE("an echo makes its arc unknown again, whatever another cone said", "[f
   space.update(f, {}, kFrame_s, p);
   CHECK(space.behind_free_m(p) < 0.2F);
   CHECK(space.back_limit(p) < 0.72F);
+  // A below-minimum echo from the back-left sonar: anything from the back
+  // face out, so nothing behind may be backed into at once.
+  FreeSpace near_one;
+  feed(near_one, all_reading(2.0F), {0.5F, 0.0F}, 20, p);
+  Frame felt = all_reading(2.0F);
+  felt.status[4] = SensorStatus::below_minimum;
+  felt.distances_m(4) = 0.15F;
+  near_one.update(felt, {}, kFrame_s, p);
+  CHECK(near_one.behind_free_m(p) == 0.0F);
+}
+
+TEST_CASE("a stall takes back what was marked while it lasted; a rule turned off keeps nothing", "[free_space]") {
+  const SafetyParams p = evidence_on();
+  FreeSpace space;
+  feed(space, all_reading(2.0F), {0.5F, 0.0F}, 20, p);
+  REQUIRE(space.behind_free_m(p) > 0.27F);
+  // Commanded back 0.2 m over 1 s that never happened: the ground marked in
+  // that second (the trail behind included) is unknown again.
+  feed(space, all_reading(2.0F), {-0.5F, 0.0F}, 10, p);
+  space.undo(-0.2F, 1.0F);
+  CHECK(space.behind_free_m(p) == 0.0F);
+  // Off and on again (a reload): nothing of the old ground is trusted.
+  feed(space, all_reading(2.0F), {0.5F, 0.0F}, 20, p);
+  REQUIRE(space.behind_free_m(p) > 0.27F);
+  space.update(all_reading(2.0F), {}, kFrame_s, SafetyParams{});
+  CHECK(space.free_cells(1e9F) == 0);
+  space.update(all_reading(2.0F), {}, kFrame_s, p);
+  CHECK(space.behind_free_m(p) == 0.0F);
 }
 
 TEST_CASE("evidence ages out; the grid follows a robot that drives far", "[free_space]") {
@@ -135,18 +174,18 @@ TEST_CASE("the grid's step allocates nothing", "[free_space]") {
   CHECK(limit >= 0.0F);
 }
 
-TEST_CASE("a point that may have drifted is cleared only by a cone that holds its drift too", "[free_space]") {
+TEST_CASE("a point that may have drifted is cleared only by a cone that holds its drift too", "[drift]") {
   // Sonar 7 (front left) hears something 0.6 m out: five points across its
   // cone, the outer two 4 degrees in from its edges. The robot goes 5 cm
   // forward and back (no net motion, 0.1 m of it), then sonar 7 hears 1.2 m.
-  const auto points_at = [](float share) {
+  const auto points_at = [](float share, float reading_m) {
     SafetyParams p;
     p.memory_drift_share = share;
     ObstacleMemory m;
     m.update(sonar_alone(7, 0.6F), {}, 0.0F, p);
     m.update(sonar_alone(-1, 0.0F), {0.5F, 0.0F}, 0.25F, p);
     m.update(sonar_alone(-1, 0.0F), {-0.5F, 0.0F}, 0.25F, p);
-    m.update(sonar_alone(7, 1.2F), {}, 0.0F, p);
+    m.update(sonar_alone(7, reading_m), {}, 0.0F, p);
     int at_old_range = 0;
     for (int i = 0; i < m.size(); ++i) {
       at_old_range += std::abs(std::hypot(m.point(i).x_m - 0.15F, m.point(i).y_m - 0.075F) - 0.6F) < 1e-3F ? 1 : 0;
@@ -154,8 +193,13 @@ TEST_CASE("a point that may have drifted is cleared only by a cone that holds it
     return at_old_range;
   };
   // Taken where the dead reckoning put them, all five are heard past.
-  CHECK(points_at(0.0F) == 0);
+  CHECK(points_at(0.0F, 1.2F) == 0);
   // At half the motion (5 cm), the outer two lie 0.042 m inside the edges,
   // less than their radius (0.042) and drift: they stay.
-  CHECK(points_at(0.5F) == 2);
+  CHECK(points_at(0.5F, 1.2F) == 2);
+  // A reading of 0.68 m is past the points by 8 cm, 5 cm more than the
+  // echo's noise: enough for points where they were put, not for points
+  // that may lie 5 cm farther.
+  CHECK(points_at(0.0F, 0.68F) == 0);
+  CHECK(points_at(0.5F, 0.68F) == 5);
 }

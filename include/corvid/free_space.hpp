@@ -9,7 +9,9 @@
 // back face, for `turn_lookahead_s`, on cells measured free or driven over
 // within that long; unknown counts as occupied. Ground seen free by the
 // front or side sonars before a turn counts, which the driven trail alone
-// (driven_trail.hpp) does not know.
+// (driven_trail.hpp) does not know. The escape (escape_trail_s) still
+// backs over that trail whatever the grid says, held to the back pair's own
+// readings: the way out of a deadlock stays open.
 //
 // The grid lives in the frame of the commanded motion's dead reckoning and
 // is shifted by whole cells to stay centred on the robot. A cell counts as
@@ -51,8 +53,11 @@ class FreeSpace {
   // on that ground for turn_lookahead_s; 1 when the rule is off.
   float back_limit(const SafetyParams& params) const;
 
-  // A stall: `advance_m` of commanded motion did not happen.
-  void undo(float advance_m);
+  // A stall: `advance_m` of commanded motion over the last `over_s` did
+  // not happen. What was marked in that time was marked from where the
+  // robot was not: it goes back to unknown (ground known before is lost
+  // with it; a stall is no time to trust the dead reckoning).
+  void undo(float advance_m, float over_s);
 
   // Cells with evidence within `within_s` (tests, the status).
   int free_cells(float within_s) const;
@@ -65,10 +70,17 @@ class FreeSpace {
   void recentre();
   void mark_footprint();
   void mark_cone(int sonar, float free_m);
-  void mark_echo(int sonar, float range_m);
+  // Every cell the arc at `range_m` touches, or with `from_body` every
+  // cell of the cone out to it, made unknown.
+  void mark_echo(int sonar, float range_m, bool from_body);
 
   float x_m_ = 0.0F, y_m_ = 0.0F, cos_h_ = 1.0F, sin_h_ = 0.0F;
+  // Seconds since the reset, rebased now and then so that a float keeps
+  // a frame's resolution over months of running.
   float now_s_ = 0.0F;
+  // Off, it keeps nothing: turned on again by a reload, what it held
+  // would stand at a pose long since wrong.
+  bool active_ = false;
   std::array<float, static_cast<std::size_t>(kCells* kCells)> seen_s_{};
 };
 

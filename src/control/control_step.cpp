@@ -70,7 +70,7 @@ void ControlStep::watch_for_stall(const Frame& frame, float dt_s, const SafetyPa
     // not happen: what was behind a robot pushing forward is no nearer.
     memory_.undo(found.travel_m, found.over_s);
     trail_.undo(found.travel_m, found.over_s);
-    free_space_.undo(found.travel_m);
+    free_space_.undo(found.travel_m, found.over_s);
     memory_.feel(found.direction, safety);
     stalled_ = found.direction;
     stalled_s_ = 0.0F;

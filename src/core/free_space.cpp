@@ -27,6 +27,9 @@ constexpr float kLead_m = 0.03F;
 // cell it crosses is missed, from this far in from either side (the driven
 // trail's allowance for a footprint a little askew).
 constexpr float kSample_m = FreeSpace::kCell_m / 2.0F;
+// The clock is taken back by this much once it reaches twice it: float
+// seconds keep 0.2 ms of resolution up to there.
+constexpr float kRebase_s = 3600.0F;
 constexpr float kSideIn_m = 0.02F;
 
 }  // namespace
@@ -37,6 +40,7 @@ void FreeSpace::reset() {
   cos_h_ = 1.0F;
   sin_h_ = 0.0F;
   now_s_ = 0.0F;
+  active_ = false;
 }
 
 void FreeSpace::to_grid(float x_m, float y_m, float& gx, float& gy) const {
@@ -131,21 +135,35 @@ void FreeSpace::mark_cone(int sonar, float free_m) {
                  kHalfDiagonal_m, [this](int i, int j) { cell(i, j) = now_s_; });
 }
 
-void FreeSpace::mark_echo(int sonar, float range_m) {
+void FreeSpace::mark_echo(int sonar, float range_m, bool from_body) {
   const SonarPlacement& p = kSonarPlacements[static_cast<std::size_t>(sonar)];
   float sx = 0.0F, sy = 0.0F;
   to_grid(static_cast<float>(p.x_m), static_cast<float>(p.y_m), sx, sy);
   const float axis = static_cast<float>(p.axis_deg) * kDegree;
   const float ac = std::cos(axis), as = std::sin(axis);
   // Somewhere on the arc, edges included: any cell the arc touches.
-  for_cone_cells(sx, sy, cos_h_ * ac - sin_h_ * as, sin_h_ * ac + cos_h_ * as,
-                 std::max(0.0F, range_m - kHeardPast_m - kHalfDiagonal_m), range_m + kHalfDiagonal_m, -kHalfDiagonal_m,
-                 [this](int i, int j) { cell(i, j) = kUnknown; });
+  const float near_m = from_body ? 0.0F : std::max(0.0F, range_m - kHeardPast_m - kHalfDiagonal_m);
+  for_cone_cells(sx, sy, cos_h_ * ac - sin_h_ * as, sin_h_ * ac + cos_h_ * as, near_m, range_m + kHalfDiagonal_m,
+                 -kHalfDiagonal_m, [this](int i, int j) { cell(i, j) = kUnknown; });
 }
 
 void FreeSpace::update(const Frame& frame, MotorState commanded, float dt_s, const SafetyParams& params) {
-  if (!params.enabled || params.back_evidence_s <= 0.0F) return;
+  if (!params.enabled || params.back_evidence_s <= 0.0F) {
+    if (active_) reset();
+    return;
+  }
+  active_ = true;
+  if (!std::isfinite(dt_s) || !std::isfinite(commanded.forward) || !std::isfinite(commanded.turn)) {
+    // No motion to reckon with: nothing known stays where it was.
+    reset();
+    active_ = true;
+    return;
+  }
   now_s_ += dt_s;
+  if (now_s_ >= 2.0F * kRebase_s) {
+    now_s_ -= kRebase_s;
+    for (float& t : seen_s_) t -= kRebase_s;
+  }
   const FrameMotion motion(commanded, dt_s, params);
   x_m_ += motion.advance_m * cos_h_;
   y_m_ += motion.advance_m * sin_h_;
@@ -168,14 +186,27 @@ void FreeSpace::update(const Frame& frame, MotorState commanded, float dt_s, con
   for (int i = 0; i < kSensorCount; ++i) {
     const auto slot = static_cast<std::size_t>(i);
     if (!carries_distance(frame.status[slot])) continue;
-    const float range_m = frame.status[slot] == SensorStatus::below_minimum ? 0.0F : frame.distances_m(i);
-    if (range_m <= kReach_m + kHeardPast_m) mark_echo(i, range_m);
+    const bool too_close =
+        frame.status[slot] == SensorStatus::below_minimum || frame.distances_m(i) < params.inside_minimum_answer_m;
+    if (too_close) {
+      // Something anywhere from the body's edge out to the reading: the
+      // whole near cone is unknown.
+      mark_echo(i, std::max(frame.distances_m(i), params.inside_minimum_answer_m), true);
+    } else if (frame.distances_m(i) <= kReach_m + kHeardPast_m) {
+      mark_echo(i, frame.distances_m(i), false);
+    }
   }
 }
 
-void FreeSpace::undo(float advance_m) {
+void FreeSpace::undo(float advance_m, float over_s) {
+  if (!active_) return;
   x_m_ -= advance_m * cos_h_;
   y_m_ -= advance_m * sin_h_;
+  const float since = now_s_ - over_s;
+  for (float& t : seen_s_) {
+    if (t >= since) t = kUnknown;
+  }
+  mark_footprint();
 }
 
 float FreeSpace::behind_free_m(const SafetyParams& params) const {
@@ -189,7 +220,9 @@ float FreeSpace::behind_free_m(const SafetyParams& params) const {
       const float y = -half_m + 2.0F * half_m * static_cast<float>(k) / static_cast<float>(across);
       float gx = 0.0F, gy = 0.0F;
       to_grid(x, y, gx, gy);
-      if (!(seen(gx, gy) >= since)) return depth;
+      // The sample stands for the band from depth to depth + kSample_m;
+      // half of it is all a rotated grid's cell edge can be trusted for.
+      if (!(seen(gx, gy) >= since)) return std::max(0.0F, depth - kSample_m / 2.0F);
     }
   }
   return stopping_m;

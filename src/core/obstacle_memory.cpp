@@ -268,7 +268,9 @@ void ObstacleMemory::update(const Frame& frame, MotorState commanded, float dt_s
     for (int j = count_ - 1; j >= 0; --j) {
       const RememberedPoint& p = points_[static_cast<std::size_t>(j)];
       const float dx = p.x_m - a.x_m, dy = p.y_m - a.y_m;
-      if (dx * dx + dy * dy >= past_m * past_m) continue;
+      // A point that may have drifted may lie that much farther too.
+      const float within_m = past_m - p.drift_m;
+      if (within_m <= 0.0F || dx * dx + dy * dy >= within_m * within_m) continue;
       const float need_m = p.drift_m + (p.too_close ? 0.0F : p.radius_m - kRounding_m);
       if (!inside_wedge(a, dx, dy, need_m)) continue;
       const float along = a.cos_a * p.heard_x + a.sin_a * p.heard_y;

@@ -220,8 +220,8 @@ const std::vector<Row>& rows() {
                        "Backing is allowed only over ground with evidence of free space from within this long: "
                        "cells (5 cm) that a sonar's cone held whole nearer than its reading, or that the body "
                        "covered; unknown ground counts as occupied, and an echo makes its arc unknown again. "
-                       "Unlike back_over_trail_s, ground the front or side sonars saw free before a turn counts. "
-                       "0 turns the rule off.",
+                       "Unlike back_over_trail_s, ground the front or side sonars saw free before a turn counts; "
+                       "the escape (escape_trail_s) still backs over the body's own trail. 0 turns the rule off.",
                        step));
     t.push_back(number("safety.memory_drift_share", CORVID_AT(planner.safety.memory_drift_share), {0.0}, {1.0}, "",
                        "A remembered point may lie this share of the motion since it was placed (distance driven "
