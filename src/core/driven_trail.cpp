@@ -1,5 +1,6 @@
 #include "corvid/driven_trail.hpp"
 
+#include "corvid/backing.hpp"
 #include "corvid/body.hpp"
 
 #include <algorithm>
@@ -14,15 +15,11 @@ constexpr float kHalfWidth_m = static_cast<float>(kBodyWidth_m) / 2.0F;
 // this much: close enough that neighbouring footprints overlap whole.
 constexpr float kSpacing_m = 0.05F;
 const float kCosSpacing = std::cos(0.15F);
-// The commanded motion the poses are moved by leads the tracks' ramp by
-// about 2 cm a step while speeding up: a kept footprint may lie that much
-// farther back than the robot really was. Each is taken this much shorter
-// at either end.
-constexpr float kLead_m = 0.03F;
-// Backing is judged along three lines: the middle and this far in from
-// either side, so that a footprint a few hundredths of a radian askew from
-// the robot's still carries its edges.
-constexpr float kSideIn_m = 0.02F;
+// Backing is judged along three lines: the middle and backing::kSideIn_m
+// in from either side.
+using backing::keeping_on;
+using backing::kLead_m;
+using backing::kSideIn_m;
 // Each pass over the poses may extend the reach by one footprint; bounded,
 // as the loop's time must be (oldest-first order usually needs one or two).
 constexpr int kPasses = 4;
@@ -48,14 +45,6 @@ void inside(float y0, float px, float py, float c, float s, float a, float b, fl
     lo = std::max(lo, std::min(x0, x1));
     hi = std::min(hi, std::max(x0, x1));
   }
-}
-
-// The backward speed that keeps the back face on `free_m` of ground over
-// the stopping time.
-float keeping_on(float free_m, const SafetyParams& params) {
-  const float stopping_m = params.full_speed_mps * params.turn_lookahead_s;
-  if (!(stopping_m > 0.0F)) return 1.0F;
-  return std::clamp(free_m / stopping_m, 0.0F, 1.0F);
 }
 
 }  // namespace

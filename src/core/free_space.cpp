@@ -1,5 +1,6 @@
 #include "corvid/free_space.hpp"
 
+#include "corvid/backing.hpp"
 #include "corvid/body.hpp"
 
 #include <algorithm>
@@ -20,17 +21,17 @@ constexpr float kRecentre_m = 0.4F;
 // Half a cell's diagonal: a cell whose centre lies this far inside a region
 // lies inside it whole.
 const float kHalfDiagonal_m = FreeSpace::kCell_m * std::sqrt(0.5F);
-// The commanded motion leads the tracks' ramp (driven_trail.cpp's kLead_m):
-// the footprint is taken this much shorter at either end.
-constexpr float kLead_m = 0.03F;
+// The footprint is taken backing::kLead_m short at either end, and the
+// back path judged from backing::kSideIn_m in from either side, as the
+// driven trail's are.
+using backing::kLead_m;
+using backing::kSideIn_m;
 // The back path is sampled at this spacing, across and along, so that no
-// cell it crosses is missed, from this far in from either side (the driven
-// trail's allowance for a footprint a little askew).
+// cell it crosses is missed.
 constexpr float kSample_m = FreeSpace::kCell_m / 2.0F;
 // The clock is taken back by this much once it reaches twice it: float
 // seconds keep 0.2 ms of resolution up to there.
 constexpr float kRebase_s = 3600.0F;
-constexpr float kSideIn_m = 0.02F;
 
 }  // namespace
 
@@ -230,9 +231,7 @@ float FreeSpace::behind_free_m(const SafetyParams& params) const {
 
 float FreeSpace::back_limit(const SafetyParams& params) const {
   if (!params.enabled || params.back_evidence_s <= 0.0F) return 1.0F;
-  const float stopping_m = params.full_speed_mps * params.turn_lookahead_s;
-  if (!(stopping_m > 0.0F)) return 1.0F;
-  return std::clamp(behind_free_m(params) / stopping_m, 0.0F, 1.0F);
+  return backing::keeping_on(behind_free_m(params), params);
 }
 
 int FreeSpace::free_cells(float within_s) const {
