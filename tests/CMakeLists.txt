@@ -221,6 +221,11 @@ if(NOT CMAKE_CROSSCOMPILING)
   # The workstation round trip: pull-log, corvid-train, deploy --model, the gate.
   add_test(NAME workstation COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/workstation_test.sh ${PROJECT_BINARY_DIR}
                                     ${PROJECT_SOURCE_DIR})
+  # Every command block of README.md and docs/, run against the simulated
+  # robot or named with why it cannot run here (host only: the docs'
+  # build/host paths).
+  add_test(NAME docs_commands COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_commands_test.py
+                                      ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/docs_commands)
   add_test(NAME deploy COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   # Experiment shards with GNU parallel, locally and over SSH to loopback.
   add_test(NAME shards COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/shards_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
@@ -255,7 +260,7 @@ endif()
 # Locked together they still run beside the rest (natively 147 s of the
 # suite's 307).
 foreach(test daemon dashboard dashboard_streams faults_bus faults_loop faults_model faults_serial faults_sonar deploy experiment
-             faults_leg shards sweep)
+             faults_leg shards sweep docs_commands)
   if(TEST ${test} AND NOT CMAKE_CROSSCOMPILING)
     set_property(TEST ${test} APPEND PROPERTY RESOURCE_LOCK corvid_wall_clock)
   endif()

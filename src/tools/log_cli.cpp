@@ -319,7 +319,10 @@ int plot_cmd(const std::string& dir, const std::string& out_dir, const std::stri
   if (pid == 0) {
     // Debian's python3, where python3-matplotlib is (not a virtualenv's
     // that PATH may name first); the package does not need python3 itself.
-    ::execl("/usr/bin/python3", "python3", script.c_str(), csv.c_str(), out_dir.c_str(), static_cast<char*>(nullptr));
+    // argv[0] is the whole path: given a bare name, python finds its
+    // prefix, site-packages and all, through PATH (a pyenv's, say).
+    ::execl("/usr/bin/python3", "/usr/bin/python3", script.c_str(), csv.c_str(), out_dir.c_str(),
+            static_cast<char*>(nullptr));
     std::fprintf(stderr, "corvid-log: cannot run %s: %s\n", script.c_str(), std::strerror(errno));
     ::_exit(127);
   }
