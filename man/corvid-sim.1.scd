@@ -31,6 +31,12 @@ threads; only the wall time changes. *--homing* _N_ teaches each seed a
 place at a random pose and, after every phase, homes to it from _N_
 random starts for *--homing-steps* steps, beside a random walk and the
 oracle from the same starts; nothing else the run measures changes.
+*--teach-programmed* _N_ teaches each of the three goals by _N_ examples
+(the test log's frames where its programmed reward is highest, 3 s
+apart) and after every phase pursues the taught goal and the programmed
+one from the same start, both scored on the programmed reward, beside a
+random walk from there: the share of the programmed gain that showing
+keeps. It too changes nothing else.
 
 *--learner* _NAME_ runs another learner than the thesis's: options joined
 by *+*, such as *progress*, *disagreement*, *ensemble=5*, *risk=1*,

@@ -85,6 +85,7 @@ set(corvid_test_sources
   test_stop_helper.cpp
   test_durable_rename.cpp
   test_yardstick.cpp
+  test_teaching.cpp
 )
 # Compiled eight files to a unit: the test files instantiate the same
 # Catch2, Eigen, JSON and spdlog templates, and generating that code once

@@ -59,7 +59,7 @@ class FreeSpace {
   // with it; a stall is no time to trust the dead reckoning).
   void undo(float advance_m, float over_s);
 
-  // Cells with evidence within `within_s` (tests, the status).
+  // Cells with evidence within `within_s` (the tests count them).
   int free_cells(float within_s) const;
 
  private:

@@ -113,6 +113,7 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   if (o.no_generalization) config.generalization_pairs.clear();
   config.homing.runs = o.homing;
   config.homing.steps = o.homing_steps;
+  config.teach_programmed = o.teach_programmed;
   // Issue 23: the robot does not stop at the thesis's 5000 steps.
   if (o.lifetime) config.phase_steps.insert(config.phase_steps.end(), {20000, 50000});
   o.settings.apply(*world, config.sim);

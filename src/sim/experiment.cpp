@@ -6,6 +6,7 @@
 #include "corvid/sim/training_threads.hpp"
 #include "experiment_rig.hpp"
 #include "homing_trial.hpp"
+#include "teaching_trial.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -113,7 +114,9 @@ std::uint64_t protocol_steps(const ExperimentConfig& c) {
   const auto exploration = static_cast<std::uint64_t>(1.03 * (c.test_log_pairs + largest));
   const auto homing = static_cast<std::uint64_t>(c.homing.runs) * static_cast<std::uint64_t>(c.homing.steps) *
                       (phases + 1U + (c.oracle ? 1U : 0U));
-  return homing + static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
+  // A random walk per goal, then two runs per goal and phase.
+  const auto teaching = c.teach_programmed > 0 ? kGoalCount * (1U + 2U * phases) * c.evaluation_steps : 0U;
+  return homing + teaching + static_cast<std::uint64_t>(c.phase_steps.empty() ? 0 : c.phase_steps.back()) +
          evaluations * (c.oracle ? 3U + c.oracle_depths.size() + c.oracle_held_steps.size() : 1U) + exploration;
 }
 
@@ -183,6 +186,8 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
   Rig rig(world, config, seed);
   std::unique_ptr<HomingTrial> homing;
   if (config.homing.runs > 0) homing = std::make_unique<HomingTrial>(world, config, seed);
+  std::unique_ptr<TeachingTrial> teaching;
+  if (config.teach_programmed > 0) teaching = std::make_unique<TeachingTrial>(world, config, seed, test_log.frames);
   std::ofstream probe_file;
   std::unique_ptr<CollisionProbe> probe;
   if (!config.collision_log_directory.empty()) {
@@ -344,6 +349,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
       }
     }
     if (homing) homing->phase(learned, progress);
+    if (teaching) teaching->phase(learned, progress);
     if (log) {
       for (const auto& f : phase_frames) log->append(f);
     }
@@ -379,6 +385,7 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
     }
   }
   if (homing) result.homing = homing->finish(progress);
+  if (teaching) result.teaching = teaching->result();
   if (log) log->sync();
   result.plan_step_us = time_plan_step(rig.step.planner(), learned, rig.step.last().record.frame);
   result.training_seconds = training_seconds;

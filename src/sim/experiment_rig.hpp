@@ -19,8 +19,8 @@ inline constexpr std::int64_t kPeriodNs = 300'000'000;
 inline constexpr double kPeriod_s = 0.3;
 
 // Seeds of a seed's independent random streams: the protocol's own robot,
-// the oracle's twin, the test log, the generalisation log and the homing
-// trial never share one, so adding or removing one part changes none of the others.
+// the oracle's twin, the test log, the generalisation log, the homing and
+// the teaching trials never share one, so adding or removing one part changes none of the others.
 enum class Stream : std::uint64_t {
   test_log = 1,
   generalization_log = 2,
@@ -29,6 +29,7 @@ enum class Stream : std::uint64_t {
   generalization_selection = 5,
   homing = 6,
   homing_oracle = 7,
+  teaching = 8,
 };
 inline std::uint64_t stream_seed(std::uint64_t seed, Stream s) {
   return seed * 1'000'003U + static_cast<std::uint64_t>(s) * 7'777'777U + 11U;

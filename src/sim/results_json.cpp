@@ -4,6 +4,7 @@
 #include "experiment_rig.hpp"
 #include "homing_json.hpp"
 #include "results_yardstick.hpp"
+#include "teaching_json.hpp"
 
 namespace corvid::sim {
 
@@ -314,6 +315,8 @@ json results_json(const RunDescription& run, const std::vector<SeedResult>& resu
     homing.arrive_m = h.at("arrive_m");
     out["homing"] = homing_results_json(results, homing);
   }
+  const json teaching = teaching_results_json(results);
+  if (!teaching.is_null()) out["teaching"] = teaching;
   return out;
 }
 

@@ -3,6 +3,7 @@
 
 #include "homing_json.hpp"
 #include "results_yardstick.hpp"
+#include "teaching_json.hpp"
 
 #include <iomanip>
 #include <sstream>
@@ -113,6 +114,7 @@ void print_table(std::ostream& out, const json& r) {
   }
   print_yardstick(out, r);
   print_homing(out, r);
+  print_teaching(out, r);
   out << "thesis (real robot, phase 4): hold -0.25, maximize 8.1 -> 8.65, keep forward -0.5, direction ~64 %\n";
   out.unsetf(std::ios::floatfield);
 }

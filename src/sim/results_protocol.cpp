@@ -92,6 +92,7 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
   if_not("governor_stall_detection", g.stall_detection, shipped.stall_detection);
   if_not("governor_memory_drift_share", g.memory_drift_share, shipped.memory_drift_share);
   if_not("governor_back_evidence_s", g.back_evidence_s, shipped.back_evidence_s);
+  if (c.teach_programmed > 0) j["teach_programmed"] = c.teach_programmed;
   if (c.homing.runs > 0) {
     j["homing"] = {{"runs", c.homing.runs}, {"steps", c.homing.steps}, {"arrive_m", c.homing.arrive_m}};
   }

@@ -2,6 +2,7 @@
 
 #include "corvid/sim/sim_settings.hpp"
 #include "homing_json.hpp"
+#include "teaching_json.hpp"
 
 #include <cmath>
 #include <limits>
@@ -244,6 +245,7 @@ json seed_json(const SeedResult& r) {
            {"total_steps", r.total_steps}};
   if (r.envelope) out["envelope"] = envelope_json(*r.envelope);
   if (r.homing) out["homing"] = homing_seed_json(*r.homing);
+  if (r.teaching) out["teaching"] = teaching_seed_json(*r.teaching);
   return out;
 }
 
@@ -283,6 +285,7 @@ Result<SeedResult> seed_from_json(const json& j) {
     r.test_log_safety = tally_from(j, "test_log_safety");
     if (j.contains("envelope")) r.envelope = envelope_from(j.at("envelope"));
     if (j.contains("homing")) r.homing = homing_from(j.at("homing"));
+    if (j.contains("teaching")) r.teaching = teaching_from(j.at("teaching"));
     r.wall_seconds = j.at("wall_seconds");
     r.training_seconds = j.at("training_seconds");
     // Seeds written before the selections were recorded have none.

@@ -2,6 +2,7 @@
 
 #include "corvid/obstacle_memory.hpp"
 #include "corvid/sim/experiment.hpp"
+#include "corvid/taught_goal.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -64,6 +65,12 @@ CLI::App* add_experiment_subcommand(CLI::App& app, Options& o) {
   exp->add_option("--homing-steps", o.homing_steps, "steps a homing run may take")
       ->capture_default_str()
       ->check(CLI::Range(1, 100000));
+  exp->add_option("--teach-programmed", o.teach_programmed,
+                  "teach each of the three goals by this many examples, the test log's frames where its programmed "
+                  "reward is highest; after every phase pursue it and score it on the programmed reward, beside the "
+                  "programmed goal and a random walk from the same start (0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, kMaxTaughtExamples));
   exp->add_flag("--no-generalization", o.no_generalization,
                 "skip the generalisation analysis (most of a seed's training time)");
   exp->add_option(

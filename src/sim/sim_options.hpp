@@ -39,6 +39,7 @@ struct Options {
   int jobs = static_cast<int>(std::max(1U, std::thread::hardware_concurrency()));
   bool quick = false, no_oracle = false, no_generalization = false, lifetime = false;
   int homing = 0, homing_steps = 1000;
+  int teach_programmed = 0;
   SettingFlags settings;  // how the room, the chips and the tracks part from the thesis's model
   bool envelope = false;
   bool no_stall_detection = false;

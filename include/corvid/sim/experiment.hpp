@@ -12,6 +12,7 @@
 #include "corvid/sim/homing.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/safety_tally.hpp"
+#include "corvid/sim/teaching.hpp"
 #include "corvid/sim/world.hpp"
 #include "corvid/trainer.hpp"
 
@@ -131,6 +132,9 @@ struct ExperimentConfig {
   std::string collision_log_directory;
   // A place taught at the start, homed to after each phase (homing.hpp).
   HomingConfig homing;
+  // Each programmed goal also taught by this many examples and pursued so
+  // after every phase (teaching.hpp), at most kMaxTaughtExamples. 0: not.
+  int teach_programmed = 0;
 };
 
 // The --quick protocol for tests and smoke runs: same phases, short
@@ -253,7 +257,8 @@ struct SeedResult {
   SafetyTally test_log_safety;
   // The seed's robot, when drawn from the envelope (ExperimentConfig::envelope).
   std::optional<SimConfig> envelope;
-  std::optional<SeedHoming> homing;  // when the protocol homes
+  std::optional<SeedHoming> homing;      // when the protocol homes
+  std::optional<SeedTeaching> teaching;  // when the protocol teaches the programmed goals
   double wall_seconds = 0.0;
   double training_seconds = 0.0;  // of wall_seconds: model selections
   std::vector<SelectionRecord> selections;
