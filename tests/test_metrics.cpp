@@ -1,4 +1,5 @@
 #include "corvid/metrics.hpp"
+#include "corvid/statistics.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -92,4 +93,43 @@ TEST_CASE("over seeds: Student's t with n - 1 degrees of freedom") {
   const SeedSummary one = summarize_seeds({7.0});
   CHECK(one.mean == 7.0);
   CHECK(one.ci95 == 0.0);
+}
+
+TEST_CASE("Student's t two-sided p against the tables; Holm's step-down; a bootstrap that repeats") {
+  // t(0.975, df) from the tables gives p = 0.05 at every df.
+  CHECK(student_t_two_sided_p(12.706205, 1) == Approx(0.05).epsilon(1e-5));
+  CHECK(student_t_two_sided_p(2.262157, 9) == Approx(0.05).epsilon(1e-5));
+  CHECK(student_t_two_sided_p(-2.093024, 19) == Approx(0.05).epsilon(1e-5));
+  CHECK(student_t_two_sided_p(1.959964, 1000000) == Approx(0.05).epsilon(1e-4));
+  CHECK(student_t_two_sided_p(3.0, 5) == Approx(0.030099).epsilon(1e-4));
+  CHECK(student_t_two_sided_p(2.0, 10) == Approx(0.073388).epsilon(1e-4));
+  CHECK(student_t_two_sided_p(0.0, 4) == Approx(1.0));
+  CHECK(std::isnan(student_t_two_sided_p(1.0, 0)));
+
+  // Sorted 0.01, 0.03, 0.04: times 3, 2, 1, never below the one before.
+  const auto holm = holm_adjust({0.01, 0.04, 0.03});
+  REQUIRE(holm.size() == 3);
+  CHECK(holm[0] == Approx(0.03));
+  CHECK(holm[1] == Approx(0.06));
+  CHECK(holm[2] == Approx(0.06));
+  CHECK(holm_adjust({0.5, 0.9}) == std::vector<double>{1.0, 1.0});
+  CHECK(holm_adjust({}).empty());
+
+  const std::vector<double> x{1, 2, 3, 4, 5, 6, 7, 8, 9, 10};
+  const auto mean = [&](const std::vector<std::size_t>& pick) {
+    double s = 0.0;
+    for (std::size_t i : pick) s += x[i];
+    return s / static_cast<double>(pick.size());
+  };
+  const auto [lo, hi] = bootstrap_interval(x.size(), mean);
+  CHECK(lo < 5.5);
+  CHECK(hi > 5.5);
+  CHECK(lo > 3.0);  // the mean's spread, not the values': sd 3.03 / sqrt(10) = 0.96
+  CHECK(hi < 8.0);
+  const auto again = bootstrap_interval(x.size(), mean);
+  CHECK(again.first == lo);
+  CHECK(again.second == hi);
+  const auto constant = bootstrap_interval(5, [](const std::vector<std::size_t>&) { return 2.0; });
+  CHECK(constant.first == 2.0);
+  CHECK(constant.second == 2.0);
 }

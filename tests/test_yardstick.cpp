@@ -256,3 +256,83 @@ TEST_CASE("compare carries the first learner's oracle rows and ceilings, which -
   CHECK_THAT(plain, !Catch::Contains("oracle, exact"));
   CHECK_THAT(plain, !Catch::Contains("ceilings"));
 }
+
+namespace {
+
+// Five seeds' rewards for each goal, and the oracles' in the last phase.
+json endpoint_results(const std::vector<std::vector<double>>& learned) {
+  auto seeds = [](const std::vector<double>& v) {
+    double mean = 0.0;
+    for (double x : v) mean += x / static_cast<double>(v.size());
+    return json{{"mean", mean}, {"ci95", 0.0}, {"per_seed", v}};
+  };
+  auto same = [&](double x) { return seeds(std::vector<double>(5, x)); };
+  auto goals = [](const json& h, const json& m, const json& k) {
+    return json{{"hold_distance", h}, {"maximize_distances", m}, {"keep_forward_distance", k}};
+  };
+  const json accuracy{{"direction_accuracy", {{"all", same(0.6)}}},
+                      {"rmse_cm", {{"model", same(3.0)}, {"naive", same(4.0)}}}};
+  const json first{{"phase", 1}, {"goals", goals(same(-0.8), same(7.5), same(-1.0))}, {"test_log", accuracy}};
+  const json last{{"phase", 4},
+                  {"goals", goals(seeds(learned[0]), seeds(learned[1]), seeds(learned[2]))},
+                  {"test_log", accuracy},
+                  {"collisions_per_1000_steps", same(0.0)},
+                  {"forward_blocked_share", same(0.0)},
+                  {"oracle", {{"goals", goals(same(-0.4), same(8.5), same(-0.2))}}},
+                  {"oracle_clamped", {{"goals", goals(same(-0.5), same(8.4), same(-0.3))}}}};
+  return json{{"world", "w"},
+              {"seeds", {1, 2, 3, 4, 5}},
+              {"protocol", {{"learner", {{"name", "x"}}}}},
+              {"phases", json::array({first, last})},
+              {"training_seconds_per_seed", same(1.0)}};
+}
+
+}  // namespace
+
+TEST_CASE("deciding: Holm over a phase's three goals, the primary endpoint bootstrapped and non-inferior") {
+  // The baseline reaches half the achievable gain on every goal and seed:
+  // hold (-0.6 + 0.8) / (-0.4 + 0.8), maximize 0.5 / 1, keep forward 0.4 / 0.8.
+  const json base =
+      endpoint_results({std::vector<double>(5, -0.6), std::vector<double>(5, 8.0), std::vector<double>(5, -0.6)});
+  // Hold better by 0.055 on average (p 7.5e-6), maximize by 0.08 with one
+  // seed a little worse (p 0.027), keep forward the same.
+  const json option = endpoint_results(
+      {{-0.55, -0.54, -0.545, -0.548, -0.542}, {8.10, 8.12, 8.08, 8.11, 7.99}, std::vector<double>(5, -0.6)});
+  const json c = compare_json({{"base", base}, {"option", option}});
+  const json& goals = c["learners"][1]["paired"][1]["goals"];
+  CHECK(goals["hold_distance"]["p"].get<double>() == Approx(7.523e-6).epsilon(1e-3));
+  CHECK(goals["maximize_distances"]["p"].get<double>() == Approx(0.026997).epsilon(1e-3));
+  // Sorted: hold x 3, maximize x 2 = 0.054, keep forward (p 1) x 1.
+  CHECK(goals["hold_distance"]["p_holm"].get<double>() == Approx(3 * 7.523e-6).epsilon(1e-3));
+  CHECK(goals["maximize_distances"]["p_holm"].get<double>() == Approx(2 * 0.026997).epsilon(1e-3));
+  CHECK(goals["keep_forward_distance"]["p_holm"].get<double>() == Approx(1.0));
+  // The interval alone says better; the family does not hold the claim.
+  CHECK(goals["maximize_distances"]["verdict"] == "better");
+  CHECK(goals["maximize_distances"]["holm_verdict"] == "n.s.");
+  CHECK(goals["hold_distance"]["holm_verdict"] == "better");
+  CHECK_THAT(compare_markdown(c), Catch::Contains("n.s."));
+
+  // The endpoint: the three shares' mean, against the exact oracle (its
+  // mean is the better).
+  const json& b = c["learners"][0]["primary"];
+  CHECK(b["mean"].get<double>() == Approx(0.5));
+  CHECK(b["low"].get<double>() == Approx(0.5));  // the same every seed: no spread to resample
+  CHECK(b["high"].get<double>() == Approx(0.5));
+  const double expected = ((0.2 + 0.055) / 0.4 + (0.5 + 0.08) / 1.0 + 0.5) / 3.0;
+  CHECK(c["learners"][1]["primary"]["mean"].get<double>() == Approx(expected));
+  const json& d = c["learners"][1]["primary_vs_baseline"];
+  CHECK(d["mean"].get<double>() == Approx(expected - 0.5));
+  CHECK(d["low"].get<double>() > 0.0);  // every resample of these seeds gains
+  CHECK(d["high"].get<double>() < 0.2);
+  CHECK(d["verdict"] == "better");
+  CHECK(d["non_inferior"] == true);
+  CHECK(c["learners"][0]["primary_vs_baseline"].is_null());
+  // Swapped: worse beyond the margin is not non-inferior.
+  const json swapped = compare_json({{"option", option}, {"base", base}});
+  CHECK(swapped["learners"][1]["primary_vs_baseline"]["verdict"] == "worse");
+  CHECK(swapped["learners"][1]["primary_vs_baseline"]["non_inferior"] == false);
+  // Without an oracle there is no achievable gain: no endpoint, said as null.
+  json blind = base;
+  blind["phases"][1].erase("oracle");
+  CHECK(compare_json({{"base", blind}, {"option", option}})["learners"][1]["primary"].is_null());
+}

@@ -18,6 +18,7 @@ add_library(corvid_core STATIC
   experience_log.cpp
   dataset.cpp
   metrics.cpp
+  statistics.cpp
   trainer.cpp
   model_selection.cpp
   selection_growth.cpp

@@ -4,6 +4,8 @@
 #include "corvid/metrics.hpp"
 #include "corvid/reward.hpp"
 #include "corvid/sim/results_json.hpp"
+#include "corvid/statistics.hpp"
+#include "primary_endpoint.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -33,7 +35,14 @@ json paired_figure(const json& option, const json& baseline) {
   const auto paired = paired_difference(a, b);
   if (!paired) return json{{"n", 0}, {"verdict", "no pairs"}, {"error", paired.error()}};
   const PairedDifference& d = *paired;
+  // The two-sided p of the same paired t test the interval is (Holm's
+  // correction works on these).
+  const double se = d.difference.n >= 2 ? d.difference.sd / std::sqrt(static_cast<double>(d.difference.n)) : 0.0;
+  const double p = d.difference.n < 2 ? 1.0
+                   : se > 0.0 ? student_t_two_sided_p(d.difference.mean / se, static_cast<int>(d.difference.n) - 1)
+                              : (d.difference.mean == 0.0 ? 1.0 : 0.0);
   return json{{"mean", d.difference.mean},
+              {"p", p},
               {"ci95", d.difference.ci95},
               {"low", d.difference.mean - d.difference.ci95},
               {"high", d.difference.mean + d.difference.ci95},
@@ -50,6 +59,17 @@ json paired_json(const json& option, const json& baseline) {
     json goals;
     for (Goal g : kAllGoals)
       goals[to_string(g)] = paired_figure(a[p]["goals"][to_string(g)], b[p]["goals"][to_string(g)]);
+    // Three goals, three claims: each held only as Holm's correction over
+    // the three allows (family-wise 5 %).
+    std::vector<double> ps;
+    for (Goal g : kAllGoals) ps.push_back(goals[to_string(g)].value("p", 1.0));
+    const auto holm = holm_adjust(ps);
+    for (std::size_t k = 0; k < kGoalCount; ++k) {
+      json& figure = goals[to_string(kAllGoals[k])];
+      if (!figure.contains("p")) continue;
+      figure["p_holm"] = holm[k];
+      figure["holm_verdict"] = holm[k] >= 0.05 ? "n.s." : figure["verdict"];
+    }
     out.push_back({{"phase", a[p]["phase"]},
                    {"goals", goals},
                    {"direction_accuracy", paired_figure(a[p]["test_log"]["direction_accuracy"]["all"],
@@ -90,6 +110,36 @@ bool is_default_learner(json protocol_learner) {
   return protocol_learner == settings;
 }
 
+// The pre-declared primary endpoint, each learner's and against the baseline.
+std::string primary_markdown(const json& c) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(3);
+  bool header = false;
+  for (const auto& l : c["learners"]) {
+    const json& p = l.value("primary", json());
+    if (p.is_null()) continue;
+    if (!header) {
+      o << "\nPrimary endpoint (pre-declared): the mean over the three goals of the last phase's share of the "
+        << "achievable gain, [bootstrap 95 % interval over seeds]; against " << c["baseline"].get<std::string>()
+        << " paired by seed, non-inferior when the difference's lower bound is above -"
+        << c["primary_endpoint"]["non_inferiority_margin"].get<double>() << ".\n\n";
+      o << "| learner | primary endpoint | minus baseline | verdict | non-inferior |\n|---|---|---|---|---|\n";
+      header = true;
+    }
+    o << "| " << l["learner"].get<std::string>() << " | " << p["mean"].get<double>() << " [" << p["low"].get<double>()
+      << ", " << p["high"].get<double>() << "] | ";
+    const json& d = l.value("primary_vs_baseline", json());
+    if (d.is_null()) {
+      o << "- | - | - |\n";
+    } else {
+      o << std::showpos << d["mean"].get<double>() << " [" << d["low"].get<double>() << ", " << d["high"].get<double>()
+        << "]" << std::noshowpos << " | " << d["verdict"].get<std::string>() << " | "
+        << (d["non_inferior"].get<bool>() ? "yes" : "no") << " |\n";
+    }
+  }
+  return o.str();
+}
+
 // Each learner against the baseline, seed by seed, every phase.
 std::string paired_markdown(const json& c) {
   std::ostringstream o;
@@ -98,7 +148,7 @@ std::string paired_markdown(const json& c) {
     std::ostringstream s;
     s << std::showpos << std::fixed << std::setprecision(digits) << scale * d["mean"].get<double>() << " ["
       << scale * d["low"].get<double>() << ", " << scale * d["high"].get<double>() << "] "
-      << d["verdict"].get<std::string>();
+      << d.value("holm_verdict", d["verdict"]).get<std::string>();
     return s.str();
   };
   bool header = false;
@@ -109,7 +159,8 @@ std::string paired_markdown(const json& c) {
       o << "\nPaired against " << c["baseline"].get<std::string>() << ", seed by seed: the mean difference "
         << "(learner - baseline) [its 95 % Student's t interval over the "
         << (first.is_null() ? 0 : first["n"].get<int>()) << " seeds' differences]; better / worse: the interval "
-        << "lies wholly above / below 0, n.s. otherwise.\n\n";
+        << "lies wholly above / below 0 and the claim survives Holm's correction over a phase's three goals "
+        << "(p_holm < 0.05 in compare.json), n.s. otherwise.\n\n";
       o << "| learner | phase | hold distance | maximize distances | keep forward distance | direction % points |\n";
       o << "|---|---|---|---|---|---|\n";
       header = true;
@@ -207,6 +258,9 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
     vs["direction_accuracy"] = paired.empty() ? 0 : mark_of(paired.back()["direction_accuracy"]);
     l["vs_baseline"] = vs;
     l["paired"] = i == 0 ? json(nullptr) : paired;
+    l["primary"] = primary_json(runs[i].second, runs[0].second);
+    l["primary_vs_baseline"] =
+        i == 0 ? json(nullptr) : primary_paired_json(runs[i].second, runs[0].second, runs[0].second);
   }
   json out{{"world", runs.empty() ? json() : runs[0].second.value("world", json())},
            {"seeds", runs.empty() ? json() : runs[0].second.value("seeds", json())},
@@ -214,6 +268,12 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
            {"oracle_level", oracle},
            {"oracle_level_by_planner", yardstick_of(runs, "oracle_level_by_planner")},
            {"ceiling", yardstick_of(runs, "ceiling")},
+           {"primary_endpoint",
+            {{"definition",
+              "the last phase's share of the achievable gain, (learned - untrained) / (oracle - untrained), a ratio "
+              "of means over seeds per goal, averaged over the three goals; intervals: bootstrap over seeds (2000 "
+              "resamples, percentile 95 %), a learner's difference from the baseline on the same resampled seeds"},
+             {"non_inferiority_margin", kNonInferiorityMargin}}},
            {"learners", learners}};
   return out;
 }
@@ -298,6 +358,7 @@ std::string compare_markdown(const json& c) {
       << " % knowing the noise-free next reading (from the noisy last), " << pct(ceiling["true_change"])
       << " % knowing both noise-free readings.\n";
   }
+  o << primary_markdown(c);
   o << paired_markdown(c);
   return o.str();
 }
