@@ -66,6 +66,8 @@ TEST_CASE("corvidd is taught a goal where the robot stands, pursues it, lists an
     CHECK(pursuing.value("goal", "") == "dock");
     CHECK(pursuing.value("taught_goals", json::array()) == json::array({"dock"}));
     CHECK(pursuing["last_step"].value("goal", "") == "taught");
+    // Steps, and so watch and the dashboard, name it.
+    CHECK(pursuing["last_step"].value("taught_goal", "") == "dock");
     // Scored against dock's examples: an empty goal would score -2.5, no
     // goal at all 0.
     const double reward = pursuing["last_step"].value("reward", 0.0);

@@ -18,7 +18,9 @@ json distances_json(const Distances& d) {
   return a;
 }
 
-json step_json(const StepResult& r) {
+// `taught`: the name of the taught goal in use, which the step's record
+// knows only as Goal::taught.
+json step_json(const StepResult& r, const std::string& taught) {
   // An ensemble's members' spread on the action taken (0 for one model).
   float spread_m = 0.0F;
   for (int i = 0; i < kActionCount; ++i) {
@@ -43,31 +45,34 @@ json step_json(const StepResult& r) {
                     // What the trail allows whatever the sides say (safety.escape_trail_s).
                     {"escape_limit", r.room.escape_back},
                     {"points_m", points}};
-  return json{{"event", "step"},
-              {"step", r.step},
-              {"timestamp_ms", r.record.frame.timestamp_ms},
-              {"mode", to_string(r.record.mode)},
-              {"goal", to_string(r.record.goal)},
-              {"action", to_string(r.record.action)},
-              {"explored", r.record.explored},
-              {"escaping", r.escaping},
-              {"stalled", r.stalled},
-              {"halted", r.halted},
-              {"motors", {r.plan.motors.forward, r.plan.motors.turn}},
-              {"distances_m", distances_json(r.record.frame.distances_m)},
-              {"status", status},
-              {"predicted_next_m", distances_json(r.plan.predicted_next_m)},
-              {"predicted_reward", r.plan.predicted_reward},
-              {"predicted_spread_m", spread_m},
-              {"reward", r.reward},
-              {"memory", memory}};
+  json j{{"event", "step"},
+         {"step", r.step},
+         {"timestamp_ms", r.record.frame.timestamp_ms},
+         {"mode", to_string(r.record.mode)},
+         {"goal", to_string(r.record.goal)},
+         {"action", to_string(r.record.action)},
+         {"explored", r.record.explored},
+         {"escaping", r.escaping},
+         {"stalled", r.stalled},
+         {"halted", r.halted},
+         {"motors", {r.plan.motors.forward, r.plan.motors.turn}},
+         {"distances_m", distances_json(r.record.frame.distances_m)},
+         {"status", status},
+         {"predicted_next_m", distances_json(r.plan.predicted_next_m)},
+         {"predicted_reward", r.plan.predicted_reward},
+         {"predicted_spread_m", spread_m},
+         {"reward", r.reward},
+         {"memory", memory}};
+  if (r.record.goal == Goal::taught) j["taught_goal"] = taught;
+  return j;
 }
 
 }  // namespace
 
 std::string Daemon::latest_step_line() {
+  const std::string taught = taught_goal_name();  // its own lock, never under latest_mutex_
   std::lock_guard<std::mutex> lock(latest_mutex_);
-  return step_json(latest_).dump();
+  return step_json(latest_, taught).dump();
 }
 
 std::string Daemon::model_json() {
@@ -155,8 +160,9 @@ std::string Daemon::status_json() {
                 {"history_frames", m.models->layout().frames},
                 {"origin", m.origin}};
   if (latest_seq_.load() > 0) {
+    const std::string taught = taught_goal_name();
     std::lock_guard<std::mutex> lock(latest_mutex_);
-    j["last_step"] = step_json(latest_);
+    j["last_step"] = step_json(latest_, taught);
   }
   return j.dump();
 }

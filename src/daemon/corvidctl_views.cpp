@@ -67,8 +67,10 @@ void draw(const json& s, const json& status) {
     return std::string(text);
   };
   std::printf("\x1b[H\x1b[2J");
+  const std::string goal =
+      s.contains("taught_goal") ? s["taught_goal"].get<std::string>() + " (taught)" : s["goal"].get<std::string>();
   std::printf("corvid  step %llu  mode %s  goal %s  %s\n\n", s["step"].get<unsigned long long>(),
-              s["mode"].get<std::string>().c_str(), s["goal"].get<std::string>().c_str(),
+              s["mode"].get<std::string>().c_str(), goal.c_str(),
               s["halted"].get<bool>() ? "HALTED: no usable sonar" : "");
   std::printf("              7:%-18s 0:%s\n", d(7).c_str(), d(0).c_str());
   std::printf("                   +-----------+\n");

@@ -153,7 +153,8 @@ class Daemon {
   void hand_to_loop(const TaughtGoal& goal);
   std::string taught_goals_path() const;
   std::string goal_name();
-  ReloadOutcome reload();  // the slow worker's
+  std::string taught_goal_name();  // the taught goal chosen last, "" if none
+  ReloadOutcome reload();          // the slow worker's
   // The operator's mode (pause, resume, set_mode): counted, so that a
   // reload running meanwhile leaves it be.
   void set_mode_asked(ControlMode mode, bool operator_pause = false);

@@ -54,6 +54,10 @@ void Daemon::load_taught_goals_at_start() {
 std::string Daemon::goal_name() {
   const auto goal = static_cast<Goal>(goal_.load());
   if (goal != Goal::taught) return to_string(goal);
+  return taught_goal_name();
+}
+
+std::string Daemon::taught_goal_name() {
   std::lock_guard<std::mutex> lock(taught_mutex_);
   return taught_name_;
 }

@@ -162,7 +162,7 @@ function drawRoom() {
 
 function onStep(s) {
   state.step = s;
-  text("step", s.step); text("mode", s.mode); text("goal", s.goal);
+  text("step", s.step); text("mode", s.mode); text("goal", s.taught_goal ? s.taught_goal + " (taught)" : s.goal);
   $("halted").hidden = !s.halted;
   showSonars(s);
   text("action", s.action);
