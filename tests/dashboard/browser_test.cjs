@@ -159,6 +159,11 @@ async function main() {
     });
     console.log("ring matches corvidd at timestamp " + compared.timestamp + " ms: " + compared.distances.join(" "));
 
+    // A goal taught while the robot stands (disarmed) gets a button.
+    execFileSync(corvidctl, ["--socket", socket, "goal", "teach", "dock"], {encoding: "utf8"});
+    await until("a button for the taught goal", 5000,
+                () => page.evaluate(() => !!document.querySelector('button[data-taught-goal="dock"]')));
+
     // corvidd starts disarmed: the page says so, and its arm button arms.
     if (status().armed !== false) fail("corvidd started armed without --arm");
     await untilText(page, "#paused-reason", "DISARMED: not armed: a first start; corvidctl arm drives", 5000);
@@ -179,6 +184,10 @@ async function main() {
     await untilText(page, "#reply", "set_goal: ok", 5000);
     await untilText(page, "#goal", wanted, 5000);
     console.log("goal " + before + " -> " + wanted + " by a click");
+    await page.click('button[data-taught-goal="dock"]');
+    await until("corvidctl status reporting goal dock after the click", 5000, () => status().goal === "dock");
+    await untilText(page, "#goal", "dock (taught)", 5000);
+    console.log("the taught goal dock by a click");
 
     await crossOrigin(browser, origin);
 

@@ -188,9 +188,28 @@ function gateDecision(training) {
   return training.accepted + training.rejected > 0 ? "(see training)" : "no candidate yet";
 }
 
+// A button for each goal the robot was taught (corvidctl goal teach NAME),
+// made again only when the names change.
+function showTaughtGoals(names) {
+  const box = $("taught-goals");
+  if (box.dataset.names === names.join("\n")) return;
+  box.dataset.names = names.join("\n");
+  box.replaceChildren(...names.map((name) => {
+    const b = document.createElement("button");
+    b.textContent = name + " (taught)";
+    b.dataset.taughtGoal = name;
+    b.disabled = !!state.config.read_only;
+    b.addEventListener("click", () => send({request: "set_goal", goal: name}));
+    return b;
+  }));
+}
+
 function onStatus(s) {
   state.status = s;
-  text("mode", s.mode); text("goal", s.goal); text("epsilon", fixed(s.epsilon, 2));
+  const taught = s.taught_goals || [];
+  showTaughtGoals(taught);
+  text("mode", s.mode); text("goal", taught.includes(s.goal) ? s.goal + " (taught)" : s.goal);
+  text("epsilon", fixed(s.epsilon, 2));
   // Disarmed (every start is, until an operator arms it): why, in red.
   $("paused-reason").hidden = s.armed !== false;
   text("paused-reason", s.armed === false ? "DISARMED: " + (s.disarmed_reason || "not armed") : "");
