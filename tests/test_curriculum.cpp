@@ -40,6 +40,24 @@ TEST_CASE("the curriculum babbles first, then draws a goal every goal_every_step
   CHECK(seen.size() == 3);
 }
 
+TEST_CASE("with a taught goal the curriculum draws it as a fourth goal") {
+  CurriculumConfig c;
+  c.explore_steps = 100;
+  c.goal_every_steps = 10;
+  StepCommand asked;
+  asked.mode = ControlMode::curriculum;
+  // (k * 2654435761 >> 7) % 4 for k = 0..7, by hand: 0 3 2 2 1 0 0 3.
+  const Goal expected[8] = {
+      Goal::hold_distance,      Goal::taught,        Goal::keep_forward_distance, Goal::keep_forward_distance,
+      Goal::maximize_distances, Goal::hold_distance, Goal::hold_distance,         Goal::taught};
+  for (std::uint64_t k = 0; k < 8; ++k) {
+    INFO("period " << k);
+    CHECK(curriculum_command(c, 100 + 10 * k, asked, true).goal == expected[k]);
+  }
+  // Without one, never.
+  for (std::uint64_t s = 100; s < 5000; s += 10) CHECK(curriculum_command(c, s, asked).goal != Goal::taught);
+}
+
 TEST_CASE("other modes pass through the curriculum unchanged") {
   CurriculumConfig c;
   for (ControlMode m : {ControlMode::explore, ControlMode::goal, ControlMode::paused}) {

@@ -13,7 +13,11 @@
 namespace corvid {
 
 // `base` is the command the user asked for; only curriculum mode is changed.
-inline StepCommand curriculum_command(const CurriculumConfig& c, std::uint64_t step, StepCommand base) {
+// With `taught`, the loop has a taught goal (the one chosen last), and the
+// draw is among four goals, the taught one the fourth, so that a shown goal
+// is practised and learned for as the programmed ones are.
+inline StepCommand curriculum_command(const CurriculumConfig& c, std::uint64_t step, StepCommand base,
+                                      bool taught = false) {
   if (base.mode != ControlMode::curriculum) return base;
   const auto explore_steps = static_cast<std::uint64_t>(c.explore_steps);
   if (step < explore_steps) {
@@ -24,7 +28,9 @@ inline StepCommand curriculum_command(const CurriculumConfig& c, std::uint64_t s
   // A fixed pseudo-random sequence of goals (Knuth's multiplicative hash of
   // the goal period's index): no RNG shared with other threads.
   const std::uint64_t period = (step - explore_steps) / static_cast<std::uint64_t>(c.goal_every_steps);
-  base.goal = static_cast<Goal>((period * 2654435761ULL >> 7U) % kGoalCount);
+  const std::uint64_t goals = kGoalCount + (taught ? 1U : 0U);
+  const std::uint64_t drawn = (period * 2654435761ULL >> 7U) % goals;
+  base.goal = drawn == kGoalCount ? Goal::taught : static_cast<Goal>(drawn);
   return base;
 }
 

@@ -76,7 +76,7 @@ StepCommand Daemon::command_for_step() {
   }
   // The curriculum counts driven steps: a robot left disarmed for an hour
   // still babbles first once armed.
-  return curriculum_command(loop_settings_.curriculum, armed_steps_++, c);
+  return curriculum_command(loop_settings_.curriculum, armed_steps_++, c, loop_settings_.taught.examples() > 0);
 }
 
 LoopSettings loop_settings(const DaemonConfig& c) {
