@@ -129,6 +129,9 @@ TEST_CASE("taught goals: every corruption is refused with its reason") {
   b[59] = 0x41;  // dock's first mean 0.5 -> 8 m, past the cap
   CHECK(refused(b, true).find("[0, 2.5]") != std::string::npos);
   b = good;
+  b[55] = 0x80;  // dock's example of 2^31 + 3 frames
+  CHECK(refused(b, true).find("2147483651 frames") != std::string::npos);
+  b = good;
   b.insert(b.end() - 4, {0, 0});
   CHECK(refused(b, true).find("2 bytes past") != std::string::npos);
 }

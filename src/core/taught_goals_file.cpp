@@ -78,8 +78,13 @@ Result<TaughtGoals> parse_taught_goals(const std::uint8_t* data, std::size_t siz
     if ((end - at) / kTaughtExampleBytes < examples) return fail("truncated in goal " + goal_name);
     for (std::uint32_t k = 0; k < examples; ++k) {
       TaughtExample e;
-      // Past 2^30 (never written) it is refused below as any other count is.
-      e.frames = static_cast<int>(std::min<std::uint32_t>(get_u32(data + at), 1U << 30U));
+      // corvidd teaches a few frames at a time; a count past 2^30 is not
+      // one it wrote (read as int it would turn negative).
+      const std::uint32_t frames = get_u32(data + at);
+      if (frames > (1U << 30U)) {
+        return fail("goal " + goal_name + ": an example of " + std::to_string(frames) + " frames (at most 2^30)");
+      }
+      e.frames = static_cast<int>(frames);
       for (int i = 0; i < kSensorCount; ++i) e.mean_m(i) = get_f32(data + at + 4 + 4 * static_cast<std::size_t>(i));
       for (int i = 0; i < kSensorCount; ++i) e.spread_m(i) = get_f32(data + at + 36 + 4 * static_cast<std::size_t>(i));
       at += kTaughtExampleBytes;
