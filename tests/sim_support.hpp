@@ -1,6 +1,7 @@
 // Helpers of the simulator's tests (test_world, test_oracle, test_experiment).
 #pragma once
 
+#include "corvid/sim/experiment.hpp"
 #include "corvid/sim/robot.hpp"
 #include "corvid/sim/world.hpp"
 
@@ -45,6 +46,19 @@ inline std::string error_of(const std::string& text) {
   auto w = sim::parse_world(text, "bad.toml");
   REQUIRE_FALSE(w.ok());
   return w.error();
+}
+
+// Two phases of the quick protocol, 30-step evaluations, no generalisation
+// or held-action oracle: a seed in about a second, for the trials that
+// ride along the protocol (homing, teaching).
+inline sim::ExperimentConfig two_phase_protocol(int test_log_pairs) {
+  sim::ExperimentConfig c = sim::quick_experiment();
+  c.phase_steps = {0, 300};
+  c.evaluation_steps = 30;
+  c.test_log_pairs = test_log_pairs;
+  c.generalization_pairs = {};
+  c.oracle_held_steps = {};
+  return c;
 }
 
 }  // namespace corvid::test

@@ -5,6 +5,7 @@
 #include "corvid/sim/render.hpp"
 #include "corvid/sim/results_json.hpp"
 #include "corvid/sim/seed_json.hpp"
+#include "sim_support.hpp"
 #include "test_paths.hpp"
 
 #include <catch2/catch.hpp>
@@ -17,12 +18,7 @@ using namespace corvid::sim;
 namespace {
 
 ExperimentConfig homing_protocol(int runs) {
-  ExperimentConfig c = quick_experiment();
-  c.phase_steps = {0, 300};
-  c.evaluation_steps = 30;
-  c.test_log_pairs = 200;
-  c.generalization_pairs = {};
-  c.oracle_held_steps = {};
+  ExperimentConfig c = corvid::test::two_phase_protocol(200);
   c.homing.runs = runs;
   c.homing.steps = 60;
   return c;

@@ -5,6 +5,7 @@
 #include "corvid/sim/seed_json.hpp"
 #include "corvid/sim/teaching.hpp"
 #include "corvid/taught_goal.hpp"
+#include "sim_support.hpp"
 #include "test_paths.hpp"
 
 #include <catch2/catch.hpp>
@@ -17,12 +18,7 @@ using namespace corvid::sim;
 namespace {
 
 ExperimentConfig teaching_protocol(int examples) {
-  ExperimentConfig c = quick_experiment();
-  c.phase_steps = {0, 300};
-  c.evaluation_steps = 30;
-  c.test_log_pairs = 300;
-  c.generalization_pairs = {};
-  c.oracle_held_steps = {};
+  ExperimentConfig c = corvid::test::two_phase_protocol(300);
   c.teach_programmed = examples;
   return c;
 }
