@@ -2,13 +2,15 @@
 // so that an instruction count of `plan_steps N` minus `plan_steps 0`,
 // divided by N, is the cost of one plan step. scripts/bench counts it for
 // armhf under qemu-arm, where timings mean nothing.
-// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] [FORWARD] [INPUTS]
+// Usage: corvid_plan_steps [N] [MEMBERS] [DEPTH] [FORWARD] [INPUTS] [GOAL]
 // (default 1000 1 2 0.3 thesis: the thesis's learner, moving; MEMBERS > 1
 // plans on an ensemble with the spread penalty; FORWARD 0 plans from rest,
 // where no two candidates coincide and the step makes the most forward
 // passes; INPUTS is the models' layout: thesis, change, three or
-// three+change, the learner options' inputs).
+// three+change, the learner options' inputs; GOAL keep_forward_distance,
+// or taught: a taught goal at its fullest, 16 examples, as bench_plan.cpp's).
 #include "corvid/planner.hpp"
+#include "corvid/taught_goal.hpp"
 
 #include <cstdio>
 #include <cstdlib>
@@ -40,7 +42,23 @@ int main(int argc, char** argv) {
   last = previous;
   last.distances_m.array() -= 0.02F;
   last.motors = {argc > 4 ? std::strtof(argv[4], nullptr) : 0.3F, 0.0F};
+  const std::string goal_name = argc > 6 ? argv[6] : "keep_forward_distance";
+  const bool taught = goal_name == "taught";
+  if (!taught && goal_name != "keep_forward_distance") {
+    std::fprintf(stderr, "corvid_plan_steps: GOAL is keep_forward_distance or taught, not %s\n", goal_name.c_str());
+    return 2;
+  }
+  TaughtGoal home("home");
+  for (int k = 0; k < kMaxTaughtExamples; ++k) {
+    TaughtExample e;
+    e.frames = 3;
+    e.mean_m = previous.distances_m.array() + 0.05F * static_cast<float>(k % 4);
+    e.spread_m = Distances::Constant(0.02F * static_cast<float>(1 + k % 3));
+    if (!home.add(e)) return 2;
+  }
+  const Goal goal = taught ? Goal::taught : Goal::keep_forward_distance;
   PlannerParams params;
+  params.rewards.taught = &home;
   params.depth = argc > 3 ? static_cast<int>(std::strtol(argv[3], nullptr, 10)) : 2;
   params.spread_penalty = members > 1 ? 1.0F : 0.0F;
   const Planner planner(params);
@@ -48,8 +66,8 @@ int main(int argc, char** argv) {
   float sum = 0.0F;
   for (long i = 0; i < steps; ++i) {
     const History history{before, previous, last};
-    const Plan plan = members > 1 ? planner.plan(ensemble, history, room, Goal::keep_forward_distance, 0.0F, rng)
-                                  : planner.plan(model, history, room, Goal::keep_forward_distance, 0.0F, rng);
+    const Plan plan = members > 1 ? planner.plan(ensemble, history, room, goal, 0.0F, rng)
+                                  : planner.plan(model, history, room, goal, 0.0F, rng);
     sum += plan.predicted_total;
   }
   // Printed so the loop cannot be optimised away.
