@@ -30,7 +30,7 @@ using std::chrono::milliseconds;
 
 // What the page's buttons may ask; faults and epsilon stay with corvidctl.
 const std::set<std::string> kCommands{"set_goal", "set_mode",  "pause",          "resume", "arm",
-                                      "disarm",   "train_now", "model_rollback", "forget"};
+                                      "disarm",   "train_now", "model_rollback", "forget", "drive"};
 // Read-only requests, allowed with --read-only too.
 const std::set<std::string> kQueries{"model_info"};
 // A browser that has gone away is noticed at the next write at the latest.

@@ -191,6 +191,26 @@ async function main() {
 
     await crossOrigin(browser, origin);
 
+    // The drive pad: held, manual mode and the robot turning; released, the
+    // tracks stopped (by the release's stop, or at worst corvidd's 0.5 s
+    // dead-man); leaving pauses.
+    const pad = await page.$('#drive-pad button[data-drive="0,0.6"]');
+    const box = await pad.boundingBox();
+    await page.mouse.move(box.x + box.width / 2, box.y + box.height / 2);
+    await page.mouse.down();
+    await until("manual mode and a turn while the pad is held", 5000, () => {
+      const s = status();
+      return s.mode === "manual" && Math.abs(s.last_step.motors[1]) > 0;
+    });
+    await page.mouse.up();
+    await until("the tracks stopped after the release", 3000, () => {
+      const m = status().last_step.motors;
+      return m[0] === 0 && m[1] === 0;
+    });
+    await page.click("#drive-leave");
+    await until("paused after leaving manual", 5000, () => status().mode === "paused");
+    console.log("driven by the pad: turned while held, stopped on release, paused on leaving");
+
     await sleep(1000);  // a second of path in the room for the screenshot
     const shot = path.join(work, "dashboard.png");
     await page.screenshot({path: shot, fullPage: true});

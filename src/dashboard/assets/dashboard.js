@@ -275,6 +275,59 @@ async function send(request) {
   }
 }
 
+// The drive pad: while a button is held, its command every 0.15 s, as
+// corvidctl drive sends its keys'; corvidd stops the tracks 0.5 s after the
+// last. Held means pointer down on it: a release, the pointer leaving, a
+// cancelled touch or a hidden page all stop at once.
+const kDriveEveryMs = 150;
+let driving = null;
+async function post(request) {
+  const response = await fetch("/api/request", {
+    method: "POST",
+    headers: {"Content-Type": "application/json", "X-Corvid-Token": TOKEN},
+    body: JSON.stringify(request),
+  });
+  return response.json();
+}
+async function startDriving(forward, turn) {
+  stopDriving();
+  const timer = {forward, turn};
+  driving = timer;
+  if (!state.status || state.status.mode !== "manual") await send({request: "set_mode", mode: "manual"});
+  if (driving !== timer) return;  // released while the mode was being set
+  const beat = async () => {
+    const body = await post({request: "drive", forward, turn}).catch((e) => ({error: String(e)}));
+    if (!body.ok) {
+      text("reply", "drive: " + (body.error || JSON.stringify(body)));
+      $("reply").className = "error";
+    }
+  };
+  beat();
+  timer.id = setInterval(beat, kDriveEveryMs);
+}
+function stopDriving() {
+  if (!driving) return;
+  clearInterval(driving.id);
+  driving = null;
+  post({request: "drive", forward: 0, turn: 0}).catch(() => {});
+}
+function setUpDrivePad() {
+  for (const b of document.querySelectorAll("#drive-pad button")) {
+    const [forward, turn] = b.dataset.drive.split(",").map(Number);
+    b.disabled = !!state.config.read_only;
+    b.addEventListener("pointerdown", (e) => {
+      e.preventDefault();
+      b.setPointerCapture(e.pointerId);
+      startDriving(forward, turn);
+    });
+    for (const end of ["pointerup", "pointercancel", "lostpointercapture"]) b.addEventListener(end, stopDriving);
+  }
+  document.addEventListener("visibilitychange", () => { if (document.hidden) stopDriving(); });
+  const leave = $("drive-leave");
+  leave.disabled = !!state.config.read_only;
+  leave.addEventListener("click", () => { stopDriving(); send({request: "set_mode", mode: "paused"}); });
+}
+
 function setUpButtons() {
   for (const b of document.querySelectorAll("button[data-request]")) {
     if (state.config.read_only) b.disabled = true;
@@ -300,6 +353,7 @@ async function start() {
   }
   state.config = await config.json();
   setUpButtons();
+  setUpDrivePad();
   if (state.config.world) {
     $("room-panel").hidden = false;
     text("world-name", state.config.world.name);
