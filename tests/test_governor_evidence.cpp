@@ -146,25 +146,20 @@ TEST_CASE("a stall takes back what was marked while it lasted; a rule turned off
   CHECK(space.behind_free_m(p) == 0.0F);
 }
 
-TEST_CASE("evidence ages out as the robot drives, not as it stands; the grid follows it far", "[free_space]") {
+TEST_CASE("evidence ages out; the grid follows a robot that drives far", "[free_space]") {
   const SafetyParams p = evidence_on();
   FreeSpace space;
   // 4 m forward at full speed, far past the 3.2 m grid: it is shifted
   // along and the newest ground behind stays.
   feed(space, all_reading(2.0F), {1.0F, 0.0F}, 100, p);
   CHECK(space.behind_free_m(p) == Approx(0.28F).margin(1e-4));
-  // Standing, the sonars all silent (no evidence), for three times
-  // back_evidence_s: nothing moved, nothing is forgotten.
+  // Standing, the sonars all silent (no evidence), past back_evidence_s.
   Frame silent;
   silent.status.fill(SensorStatus::no_echo);
   silent.distances_m.setConstant(6.0F);
-  feed(space, silent, {}, 110, p);
-  CHECK(space.behind_free_m(p) == Approx(0.28F).margin(1e-4));
-  // Creeping (commanded, a millimetre in 11 s), silent: the ground behind
-  // ages with the driving, and after back_evidence_s of it none is left.
-  feed(space, silent, {0.001F, 0.0F}, 80, p);
+  feed(space, silent, {}, 90, p);
   CHECK(space.behind_free_m(p) > 0.2F);
-  feed(space, silent, {0.001F, 0.0F}, 30, p);
+  feed(space, silent, {}, 20, p);
   CHECK(space.behind_free_m(p) == 0.0F);
 }
 

@@ -18,13 +18,7 @@
 // free only if the whole of it lay inside a cone nearer than the reading
 // (less kHeardPast_m) or under the footprint; an echo marks the cells on
 // its arc unknown again, whatever another sonar said of them. A no-echo
-// reading is no evidence. The grid's clock runs only while the tracks are
-// commanded to move: what the dead reckoning can spoil is motion, and a
-// robot that stands still keeps the ground it knew (an echo still makes
-// its arc unknown at once). A clock that ran while standing let all of it
-// expire, and a robot held in front stood on for good: in the envelope one
-// cluttered seed stood in contact for a whole 4000-step phase.
-// Fixed size, no heap, no throw.
+// reading is no evidence. Fixed size, no heap, no throw.
 #pragma once
 
 #include "corvid/safety.hpp"

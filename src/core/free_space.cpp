@@ -160,8 +160,7 @@ void FreeSpace::update(const Frame& frame, MotorState commanded, float dt_s, con
     active_ = true;
     return;
   }
-  // Time driven, not time passed (the header says why).
-  if (commanded.forward != 0.0F || commanded.turn != 0.0F) now_s_ += dt_s;
+  now_s_ += dt_s;
   if (now_s_ >= 2.0F * kRebase_s) {
     now_s_ -= kRebase_s;
     for (float& t : seen_s_) t -= kRebase_s;
