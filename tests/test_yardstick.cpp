@@ -310,6 +310,9 @@ TEST_CASE("deciding: Holm over a phase's three goals, the primary endpoint boots
   CHECK(goals["maximize_distances"]["verdict"] == "better");
   CHECK(goals["maximize_distances"]["holm_verdict"] == "n.s.");
   CHECK(goals["hold_distance"]["holm_verdict"] == "better");
+  // The table's marks are the corrected claims.
+  CHECK(c["learners"][1]["vs_baseline"]["maximize_distances"] == 0);
+  CHECK(c["learners"][1]["vs_baseline"]["hold_distance"] == 1);
   CHECK_THAT(compare_markdown(c), Catch::Contains("n.s."));
 
   // The endpoint: the three shares' mean, against the exact oracle (its

@@ -78,8 +78,10 @@ json paired_json(const json& option, const json& baseline) {
   return out;
 }
 
+// A goal's mark is its claim after Holm's correction; direction accuracy,
+// one claim alone, keeps its interval's.
 int mark_of(const json& paired) {
-  const std::string v = paired["verdict"];
+  const std::string v = paired.value("holm_verdict", paired["verdict"].get<std::string>());
   return v == "better" ? 1 : (v == "worse" ? -1 : 0);
 }
 
