@@ -71,12 +71,6 @@ json summary_json(const std::vector<const HomingOutcome*>& seeds, const HomingCo
       {"collisions", collisions}};
 }
 
-json difference_json(const std::vector<double>& option, const std::vector<double>& baseline) {
-  const auto d = paired_difference(option, baseline);
-  if (!d) return {{"error", d.error()}};
-  return {{"mean", d->difference.mean}, {"ci95", d->difference.ci95}, {"n", d->difference.n}};
-}
-
 }  // namespace
 
 json homing_seed_json(const SeedHoming& h) {

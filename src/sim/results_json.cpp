@@ -17,6 +17,12 @@ json aggregate(const std::vector<double>& values) {
   return json{{"mean", s.mean}, {"ci95", s.ci95}, {"sd", s.sd}, {"n", s.n}, {"per_seed", values}};
 }
 
+json difference_json(const std::vector<double>& option, const std::vector<double>& baseline) {
+  const auto d = paired_difference(option, baseline);
+  if (!d) return {{"error", d.error()}};
+  return {{"mean", d->difference.mean}, {"ci95", d->difference.ci95}, {"n", d->difference.n}};
+}
+
 namespace {
 
 template <typename Get>

@@ -17,6 +17,10 @@ namespace corvid::sim {
 // (results.json's one shape for a figure over seeds).
 nlohmann::json aggregate(const std::vector<double>& values);
 
+// Option minus baseline, paired by seed: mean, Student's t half-width and
+// n, or {"error"} when the seeds do not pair.
+nlohmann::json difference_json(const std::vector<double>& option, const std::vector<double>& baseline);
+
 // What the ceiling figures and the change bins are, for results.json.
 const char* ceiling_definition();
 const char* change_bins_definition();

@@ -9,22 +9,6 @@ namespace corvid::sim {
 
 using nlohmann::json;
 
-namespace {
-
-json difference_json(const std::vector<double>& option, const std::vector<double>& baseline) {
-  const auto d = paired_difference(option, baseline);
-  if (!d) return {{"error", d.error()}};
-  return {{"mean", d->difference.mean}, {"ci95", d->difference.ci95}, {"n", d->difference.n}};
-}
-
-double mean_of(const std::vector<double>& v) {
-  double sum = 0.0;
-  for (double x : v) sum += x;
-  return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
-}
-
-}  // namespace
-
 json teaching_seed_json(const SeedTeaching& t) {
   json phases = json::array();
   for (const auto& row : t.phases) {
@@ -84,10 +68,12 @@ json teaching_results_json(const std::vector<SeedResult>& results) {
                {"taught_minus_programmed", difference_json(taught, programmed)},
                {"taught_gain_minus_target", difference_json(taught_gain, target_gain)}};
       // A share of nothing is no share: the programmed goal must gain.
-      const double gained = mean_of(programmed_gain);
-      row["gain_share"] = gained > 0.0 ? json(mean_of(taught_gain) / gained) : json(nullptr);
+      const double gained = summarize_seeds(programmed_gain).mean;
+      row["gain_share"] = nullptr;
       if (gained > 0.0) {
-        share_sum += mean_of(taught_gain) / gained;
+        const double share = summarize_seeds(taught_gain).mean / gained;
+        row["gain_share"] = share;
+        share_sum += share;
         ++shares;
       }
       goals.push_back(row);
