@@ -160,9 +160,11 @@ function drawRoom() {
   g.strokeStyle = "#fff"; g.beginPath(); g.moveTo(X(px), Y(py)); g.lineTo(X(nose[0]), Y(nose[1])); g.stroke();
 }
 
+function goalLabel(goal, taught) { return taught ? goal + " (taught)" : goal; }
+
 function onStep(s) {
   state.step = s;
-  text("step", s.step); text("mode", s.mode); text("goal", s.taught_goal ? s.taught_goal + " (taught)" : s.goal);
+  text("step", s.step); text("mode", s.mode); text("goal", s.taught_goal ? goalLabel(s.taught_goal, true) : s.goal);
   $("halted").hidden = !s.halted;
   showSonars(s);
   text("action", s.action);
@@ -196,7 +198,7 @@ function showTaughtGoals(names) {
   box.dataset.names = names.join("\n");
   box.replaceChildren(...names.map((name) => {
     const b = document.createElement("button");
-    b.textContent = name + " (taught)";
+    b.textContent = goalLabel(name, true);
     b.dataset.taughtGoal = name;
     b.disabled = !!state.config.read_only;
     b.addEventListener("click", () => send({request: "set_goal", goal: name}));
@@ -208,7 +210,7 @@ function onStatus(s) {
   state.status = s;
   const taught = s.taught_goals || [];
   showTaughtGoals(taught);
-  text("mode", s.mode); text("goal", taught.includes(s.goal) ? s.goal + " (taught)" : s.goal);
+  text("mode", s.mode); text("goal", goalLabel(s.goal, taught.includes(s.goal)));
   text("epsilon", fixed(s.epsilon, 2));
   // Disarmed (every start is, until an operator arms it): why, in red.
   $("paused-reason").hidden = s.armed !== false;
@@ -252,17 +254,22 @@ function showLink(connected, message) {
   link.className = connected ? "good" : "bad";
 }
 
+// A request to corvidd through the dashboard, behind the page's token.
+async function post(request) {
+  const response = await fetch("/api/request", {
+    method: "POST",
+    headers: {"Content-Type": "application/json", "X-Corvid-Token": TOKEN},
+    body: JSON.stringify(request),
+  });
+  return response.json();
+}
+
 async function send(request) {
   const reply = $("reply");
   reply.textContent = "sending " + request.request + " ...";
   reply.className = "";
   try {
-    const response = await fetch("/api/request", {
-      method: "POST",
-      headers: {"Content-Type": "application/json", "X-Corvid-Token": TOKEN},
-      body: JSON.stringify(request),
-    });
-    const body = await response.json();
+    const body = await post(request);
     if (body.ok) {
       reply.textContent = request.request + ": ok";
     } else {
@@ -277,18 +284,11 @@ async function send(request) {
 
 // The drive pad: while a button is held, its command every 0.15 s, as
 // corvidctl drive sends its keys'; corvidd stops the tracks 0.5 s after the
-// last. Held means pointer down on it: a release, the pointer leaving, a
-// cancelled touch or a hidden page all stop at once.
+// last. Held means pointer down on it (captured, so sliding off it keeps
+// driving): a release, a lost capture, a cancelled touch or a hidden page
+// all stop at once.
 const kDriveEveryMs = 150;
 let driving = null;
-async function post(request) {
-  const response = await fetch("/api/request", {
-    method: "POST",
-    headers: {"Content-Type": "application/json", "X-Corvid-Token": TOKEN},
-    body: JSON.stringify(request),
-  });
-  return response.json();
-}
 async function startDriving(forward, turn) {
   stopDriving();
   const timer = {forward, turn};
