@@ -261,8 +261,7 @@ json compare_json(const std::vector<std::pair<std::string, json>>& runs) {
     l["vs_baseline"] = vs;
     l["paired"] = i == 0 ? json(nullptr) : paired;
     l["primary"] = primary_json(runs[i].second, runs[0].second);
-    l["primary_vs_baseline"] =
-        i == 0 ? json(nullptr) : primary_paired_json(runs[i].second, runs[0].second, runs[0].second);
+    l["primary_vs_baseline"] = i == 0 ? json(nullptr) : primary_paired_json(runs[i].second, runs[0].second);
   }
   json out{{"world", runs.empty() ? json() : runs[0].second.value("world", json())},
            {"seeds", runs.empty() ? json() : runs[0].second.value("seeds", json())},

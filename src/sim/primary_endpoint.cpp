@@ -79,8 +79,8 @@ json primary_json(const json& run, const json& limit_run) {
   return {{"mean", mean}, {"low", low}, {"high", high}, {"n", n}};
 }
 
-json primary_paired_json(const json& option, const json& baseline, const json& limit_run) {
-  const auto a = endpoint_seeds(option, limit_run), b = endpoint_seeds(baseline, limit_run);
+json primary_paired_json(const json& option, const json& baseline) {
+  const auto a = endpoint_seeds(option, baseline), b = endpoint_seeds(baseline, baseline);
   if (!a || !b || a->gain[0].size() != b->gain[0].size()) return nullptr;
   const std::size_t n = a->gain[0].size();
   const auto difference = [&](const std::vector<std::size_t>& pick) { return endpoint(*a, pick) - endpoint(*b, pick); };

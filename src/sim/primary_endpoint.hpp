@@ -20,10 +20,10 @@ inline constexpr double kNonInferiorityMargin = 0.05;
 // {"mean", "low", "high", "n"}: the run's endpoint and its bootstrap 95 %
 // interval; null when a run lacks per-seed rewards or `limit_run` an oracle.
 nlohmann::json primary_json(const nlohmann::json& run, const nlohmann::json& limit_run);
-// The option's endpoint minus the baseline's, paired by seed: its mean,
-// bootstrap interval, verdict (better / worse / n.s.) and whether it is
-// non-inferior by kNonInferiorityMargin; null as above.
-nlohmann::json primary_paired_json(const nlohmann::json& option, const nlohmann::json& baseline,
-                                   const nlohmann::json& limit_run);
+// The option's endpoint minus the baseline's, paired by seed, both against
+// the baseline's oracle: its mean, bootstrap interval, verdict (better /
+// worse / n.s.) and whether it is non-inferior by kNonInferiorityMargin;
+// null as above.
+nlohmann::json primary_paired_json(const nlohmann::json& option, const nlohmann::json& baseline);
 
 }  // namespace corvid::sim
