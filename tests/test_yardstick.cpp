@@ -36,9 +36,16 @@ TEST_CASE("paired differences: Student's t on the per-seed differences decides b
   CHECK(wide.difference.ci95 == Approx(4.303 * std::sqrt(1.0 / 12.0) / std::sqrt(3.0)));
   CHECK(wide.verdict == PairedVerdict::not_significant);
   CHECK(std::string(to_string(wide.verdict)) == "n.s.");
+  // Its p, t = (2/3) / (sd / sqrt(3)) = 4 on 2 degrees of freedom, where
+  // the two-sided p is 1 - t / sqrt(2 + t^2): just above 0.05, as the
+  // interval just holds 0.
+  CHECK(wide.p == Approx(1.0 - 4.0 / std::sqrt(18.0)));
+  CHECK(paired_difference({1.0, 2.0}, {0.0, 1.0})->p == 0.0);
+  CHECK(paired_difference({1.0, 2.0}, {1.0, 2.0})->p == 1.0);
   // One seed has no interval; unequal lengths, or none, are no pairs: an
   // error, not a difference of 0.
   CHECK(paired_difference({2.0}, {1.0})->verdict == PairedVerdict::not_significant);
+  CHECK(paired_difference({2.0}, {1.0})->p == 1.0);
   CHECK(paired_difference({2.0, 3.0}, {1.0}).error() == "no pairs: 2 seeds' values against 1");
   CHECK(paired_difference({}, {}).error() == "no pairs: no seeds' values");
 }

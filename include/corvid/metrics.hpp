@@ -109,6 +109,9 @@ enum class PairedVerdict { better, worse, not_significant };
 const char* to_string(PairedVerdict verdict);
 struct PairedDifference {
   SeedSummary difference;  // mean, sd and t half-width of option - baseline
+  // The two-sided p of the same paired t test the interval is (Holm's
+  // correction works on these); 1 with fewer than two seeds.
+  double p = 1.0;
   // better: the interval lies wholly above 0; worse: wholly below; else
   // (or fewer than two seeds) not significant.
   PairedVerdict verdict = PairedVerdict::not_significant;

@@ -1,5 +1,7 @@
 #include "corvid/metrics.hpp"
 
+#include "corvid/statistics.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -168,6 +170,10 @@ Result<PairedDifference> paired_difference(const std::vector<double>& option, co
   if (p.difference.n >= 2) {
     if (p.difference.mean - p.difference.ci95 > 0.0) p.verdict = PairedVerdict::better;
     if (p.difference.mean + p.difference.ci95 < 0.0) p.verdict = PairedVerdict::worse;
+    const double se = p.difference.sd / std::sqrt(static_cast<double>(p.difference.n));
+    // Seeds that all differ by the same amount: certain, unless by none.
+    p.p = se > 0.0 ? student_t_two_sided_p(p.difference.mean / se, static_cast<int>(p.difference.n) - 1)
+                   : (p.difference.mean == 0.0 ? 1.0 : 0.0);
   }
   return p;
 }

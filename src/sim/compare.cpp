@@ -35,14 +35,8 @@ json paired_figure(const json& option, const json& baseline) {
   const auto paired = paired_difference(a, b);
   if (!paired) return json{{"n", 0}, {"verdict", "no pairs"}, {"error", paired.error()}};
   const PairedDifference& d = *paired;
-  // The two-sided p of the same paired t test the interval is (Holm's
-  // correction works on these).
-  const double se = d.difference.n >= 2 ? d.difference.sd / std::sqrt(static_cast<double>(d.difference.n)) : 0.0;
-  const double p = d.difference.n < 2 ? 1.0
-                   : se > 0.0 ? student_t_two_sided_p(d.difference.mean / se, static_cast<int>(d.difference.n) - 1)
-                              : (d.difference.mean == 0.0 ? 1.0 : 0.0);
   return json{{"mean", d.difference.mean},
-              {"p", p},
+              {"p", d.p},
               {"ci95", d.difference.ci95},
               {"low", d.difference.mean - d.difference.ci95},
               {"high", d.difference.mean + d.difference.ci95},

@@ -1,9 +1,9 @@
 #include "homing_json.hpp"
 
 #include "corvid/metrics.hpp"
+#include "corvid/sim/survey.hpp"
 #include "results_yardstick.hpp"
 
-#include <algorithm>
 #include <iomanip>
 
 namespace corvid::sim {
@@ -41,15 +41,6 @@ HomingOutcome outcome_from(const json& j) {
   return o;
 }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double at = q * static_cast<double>(v.size() - 1);
-  const auto lo = static_cast<std::size_t>(at);
-  const std::size_t hi = std::min(lo + 1, v.size() - 1);
-  return v[lo] + (at - static_cast<double>(lo)) * (v[hi] - v[lo]);
-}
-
 // One learner's (or baseline's) outcomes, a seed each.
 json summary_json(const std::vector<const HomingOutcome*>& seeds, const HomingConfig& config) {
   std::vector<double> shares, finals, arrivals;
@@ -62,13 +53,13 @@ json summary_json(const std::vector<const HomingOutcome*>& seeds, const HomingCo
       collisions += r.collisions;
     }
   }
-  return {
-      {"ended_home_share", aggregate(shares)},
-      {"final_m", {{"p10", quantile(finals, 0.1)}, {"median", quantile(finals, 0.5)}, {"p90", quantile(finals, 0.9)}}},
-      {"arrived_share", finals.empty() ? 0.0 : static_cast<double>(arrivals.size()) / finals.size()},
-      {"steps_to_arrive", {{"median", quantile(arrivals, 0.5)}, {"p90", quantile(arrivals, 0.9)}}},
-      {"runs", finals.size()},
-      {"collisions", collisions}};
+  const Distribution final_m = distribution(finals), steps = distribution(arrivals);
+  return {{"ended_home_share", aggregate(shares)},
+          {"final_m", {{"p10", final_m.p10}, {"median", final_m.p50}, {"p90", final_m.p90}}},
+          {"arrived_share", finals.empty() ? 0.0 : static_cast<double>(arrivals.size()) / finals.size()},
+          {"steps_to_arrive", {{"median", steps.p50}, {"p90", steps.p90}}},
+          {"runs", finals.size()},
+          {"collisions", collisions}};
 }
 
 }  // namespace
