@@ -36,6 +36,7 @@ add_subdirectory(src/sim)
 add_subdirectory(src/tools)
 add_subdirectory(src/dashboard)
 add_subdirectory(src/daemon)
+add_subdirectory(src/corvidctl)
 
 if(CORVID_BUILD_TESTS)
   enable_testing()

@@ -1,7 +1,7 @@
 // The safety governor's cost per step with the obstacle memory full: the
 // held readings, the memory's update (move, expire, place, clear) and the
-// limits it puts on two candidates; the second with the free-space grid on
-// (safety.back_evidence_s).
+// limits it puts on two candidates, as shipped (the free-space grid and the
+// drift rule on) and as before 2026-12-25 (both off).
 #include "governor_scene.hpp"
 
 #include "alloc_counter.hpp"
@@ -28,11 +28,13 @@ void BM_GovernorStep(benchmark::State& state) {
 }
 BENCHMARK(BM_GovernorStep);
 
-void BM_GovernorStepBackEvidence(benchmark::State& state) {
+// The governor of before 2026-12-25: no free-space grid, no drift rule.
+void BM_GovernorStepNoEvidence(benchmark::State& state) {
   corvid::SafetyParams params;
-  params.back_evidence_s = 10.0F;
+  params.back_evidence_s = 0.0F;
+  params.memory_drift_share = 0.0F;
   run_governor(state, params);
 }
-BENCHMARK(BM_GovernorStepBackEvidence);
+BENCHMARK(BM_GovernorStepNoEvidence);
 
 }  // namespace

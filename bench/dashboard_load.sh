@@ -9,6 +9,7 @@ set -euo pipefail
 build=${1:-build/host}
 seconds=${2:-60}
 bin=$build/src/daemon
+ctl=$build/src/corvidctl
 work=$(mktemp -d)
 pids=()
 cleanup() {
@@ -23,7 +24,7 @@ start_daemon() {
     --state-dir "$work/$1" --socket "$work/$1.sock" 2>"$work/$1.log" &
   pids+=($!)
   for _ in $(seq 100); do
-    "$bin/corvidctl" --socket "$work/$1.sock" status >/dev/null 2>&1 && return
+    "$ctl/corvidctl" --socket "$work/$1.sock" status >/dev/null 2>&1 && return
     sleep 0.1
   done
   echo "dashboard_load: corvidd did not start; its log:" >&2
@@ -31,7 +32,7 @@ start_daemon() {
   exit 1
 }
 loop_figures() {
-  "$bin/corvidctl" --socket "$work/$1.sock" --json status | python3 -c '
+  "$ctl/corvidctl" --socket "$work/$1.sock" --json status | python3 -c '
 import json, sys
 s = json.load(sys.stdin)
 j, l = s["loop"]["jitter_us"], s["loop"]
@@ -45,7 +46,7 @@ echo "corvidd alone:          $(loop_figures alone)"
 kill "${pids[0]}"
 
 start_daemon watched
-"$bin/corvidctl" --socket "$work/watched.sock" dashboard --listen 127.0.0.1:0 --world worlds/thesis-arena.toml \
+"$ctl/corvidctl" --socket "$work/watched.sock" dashboard --listen 127.0.0.1:0 --world worlds/thesis-arena.toml \
   >"$work/dashboard.out" 2>&1 &
 dashboard=$!
 pids+=($dashboard)

@@ -81,7 +81,7 @@ TRANSLATE = [
     ("logs/robot", str(robot_log)),
     (" DIR", f" {robot_log}"),
 ]
-tools = {"corvidd": "src/daemon", "corvidctl": "src/daemon", "corvid-sim": "src/sim", "corvid-train": "src/tools",
+tools = {"corvidd": "src/daemon", "corvidctl": "src/corvidctl", "corvid-sim": "src/sim", "corvid-train": "src/tools",
          "corvid-log": "src/tools"}
 os.environ["PATH"] = ":".join([str(build / d) for d in sorted(set(tools.values()))] + [os.environ["PATH"]])
 

@@ -270,6 +270,11 @@ TEST_CASE("the status shows the driven trail's cap on backing: none with the rul
   REQUIRE(config.find(curriculum) != std::string::npos);
   config.replace(config.find(curriculum), curriculum.size(), "mode = \"paused\"");
   REQUIRE(config.find(off) != std::string::npos);
+  // The free-space grid, on by default, caps backing too: off here, so the
+  // cap is the trail's alone.
+  const std::string grid = "back_evidence_s = 30.0";
+  REQUIRE(config.find(grid) != std::string::npos);
+  config.replace(config.find(grid), grid.size(), "back_evidence_s = 0.0");
   const auto stepped = [](const json& j) { return j.contains("last_step"); };
   {
     SimDaemon d(scratch_dir("lifecycle_trail_off"), config);

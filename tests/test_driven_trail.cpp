@@ -71,6 +71,9 @@ TEST_CASE("the trail turns with the robot", "[trail]") {
 TEST_CASE("the trail is forgotten after back_over_trail_s, and the rule can be turned off", "[trail]") {
   SafetyParams p = trail_on();
   p.back_over_trail_s = 3.0F;
+  // By the clock, so that standing ages it (by default only motion does:
+  // tests/test_governor_evidence.cpp).
+  p.ground_ages_standing = true;
   DrivenTrail trail;
   drive(trail, {0.5F, 0.0F}, 5, p);
   REQUIRE(trail.behind_free_m() > 0.2F);
@@ -143,8 +146,12 @@ TEST_CASE("the escape: backing over driven ground stays allowed where a side son
   boxed.escape_back = trail.escape_limit(p);
   CHECK(boxed.escape_back == 0.0F);
   CHECK(backing(boxed) == 0.0F);
-  // And forgotten once older than escape_trail_s.
+  // Standing, it is kept however long (the ground ages only with motion);
+  // by the clock, it is forgotten once older than escape_trail_s.
   p.escape_trail_s = 3.0F;
+  drive(trail, {}, 11, p);
+  CHECK(trail.escape_limit(p) > 0.0F);
+  p.ground_ages_standing = true;
   drive(trail, {}, 11, p);
   CHECK(trail.escape_limit(p) == 0.0F);
 }

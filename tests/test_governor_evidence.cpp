@@ -4,6 +4,7 @@
 // reading past it clears it (the dead reckoning's drift).
 #include "alloc_counter.hpp"
 
+#include "corvid/driven_trail.hpp"
 #include "corvid/free_space.hpp"
 #include "corvid/obstacle_memory.hpp"
 
@@ -49,7 +50,8 @@ void feed(FreeSpace& space, const Frame& f, MotorState m, int frames, const Safe
 }  // namespace
 
 TEST_CASE("off, the rule allows any backing", "[free_space]") {
-  const SafetyParams p;
+  SafetyParams p;
+  p.back_evidence_s = 0.0F;
   FreeSpace space;
   feed(space, all_reading(2.0F), {}, 5, p);
   CHECK(space.back_limit(p) == 1.0F);
@@ -140,14 +142,19 @@ TEST_CASE("a stall takes back what was marked while it lasted; a rule turned off
   // Off and on again (a reload): nothing of the old ground is trusted.
   feed(space, all_reading(2.0F), {0.5F, 0.0F}, 20, p);
   REQUIRE(space.behind_free_m(p) > 0.27F);
-  space.update(all_reading(2.0F), {}, kFrame_s, SafetyParams{});
+  SafetyParams off = p;
+  off.back_evidence_s = 0.0F;
+  space.update(all_reading(2.0F), {}, kFrame_s, off);
   CHECK(space.free_cells(1e9F) == 0);
   space.update(all_reading(2.0F), {}, kFrame_s, p);
   CHECK(space.behind_free_m(p) == 0.0F);
 }
 
 TEST_CASE("evidence ages out; the grid follows a robot that drives far", "[free_space]") {
-  const SafetyParams p = evidence_on();
+  // By the clock, so that standing ages it too (the default ages it only
+  // with motion: the last case).
+  SafetyParams p = evidence_on();
+  p.ground_ages_standing = true;
   FreeSpace space;
   // 4 m forward at full speed, far past the 3.2 m grid: it is shifted
   // along and the newest ground behind stays.
@@ -202,4 +209,45 @@ TEST_CASE("a point that may have drifted is cleared only by a cone that holds it
   // that may lie 5 cm farther.
   CHECK(points_at(0.0F, 0.68F) == 0);
   CHECK(points_at(0.5F, 0.68F) == 5);
+}
+
+TEST_CASE("the ground known free ages only with motion; the memory's points keep the clock", "[free_space][drift]") {
+  // By the clock, a robot held in front lost the ground behind after
+  // back_evidence_s and its trail after escape_trail_s; aged by motion,
+  // standing keeps both, and driving (a creep is enough) ages them. A
+  // remembered point times out by the clock either way: its timeout is
+  // what frees a robot held by a ghost.
+  Frame silent;
+  silent.status.fill(SensorStatus::no_echo);
+  silent.distances_m.setConstant(6.0F);
+  const MotorState stand{}, creep{0.001F, 0.0F};
+  for (const bool ages_standing : {true, false}) {
+    SafetyParams p = evidence_on();
+    p.ground_ages_standing = ages_standing;
+    FreeSpace space;
+    ObstacleMemory memory;
+    DrivenTrail trail;
+    feed(space, all_reading(2.0F), {1.0F, 0.0F}, 20, p);
+    for (int i = 0; i < 20; ++i) trail.update({1.0F, 0.0F}, kFrame_s, p);
+    memory.update(sonar_alone(7, 0.6F), stand, 0.0F, p);
+    REQUIRE(memory.size() > 0);
+    REQUIRE(trail.escape_limit(p) > 0.0F);
+    // 31 s standing: past the memory's 10 s, the grid's 10 s and the
+    // escape trail's 30 s.
+    for (int i = 0; i < 310; ++i) {
+      space.update(silent, stand, kFrame_s, p);
+      memory.update(sonar_alone(-1, 0.0F), stand, kFrame_s, p);
+      trail.update(stand, kFrame_s, p);
+    }
+    CAPTURE(ages_standing);
+    CHECK(memory.size() == 0);
+    CHECK((space.behind_free_m(p) > 0.2F) == !ages_standing);
+    CHECK((trail.escape_limit(p) > 0.0F) == !ages_standing);
+    for (int i = 0; i < 310; ++i) {
+      space.update(silent, creep, kFrame_s, p);
+      trail.update(creep, kFrame_s, p);
+    }
+    CHECK(space.behind_free_m(p) == 0.0F);
+    CHECK(trail.escape_limit(p) == 0.0F);
+  }
 }

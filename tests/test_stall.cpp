@@ -126,6 +126,10 @@ TEST_CASE("a stalled robot refuses that way, feels the face, takes the dead reck
   test::StepRig rig;
   PlannerParams planner = test::rig_planner();
   planner.safety.stall_detection = true;
+  // The pull-away's own rule, without the free-space grid: with it (the
+  // default) the robot backs no farther than ground it has evidence of,
+  // and a stall takes back the ground marked while it pushed.
+  planner.safety.back_evidence_s = 0.0F;
   REQUIRE(rig.step.set_planner(planner));
   // Full speed ahead into a room whose readings never change: the fake
   // bus's readings are those of a robot that does not move.

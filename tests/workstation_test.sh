@@ -21,7 +21,7 @@ cleanup() {
 }
 trap cleanup EXIT
 fail() { echo "workstation test: FAILED: $*" >&2; exit 1; }
-corvidctl=$build/src/daemon/corvidctl
+corvidctl=$build/src/corvidctl/corvidctl
 corvid_log=$build/src/tools/corvid-log
 robot=$work/robot
 sock=$robot/control.sock

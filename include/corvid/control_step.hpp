@@ -12,11 +12,11 @@
 
 #include "corvid/clock.hpp"
 #include "corvid/driven_trail.hpp"
-#include "corvid/free_space.hpp"
 #include "corvid/drivers/devices.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/exploration.hpp"
 #include "corvid/fault_detection.hpp"
+#include "corvid/free_space.hpp"
 #include "corvid/obstacle_memory.hpp"
 #include "corvid/planner.hpp"
 #include "corvid/stall_detector.hpp"

@@ -52,6 +52,9 @@ struct ExperienceRecord {
 void encode_record(const ExperienceRecord& record, std::uint8_t* out);
 // False for a checksum mismatch, a bad sync word or an out-of-range field.
 bool decode_record(const std::uint8_t* in, ExperienceRecord& record);
+// A segment's header (kLogHeaderSize bytes, fewer if the file is shorter):
+// empty when it is good, else why not.
+std::string check_log_header(const std::uint8_t* header, std::size_t size);
 
 struct LogOptions {
   // A segment of 1 MiB holds about 15,000 frames (77 minutes at 0.3 s).

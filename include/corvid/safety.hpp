@@ -63,7 +63,11 @@ struct SafetyParams {
   // through). A sonar clears it only once its cone holds all of that, so
   // that a leg the dead reckoning has slid into a cone is not cleared by
   // a reading that passes beside it. 0: a point is where it was moved to.
-  float memory_drift_share = 0.0F;
+  // 0.1 by default: in the simulator's envelope (20 seeds in each of the
+  // nine shipped worlds), with back_evidence_s 30 and evidence aged by
+  // motion, collisions fell from 487 to 242, no goal's phase-4 reward worse
+  // beyond its interval (bench/README.md, "Evidence of free space behind").
+  float memory_drift_share = 0.1F;
   // Some SRF02 units answer an echo inside their minimum range with 17-18 cm
   // and no below-minimum sign (worlds/README.md): a valid reading nearer
   // than this is taken for a below-minimum one (the thing may be as near as
@@ -89,8 +93,9 @@ struct SafetyParams {
   float back_over_trail_s = 0.0F;
   // Backing is allowed only over ground with evidence of free space within
   // this long (free_space.hpp): cells a sonar measured free or the
-  // footprint covered; unknown counts as occupied. 0: off.
-  float back_evidence_s = 0.0F;
+  // footprint covered; unknown counts as occupied. 0: off. On by default
+  // with the drift rule (above).
+  float back_evidence_s = 30.0F;
   // The way out of a deadlock (a body-side echo inside the minimum bounds
   // both ahead and behind, ghosts at both front corners forbid both turns):
   // the ground the body itself covered within this long is free, whatever
@@ -107,7 +112,24 @@ struct SafetyParams {
   // refused, the face felt goes into the memory, the dead reckoning takes
   // the motion back, and the step pulls 0.10 m away.
   bool stall_detection = true;
+  // The ground known free (the free-space grid's cells, the driven trail's
+  // poses) ages with the time passed, or with false only while the tracks
+  // are commanded to move: what spoils it is the dead reckoning, and that
+  // moves only with them. By the clock, a robot held in front for
+  // back_evidence_s (or escape_trail_s) lost all it knew behind, and with
+  // it every way out (in the envelope a cluttered seed stood in contact
+  // for a whole phase). The memory's points keep the clock: their timeout
+  // is also what frees a robot held by a ghost no cone can hear past, and
+  // aged by motion it stood so for good (tests/test_standstill.cpp).
+  // false by default.
+  bool ground_ages_standing = false;
 };
+
+// How much the ground known free ages over a frame of `commanded` motion.
+inline float ground_age_s(MotorState commanded, float dt_s, const SafetyParams& params) {
+  const bool moving = commanded.forward != 0.0F || commanded.turn != 0.0F;
+  return params.ground_ages_standing || moving ? dt_s : 0.0F;
+}
 
 // A reading says "free" only up to this much short of it: the echo's
 // centimetre noise and what the dead reckoning drifts in a few steps (the

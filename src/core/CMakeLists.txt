@@ -16,6 +16,7 @@ add_library(corvid_core STATIC
   model_file.cpp
   file_io.cpp
   experience_log.cpp
+  experience_log_reader.cpp
   dataset.cpp
   metrics.cpp
   statistics.cpp

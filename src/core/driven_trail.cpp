@@ -73,10 +73,11 @@ void DrivenTrail::update(MotorState commanded, float dt_s, const SafetyParams& p
     poses_[static_cast<std::size_t>(count_++)] = {0.0F, 0.0F, 1.0F, 0.0F, 0.0F};
   }
   const FrameMotion motion(commanded, dt_s, params);
+  const float aged_s = ground_age_s(commanded, dt_s, params);
   int expired = 0;
   for (int i = 0; i < count_; ++i) {
     Pose& p = poses_[static_cast<std::size_t>(i)];
-    p.age_s += dt_s;
+    p.age_s += aged_s;
     if (p.age_s > kept) expired = i + 1;
     motion.move(p.x_m, p.y_m);
     motion.turn(p.cos_h, p.sin_h);

@@ -160,7 +160,7 @@ void FreeSpace::update(const Frame& frame, MotorState commanded, float dt_s, con
     active_ = true;
     return;
   }
-  now_s_ += dt_s;
+  now_s_ += ground_age_s(commanded, dt_s, params);
   if (now_s_ >= 2.0F * kRebase_s) {
     now_s_ -= kRebase_s;
     for (float& t : seen_s_) t -= kRebase_s;

@@ -1,4 +1,5 @@
-# corvidd and corvidctl: the daemon composes everything below it.
+# corvidd: the daemon composes everything below it (corvidctl, its client,
+# is in src/corvidctl).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 find_package(spdlog REQUIRED)
@@ -7,7 +8,7 @@ find_package(nlohmann_json REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
 
-add_library(corvid_daemon STATIC config.cpp config_keys.cpp config_text.cpp control_protocol.cpp daemon.cpp stop_watcher.cpp model_store.cpp hardware_backend.cpp simulated_backend.cpp log_writer.cpp
+add_library(corvid_daemon STATIC config.cpp config_keys.cpp config_keys_safety.cpp config_text.cpp control_protocol.cpp daemon.cpp stop_watcher.cpp model_store.cpp hardware_backend.cpp simulated_backend.cpp log_writer.cpp
                                   training_worker.cpp control_server.cpp taught_goals.cpp manual_drive.cpp control_socket.cpp realtime.cpp
                                   model_load.cpp run_state.cpp watchdog_notifier.cpp)
 target_include_directories(corvid_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -24,10 +25,6 @@ install(TARGETS corvidd RUNTIME DESTINATION bin)
 add_executable(corvid-stop corvid_stop.cpp)
 target_link_libraries(corvid-stop PRIVATE corvid_daemon CLI11::CLI11 corvid_warnings)
 install(TARGETS corvid-stop RUNTIME DESTINATION bin)
-
-add_executable(corvidctl corvidctl.cpp corvidctl_views.cpp corvidctl_drive.cpp)
-target_link_libraries(corvidctl PRIVATE corvid_dashboard CLI11::CLI11 nlohmann_json::nlohmann_json corvid_warnings)
-install(TARGETS corvidctl RUNTIME DESTINATION bin)
 
 # corvid.toml(5), generated from the table of keys in config_keys.cpp by the
 # corvidd being built, then scdoc (a host tool). The armhf build runs its

@@ -307,6 +307,8 @@ Row numbers(const char* name, Access at, double lo, double hi, const char* units
 
 // The table, in the order printed (config_keys.cpp).
 const std::vector<Row>& rows();
+// Its [safety] rows, appended in their place (config_keys_safety.cpp).
+void add_safety_rows(std::vector<Row>& t);
 // A key's row; rows().size() if there is none.
 std::size_t row_index(const std::string& name);
 inline std::string table_of(const std::string& name) {

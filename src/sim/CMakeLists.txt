@@ -4,6 +4,7 @@ add_library(corvid_sim STATIC
   fake_srf02_bus.cpp
   sim_sabertooth.cpp
   world.cpp
+  world_file.cpp
   robot.cpp
   safety_tally.cpp
   envelope.cpp
@@ -22,7 +23,7 @@ target_include_directories(corvid_training_threads PUBLIC ${PROJECT_SOURCE_DIR}/
 target_link_libraries(corvid_training_threads PUBLIC Threads::Threads PRIVATE corvid_warnings)
 
 # The experiment runner drives the shared control step on the simulator.
-add_library(corvid_experiment STATIC experiment.cpp experiment_config.cpp experiment_rig.cpp yardstick.cpp collision_probe.cpp learner.cpp compare.cpp primary_endpoint.cpp fault_experiment.cpp oracle.cpp survey.cpp results_json.cpp results_print.cpp results_protocol.cpp results_yardstick.cpp seed_json.cpp homing_trial.cpp homing_json.cpp teaching_trial.cpp teaching_json.cpp)
+add_library(corvid_experiment STATIC experiment.cpp experiment_config.cpp experiment_rig.cpp yardstick.cpp collision_probe.cpp learner.cpp compare.cpp compare_markdown.cpp primary_endpoint.cpp fault_experiment.cpp oracle.cpp survey.cpp results_json.cpp results_print.cpp results_protocol.cpp results_yardstick.cpp seed_json.cpp homing_trial.cpp homing_json.cpp teaching_trial.cpp teaching_json.cpp)
 target_include_directories(corvid_experiment PUBLIC ${PROJECT_SOURCE_DIR}/include)
 find_package(nlohmann_json REQUIRED)
 target_compile_definitions(corvid_experiment PRIVATE CORVID_VERSION="${PROJECT_VERSION}")

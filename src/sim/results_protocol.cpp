@@ -90,8 +90,12 @@ json protocol_json(const ExperimentConfig& c, const std::string& name) {
   if_not("governor_escape_trail_s", g.escape_trail_s, shipped.escape_trail_s);
   if_not("governor_escape_after_s", g.escape_after_s, shipped.escape_after_s);
   if_not("governor_stall_detection", g.stall_detection, shipped.stall_detection);
-  if_not("governor_memory_drift_share", g.memory_drift_share, shipped.memory_drift_share);
-  if_not("governor_back_evidence_s", g.back_evidence_s, shipped.back_evidence_s);
+  // These three came off (0, 0, by the clock) and are on by default now:
+  // written against off, a run from before them never pairs with one of
+  // today's defaults.
+  if_not("governor_memory_drift_share", g.memory_drift_share, 0.0F);
+  if_not("governor_back_evidence_s", g.back_evidence_s, 0.0F);
+  if_not("governor_ground_ages_standing", g.ground_ages_standing, true);
   if (c.teach_programmed > 0) j["teach_programmed"] = c.teach_programmed;
   if (c.homing.runs > 0) {
     j["homing"] = {{"runs", c.homing.runs}, {"steps", c.homing.steps}, {"arrive_m", c.homing.arrive_m}};

@@ -1,6 +1,6 @@
 find_package(CLI11 REQUIRED)
 
-add_library(corvid_train_cli STATIC train_cli.cpp)
+add_library(corvid_train_cli STATIC train_cli.cpp train_fit.cpp)
 target_include_directories(corvid_train_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(corvid_train_cli PUBLIC corvid_core PRIVATE corvid_log_cli corvid_training_threads CLI11::CLI11 corvid_warnings)
 

@@ -1,13 +1,12 @@
 #include "train_cli.hpp"
 
 #include "log_frames.hpp"
+#include "train_cli_support.hpp"
 
 #include "corvid/dataset.hpp"
 #include "corvid/ensemble.hpp"
 #include "corvid/experience_log.hpp"
 #include "corvid/model_file.hpp"
-#include "corvid/sim/training_threads.hpp"
-#include "corvid/trainer.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -15,43 +14,15 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
-#include <functional>
 #include <iomanip>
-#include <mutex>
-#include <optional>
-#include <set>
 #include <sstream>
 
 namespace corvid {
-namespace {
+namespace train_cli {
 
 namespace fs = std::filesystem;
-
-struct FilterOptions {
-  std::int64_t min_step_ms = 250;
-  std::int64_t max_step_ms = 350;
-  std::size_t min_run = 10;
-  bool change_inputs = false;
-  int history_frames = kThesisHistoryFrames;
-
-  void add_to(CLI::App& app) {
-    app.add_option("--min-step-ms", min_step_ms, "shortest time step kept inside a run")->capture_default_str();
-    app.add_option("--max-step-ms", max_step_ms, "longest time step kept inside a run")->capture_default_str();
-    app.add_option("--min-run", min_run, "shortest run (frames) kept")->capture_default_str();
-  }
-  FilterParams params() const {
-    FilterParams p;
-    p.min_step_ms = min_step_ms;
-    p.max_step_ms = max_step_ms;
-    p.min_run_frames = min_run;
-    p.layout.change_inputs = change_inputs;
-    p.layout.frames = history_frames;
-    return p;
-  }
-};
 
 void print_filter(std::ostream& out, const std::string& dir, const LoadedDataset& d) {
   const FilterReport& f = d.filter;
@@ -80,8 +51,6 @@ void print_metrics(std::ostream& out, const PredictionMetrics& m) {
   out.unsetf(std::ios::floatfield);
 }
 
-// "hidden 8" for the thesis's one model, "hidden 8, 5 members" for an
-// ensemble, whose metrics are its members' mean's.
 std::string describe_members(const ForwardEnsemble& e) {
   return "hidden " + std::to_string(e.hidden()) +
          (e.size() == 1 ? std::string() : ", " + std::to_string(e.size()) + " members") +
@@ -89,7 +58,6 @@ std::string describe_members(const ForwardEnsemble& e) {
          (e.layout().oldest_frame() ? ", " + std::to_string(e.layout().frames) + " frames" : std::string());
 }
 
-// One clear message and a non-zero exit.
 int fail(std::ostream& err, const std::string& message) {
   err << "corvid-train: " << message << "\n";
   return 1;
@@ -102,7 +70,6 @@ Result<LoadedDataset> load(const std::string& dir, const FilterParams& params) {
   return loaded;
 }
 
-// Fail before minutes of training, not after.
 Status check_writable(const std::string& path) {
   const fs::path parent = fs::absolute(path).parent_path();
   if (!fs::is_directory(parent)) return Error{"cannot write " + path + ": " + parent.string() + " is not a directory"};
@@ -113,135 +80,7 @@ Status check_writable(const std::string& path) {
   return success();
 }
 
-int fit(const std::string& log_dir, const std::string& out_path, const std::string& hidden, int restarts,
-        std::uint64_t seed, int max_iterations, const std::string& criterion, double validation_fraction,
-        Eigen::Index hold_out_newest, int members, const std::string& from_path, int jobs, FilterOptions filter,
-        std::ostream& out, std::ostream& err) {
-  // A warm start (issue 23, corvidd's learning.warm_start_pairs): the
-  // pairs in the inputs the model reads.
-  std::optional<ForwardModel> from;
-  if (!from_path.empty()) {
-    auto loaded = load_model(from_path);
-    if (!loaded) return fail(err, loaded.error());
-    from = loaded->ensemble.member(0);
-    filter.change_inputs = from->layout().change_inputs;
-    filter.history_frames = from->layout().frames;
-  }
-  SelectionParams s;
-  s.restarts = restarts;
-  s.seed = seed;
-  s.validation_fraction = validation_fraction;
-  // The robot's own split: a model fitted here and retrained there later
-  // is never judged on pairs it trained on.
-  s.stable_split = true;
-  s.train.max_iterations = max_iterations;
-  s.train.criterion = criterion == "mse" ? Criterion::mse : Criterion::direction_error;
-  if (hidden != "auto") {
-    int h = 0;
-    try {
-      std::size_t used = 0;
-      h = std::stoi(hidden, &used);
-      if (used != hidden.size()) throw std::invalid_argument(hidden);
-    } catch (const std::exception&) {
-      err << "corvid-train: --hidden must be 'auto' or a number, not '" << hidden << "'\n";
-      return 2;
-    }
-    s.hidden_sizes = {h};
-  }
-  if (auto writable = check_writable(out_path); !writable) {
-    return fail(err, writable.error());
-  }
-  auto data = load(log_dir, filter.params());
-  if (!data) {
-    return fail(err, data.error());
-  }
-  print_filter(out, log_dir, *data);
-  if (hold_out_newest > 0) {
-    // The robot's gate judges a model sent back on its newest pairs; leaving
-    // them out here keeps that judgement on data the model never saw.
-    if (data->data.size() <= hold_out_newest) {
-      return fail(err, "experience log " + log_dir + " has " + std::to_string(data->data.size()) +
-                           " usable pairs, not more than the " + std::to_string(hold_out_newest) +
-                           " newest held out (--hold-out-newest)");
-    }
-    data->data = data->data.head(data->data.size() - hold_out_newest);
-    out << "held out the newest " << hold_out_newest
-        << " pairs (the robot's gate verifies on them): " << data->data.size() << " pairs left for training\n";
-  }
-
-  // Several trainings at once report from their threads, interleaved: a
-  // line as each starts, and no live counter.
-  const bool live = ::isatty(STDOUT_FILENO) == 1 && &out == &std::cout && jobs == 1;
-  TrainControl control;
-  std::mutex progress_mutex;
-  std::set<int> started;
-  control.progress = [&](const TrainProgress& p) {
-    const std::lock_guard<std::mutex> lock(progress_mutex);
-    if (live) {
-      out << "\r  run " << (p.run + 1) << "/" << p.runs << "  hidden " << std::setw(2) << p.hidden << "  iteration "
-          << std::setw(5) << p.iteration << "  train mse " << std::setprecision(4) << p.train_mse
-          << "  best validation " << p.best_validation_error << "   " << std::flush;
-    } else if (started.insert(p.run).second) {
-      out << "  training run " << (p.run + 1) << "/" << p.runs << " (hidden " << p.hidden << ")\n";
-    }
-  };
-  if (jobs > 1) {
-    control.parallel = [jobs](int count, const std::function<void(int)>& run) {
-      sim::run_on_threads(jobs, count, run);
-    };
-  }
-  if (from) {
-    out << "retraining " << from_path << " (hidden " << from->hidden() << ") from its weights\n";
-  }
-  auto result = from ? retrain_model(data->data, *from, s, control) : select_model(data->data, s, control);
-  if (live) out << "\n";
-  if (!result) {
-    err << "corvid-train: " << result.error() << " (log " << log_dir << ")\n";
-    return 1;
-  }
-
-  out << "model selection (" << result->train_pairs << " training pairs, " << result->validation_pairs
-      << " validation pairs, criterion " << to_string(s.train.criterion) << "):\n"
-      << "  hidden restart iterations best_at  val_direction  val_mse\n";
-  for (std::size_t i = 0; i < result->table.size(); ++i) {
-    const SelectionEntry& e = result->table[i];
-    out << "  " << std::setw(6) << e.hidden << std::setw(8) << e.restart << std::setw(11) << e.iterations
-        << std::setw(8) << e.best_iteration << std::setw(14) << percent(e.validation_direction_accuracy)
-        << std::setw(10) << std::fixed << std::setprecision(5) << e.validation_mse
-        << (i == result->best_index ? "  <- chosen" : "") << "\n";
-    out.unsetf(std::ios::floatfield);
-  }
-  out << "chosen model on the validation set (hidden " << result->model.hidden() << "):\n";
-  print_metrics(out, result->validation);
-
-  // Beyond the thesis: the chosen model and members - 1 more of its size,
-  // each on a bootstrap resample of all the pairs (as corvidd's trainer).
-  ForwardEnsemble ensemble(result->model);
-  if (members > 1) {
-    EnsembleParams e;
-    e.members = members;
-    e.train = s.train;
-    e.seed = seed;
-    out << "training " << (members - 1) << " more ensemble members (hidden " << result->model.hidden()
-        << ", bootstrap resamples of " << data->data.size() << " pairs)\n";
-    control.progress = nullptr;
-    ensemble = train_ensemble(result->model, data->data, e, control);
-    if (ensemble.size() != members) {
-      return fail(err, "only " + std::to_string(ensemble.size()) + " of " + std::to_string(members) +
-                           " ensemble members trained (too few pairs, or a member diverged)");
-    }
-  }
-
-  ModelMetadata meta;
-  meta.sample_count = static_cast<std::uint64_t>(result->train_pairs);
-  meta.validation_direction_accuracy = static_cast<float>(result->validation.direction_accuracy);
-  meta.created_unix_s = static_cast<std::int64_t>(std::time(nullptr));
-  if (auto saved = save_model(out_path, ensemble, meta); !saved) {
-    return fail(err, saved.error());
-  }
-  out << "wrote " << out_path << " (" << describe_members(ensemble) << ")\n";
-  return 0;
-}
+namespace {
 
 int eval(const std::string& model_path, const std::string& log_dir, const FilterOptions& filter, std::ostream& out,
          std::ostream& err) {
@@ -250,7 +89,7 @@ int eval(const std::string& model_path, const std::string& log_dir, const Filter
     return fail(err, model.error());
   }
   // The pairs carry the inputs the model reads.
-  FilterParams params = filter.params();
+  FilterParams params = filter.params;
   params.layout = model->ensemble.layout();
   auto data = load(log_dir, params);
   if (!data) {
@@ -310,6 +149,7 @@ int export_csv(const std::string& log_dir, const std::string& csv_path, std::ost
 }
 
 }  // namespace
+}  // namespace train_cli
 
 int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std::ostream& err) {
   CLI::App app{"corvid-train: train and evaluate corvid forward models from experience logs"};
@@ -324,7 +164,7 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   int hold_out_newest = kDefaultHoldOutNewest;
   int members = 1;
   int jobs = 1;
-  FilterOptions filter;
+  train_cli::FilterOptions filter;
 
   CLI::App* fit_cmd = app.add_subcommand("fit", "filter a log, train with model selection, write the best model");
   fit_cmd->add_option("--log", log_dir, "experience log directory")->required();
@@ -362,12 +202,12 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
       ->capture_default_str()
       ->check(CLI::Range(1, 64));
   filter.add_to(*fit_cmd);
-  auto* change_inputs = fit_cmd->add_flag("--change-inputs", filter.change_inputs,
+  auto* change_inputs = fit_cmd->add_flag("--change-inputs", filter.params.layout.change_inputs,
                                           "beyond the thesis: the model also reads each sonar's change since the "
                                           "last frame (x10, clamped); written as model file version 3");
   auto* history_frames =
       fit_cmd
-          ->add_option("--history-frames", filter.history_frames,
+          ->add_option("--history-frames", filter.params.layout.frames,
                        "beyond the thesis: frames of history the model reads, 2 (the thesis's) or 3 (S(t-2) and "
                        "M(t-2) too); 3 is written as model file version 3")
           ->capture_default_str()
@@ -401,13 +241,13 @@ int corvid_train_main(int argc, const char* const* argv, std::ostream& out, std:
   }
   try {
     if (fit_cmd->parsed()) {
-      return fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction,
-                 hold_out_newest, members, from_path, jobs, filter, out, err);
+      return train_cli::fit(log_dir, out_path, hidden, restarts, seed, max_iterations, criterion, validation_fraction,
+                            hold_out_newest, members, from_path, jobs, filter, out, err);
     }
-    if (eval_cmd->parsed()) return eval(model_path, log_dir, filter, out, err);
-    return export_csv(log_dir, csv_path, out, err);
+    if (eval_cmd->parsed()) return train_cli::eval(model_path, log_dir, filter, out, err);
+    return train_cli::export_csv(log_dir, csv_path, out, err);
   } catch (const std::exception& e) {
-    return fail(err, e.what());
+    return train_cli::fail(err, e.what());
   }
 }
 
