@@ -63,10 +63,11 @@ struct SafetyParams {
   // through). A sonar clears it only once its cone holds all of that, so
   // that a leg the dead reckoning has slid into a cone is not cleared by
   // a reading that passes beside it. 0: a point is where it was moved to.
-  // 0.1 by default: in the simulator's envelope (20 seeds in each of the
-  // nine shipped worlds), with back_evidence_s 30 and evidence aged by
-  // motion, collisions fell from 487 to 242, no goal's phase-4 reward worse
-  // beyond its interval (bench/README.md, "Evidence of free space behind").
+  // 0.1 by default: with back_evidence_s 30 and the ground aged by motion,
+  // collisions over the nine shipped worlds fell from 42 to 21 (10 seeds,
+  // no goal's phase-4 reward worse beyond its interval) and in the
+  // simulator's envelope from 487 to 287 (20 seeds; bench/README.md,
+  // "Evidence of free space behind").
   float memory_drift_share = 0.1F;
   // Some SRF02 units answer an echo inside their minimum range with 17-18 cm
   // and no below-minimum sign (worlds/README.md): a valid reading nearer
