@@ -75,8 +75,9 @@ class FreeSpace {
   void mark_echo(int sonar, float range_m, bool from_body);
 
   float x_m_ = 0.0F, y_m_ = 0.0F, cos_h_ = 1.0F, sin_h_ = 0.0F;
-  // Seconds since the reset, rebased now and then so that a float keeps
-  // a frame's resolution over months of running.
+  // Seconds since the reset that count (ground_age_s: by default those
+  // the tracks were commanded to move), rebased now and then so that a
+  // float keeps a frame's resolution over months of running.
   float now_s_ = 0.0F;
   // Off, it keeps nothing: turned on again by a reload, what it held
   // would stand at a pose long since wrong.

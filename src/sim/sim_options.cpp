@@ -132,8 +132,8 @@ CLI::App* add_experiment_subcommand(CLI::App& app, Options& o) {
   exp->add_flag("--no-stall-detection", o.no_stall_detection,
                 "the governor without its stall detector (safety.stall_detection = false)");
   exp->add_flag("--ground-ages-standing", o.ground_ages_standing,
-                "the governor's memory, grid and trail age by the clock, standing too, as before 2026-12-25 "
-                "(safety.ground_ages_standing = true)");
+                "the governor's free-space grid and driven trail age by the clock, standing too, as before "
+                "2026-12-25 (safety.ground_ages_standing = true)");
   add_setting_options(exp, o.settings, true);
   exp->add_flag("--envelope", o.envelope,
                 "each seed's tracks and sonars drawn from the envelope's ranges (worlds/README.md), overriding "
