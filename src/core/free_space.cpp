@@ -93,6 +93,22 @@ void FreeSpace::mark_footprint() {
   }
 }
 
+namespace {
+
+// Narrows [lo, hi] to where a * dx >= c (a half-plane across a row). An
+// edge nearly along the row is left to the exact test: c / a would carry
+// that test's rounding, magnified.
+void narrow(float a, float c, float& lo, float& hi) {
+  constexpr float kFlat = 1e-3F;
+  if (a > kFlat) {
+    lo = std::max(lo, c / a);
+  } else if (a < -kFlat) {
+    hi = std::min(hi, c / a);
+  }
+}
+
+}  // namespace
+
 // Visits the cells whose centres lie in sonar `sonar`'s cone between
 // `near_m` and `far_m` from it, `inset_m` inside both edges.
 template <typename Visit>
@@ -114,7 +130,19 @@ void for_cone_cells(float sx, float sy, float axis_cos, float axis_sin, float ne
       std::min(FreeSpace::kCells - 1, static_cast<int>((*std::max_element(ys, ys + 4) + pad) / FreeSpace::kCell_m));
   for (int j = j_lo; j <= j_hi; ++j) {
     const float dy = (static_cast<float>(j) + 0.5F) * FreeSpace::kCell_m - sy;
-    for (int i = i_lo; i <= i_hi; ++i) {
+    // Only the row's cells that can pass the tests below: the far circle
+    // and the two edges bound dx, and a cell of slack each side leaves the
+    // tests to decide, so the cells marked are those a scan of the whole
+    // box marks (a third of the grid's cost, bench/README.md).
+    const float chord2 = far_m * far_m - dy * dy;
+    if (chord2 < 0.0F) continue;
+    float dx_lo = -std::sqrt(chord2), dx_hi = -dx_lo;
+    narrow(ly, inset_m + lx * dy, dx_lo, dx_hi);
+    narrow(-ry, inset_m - rx * dy, dx_lo, dx_hi);
+    if (dx_lo > dx_hi) continue;
+    const int row_lo = std::max(i_lo, static_cast<int>(std::floor((sx + dx_lo) / FreeSpace::kCell_m)) - 1);
+    const int row_hi = std::min(i_hi, static_cast<int>(std::floor((sx + dx_hi) / FreeSpace::kCell_m)) + 1);
+    for (int i = row_lo; i <= row_hi; ++i) {
       const float dx = (static_cast<float>(i) + 0.5F) * FreeSpace::kCell_m - sx;
       const float d2 = dx * dx + dy * dy;
       if (d2 > far_m * far_m || d2 < near_m * near_m) continue;
