@@ -9,10 +9,12 @@
 #include "corvid/sim/training_threads.hpp"
 #include "corvid/sim/world.hpp"
 #include "test_paths.hpp"
+#include "test_support.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <mutex>
 #include <stdexcept>
 #include <vector>
@@ -347,6 +349,7 @@ TEST_CASE("an evaluation counts collisions, steps in contact, forward-blocked an
   // Without the governor the robot runs into the legs: the counts below
   // are compared with something other than zero.
   config.learner.safety.enabled = false;
+  config.collision_log_directory = corvid::test::scratch_dir("experiment_collisions").string();
   const SeedResult r = run_seed(*world, config, 1);
   int still_steps = 0;
   std::size_t collisions = 0, contacts = 0;
@@ -398,6 +401,18 @@ TEST_CASE("an evaluation counts collisions, steps in contact, forward-blocked an
   }
   CHECK(learning_collisions > 0);
   CHECK(r.test_log_safety.steps > 0);
+  // The diagnosis has a line for each step that began a collision, the
+  // test log's as phase 0: at least one, and no more than it counted.
+  REQUIRE(r.test_log_safety.collisions > 0);
+  std::ifstream diagnosis(config.collision_log_directory + "/collisions-seed-1.jsonl");
+  std::uint64_t lines = 0, test_log_lines = 0;
+  for (std::string line; std::getline(diagnosis, line); ++lines) {
+    if (nlohmann::json::parse(line)["phase"].get<int>() == 0) ++test_log_lines;
+  }
+  CHECK(test_log_lines > 0);
+  CHECK(test_log_lines <= r.test_log_safety.collisions);
+  CHECK(lines - test_log_lines <= learning_collisions + collisions);
+  CHECK(lines > test_log_lines);
   const RunDescription run{world->name, protocol_json(config, "test"), nullptr};
   const nlohmann::json j = results_json(run, {r});
   CHECK(j["phases"][3]["learning_safety"]["collisions_per_1000_steps"]["mean"].get<double>() ==

@@ -23,6 +23,8 @@ class CollisionProbe {
   // A new run (a phase's learning, an evaluation): what was remembered
   // before it does not count.
   void begin(std::uint64_t seed, int phase);
+  // A new run of the same phase (a teleport): the same, seed and phase kept.
+  void restart() { history_.clear(); }
   // After each step: `before` the true pose at its start, `collisions` how
   // many the robot had counted before it.
   void after_step(const SimRobot& robot, const Pose& before, const StepResult& r, std::uint64_t collisions);

@@ -121,7 +121,6 @@ int experiment(const Options& o, const std::string& learner_name, const std::str
   config.learner = *learner;
   config.learner.safety = o.safety;
   config.learner.safety.stall_detection = !o.no_stall_detection;
-  if (o.ground_ages_standing) config.learner.safety.ground_ages_standing = true;
   config.collision_log_directory = o.collision_log;
   if (!o.collision_log.empty()) {
     std::filesystem::create_directories(o.collision_log, ec);

@@ -121,7 +121,7 @@ std::uint64_t protocol_steps(const ExperimentConfig& c) {
 }
 
 ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,
-                                  ExperimentProgress* progress) {
+                                  ExperimentProgress* progress, CollisionProbe* probe) {
   ExplorationLog log;
   if (pairs <= 0) return log;
   // The test and generalisation logs are the same for every learner under
@@ -131,6 +131,7 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
   thesis.learner = LearnerConfig{};
   thesis.learner.safety = config.learner.safety;
   Rig rig(world, thesis, seed);
+  rig.probe = probe;
   const ForwardModel unused(1);  // exploration never consults the model
   const StepCommand explore{ControlMode::explore, Goal::hold_distance, 1.0F};
   Collector collector;
@@ -140,6 +141,7 @@ ExplorationLog record_exploration(const World& world, const ExperimentConfig& co
   // move yields fewer pairs, not an endless loop).
   for (int run = 0; counted < pairs && run < 4 * (pairs / config.exploration_run_steps + 2); ++run) {
     rig.teleport();
+    if (probe != nullptr) probe->restart();
     const std::size_t first = collector.frames.size();
     for (int s = 0; s < config.exploration_run_steps; ++s) {
       rig.tick(unused, explore, collector, &log.safety);
@@ -175,26 +177,27 @@ SeedResult run_seed(const World& world, const ExperimentConfig& given, std::uint
     if (opened) log = std::move(*opened);
   }
 
+  std::ofstream probe_file;
+  std::unique_ptr<CollisionProbe> probe;
+  if (!config.collision_log_directory.empty()) {
+    probe_file.open(config.collision_log_directory + "/collisions-seed-" + std::to_string(seed) + ".jsonl");
+    probe = std::make_unique<CollisionProbe>(probe_file);
+    probe->begin(seed, 0);
+  }
   // The fixed test set of 7.5, recorded before anything is learnt.
-  const ExplorationLog test_log =
-      record_exploration(world, config, stream_seed(seed, Stream::test_log), config.test_log_pairs, progress);
+  const ExplorationLog test_log = record_exploration(world, config, stream_seed(seed, Stream::test_log),
+                                                     config.test_log_pairs, progress, probe.get());
   measure_yardstick(test_log, result);
   result.test_log_safety = test_log.safety;
   const Eigen::MatrixXf test_changes_m =
       test_log.data.size() > 0 ? true_changes_m(test_log) : Eigen::MatrixXf(kOutputSize, 0);
 
   Rig rig(world, config, seed);
+  rig.probe = probe.get();
   std::unique_ptr<HomingTrial> homing;
   if (config.homing.runs > 0) homing = std::make_unique<HomingTrial>(world, config, seed);
   std::unique_ptr<TeachingTrial> teaching;
   if (config.teach_programmed > 0) teaching = std::make_unique<TeachingTrial>(world, config, seed, test_log.frames);
-  std::ofstream probe_file;
-  std::unique_ptr<CollisionProbe> probe;
-  if (!config.collision_log_directory.empty()) {
-    probe_file.open(config.collision_log_directory + "/collisions-seed-" + std::to_string(seed) + ".jsonl");
-    probe = std::make_unique<CollisionProbe>(probe_file);
-    rig.probe = probe.get();
-  }
   std::unique_ptr<Rig> twin;  // the oracles' robot: the same room, its own noise
   std::unique_ptr<OracleRows> rows;
   std::unique_ptr<OracleEngine> oracle, oracle_clamped;

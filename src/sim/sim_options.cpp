@@ -75,8 +75,8 @@ CLI::App* add_experiment_subcommand(CLI::App& app, Options& o) {
                 "skip the generalisation analysis (most of a seed's training time)");
   exp->add_option(
       "--collision-log", o.collision_log,
-      "diagnosis: a JSON line per collision (learning or evaluation) in DIR/collisions-seed-N.jsonl (commands, room, "
-      "memory, contact)");
+      "diagnosis: a JSON line per collision (test log as phase 0, learning, evaluation) in DIR/collisions-seed-N.jsonl "
+      "(commands, room, memory, contact)");
   exp->add_flag("--no-oracle", o.no_oracle, "skip the oracle's evaluations (the limit of the architecture)");
   exp->add_option("--oracle-depths", o.oracle_depths,
                   "also evaluate the exact oracle with the planner's tree this deep (comma-separated, 3..4; depth 4's "
@@ -131,7 +131,7 @@ CLI::App* add_experiment_subcommand(CLI::App& app, Options& o) {
       ->check(CLI::Range(0.0F, 600.0F));
   exp->add_flag("--no-stall-detection", o.no_stall_detection,
                 "the governor without its stall detector (safety.stall_detection = false)");
-  exp->add_flag("--ground-ages-standing", o.ground_ages_standing,
+  exp->add_flag("--ground-ages-standing", o.safety.ground_ages_standing,
                 "the governor's free-space grid and driven trail age by the clock, standing too, as before "
                 "2026-12-25 (safety.ground_ages_standing = true)");
   add_setting_options(exp, o.settings, true);

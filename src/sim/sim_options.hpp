@@ -43,7 +43,6 @@ struct Options {
   SettingFlags settings;  // how the room, the chips and the tracks part from the thesis's model
   bool envelope = false;
   bool no_stall_detection = false;
-  bool ground_ages_standing = false;
   // The governor's obstacle memory (corvid.toml's safety.memory_* keys).
   SafetyParams safety;
   // The named default, not SurveyConfig{}.poses: that temporary holds a

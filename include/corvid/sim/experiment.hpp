@@ -286,8 +286,10 @@ struct ExplorationLog {
   Dataset data;        // exactly `pairs` pairs (fewer only if the room allows no more)
   SafetyTally safety;  // the steps driven to record it
 };
+// `probe`, if given, is told of every step (phase 0 of its log).
+class CollisionProbe;
 ExplorationLog record_exploration(const World& world, const ExperimentConfig& config, std::uint64_t seed, int pairs,
-                                  ExperimentProgress* progress = nullptr);
+                                  ExperimentProgress* progress = nullptr, CollisionProbe* probe = nullptr);
 
 // The outputs a perfect reader of the next frame would give for each pair
 // of `log.data` (8 x N, encoded as a model's): truth[next] - noisy[last].
