@@ -59,7 +59,7 @@ SHORTEN = [
     (r"^corvid-sim experiment .*--compare", ["--quick", "--jobs", "2"], "short evaluations (--quick)"),
     (r"^corvid-sim experiment ", ["--quick", "--no-oracle", "--first-seed", "1"], "short evaluations (--quick)"),
     (r"^corvid-train fit ", ["--max-iterations", "60"], "60 RPROP iterations a training"),
-    (r"^corvidctl dashboard", ["--listen", "127.0.0.1:0"], "any free port: another test may hold 8080"),
+    (r"^corvidctl (--socket \S+ )?dashboard", ["--listen", "127.0.0.1:0"], "any free port: another test may hold 8080"),
 ]
 # Commands whose answer on a robot that has just started is a refusal: the
 # status and the words the doc's reader will see.

@@ -67,7 +67,8 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(1, 50));
   auto* mode = app.add_subcommand("mode", "set the mode");
-  mode->add_option("NAME", name, "explore, goal, curriculum or paused")->required();
+  mode->add_option("NAME", name, "explore, goal, curriculum, manual (driven by `corvidctl drive`) or paused")
+      ->required();
   auto* eps = app.add_subcommand("epsilon", "set the exploration probability");
   eps->add_option("X", epsilon, "0..1")->required();
   auto* pause = app.add_subcommand("pause", "stop the tracks (sonars keep reading)");
