@@ -14,6 +14,9 @@ cleanup() {
 }
 trap cleanup EXIT
 fail() { echo "deploy test: FAILED: $*" >&2; exit 1; }
+# dpkg -i on the loopback robot needs ldconfig and start-stop-daemon, which
+# only root's PATH holds, and the dash login below a mount namespace.
+[ "$(id -u)" -eq 0 ] || fail "needs root: deploy's dpkg -i on the loopback robot, and sshd's own passwd"
 
 # The package, from this build.
 cpack --config "$build/CPackConfig.cmake" -B "$work/pkg" >/dev/null
@@ -21,13 +24,9 @@ deb=$(ls "$work"/pkg/corvid_*_amd64.deb)
 
 # A throwaway sshd on a spare loopback port. Its remote shell is dash, as
 # on a Debian robot whose root logs in to sh: nothing deploy sends may lean
-# on bash's quoting. Only root can give sshd a passwd of its own.
+# on bash's quoting (sshd's passwd of its own: root, above).
 . "$src/tests/loopback_sshd.sh"
-if [ "$(id -u)" -eq 0 ]; then
-  export LOOPBACK_SSHD_SHELL=/bin/dash
-else
-  echo "deploy test: not root: the remote shell is $(id -un)'s own, $(getent passwd "$(id -un)" | cut -d: -f7)"
-fi
+export LOOPBACK_SSHD_SHELL=/bin/dash
 start_loopback_sshd 127.0.0.1
 
 # One list of ssh options: deploy's --ssh-option pairs and plain ssh's -o.

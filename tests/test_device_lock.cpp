@@ -83,13 +83,15 @@ class LockHolder {
   pid_t pid_ = -1;
 };
 
-// python3 opening `path` as user nobody: 0 when it could, else the errno
-// (EBUSY: TIOCEXCL); needs root, as the suite runs.
-int open_as_nobody(const std::string& path) {
+// python3 opening `path`: 0 when it could, else the errno (EBUSY:
+// TIOCEXCL). As nobody when the suite runs as root, whom TIOCEXCL lets
+// through; else as the suite's own user, who is not root either.
+int open_unprivileged(const std::string& path) {
   const pid_t pid = spawn_python(
       "import os, sys\n"
-      "os.setgid(65534)\n"
-      "os.setuid(65534)\n"
+      "if os.geteuid() == 0:\n"
+      "    os.setgid(65534)\n"
+      "    os.setuid(65534)\n"
       "try:\n"
       "    os.close(os.open(sys.argv[1], os.O_RDWR | os.O_NOCTTY))\n"
       "except OSError as e:\n"
@@ -148,13 +150,13 @@ TEST_CASE("the motor driver's tty is locked and made exclusive") {
     CHECK_THAT(claim_serial_port(fd, path),
                Catch::StartsWith(path + " is in use by pid " + std::to_string(holder.pid()) + " (python3)"));
   }
-  // Anyone may open it (nobody included) until it is claimed; refused
+  // Anyone may open it until it is claimed; refused
   // above, it was not.
   REQUIRE(::chmod(path.c_str(), 0666) == 0);
-  CHECK(open_as_nobody(path) == 0);
+  CHECK(open_unprivileged(path) == 0);
   CHECK(claim_serial_port(fd, path).empty());
   // TIOCEXCL: a further open(2) by anyone but root fails with EBUSY.
-  CHECK(open_as_nobody(path) == EBUSY);
+  CHECK(open_unprivileged(path) == EBUSY);
   ::close(fd);
   ::close(master);
 }

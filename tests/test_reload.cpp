@@ -111,7 +111,8 @@ TEST_CASE("a reload applies every runtime key, each visible in status, and refus
     CHECK(reply["ok"] == true);
     CHECK(reply["applied"].empty());
     CHECK(reply["refused"].empty());
-    CHECK_THAT(d.log(), !Catch::Contains("refused"));
+    // The reload's own refusals (a laptop's "mlockall refused" is not one).
+    CHECK_THAT(d.log(), !Catch::Contains("reload refused") && !Catch::Contains("reload: refused"));
   }
 
   SECTION("every runtime key") {
