@@ -150,8 +150,7 @@ TEST_CASE("the motor driver's tty is locked and made exclusive") {
     CHECK_THAT(claim_serial_port(fd, path),
                Catch::StartsWith(path + " is in use by pid " + std::to_string(holder.pid()) + " (python3)"));
   }
-  // Anyone may open it until it is claimed; refused
-  // above, it was not.
+  // Anyone may open it until it is claimed; refused above, it was not.
   REQUIRE(::chmod(path.c_str(), 0666) == 0);
   CHECK(open_unprivileged(path) == 0);
   CHECK(claim_serial_port(fd, path).empty());

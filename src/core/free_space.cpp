@@ -133,7 +133,8 @@ void for_cone_cells(float sx, float sy, float axis_cos, float axis_sin, float ne
     // Only the row's cells that can pass the tests below: the far circle
     // and the two edges bound dx, and a cell of slack each side leaves the
     // tests to decide, so the cells marked are those a scan of the whole
-    // box marks (a third of the grid's cost, bench/README.md).
+    // box marks (bench/README.md, "What the collisions come from": 10 %
+    // of the governor's step).
     const float chord2 = far_m * far_m - dy * dy;
     if (chord2 < 0.0F) continue;
     float dx_lo = -std::sqrt(chord2), dx_hi = -dx_lo;
