@@ -28,12 +28,8 @@ void BM_GovernorStep(benchmark::State& state) {
 }
 BENCHMARK(BM_GovernorStep);
 
-// The governor of before 2026-12-25: no free-space grid, no drift rule.
 void BM_GovernorStepNoEvidence(benchmark::State& state) {
-  corvid::SafetyParams params;
-  params.back_evidence_s = 0.0F;
-  params.memory_drift_share = 0.0F;
-  run_governor(state, params);
+  run_governor(state, corvid::bench::governor_without_evidence());
 }
 BENCHMARK(BM_GovernorStepNoEvidence);
 

@@ -4,7 +4,7 @@
 // default 128 points) and every sonar places and clears points each step.
 // The governor's defaults: back_over_trail_s off, the trail kept 30 s for
 // the escape (escape_trail_s), whose backing limit it computes each step;
-// the free-space grid as the params say (back_evidence_s, off by default).
+// the free-space grid as the params say (back_evidence_s, on by default).
 #pragma once
 
 #include "corvid/free_space.hpp"
@@ -15,6 +15,14 @@
 #include <cstdint>
 
 namespace corvid::bench {
+
+// The governor of before 2026-12-25: no free-space grid, no drift rule.
+inline SafetyParams governor_without_evidence() {
+  SafetyParams params;
+  params.back_evidence_s = 0.0F;
+  params.memory_drift_share = 0.0F;
+  return params;
+}
 
 class GovernorScene {
  public:

@@ -17,10 +17,7 @@ int main(int argc, char** argv) {
   const long steps = argc > 1 ? std::strtol(argv[1], nullptr, 10) : 1000;
   corvid::SafetyParams params;
   if (argc > 2 && std::strcmp(argv[2], "--no-escape") == 0) params.escape_trail_s = 0.0F;
-  if (argc > 2 && std::strcmp(argv[2], "--no-evidence") == 0) {
-    params.back_evidence_s = 0.0F;
-    params.memory_drift_share = 0.0F;
-  }
+  if (argc > 2 && std::strcmp(argv[2], "--no-evidence") == 0) params = corvid::bench::governor_without_evidence();
   corvid::bench::GovernorScene scene(params);
   float sum = 0.0F;
   for (long i = 0; i < steps; ++i) sum += scene.step();

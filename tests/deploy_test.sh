@@ -34,13 +34,11 @@ ssh_options=("Port=$port" "IdentityFile=$work/user_key" "User=$(id -un)"
              "UserKnownHostsFile=$work/known_hosts" "StrictHostKeyChecking=accept-new")
 opts=() ssh_o=()
 for o in "${ssh_options[@]}"; do opts+=(--ssh-option "$o"); ssh_o+=(-o "$o"); done
-if [ -n "${LOOPBACK_SSHD_SHELL:-}" ]; then
-  shell=$(ssh -o BatchMode=yes "${ssh_o[@]}" 127.0.0.1 'readlink /proc/$$/exe')
-  case "$shell" in
-    */dash) echo "deploy test: the remote shell is $shell" ;;
-    *) fail "the remote shell is $shell, not dash" ;;
-  esac
-fi
+shell=$(ssh -o BatchMode=yes "${ssh_o[@]}" 127.0.0.1 'readlink /proc/$$/exe')
+case "$shell" in
+  */dash) echo "deploy test: the remote shell is $shell" ;;
+  *) fail "the remote shell is $shell, not dash" ;;
+esac
 deploy() { "$src/scripts/deploy" 127.0.0.1 "${opts[@]}" "$@"; }
 target=$work/target
 
