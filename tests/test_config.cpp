@@ -124,8 +124,10 @@ TEST_CASE("the previous release's file loads, the keys added since taking their 
   // controller.arm_at_boot, the escape's safety.escape_trail_s and
   // escape_after_s, safety.stall_detection and
   // safety.inside_minimum_answer_m, safety.back_evidence_s,
-  // safety.memory_drift_share and safety.ground_ages_standing added since.
-  CHECK(std::count(out.begin(), out.end(), '#') == 4 + 17 + 5 + 1 + 1 + 5 + 1 + 2 + 1 + 1 + 3);
+  // safety.memory_drift_share and safety.ground_ages_standing, and
+  // learning.full_selection_every_frames and full_selection_after_rejections
+  // added since.
+  CHECK(std::count(out.begin(), out.end(), '#') == 4 + 17 + 5 + 1 + 1 + 5 + 1 + 2 + 1 + 1 + 3 + 2);
   CHECK_THAT(out, Catch::Contains("\naddresses = [0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77]\n"));
   // What it prints loads again to the same values.
   auto again = parse_config(out, "out.toml");

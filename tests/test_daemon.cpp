@@ -355,12 +355,14 @@ TEST_CASE("corvidd configured for three ensemble members trains, saves and plans
   CHECK_THAT(daemon.log(), Catch::Contains("new model in use: hidden 4, 3 members"));
 }
 
-TEST_CASE("with learning.warm_start_pairs corvidd retrains a model trained on enough pairs from its weights") {
+TEST_CASE("corvidd retrains the model in use from its weights, and selects anew when its schedule says") {
   const auto dir = scratch_dir("daemon_warm_start");
   corvid::test::write_corridor_log(dir / "state" / "experience", 400, 9);
-  std::string text = replace(small_training(200), "warm_start_pairs = 0", "warm_start_pairs = 100");
+  std::string text = replace(small_training(200), "warm_start_pairs = 400", "warm_start_pairs = 100");
   text = replace(text, "hidden_sizes = [4]", "hidden_sizes = [2, 4]");
-  SimDaemon daemon(dir, text, {}, {}, "20");
+  const std::string never =
+      replace(text, "full_selection_every_frames = 10000", "full_selection_every_frames = 1000000");
+  SimDaemon daemon(dir, never, {}, {}, "20");
   auto decided = [](int n) {
     return
         [n](const json& j) { return j["training"]["accepted"].get<int>() + j["training"]["rejected"].get<int>() >= n; };
@@ -370,19 +372,38 @@ TEST_CASE("with learning.warm_start_pairs corvidd retrains a model trained on en
   json status = daemon.status_when(decided(1), std::chrono::seconds(30));
   INFO(daemon.log());
   REQUIRE(status["training"]["accepted"].get<int>() == 1);
+  CHECK(status["training"]["kind"] == "full selection (the model in use was trained on 0 pairs, fewer than 100)");
+  CHECK_THAT(daemon.log(), Catch::Contains("a full selection, since the model in use was trained on 0 pairs"));
   const auto first = load_model((dir / "state" / "model.bin").string());
   REQUIRE(first.ok());
   REQUIRE(first->metadata.sample_count >= 100);
   // The trained one was: retrained, once, at its size.
   REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);
   status = daemon.status_when(decided(2), std::chrono::seconds(30));
-  const std::string log = daemon.log();
+  CHECK(status["training"]["kind"] == "warm start");
+  std::string log = daemon.log();
   CHECK(count_of(log, "from its weights") == 1);
   CHECK_THAT(log, Catch::Contains("retraining the model in use (hidden " + std::to_string(first->ensemble.hidden()) +
                                   ", trained on " + std::to_string(first->metadata.sample_count) + " pairs)"));
   const auto second = load_model((dir / "state" / "model.bin").string());
   REQUIRE(second.ok());
   CHECK(second->ensemble.hidden() == first->ensemble.hidden());
+  // The frame count, changed by a reload: the next one is a selection.
+  {
+    std::ofstream(dir / "corvid.toml") << replace(text, "full_selection_every_frames = 10000",
+                                                  "full_selection_every_frames = 1");
+  }
+  REQUIRE(daemon.ask(R"({"request":"reload"})")["ok"] == true);
+  REQUIRE(daemon.ask(R"({"request":"train_now"})")["ok"] == true);
+  status = daemon.status_when(decided(3), std::chrono::seconds(30));
+  CHECK_THAT(status["training"]["kind"].get<std::string>(),
+             Catch::Matches("full selection \\([0-9]+ frames since the last full selection\\)"));
+  log = daemon.log();
+  CHECK(count_of(log, "from its weights") == 1);
+  CHECK_THAT(log, Catch::Contains(" frames since the last full selection"));
+  const std::string summary =
+      output_of({corvid::test::corvidctl_path(), "--socket", (dir / "control.sock").string(), "status"});
+  CHECK_THAT(summary, Catch::Contains("; the last a full selection ("));
   daemon.child->signal(SIGTERM);
   CHECK(daemon.child->wait(std::chrono::seconds(10)) == 0);
 }

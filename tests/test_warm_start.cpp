@@ -1,6 +1,7 @@
 // Warm starts (issue 23): retraining the model in use from its weights
 // instead of selecting among fresh networks.
 #include "corvid/encoding.hpp"
+#include "corvid/retrain_schedule.hpp"
 #include "corvid/trainer.hpp"
 
 #include <catch2/catch.hpp>
@@ -153,4 +154,45 @@ TEST_CASE("the stable split keeps each pair's side for life: a grown set and ano
   auto unstamped = split_pairs(warm_teacher_pairs(400, 5), s);
   REQUIRE(unstamped);
   CHECK(unstamped->validation.size() == 200);
+}
+
+TEST_CASE("the retrain schedule: warm by routine, a full selection by the frame count, a stall or a new model") {
+  const RetrainSchedule schedule{400, 10000, 2};
+  RetrainHistory h;
+  h.model_pairs = 399;
+  RetrainChoice c = choose_retrain(schedule, h);
+  CHECK_FALSE(c.warm);
+  CHECK(c.why == "the model in use was trained on 399 pairs, fewer than 400");
+  h.model_pairs = 400;
+  CHECK(choose_retrain(schedule, h).warm);
+  h.model_layout_matches = false;
+  CHECK(choose_retrain(schedule, h).why == "the model in use reads other inputs");
+  h.model_layout_matches = true;
+  CHECK(choose_retrain(RetrainSchedule{0, 10000, 2}, h).why == "warm starts are off");
+
+  h.frames_since_selection = 9999;
+  CHECK(choose_retrain(schedule, h).warm);
+  h.frames_since_selection = 10000;
+  c = choose_retrain(schedule, h);
+  CHECK_FALSE(c.warm);
+  CHECK(c.why == "10000 frames since the last full selection");
+  CHECK(choose_retrain(RetrainSchedule{400, 0, 2}, h).warm);
+
+  // Two warm candidates lost at the gate; one accepted in between resets.
+  h.frames_since_selection = 0;
+  h.trained(true, false);
+  h.trained(true, true);
+  h.trained(true, false);
+  CHECK(choose_retrain(schedule, h).warm);
+  h.trained(true, false);
+  c = choose_retrain(schedule, h);
+  CHECK_FALSE(c.warm);
+  CHECK(c.why == "2 warm starts rejected in a row");
+  CHECK(choose_retrain(RetrainSchedule{400, 10000, 0}, h).warm);
+  // A full selection, whatever the gate made of it, starts both counts again.
+  h.frames_since_selection = 20000;
+  h.trained(false, false);
+  CHECK(h.frames_since_selection == 0);
+  CHECK(h.warm_rejections_in_row == 0);
+  CHECK(choose_retrain(schedule, h).warm);
 }

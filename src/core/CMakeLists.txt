@@ -23,6 +23,7 @@ add_library(corvid_core STATIC
   trainer.cpp
   model_selection.cpp
   selection_growth.cpp
+  retrain_schedule.cpp
   ensemble.cpp
   exploration.cpp
   fault_detection.cpp

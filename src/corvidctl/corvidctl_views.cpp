@@ -178,7 +178,9 @@ void print_status(const json& s, std::ostream& out) {
                 at<unsigned long long>(devices, {"motor_driver", "write_errors"}, 0));
   line("Motors", text);
   if (!motor_up) faults.push_back("motor driver not connected");
+  const std::string kind = at<std::string>(s, {"training", "kind"}, "");
   line("Training", at<std::string>(s, {"training", "state"}, "?") + "; " +
+                       (kind.empty() ? std::string() : "the last a " + kind + "; ") +
                        std::to_string(at<unsigned long long>(s, {"training", "accepted"}, 0)) + " models accepted, " +
                        std::to_string(at<unsigned long long>(s, {"training", "rejected"}, 0)) + " rejected");
   const bool degraded = at<bool>(s, {"experience_log", "degraded"}, false);

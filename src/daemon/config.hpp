@@ -14,6 +14,7 @@
 #include "corvid/fault_detection.hpp"
 #include "corvid/planner.hpp"
 #include "corvid/result.hpp"
+#include "corvid/retrain_schedule.hpp"
 #include "corvid/trainer.hpp"
 
 #include <nlohmann/json.hpp>
@@ -42,7 +43,7 @@ struct LearningConfig {
   bool change_inputs = false;                 // the models read the change inputs too (issue 23)
   int history_frames = kThesisHistoryFrames;  // frames of history the models read: the thesis's 2, or 3 (issue 23)
   Loss loss;                                  // what the trainings minimise (issue 23): the thesis's squared error
-  int warm_start_pairs = 0;  // retrain the model in use once it was trained on this many pairs; 0: never
+  RetrainSchedule schedule;                   // warm start or full selection (issue 38)
   // Pairs a training needs: min_pairs + verify_pairs, each of which may be
   // up to INT_MAX, so their sum is taken in 64 bits.
   std::int64_t pairs_needed() const { return std::int64_t{min_pairs} + std::int64_t{verify_pairs}; }

@@ -274,12 +274,25 @@ const std::vector<Row>& rows() {
                         "for a distance) counts for nothing in the training's loss; the verification still "
                         "scores every sonar.",
                         training));
-    t.push_back(integer("learning.warm_start_pairs", CORVID_AT(learning.warm_start_pairs), 0, kNoLimit, "pairs",
+    t.push_back(integer("learning.warm_start_pairs", CORVID_AT(learning.schedule.warm_start_pairs), 0, kNoLimit,
+                        "pairs",
                         "Beyond the thesis: once the model in use was trained on at least this many pairs (its "
                         "file records them), a training retrains it from its weights at its size, one training "
                         "instead of the selection's hidden_sizes x restarts, and the gate judges it as any "
-                        "candidate. 0 selects anew every time, as the thesis does. In the simulator it cost "
-                        "a twentieth of a selection's time (bench/README.md).",
+                        "candidate; the two keys below still run a full selection now and then. 0 selects anew "
+                        "every time, as the thesis does. On the Cortex-A8 a warm start of one learning phase "
+                        "takes 25-42 s, a selection 7-11 minutes (docs/performance.md).",
+                        training));
+    t.push_back(integer("learning.full_selection_every_frames",
+                        CORVID_AT(learning.schedule.full_selection_every_frames), 0, kNoLimit, "frames",
+                        "With warm starts on: a full selection instead, once this many frames were logged since "
+                        "the last one (or since corvidd started), so that the model's size follows the data. "
+                        "It trains at idle priority while the model in use drives. 0: never by the count.",
+                        training));
+    t.push_back(integer("learning.full_selection_after_rejections",
+                        CORVID_AT(learning.schedule.full_selection_after_rejections), 0, kNoLimit, "trainings",
+                        "With warm starts on: a full selection instead, after this many warm candidates in a "
+                        "row lost at the gate. 0: never for that.",
                         training));
 
     t.push_back(

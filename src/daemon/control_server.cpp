@@ -150,6 +150,7 @@ std::string Daemon::status_json() {
     std::lock_guard<std::mutex> lock(train_status_mutex_);
     j["training"] = {{"active", training_.load()},
                      {"state", train_status_},
+                     {"kind", train_kind_},
                      {"accepted", models_accepted_.load()},
                      {"rejected", models_rejected_.load()}};
   }

@@ -287,6 +287,11 @@ class Daemon {
   std::atomic<int> stall_trainer_gate_ms_{0};  // likewise: hold the model gate this long
   std::mutex train_status_mutex_;
   std::string train_status_ = "idle";
+  std::string train_kind_;  // the last training's: "warm start" or "full selection"
+  // Trainer thread only: what the retrain schedule knows, and the frames
+  // logged when the last full selection took its pairs.
+  RetrainHistory retrain_history_;
+  std::uint64_t logged_at_selection_ = 0;
   std::atomic<std::uint64_t> models_accepted_{0};
   std::atomic<std::uint64_t> models_rejected_{0};
 

@@ -104,6 +104,7 @@ void Daemon::trainer_thread() {
       learning = learning_;
     }
     frames_since_training_ = 0;
+    const std::uint64_t logged_at_start = logged_.load();
     training_ = true;
     auto set_status = [&](const std::string& s) {
       std::lock_guard<std::mutex> lock(train_status_mutex_);
@@ -154,25 +155,36 @@ void Daemon::trainer_thread() {
     s.stable_split = true;  // the seed no longer moves pairs between training and validation
     TrainControl control;
     control.cancel = &cancel_training_;
+    std::string kind = "full selection";  // the status says which, once the schedule has chosen
     control.progress = [&](const TrainProgress& p) {
-      set_status("training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
+      set_status(kind + ": training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
                  std::to_string(p.hidden) + ", iteration " + std::to_string(p.iteration) + ")");
     };
-    // Beyond the thesis (issue 23): a model in use trained on enough pairs
-    // is retrained from its weights at its size, one training instead of
-    // the grid's; `in_use` holds it for the training's length.
+    // Beyond the thesis (issues 23, 38): the routine retrain starts from
+    // the model in use at its size; the schedule runs a full selection now
+    // and then. `in_use` holds the model for the training's length.
     const ModelStore::Entry in_use = models_.current();
     const ForwardModel& in_use_model = in_use.models->member(0);
-    const bool warm = learning.warm_start_pairs > 0 &&
-                      in_use.metadata.sample_count >= static_cast<std::uint64_t>(learning.warm_start_pairs) &&
-                      in_use_model.layout() == train.layout;
+    retrain_history_.frames_since_selection = logged_at_start - logged_at_selection_;
+    retrain_history_.model_pairs = in_use.metadata.sample_count;
+    retrain_history_.model_layout_matches = in_use_model.layout() == train.layout;
+    const RetrainChoice choice = choose_retrain(learning.schedule, retrain_history_);
+    const bool warm = choice.warm;
     if (warm) {
       log_->info(
           "training on {} pairs ({} held out for verification): retraining the model in use (hidden {}, "
           "trained on {} pairs) from its weights",
           train.size(), verify, in_use_model.hidden(), in_use.metadata.sample_count);
+    } else if (learning.schedule.warm_start_pairs > 0) {
+      log_->info("training on {} pairs ({} held out for verification): a full selection, since {}", train.size(),
+                 verify, choice.why);
     } else {
       log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
+    }
+    if (warm) kind = "warm start";
+    {
+      std::lock_guard<std::mutex> lock(train_status_mutex_);
+      train_kind_ = warm ? kind : kind + " (" + choice.why + ")";
     }
     auto selected = warm ? retrain_model(train, in_use_model, s, control) : select_model(train, s, control);
     if (!selected || selected->cancelled) {
@@ -203,6 +215,8 @@ void Daemon::trainer_thread() {
     std::unique_lock<std::mutex> gate_lock = models_.gate();
     const ModelStore::Entry in_force = models_.current();
     const GateDecision gate = verify_candidate(candidate, in_force.models.get(), check);
+    retrain_history_.trained(warm, gate.accept);
+    if (!warm) logged_at_selection_ = logged_at_start;
     const double candidate_accuracy = gate.candidate_accuracy;
     const double current_accuracy = gate.current_accuracy;
     if (!gate.accept) {
