@@ -373,7 +373,7 @@ TEST_CASE("corvidd retrains the model in use from its weights, and selects anew 
   INFO(daemon.log());
   REQUIRE(status["training"]["accepted"].get<int>() == 1);
   CHECK(status["training"]["kind"] == "full selection (the model in use was trained on 0 pairs, fewer than 100)");
-  CHECK_THAT(daemon.log(), Catch::Contains("a full selection, since the model in use was trained on 0 pairs"));
+  CHECK_THAT(daemon.log(), Catch::Contains("a full selection: the model in use was trained on 0 pairs"));
   const auto first = load_model((dir / "state" / "model.bin").string());
   REQUIRE(first.ok());
   REQUIRE(first->metadata.sample_count >= 100);

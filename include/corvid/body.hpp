@@ -28,18 +28,22 @@ struct SonarPlacement {
   double axis_deg;
 };
 
-// Clockwise from front-right (types.hpp's order); the front pair toed out
-// 15 degrees so the two see past each other. Scaled with the body.
+// The front pair's toe-out, so the two see past each other. Their cones'
+// inner edges then cross the centre line 0.86 m ahead of the front face:
+// nearer, a thing dead ahead is heard by neither (thesis 7.4, figure 15).
+inline constexpr double kFrontToeOut_deg = 15.0;
+
+// Clockwise from front-right (types.hpp's order). Scaled with the body.
 constexpr std::array<SonarPlacement, kSensorCount> sonar_placements(double length_m, double width_m) {
   const double fx = length_m / 2.0, sy = width_m / 2.0;
-  return {{{fx, -sy / 2.0, -15.0},
+  return {{{fx, -sy / 2.0, -kFrontToeOut_deg},
            {fx / 2.0, -sy, -90.0},
            {-fx / 2.0, -sy, -90.0},
            {-fx, -sy / 2.0, -165.0},
            {-fx, sy / 2.0, 165.0},
            {-fx / 2.0, sy, 90.0},
            {fx / 2.0, sy, 90.0},
-           {fx, sy / 2.0, 15.0}}};
+           {fx, sy / 2.0, kFrontToeOut_deg}}};
 }
 
 inline constexpr std::array<SonarPlacement, kSensorCount> kSonarPlacements =

@@ -176,8 +176,8 @@ void Daemon::trainer_thread() {
           "trained on {} pairs) from its weights",
           train.size(), verify, in_use_model.hidden(), in_use.metadata.sample_count);
     } else if (learning.schedule.warm_start_pairs > 0) {
-      log_->info("training on {} pairs ({} held out for verification): a full selection, since {}", train.size(),
-                 verify, choice.why);
+      log_->info("training on {} pairs ({} held out for verification): a full selection: {}", train.size(), verify,
+                 choice.why);
     } else {
       log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
     }
