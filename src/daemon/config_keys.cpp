@@ -280,8 +280,8 @@ const std::vector<Row>& rows() {
                         "file records them), a training retrains it from its weights at its size, one training "
                         "instead of the selection's hidden_sizes x restarts, and the gate judges it as any "
                         "candidate; the two keys below still run a full selection now and then. 0 selects anew "
-                        "every time, as the thesis does. On the Cortex-A8 a warm start of one learning phase "
-                        "takes 25-42 s, a selection 7-11 minutes (docs/performance.md).",
+                        "every time, as the thesis does. On the Cortex-A8 a warm start takes a small share of "
+                        "a selection's time (docs/performance.md).",
                         training));
     t.push_back(integer("learning.full_selection_every_frames",
                         CORVID_AT(learning.schedule.full_selection_every_frames), 0, kNoLimit, "frames",
