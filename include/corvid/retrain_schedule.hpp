@@ -1,7 +1,7 @@
 // Which training a robot's retrain is (issue 38): a warm start from the
 // model in use, or a full model selection. On the Cortex-A8 the thesis's
-// selection (8 sizes x 3 restarts) of one learning phase takes 7-11
-// minutes and a warm start 25-42 s (docs/performance.md), so the routine
+// selection (8 sizes x 3 restarts) of one learning phase (5000 frames)
+// takes 7-11 minutes and a warm start 25-42 s (docs/performance.md), so the routine
 // retrain is the warm start; a full selection still runs now and then, on
 // the trainer's idle-priority thread while the old model drives, so that
 // the model's size follows the data and a warm start that has stopped

@@ -155,11 +155,6 @@ void Daemon::trainer_thread() {
     s.stable_split = true;  // the seed no longer moves pairs between training and validation
     TrainControl control;
     control.cancel = &cancel_training_;
-    std::string kind = "full selection";  // the status says which, once the schedule has chosen
-    control.progress = [&](const TrainProgress& p) {
-      set_status(kind + ": training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
-                 std::to_string(p.hidden) + ", iteration " + std::to_string(p.iteration) + ")");
-    };
     // Beyond the thesis (issues 23, 38): the routine retrain starts from
     // the model in use at its size; the schedule runs a full selection now
     // and then. `in_use` holds the model for the training's length.
@@ -181,11 +176,15 @@ void Daemon::trainer_thread() {
     } else {
       log_->info("training on {} pairs ({} held out for verification)", train.size(), verify);
     }
-    if (warm) kind = "warm start";
+    const std::string kind = warm ? "warm start" : "full selection";
     {
       std::lock_guard<std::mutex> lock(train_status_mutex_);
       train_kind_ = warm ? kind : kind + " (" + choice.why + ")";
     }
+    control.progress = [&](const TrainProgress& p) {
+      set_status(kind + ": training run " + std::to_string(p.run + 1) + "/" + std::to_string(p.runs) + " (hidden " +
+                 std::to_string(p.hidden) + ", iteration " + std::to_string(p.iteration) + ")");
+    };
     auto selected = warm ? retrain_model(train, in_use_model, s, control) : select_model(train, s, control);
     if (!selected || selected->cancelled) {
       set_status(selected ? "cancelled" : "failed: " + selected.error());
